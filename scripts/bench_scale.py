@@ -23,7 +23,7 @@ from rich.table import Table
 
 from locsolve.bnp import solve
 from locsolve.bnp.limits import sweep_entries
-from locsolve.bnp.search import combinations_count
+from locsolve.bnp.limits import combinations_count
 from locsolve.generate import network
 from locsolve.graph import rigidity
 

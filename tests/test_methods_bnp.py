@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from locsolve import generate
-from locsolve.bnp.search import Options
+from locsolve.options import Options
 from locsolve.evaluate import evaluate, in_range, orientation_ok, point_rmse
 from locsolve.io import load_problem, loads_problem
 from locsolve.methods import METHODS, bnp, run

@@ -197,4 +197,46 @@ class CoordinateLengthError(ProblemError):
     """Anchor or truth coordinates whose length is not ``dimension``."""
 
 
+# --- options, outputs, results and the run itself ---------------------------------------
+
+
+class OptionError(LocsolveError):
+    """A solver or command option with a bad value: ``--option: what is wrong``.
+
+    The option, not a file, is where the mistake is, so the message has no path slot.
+    """
+
+    def __init__(self, message: str, *, option: str) -> None:
+        super().__init__(message, field=option)
+        self.option = option
+
+    def __str__(self) -> str:
+        flag = self.option if self.option.startswith("-") else "--" + self.option.replace("_", "-")
+        return f"{flag}: {self.message}"
+
+
+class OutputError(LocsolveError):
+    """An output path that cannot be written (checked before any work): ``PATH: option: what``."""
+
+
+class ResultFileError(LocsolveError):
+    """A file that is not a readable locsolve result."""
+
+
+class ProblemSizeError(LocsolveError):
+    """The problem is larger than locsolve solves without --force."""
+
+
+class ExecutorError(OptionError):
+    """An executor cannot be set up (bad --jobs / --scheduler, dask not installed...)."""
+
+
+class CompareError(LocsolveError):
+    """``locsolve compare`` cannot run as asked (unknown method, bad trials...)."""
+
+
+class RegressInputError(LocsolveError):
+    """A regression run that cannot start (no problem files, a bad folder...)."""
+
+
 __all__ = [name for name, value in dict(globals()).items() if isinstance(value, type)]

@@ -31,7 +31,7 @@ import numpy as np
 from locsolve.errors import LocsolveError, MissingFileError, NotAFileError
 from locsolve.io.problem_file import load_problem
 from locsolve.problem import Problem
-from locsolve.bnp.search import problem_scale
+from locsolve.bnp.prepare import problem_scale
 
 PASS, FAIL, SKIP = "pass", "fail", "skip"
 

@@ -1,6 +1,9 @@
-"""The branch-and-prune driver: box queue, bisection, statistics, budgets."""
+"""The branch-and-prune solver in three stages: ``prepare`` (options, scale, plan, smoothed
+root), ``search`` (boxes to records) and ``finish`` (records to the one Result), run in this
+process (:func:`solve`) or over workers (:func:`locsolve.bnp.split.split_solve`)."""
 
-from locsolve.bnp.result import Result, Solution, Stats
-from locsolve.bnp.search import Options, solve
+from locsolve.bnp.result import Result, Solution, Stats, Status
+from locsolve.bnp.serial import solve
+from locsolve.options import Options
 
-__all__ = ["solve", "Options", "Result", "Solution", "Stats"]
+__all__ = ["solve", "Options", "Result", "Solution", "Stats", "Status"]

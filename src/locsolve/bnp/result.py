@@ -1,13 +1,22 @@
-"""What a solve returns: one value object with status constants."""
+"""What a solve returns: one value object, with one vocabulary of statuses."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
 
-COMPLETE, INCOMPLETE, INFEASIBLE = "complete", "incomplete", "infeasible"
+
+class Status(StrEnum):
+    """Status of a solve (the first three) and of a row of a batch (all five)."""
+
+    COMPLETE = "complete"  # the search ended: every solution is reported
+    INCOMPLETE = "incomplete"  # stopped by a budget or a signal: boxes are still pending
+    INFEASIBLE = "infeasible"  # the search ended without a solution
+    ERROR = "error"  # batch row: the file could not be solved (bad input)
+    INTERRUPTED = "interrupted"  # batch row: the batch was interrupted before this file
 
 
 @dataclass
@@ -19,6 +28,17 @@ class Stats:
     boxes_pending: int = 0
     reductions: int = 0  # contraction sweeps (every projection combination once)
     seconds: float = 0.0
+
+    #: the counters, in the order of the result file and the summary
+    COUNTS = ("boxes_total", "boxes_solution", "boxes_empty", "boxes_internal", "boxes_pending",
+              "reductions")
+
+    def add(self, other: "Stats") -> None:
+        for key in self.COUNTS:
+            setattr(self, key, getattr(self, key) + getattr(other, key))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass
@@ -45,7 +65,7 @@ class TreeNode:
 @dataclass
 class Result:
     problem: Any
-    status: str
+    status: Status
     solutions: list[Solution]
     stats: Stats
     smoothed: tuple[np.ndarray, np.ndarray]
@@ -56,7 +76,3 @@ class Result:
     infeasible_reason: str | None = None
     looks_continuous: bool = False
     tolerance: float = 0.0
-
-    @property
-    def complete(self) -> bool:
-        return self.status != INCOMPLETE

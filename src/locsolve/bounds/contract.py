@@ -8,7 +8,8 @@ necessary condition, so their intersection is too).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -30,8 +31,6 @@ class Plan:
     signs: dict | None = None
     #: how many leaf combinations use some orientation sign
     oriented_leaves: int = 0
-    #: first-level axes per Gauss-Seidel block of a sweep
-    block: int = 1 << 30
     #: first-level axes per sweep (None: all); successive sweeps take the next ones in a
     #: fixed seeded order, so every combination keeps being used (any subset is sound)
     axes_per_sweep: int | None = None
@@ -105,9 +104,8 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
     """One pass of every projection combination (or of part ``part`` of them when the plan
     takes ``axes_per_sweep`` first-level axes per sweep); returns ``(lower, upper, empty)``.
 
-    The first-level axes are taken one block at a time, each block updating the box before
-    the next one projects it (Gauss-Seidel): reductions travel around the constraint loops
-    within one sweep instead of one step per sweep.
+    All combinations of the pass run as one batch on the same box and their back-projected
+    results are intersected (Jacobi order).
     """
     lo, hi = lower[None], upper[None]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -121,18 +119,14 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
             k = plan.axes_per_sweep
             start = (part % plan.parts()) * k
             axes = np.sort(plan.order[start:start + k])
-        for start in range(0, len(axes), plan.block):
-            sel = axes[start:start + plan.block]
-            clo, chi, info = project(lo, hi, mode=plan.mode, sel=sel)
-            signs = None
-            if plan.signs:
-                leaves = (sel[:, None] * per + np.arange(per)[None, :]).ravel()
-                signs = {j: (mm[leaves], mp[leaves]) for j, (mm, mp) in plan.signs.items()}
-            clo, chi, cempty = _level(plan, 1, clo, chi, signs)
-            lo, hi, empty = backproject(lo, hi, info, clo, chi, cempty)
-            if empty[0]:
-                return lo[0], hi[0], True
-    return lo[0], hi[0], False
+        clo, chi, info = project(lo, hi, mode=plan.mode, sel=axes)
+        signs = None
+        if plan.signs:
+            leaves = (axes[:, None] * per + np.arange(per)[None, :]).ravel()
+            signs = {j: (mm[leaves], mp[leaves]) for j, (mm, mp) in plan.signs.items()}
+        clo, chi, cempty = _level(plan, 1, clo, chi, signs)
+        lo, hi, empty = backproject(lo, hi, info, clo, chi, cempty)
+    return lo[0], hi[0], bool(empty[0])
 
 
 def _level(plan, k, lo, hi, signs):
@@ -149,31 +143,34 @@ class Contraction:
     upper: np.ndarray
     empty: bool
     sweeps: int
+    #: the triangle that emptied the box, when smoothing did
     conflict: Conflict | None = None
-    #: which step emptied the box: "smoothing" or "projection"
-    emptied_by: str | None = None
-    history: list = field(default_factory=list)
+    #: ``stop()`` ended the reduction before its fixpoint: the box is sound but not reduced
+    stopped: bool = False
 
 
-def contract(plan: Plan, lower, upper, *, stall: float = 0.01, max_sweeps: int = 200,
-             floor: float = 0.0) -> Contraction:
+def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: float,
+             stop: Callable[[], bool] | None = None) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width.
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
-    rounding floor).
+    rounding floor).  ``stop()`` is polled before every sweep, so that a time limit or a signal
+    takes effect within one sweep even when a box needs hundreds of them.
     """
     lo, hi = lower.copy(), upper.copy()
     sweeps = quiet = 0
     while True:
         lo, hi, conflict = smooth(lo, hi)
         if conflict is not None:
-            return Contraction(lo, hi, True, sweeps, conflict, "smoothing")
+            return Contraction(lo, hi, True, sweeps, conflict)
         if sweeps >= max_sweeps:
             return Contraction(lo, hi, False, sweeps)
+        if stop is not None and stop():
+            return Contraction(lo, hi, False, sweeps, stopped=True)
         nlo, nhi, empty = sweep(plan, lo, hi, part=sweeps)
         sweeps += 1
         if empty:
-            return Contraction(nlo, nhi, True, sweeps, None, "projection")
+            return Contraction(nlo, nhi, True, sweeps)
         w_old = hi - lo
         w_new = nhi - nlo
         lo, hi = nlo, nhi

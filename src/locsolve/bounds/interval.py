@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: relative outward widening of every computed bound
-REL = 1e-12
+from locsolve.numerics import REL, SLACK
 
 
 def widen(lo, hi, atol=0.0):
@@ -62,7 +61,7 @@ def fallback_hull(lo, hi, exact, loose):
     A box is called empty only when even the loose candidates miss: exact data (collinear
     points, zero-width ranges) touches at a single value, and rounding must not turn that touch
     into emptiness, while the exact candidates keep the reduction tight elsewhere.
-    Returns (lo, hi, empty).
+    This is the one home of that exact/loose emptiness rule.  Returns (lo, hi, empty).
     """
     nl, nh, e0 = hull_of_intersections(lo, hi, *exact)
     sl, sh, e = hull_of_intersections(lo, hi, *loose)
@@ -70,7 +69,13 @@ def fallback_hull(lo, hi, exact, loose):
     return np.where(use, sl, nl), np.where(use, sh, nh), e
 
 
-def slack_sqrt_hull(lo, hi, rlo, rhi, slack):
+def slack_hull(lo, hi, alo, ahi, blo, bhi, slack=SLACK):
+    """:func:`fallback_hull` with the loose candidates widened by ``slack``."""
+    return fallback_hull(lo, hi, (alo, ahi, blo, bhi),
+                         (alo - slack, ahi + slack, blo - slack, bhi + slack))
+
+
+def slack_sqrt_hull(lo, hi, rlo, rhi, slack=SLACK):
     """:func:`signed_sqrt_hull` with :func:`fallback_hull`'s emptiness rule; the loose
     candidates also slack the square root's argument (sqrt turns a rounding error eps near 0
     into sqrt(eps))."""

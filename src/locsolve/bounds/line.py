@@ -10,11 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from locsolve.bounds.interval import hull_of_intersections, widen
-
-ATOL = 1e-13
-#: distance units (internal scale ~ 1)
-SLACK = 1e-9
+from locsolve.bounds.interval import slack_hull, widen
+from locsolve.numerics import ATOL
 
 
 def reduce_line(lo, hi, signs=None):
@@ -47,10 +44,7 @@ def reduce_line(lo, hi, signs=None):
         # the candidates are rounded outward, so intersecting with them as they are is sound;
         # the rounding slack only decides emptiness (exact data is never declared empty) and
         # serves where a candidate misses the range by less than it (degenerate data)
-        nl, nh, e0 = hull_of_intersections(dl, dh, m_lo, m_hi, p_lo, p_hi)
-        sl, sh, e = hull_of_intersections(dl, dh, m_lo - SLACK, m_hi + SLACK,
-                                          p_lo - SLACK, p_hi + SLACK)
-        nl, nh = np.where(e0, sl, nl), np.where(e0, sh, nh)
+        nl, nh, e = slack_hull(dl, dh, m_lo, m_hi, p_lo, p_hi)
         empty |= e.reshape(B, -1).any(axis=-1)
         dl, dh = np.maximum(dl, np.where(e, dl, nl)), np.minimum(dh, np.where(e, dh, nh))
         dh = np.maximum(dh, dl)

@@ -22,15 +22,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from locsolve.bounds.interval import REL, fallback_hull, slack_sqrt_hull, square_iv, widen
-
-#: an axis shorter than this (internal units) is not used: t_i would be unbounded
-MIN_AXIS = 1e-7
-ATOL = 1e-13
-#: outward rounding relative to the operands where a difference can cancel (a few ulps)
-OPERAND_REL = 4e-16
-#: rounding slack for emptiness decisions (internal units ~ 1), as in line.py
-SLACK = 1e-9
+from locsolve.bounds.interval import fallback_hull, slack_sqrt_hull, square_iv, widen
+from locsolve.numerics import ATOL, MIN_AXIS, OPERAND_REL, REL, SLACK, crossed
 
 
 @lru_cache(maxsize=None)
@@ -151,7 +144,7 @@ def project(lo, hi, *, mode: str = "monotone", sel=None):
     t_hi = np.minimum(t_hi, np.minimum(xh, Dh3 + yh))
     h_lo = np.maximum(h_lo, 0.0)
     h_hi = np.minimum(h_hi, np.minimum(sai_h, sbi_h))
-    empty = ((t_lo > t_hi + 1e-9) | (h_lo > h_hi + 1e-9)).any(axis=-1)
+    empty = (crossed(t_lo, t_hi) | crossed(h_lo, h_hi)).any(axis=-1)
     h_hi = np.maximum(h_hi, h_lo)
     t_hi = np.maximum(t_hi, t_lo)
 
@@ -168,7 +161,7 @@ def project(lo, hi, *, mode: str = "monotone", sel=None):
     d2_lo, d2_hi = square_iv(dt_lo, dt_hi)
     sp_lo, sp_hi = widen(sij_l - d2_hi, sij_h - d2_lo,
                          ATOL + OPERAND_REL * np.maximum(sij_h, d2_hi))
-    empty |= ((dt_lo > dt_hi + 1e-9) | (sp_hi < -1e-9)).reshape(B, A, -1).any(axis=-1)
+    empty |= (crossed(dt_lo, dt_hi) | crossed(0.0, sp_hi)).reshape(B, A, -1).any(axis=-1)
     sp_lo = np.maximum(sp_lo, 0.0)
     sp_hi = np.maximum(sp_hi, sp_lo)
 
@@ -238,7 +231,7 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
     # loose versions for the emptiness decisions (see interval.fallback_hull)
     wbs_lo = np.sqrt(np.maximum(sbi_l - H_hi - SLACK, 0.0)) - SLACK
     wbs_hi = np.sqrt(np.maximum(sbi_h - H_lo + SLACK, 0.0)) + SLACK
-    e2 = sbi_h - H_lo < -SLACK
+    e2 = crossed(H_lo, sbi_h)
     t_lo, t_hi, e3 = fallback_hull(t_lo, t_hi,
                                    (Dl3 + wb_lo, Dh3 + wb_hi, Dl3 - wb_hi, Dh3 - wb_lo),
                                    (Dl3 + wbs_lo, Dh3 + wbs_hi, Dl3 - wbs_hi, Dh3 - wbs_lo))
@@ -251,7 +244,7 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
     t_lo = np.maximum(t_lo, (t_lo[..., None, :] + dt_lo).max(axis=-1))
     t_hi = np.minimum(t_hi, (t_hi[..., None, :] + dt_hi).min(axis=-1))
     t_lo, t_hi = widen(t_lo, t_hi, ATOL)
-    e5 = t_lo > t_hi + 1e-9
+    e5 = crossed(t_lo, t_hi)
     t_hi = np.maximum(t_hi, t_lo)
     # the axis itself: d_ab = t_i -+ sqrt(s_bi - h_i^2) for every i
     if m > 2:
@@ -287,7 +280,7 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
     }
     empty = child_empty.reshape(B, A) | (e1 | e2 | e3 | e5 | e6).any(axis=-1)
     empty |= e4.reshape(B, A, -1).any(axis=-1)
-    empty |= Dl > Dh + 1e-9
+    empty |= crossed(Dl, Dh)
 
     out_lo = np.repeat(lo[:, None], A, axis=1)
     out_hi = np.repeat(hi[:, None], A, axis=1)
@@ -306,7 +299,7 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
         out_hi[:, r, x, y] = np.minimum(cur_h, nh)
         out_lo[:, r, y, x] = out_lo[:, r, x, y]
         out_hi[:, r, y, x] = out_hi[:, r, x, y]
-    empty |= (out_lo > out_hi + 1e-9).reshape(B, A, -1).any(axis=-1)
+    empty |= crossed(out_lo, out_hi).reshape(B, A, -1).any(axis=-1)
     # an axis too short to project along, or an empty child of one, tells nothing
     use = info.valid
     out_lo = np.where(use[..., None, None], out_lo, lo[:, None])
@@ -314,6 +307,6 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
     empty = (empty | info.empty) & use
     res_lo = out_lo.max(axis=1)
     res_hi = out_hi.min(axis=1)
-    empty = empty.any(axis=1) | (res_lo > res_hi + 1e-9).reshape(B, -1).any(axis=-1)
+    empty = empty.any(axis=1) | crossed(res_lo, res_hi).reshape(B, -1).any(axis=-1)
     res_hi = np.maximum(res_hi, res_lo)
     return res_lo, res_hi, empty

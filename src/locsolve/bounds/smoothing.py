@@ -11,11 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from locsolve.bounds.interval import REL
-
-#: a range is empty only when lower exceeds upper by more than this (internal units ~ 1):
-#: rounding on exact data must never be mistaken for infeasibility
-EMPTY_SLACK = 1e-9
+from locsolve.numerics import REL, SLACK, SQUARE_ABS, crossed
 
 
 @dataclass(frozen=True)
@@ -43,9 +39,9 @@ def smooth(lower: np.ndarray, upper: np.ndarray, *, max_passes: int = 8):
             hi = np.minimum(hi, hi[:, j, None] + hi[None, j, :])
             lo = np.maximum(lo, lo[:, j, None] - hi[None, j, :])
             lo = np.maximum(lo, lo[None, j, :] - hi[:, j, None])
-            crossed = lo > hi + EMPTY_SLACK * (1.0 + hi)
-            if crossed.any():
-                i, k = map(int, np.argwhere(crossed)[0])
+            crossed_at = crossed(lo, hi, SLACK * (1.0 + hi))
+            if crossed_at.any():
+                i, k = map(int, np.argwhere(crossed_at)[0])
                 return _square(lo, hi, lower, upper) + (
                     Conflict((min(i, k), max(i, k)), j, float(lo[i, k] ** 2), float(hi[i, k] ** 2)),
                 )
@@ -57,8 +53,8 @@ def smooth(lower: np.ndarray, upper: np.ndarray, *, max_passes: int = 8):
 def _square(lo, hi, lower, upper):
     # widen outward (n additions per bound at most), never past the input box
     n = lo.shape[0]
-    lo2 = np.maximum(lo * lo * (1.0 - 4 * n * REL) - 1e-15, lower)
-    hi2 = np.minimum(hi * hi * (1.0 + 4 * n * REL) + 1e-15, upper)
+    lo2 = np.maximum(lo * lo * (1.0 - 4 * n * REL) - SQUARE_ABS, lower)
+    hi2 = np.minimum(hi * hi * (1.0 + 4 * n * REL) + SQUARE_ABS, upper)
     lo2 = np.minimum(lo2, hi2)  # a crossing within slack is rounding, not emptiness
     np.fill_diagonal(lo2, 0.0)
     np.fill_diagonal(hi2, 0.0)

@@ -14,6 +14,7 @@ from yaml.nodes import Node, ScalarNode, SequenceNode
 
 from locsolve import errors
 from locsolve.io.nodes import Reader, join, kind, short
+from locsolve.options import SPECS
 from locsolve.problem import Bearing, Direction, Orientation
 
 DISTANCE_KEYS = ("pair", "squared", "range", "value", "tolerance", "error")
@@ -380,13 +381,33 @@ def _methods(r: Reader, node: Node, field: str) -> list[str]:
     return out
 
 
+def _fraction(r: Reader, node: Node, field: str) -> float:
+    value = r.number(node, field, positive=True)
+    if value >= 1:
+        r.fail(errors.InvalidValueError, node, field, f"must be < 1, got {short(node)}")
+    return value
+
+
+def _axes(r: Reader, node: Node, field: str) -> int | str:
+    if isinstance(node, ScalarNode) and node.tag.endswith(":str") and node.value in ("all", "auto"):
+        return node.value
+    return r.integer(node, field, minimum=1)
+
+
+#: how the loader reads each kind of solver option (locsolve.options.KINDS)
+_OPTION_READERS = {
+    "positive": _positive_float,
+    "fraction": _fraction,
+    "count": _positive_int,
+    "nonnegative": _nonnegative_int,
+    "flag": Reader.boolean,
+    "axes": _axes,
+}
+#: the ``solver:`` keys: exactly the options marked for problem files
 SOLVER_OPTIONS = {
-    "tolerance": _positive_float,
-    "max_boxes": _positive_int,
-    "time_limit": _positive_float,
-    "projection": _choice("monotone", "interval"),
-    "orientation": Reader.boolean,
-    "seed": _nonnegative_int,
+    f.name: (_choice(*f.metadata["choices"]) if f.metadata["kind"] == "choice"
+             else _OPTION_READERS[f.metadata["kind"]])
+    for f in SPECS.values() if f.metadata["file"]
 }
 EXPECT_OPTIONS = {
     "status": _choice("complete", "incomplete", "infeasible"),

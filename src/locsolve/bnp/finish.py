@@ -1,0 +1,149 @@
+"""Stage 3 of a solve: from the records of one or more searches to the :class:`Result`.
+
+The only place a Result is made.  The raw solution boxes of every record are put in the order
+of one depth-first search (by path), merged into solutions where they touch, and each solution
+is embedded (Cholesky, Porta et al. 2016 Sec. 3), falling back on its members when the hull's
+embedding misses an input range.  Status, stop and infeasibility reasons and the flex verdict
+follow from the union alone, so a serial solve and a split one agree.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from locsolve.bnp.prepare import Setup
+from locsolve.bnp.result import Result, Solution, Stats, Status, TreeNode
+from locsolve.bnp.search import PENDING, Box, SearchRecord
+from locsolve.embed import embed_box, orientation_sign
+from locsolve.numerics import MERGE_FLOOR
+from locsolve.problem import Problem
+
+
+def touching_groups(boxes: list[Box], slack: float) -> np.ndarray:
+    """Group label of each box: boxes that touch (within ``slack``), directly or in a chain,
+    share a label; labels are numbered in order of first appearance.
+
+    A sweep line over the pair with the widest spread of positions keeps it near-linear in the
+    number of boxes: only boxes whose ranges overlap on that pair are compared.
+    """
+    k = len(boxes)
+    if k == 0:
+        return np.zeros(0, dtype=np.intp)
+    L = np.array([b.lower for b in boxes])
+    H = np.array([b.upper for b in boxes])
+    parent = np.arange(k)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    spread = L.max(axis=0) - L.min(axis=0)
+    i, j = np.unravel_index(int(np.argmax(spread)), spread.shape)
+    order = np.argsort(L[:, i, j], kind="stable")
+    keys = L[order, i, j]
+    for pos, a in enumerate(order):
+        stop = int(np.searchsorted(keys, H[a, i, j] + slack, side="right"))
+        cand = order[pos + 1:stop]
+        if cand.size == 0:
+            continue
+        touch = (np.all(L[a] <= H[cand] + slack, axis=(1, 2))
+                 & np.all(L[cand] <= H[a] + slack, axis=(1, 2)))
+        for b in cand[touch]:
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                parent[ra] = rb
+    roots = [find(a) for a in range(k)]
+    first: dict[int, int] = {}
+    return np.array([first.setdefault(r, len(first)) for r in roots], dtype=np.intp)
+
+
+def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Result:
+    """The result of a solve whose searches left ``records``."""
+    opts = setup.options
+    scale = setup.scale
+    stats = Stats()
+    for r in records:
+        stats.add(r.stats)
+    by_path = lambda b: b.path  # noqa: E731 - the order of one depth-first search
+    sol = sorted((b for r in records for b in r.solutions), key=by_path)
+    pending = sorted((b for r in records for b in r.pending), key=by_path)
+    stats.boxes_pending = len(pending)
+    root = next((r for r in records if r.reduced is not None), None)
+
+    if pending:
+        status = Status.INCOMPLETE
+        stop_reason = next((r.stop_reason for r in records if r.stop_reason), "stopped")
+    else:
+        status, stop_reason = Status.COMPLETE, None
+
+    slack = max(opts.merge_slack * setup.tol, MERGE_FLOOR)
+    labels = touching_groups(sol, slack)
+    counts = np.bincount(labels) if len(sol) else np.zeros(0, dtype=int)
+    continuous = bool((counts >= opts.flex_boxes).any()) or (
+        status == Status.INCOMPLETE and len(sol) >= opts.flex_incomplete_boxes)
+    if continuous and pending:
+        # a continuum whose search stopped: pieces separated only by unexplored (pending)
+        # boxes may be one region, so they are not reported as isolated solutions
+        labels = touching_groups(sol + pending, slack)[:len(sol)]
+        _, labels = np.unique(labels, return_inverse=True)
+
+    solutions = [_solution(problem, setup, [b for b, g in zip(sol, labels) if g == group])
+                 for group in range(int(labels.max()) + 1 if len(sol) else 0)]
+
+    infeasible_reason = None
+    if status == Status.COMPLETE and not solutions:
+        status = Status.INFEASIBLE
+        infeasible_reason = (setup.infeasible_reason or (root and root.infeasible_reason)
+                             or "every box was emptied by range reduction")
+    stats.seconds = time.perf_counter() - setup.started
+    return Result(
+        problem=problem,
+        status=status,
+        solutions=solutions,
+        stats=stats,
+        smoothed=setup.smoothed,
+        reduced=None if root is None else (root.reduced[0] * scale, root.reduced[1] * scale),
+        parameters=setup.parameters(),
+        tree=_tree(records, pending, scale) if opts.save_tree else None,
+        stop_reason=stop_reason,
+        infeasible_reason=infeasible_reason,
+        looks_continuous=continuous,
+        tolerance=setup.tolerance,
+    )
+
+
+def _solution(problem: Problem, setup: Setup, members: list[Box]) -> Solution:
+    """The hull of ``members``, embedded; when the hull's embedding misses an input range, the
+    best embedding of its first members (the hull is larger than the solution set)."""
+    scale = setup.scale
+    lo = np.min([b.lower for b in members], axis=0) * scale
+    hi = np.max([b.upper for b in members], axis=0) * scale
+
+    def embed(lower, upper):
+        return embed_box(lower, upper, problem.dimension, input_lower=problem.lower,
+                         input_upper=problem.upper, anchors=problem.anchors)[:2]
+
+    X, res = embed(lo, hi)
+    if res > 0 and len(members) > 1:
+        for b in members[:setup.options.member_embeddings]:
+            Y, r2 = embed(b.lower * scale, b.upper * scale)
+            if r2 < res:
+                X, res = Y, r2
+            if res == 0:
+                break
+    signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
+    return Solution(lo, hi, X, res, signs, len(members))
+
+
+def _tree(records: list[SearchRecord], pending: list[Box], scale: float) -> list[TreeNode]:
+    """Every processed and pending box in depth-first order, parents by index."""
+    nodes = sorted([entry for r in records for entry in r.tree]
+                   + [(b.path, PENDING, b.lower, b.upper) for b in pending],
+                   key=lambda e: e[0])
+    index = {path: j for j, (path, *_) in enumerate(nodes)}
+    return [TreeNode(index.get(path[:-1], -1) if path else -1, len(path), kind,
+                     lo * scale, hi * scale) for path, kind, lo, hi in nodes]

@@ -1,0 +1,106 @@
+"""Stage 1 of a solve: from a problem and its options to what the search needs.
+
+:func:`prepare` resolves the tolerance, fixes the internal unit (the problem's scale), builds
+the projection plan with the orientation signs in use, and smooths the root box (Porta et al.
+2016, Sec. 5.1: D1 -> D2).  Its :class:`Setup` is all that :func:`locsolve.bnp.search.search`
+needs, in this process or on a worker.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from locsolve.bounds.contract import Plan, make_plan
+from locsolve.bounds.smoothing import smooth
+from locsolve.options import Options
+from locsolve.problem import Problem
+
+
+@dataclass
+class Setup:
+    """What a search of one problem works with; boxes are in internal units (scale 1)."""
+
+    labels: tuple[str, ...]
+    dimension: int
+    options: Options
+    plan: Plan
+    #: the largest measured squared distance: the solver's unit
+    scale: float
+    #: solution width, squared units of the problem
+    tolerance: float
+    #: the smoothed root box (internal units), None when smoothing emptied it
+    root: tuple[np.ndarray, np.ndarray] | None
+    #: the smoothed box in the problem's units (written as /smoothed)
+    smoothed: tuple[np.ndarray, np.ndarray]
+    #: why the problem is infeasible when smoothing already shows it
+    infeasible_reason: str | None
+    orientations_used: int
+    #: ``time.time()`` after which the search stops (the time limit), None: no limit
+    deadline: float | None
+    #: ``time.perf_counter()`` when the solve began
+    started: float
+
+    @property
+    def tol(self) -> float:
+        """The tolerance in internal units."""
+        return self.tolerance / self.scale
+
+    @property
+    def floor(self) -> float:
+        """Widths below this count as converged in a reduction (internal units)."""
+        return self.options.floor_fraction * self.tol
+
+    def parameters(self) -> dict:
+        """Every option used, as written to the result file."""
+        return dict(asdict(self.options), tolerance=self.tolerance, scale=self.scale,
+                    orientations_used=self.orientations_used, combinations=self.plan.leaves,
+                    oriented_combinations=self.plan.oriented_leaves)
+
+
+def problem_scale(problem: Problem) -> float:
+    """The largest measured squared distance: the unit the solver works in."""
+    iu = np.triu_indices(problem.n, 1)
+    meas = problem.measured[iu]
+    ups = problem.upper[iu][meas] if meas.any() else problem.upper[iu]
+    s = float(ups.max()) if ups.size else 1.0
+    return s if s > 0 else 1.0
+
+
+def auto_tolerance(problem: Problem, options: Options) -> float:
+    """Default solution width (squared units): ``uncertainty_factor`` times the widest measured
+    range, or for exact data ``exact_relative`` of the problem's scale (also the floor)."""
+    iu = np.triu_indices(problem.n, 1)
+    widths = (problem.upper - problem.lower)[iu][problem.measured[iu]]
+    exact = options.exact_relative * problem_scale(problem)
+    if widths.size and widths.max() > 0:
+        return max(options.uncertainty_factor * float(widths.max()), exact)
+    return exact
+
+
+def prepare(problem: Problem, options: Options) -> Setup:
+    """Everything the search needs, from ``problem`` and its resolved ``options``."""
+    started = time.perf_counter()
+    scale = problem_scale(problem)
+    tolerance = options.tolerance if options.tolerance is not None else auto_tolerance(
+        problem, options)
+    orientations = problem.orientations if options.orientation else ()
+    plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
+                     axes_per_sweep=options.axes(problem.n), seed=options.seed)
+    lo, hi, conflict = smooth(problem.lower / scale, problem.upper / scale)
+    reason = None
+    if conflict is not None:
+        lab = problem.labels
+        i, k = conflict.pair
+        reason = (
+            f"bound smoothing emptied the range of {lab[i]}-{lab[k]} through {lab[conflict.via]} "
+            f"(triangle {lab[i]}, {lab[conflict.via]}, {lab[k]}): squared distance would need "
+            f"to be >= {conflict.lower * scale:.6g} and <= {conflict.upper * scale:.6g}")
+    deadline = None if options.time_limit is None else time.time() + options.time_limit
+    return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
+                 plan=plan, scale=scale, tolerance=tolerance,
+                 root=None if conflict is not None else (lo, hi),
+                 smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
+                 orientations_used=len(orientations), deadline=deadline, started=started)

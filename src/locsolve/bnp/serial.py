@@ -1,0 +1,24 @@
+"""A solve in this process: prepare -> search of the root -> finish."""
+
+from __future__ import annotations
+
+from locsolve.bnp.finish import finish
+from locsolve.bnp.prepare import prepare
+from locsolve.bnp.result import Result
+from locsolve.bnp.search import Box, Budget, search
+from locsolve.options import Options
+from locsolve.problem import Problem
+
+
+def solve(problem: Problem, *, progress=None, should_stop=None, **options) -> Result:
+    """Find every configuration allowed by the problem's ranges and signs.
+
+    ``options`` are the fields of :class:`locsolve.options.Options` (over the problem's
+    ``solver:`` section).  ``progress(done, pending, solution_boxes)`` is called after every
+    box; ``should_stop()`` (an interrupt) is polled before every reduction sweep: when it
+    returns True the search ends, incomplete, with the boxes it has not finished pending.
+    """
+    setup = prepare(problem, Options.from_problem(problem, **options))
+    boxes = [] if setup.root is None else [Box(*setup.root)]
+    record = search(setup, boxes, Budget.of(setup, progress=progress, should_stop=should_stop))
+    return finish(problem, setup, [record])

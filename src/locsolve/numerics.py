@@ -1,0 +1,41 @@
+"""Floating-point tolerances of the interval steps and the embedding, in one place.
+
+The solver works in internal units where the largest measured squared distance is 1, so the
+absolute constants below are relative to the problem's scale.  Each one widens a bound
+outward or decides emptiness; none may ever cut off a true configuration (method notes,
+"Soundness").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: relative outward widening of every computed bound: a few hundred ulps of float64
+REL = 1e-12
+#: absolute outward widening of every computed bound (internal units): covers results near 0,
+#: where a relative widening vanishes
+ATOL = 1e-13
+#: rounding relative to the operands where a difference can cancel (x^2 - t^2, s - dt^2): a
+#: few ulps of the largest operand, since the error is that of the operands, not the result's
+OPERAND_REL = 4e-16
+#: rounding slack for emptiness decisions (internal units): exact data touches at a single
+#: value, and rounding must not turn that touch into emptiness
+SLACK = 1e-9
+#: an axis shorter than this (internal units) is not projected along: t_i would be unbounded
+MIN_AXIS = 1e-7
+#: smoothing squares distances back with this many REL per point (n additions per bound), plus
+#: this absolute amount
+SQUARE_ABS = 1e-15
+#: merging solution boxes: they touch within max(merge_slack x tolerance, this)
+MERGE_FLOOR = 1e-9
+#: an orientation determinant this small (relative to scale^q) is "on the face": sign 0
+ORIENTATION_RTOL = 1e-9
+#: Gauss-Newton refinement of an embedding stops when a step is this small relative to X
+REFINE_STEP_RTOL = 1e-15
+
+
+def crossed(lo, hi, slack=SLACK):
+    """Where ``lo`` exceeds ``hi`` by more than the rounding slack: a range that is empty,
+    not merely rounded (one rule for every emptiness test of the interval steps; the
+    exact/loose candidates rule built on it is :func:`locsolve.bounds.interval.fallback_hull`)."""
+    return lo > hi + slack

@@ -1,0 +1,148 @@
+"""The solver's options: one definition for the library, the ``solver:`` section of a problem
+file and the flags of ``locsolve solve``.
+
+Each field of :class:`Options` carries its kind, its help text and whether it is a CLI flag;
+the loader (``io/sections.py``) accepts exactly the fields marked ``file`` and the CLI
+(``cli/solve.py``) offers exactly those marked ``cli``, so an accepted key always takes effect.
+The search policy (solution criterion, merging, embedding, flex verdict, axes per sweep) is
+named here rather than written as literals in the driver.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import MISSING, dataclass, field, fields, replace
+from typing import Any
+
+from locsolve.errors import OptionError
+
+#: kinds of option values: what the loader reads, the CLI parses and :func:`check` accepts
+KINDS = ("positive", "fraction", "count", "nonnegative", "choice", "flag", "axes")
+
+
+def _opt(default, kind: str, help: str, *, cli: bool = False, file: bool = True,
+         choices: tuple[str, ...] = ()):
+    return field(default=default, metadata={"kind": kind, "help": help, "cli": cli,
+                                            "file": file, "choices": choices})
+
+
+@dataclass(frozen=True)
+class Options:
+    """Options of one solve; every field is documented by its ``help``."""
+
+    tolerance: float | None = _opt(
+        None, "positive", "Squared-distance width below which a box is a solution (default: "
+        "uncertainty_factor x the widest measured range, or exact_relative x the problem's "
+        "scale for exact data).", cli=True)
+    max_boxes: int = _opt(100_000, "count", "Box budget of the whole solve.", cli=True)
+    time_limit: float | None = _opt(
+        None, "positive", "Seconds before the search stops, incomplete (checked between "
+        "reduction sweeps).", cli=True)
+    max_pending: int = _opt(200_000, "count", "Bound on the queue of pending boxes (memory).",
+                            cli=True)
+    projection: str = _opt("monotone", "choice", "Range evaluation in projection and "
+                           "back-projection: monotone (Porta et al. 2016) or interval (the "
+                           "ablation).", cli=True, choices=("monotone", "interval"))
+    orientation: bool = _opt(True, "flag", "Use the problem's orientation signs.", cli=True)
+    save_tree: bool = _opt(False, "flag", "Also store the search tree in the result.",
+                           cli=True)
+    axes_per_sweep: int | str = _opt(
+        "auto", "axes", "First-level projection axes per sweep: all, a number, or auto (all up "
+        "to auto_axes_above points, then auto_axes_factor x n).", cli=True)
+    seed: int = _opt(0, "nonnegative", "Seed of the order in which sweeps take the first-level "
+                     "axes when axes_per_sweep limits them.", cli=True)
+    # --- the search policy ------------------------------------------------------------------
+    stall: float = _opt(0.01, "fraction", "A box is reduced to its fixpoint when no range "
+                        "shrinks by more than this fraction of its width in a sweep.")
+    max_sweeps: int = _opt(1000, "count", "Reduction sweeps of one box at most.")
+    uncertainty_factor: float = _opt(
+        25.0, "positive", "Default tolerance for interval data: this many times the widest "
+        "measured range (25 gives the paper's one and eight solution boxes for the robots).")
+    exact_relative: float = _opt(
+        1e-8, "positive", "Default tolerance for exact data, and its floor: this fraction of "
+        "the largest measured squared distance.")
+    floor_fraction: float = _opt(
+        0.25, "fraction", "Ranges narrower than this fraction of the tolerance count as "
+        "converged in a reduction (exact data would sweep forever at the rounding floor).")
+    merge_slack: float = _opt(
+        1.0, "positive", "Solution boxes closer than this many tolerances are one solution.")
+    member_embeddings: int = _opt(
+        32, "count", "Members of a merged solution tried for an embedding that fits the input "
+        "ranges when the hull's own embedding does not.")
+    flex_boxes: int = _opt(
+        3, "count", "A solution made of this many touching boxes looks continuous (a flex).")
+    flex_incomplete_boxes: int = _opt(
+        16, "count", "An incomplete search with this many solution boxes looks continuous.")
+    auto_axes_above: int = _opt(
+        12, "count", "axes_per_sweep auto: above this many points take a subset of the axes.")
+    auto_axes_factor: int = _opt(
+        2, "count", "axes_per_sweep auto: that subset is this many times n axes per sweep "
+        "(the cost of a sweep then grows as n^3 rather than n^5 in 2-D).")
+
+    @classmethod
+    def from_problem(cls, problem, **overrides) -> "Options":
+        """The problem's ``solver:`` section, overridden by ``overrides`` that are not None."""
+        values = dict(problem.solver or {})
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return make(**values)
+
+    def axes(self, n: int) -> int | None:
+        """First-level axes per sweep for ``n`` points (None: all of them)."""
+        value = self.axes_per_sweep
+        if value == "all":
+            return None
+        if value == "auto":
+            return None if n <= self.auto_axes_above else self.auto_axes_factor * n
+        return int(value)
+
+
+SPECS = {f.name: f for f in fields(Options)}
+
+
+def default(name: str) -> Any:
+    f = SPECS[name]
+    return None if f.default is MISSING else f.default
+
+
+def check(name: str, value: Any) -> Any:
+    """``value`` for option ``name`` if it is valid, else :class:`OptionError`
+    (``--option: what is wrong``)."""
+    if name not in SPECS:
+        raise OptionError(f"unknown solver option (known: {', '.join(SPECS)})", option=name)
+    f = SPECS[name]
+    kind, choices = f.metadata["kind"], f.metadata["choices"]
+    if value is None and f.default is None:
+        return None
+
+    def bad(what: str):
+        return OptionError(f"{what}, got {value!r}", option=name)
+
+    if kind == "flag":
+        if not isinstance(value, bool):
+            raise bad("must be true or false")
+        return value
+    if kind == "choice":
+        if value not in choices:
+            raise bad(f"must be one of {', '.join(choices)}")
+        return value
+    if kind == "axes" and value in ("all", "auto"):
+        return value
+    if kind in ("count", "nonnegative", "axes"):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise bad("must be a whole number" + (", all or auto" if kind == "axes" else ""))
+        if value < (0 if kind == "nonnegative" else 1):
+            raise bad("must be at least " + ("0" if kind == "nonnegative" else "1"))
+        return int(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise bad("must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise bad("must be a finite number")
+    if value <= 0 or (kind == "fraction" and value >= 1):
+        raise bad("must be > 0" + (" and < 1" if kind == "fraction" else ""))
+    return value
+
+
+def make(**values) -> Options:
+    """Options from keyword values, each checked by :func:`check`."""
+    return replace(Options(), **{k: check(k, v) for k, v in values.items()})
