@@ -13,10 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cases import CASES, Case
+import locsolve.io
 from locsolve import errors
-from locsolve.io import dump_problem, load_problem, loads_problem, problems_equal, write_problem
-from locsolve.io.problem_writer import check_problem
-from locsolve.problem import Bearing, Direction, Orientation, Problem
+from locsolve.io import dump_problem, load_problem, loads_problem, write_problem
+from locsolve.problem import Bearing, Direction, Orientation, Problem, check_problem, problems_equal
 
 HEAD = "locsolve: 1\ndimension: 2\npoints: [A, B, C, D]\n"
 
@@ -277,6 +277,7 @@ def test_problems_equal_notices_each_difference() -> None:
     q = loads_problem(dump_problem(p))
     q.source_text, q.path = "other", "elsewhere"
     assert problems_equal(p, q)
+    assert locsolve.io.problems_equal is problems_equal  # the model's, through the io façade
 
 
 def test_dump_refuses_a_problem_no_file_can_hold() -> None:

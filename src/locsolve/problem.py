@@ -2,11 +2,14 @@
 
 All distance bounds are squared distances (``s = d**2``) held in two symmetric (n, n)
 float64 arrays ``lower`` and ``upper`` with zeros on the diagonal.  Unmeasured pairs carry
-``[0, unknown_max**2]`` and are marked False in ``measured``.
+``[0, unknown_max**2]`` and are marked False in ``measured``.  The model's invariants
+(:func:`check_problem`) and equality (:func:`problems_equal`) live here, not in the file
+format, so that the reader needs nothing from the writer (the writer uses the reader).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -102,3 +105,73 @@ class Problem:
         from dataclasses import replace
 
         return replace(self, orientations=tuple(orientations))
+
+
+def check_problem(problem: Problem) -> None:
+    """Raise ValueError when ``problem`` breaks an invariant of the model (so no file could
+    describe it): asymmetric or non-finite bounds, a non-zero diagonal, lower > upper, an
+    unmeasured pair whose bounds are not ``[0, unknown_max**2]``, bad shapes or indices."""
+    n, q = problem.n, problem.dimension
+    lower, upper, measured = problem.lower, problem.upper, problem.measured
+    if len(set(problem.labels)) != n:
+        raise ValueError("labels must be unique")
+    for name, a in (("lower", lower), ("upper", upper), ("measured", measured)):
+        if not np.array_equal(a, a.T):
+            raise ValueError(f"{name} must be symmetric")
+    if not (np.isfinite(lower).all() and np.isfinite(upper).all()):
+        raise ValueError("bounds must be finite")
+    if np.diag(lower).any() or np.diag(upper).any() or np.diag(measured).any():
+        raise ValueError("the diagonal must be zero (and unmeasured)")
+    if (lower < 0).any() or (lower > upper).any():
+        raise ValueError("bounds must satisfy 0 <= lower <= upper")
+    unknown = ~measured & ~np.eye(n, dtype=bool)
+    # (a relative 1e-12 allows for unknown_max**2 computed by pow rather than multiplication)
+    square = problem.unknown_max * problem.unknown_max
+    if (lower[unknown] != 0).any() or not np.allclose(upper[unknown], square, rtol=1e-12, atol=0):
+        raise ValueError("unmeasured pairs must have bounds [0, unknown_max**2]; mark pairs "
+                         "with other bounds as measured")
+    if not (math.isfinite(problem.unknown_max) and problem.unknown_max >= 0):
+        raise ValueError("unknown_max must be finite and >= 0")
+    for o in problem.orientations:
+        if (len(o.face) != q or len(set(o.face) | set(o.apexes)) != q + 2
+                or o.sign not in (SAME, FREE, OPPOSITE)):
+            raise ValueError(f"invalid orientation {o}")
+    for d in problem.directions:
+        angles = (d.angle,) if q == 2 else (d.azimuth, d.elevation) if q == 3 else (None,)
+        if any(a is None for a in angles):
+            raise ValueError(f"direction {d} does not fit dimension {q}")
+    if problem.bearings and q != 2:
+        raise ValueError("bearings are defined in dimension 2 only")
+    for i, row in problem.anchors.items():
+        if not 0 <= i < n or np.shape(row) != (q,):
+            raise ValueError(f"anchor {i} must be a point index with {q} coordinates")
+    if problem.truth is not None:
+        truth = np.asarray(problem.truth)
+        if truth.shape != (n, q):
+            raise ValueError(f"truth must have shape ({n}, {q})")
+        nan = np.isnan(truth)
+        if (nan.any(axis=1) & ~nan.all(axis=1)).any():
+            raise ValueError("a truth row is either all NaN (no truth) or all finite")
+
+
+def _arrays_equal(a: Any, b: Any) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+
+
+def problems_equal(a: Problem, b: Problem) -> bool:
+    """True when two problems hold the same data (``source_text`` and ``path`` are ignored)."""
+    return (
+        a.labels == b.labels and a.dimension == b.dimension and a.name == b.name
+        and a.description == b.description and a.unknown_max == b.unknown_max
+        and _arrays_equal(a.lower, b.lower) and _arrays_equal(a.upper, b.upper)
+        and _arrays_equal(a.measured, b.measured) and _arrays_equal(a.truth, b.truth)
+        and tuple(a.orientations) == tuple(b.orientations)
+        and tuple(a.directions) == tuple(b.directions)
+        and tuple(a.bearings) == tuple(b.bearings)
+        and a.anchors.keys() == b.anchors.keys()
+        and all(_arrays_equal(a.anchors[i], b.anchors[i]) for i in a.anchors)
+        and a.solver == b.solver and a.expect == b.expect
+    )

@@ -1,11 +1,20 @@
-"""Reading and writing files: YAML problem files (``problem_file``) and HDF5 results."""
+"""Reading and writing files: YAML problem files and HDF5 results.
 
-from locsolve.io.problem_file import (
-    dump_problem,
-    load_problem,
-    loads_problem,
-    problems_equal,
-    write_problem,
-)
+The one façade for problem files::
+
+    load_problem(path)                 read and check a file
+    loads_problem(text, path=...)      the same from text (``path`` only names it in errors)
+    dump_problem(problem) -> str       canonical YAML that loads back to an equal problem
+    write_problem(problem, path)       dump atomically (temporary file + os.replace)
+    problems_equal(a, b)               field-by-field equality (arrays included)
+
+Layers: the model (:mod:`locsolve.problem`) knows no YAML; the reader
+(:mod:`~locsolve.io.problem_file`) builds it from nodes; the writer
+(:mod:`~locsolve.io.problem_writer`) dumps it and reads its text back with the reader.
+"""
+
+from locsolve.io.problem_file import load_problem, loads_problem
+from locsolve.io.problem_writer import dump_problem, write_problem
+from locsolve.problem import problems_equal
 
 __all__ = ["load_problem", "loads_problem", "dump_problem", "write_problem", "problems_equal"]

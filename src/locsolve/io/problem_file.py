@@ -1,12 +1,8 @@
 """Problem files (YAML, format version 1, see ``design/problem-format.md``) -> :class:`Problem`.
 
-Public API::
-
-    load_problem(path)                 read and check a file
-    loads_problem(text, path=...)      the same from text (``path`` only names it in errors)
-    dump_problem(problem) -> str       canonical YAML that loads back to an equal problem
-    write_problem(problem, path)       dump atomically (temporary file + os.replace)
-    problems_equal(a, b)               field-by-field equality (arrays included)
+``load_problem(path)`` reads and checks a file, ``loads_problem(text, path=...)`` the same from
+text (``path`` only names it in errors).  The writer imports this module, never the other way
+round; callers use the :mod:`locsolve.io` façade.
 
 Every rule violation raises its own :class:`locsolve.errors.ProblemError` subclass whose
 ``str`` is ``FILE:LINE:COL: field: what is wrong``.
@@ -37,11 +33,9 @@ from yaml.nodes import MappingNode, Node
 from locsolve import errors
 from locsolve.io import sections
 from locsolve.io.nodes import Reader, kind
-from locsolve.io.problem_writer import dump_problem, problems_equal, write_problem
 from locsolve.problem import Problem
 
-__all__ = ["load_problem", "loads_problem", "dump_problem", "write_problem", "problems_equal",
-           "read_text", "FORMAT_VERSION"]
+__all__ = ["load_problem", "loads_problem", "read_text", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
 MAX_FILE_BYTES = 64 * 1024 * 1024
