@@ -17,6 +17,8 @@ import numpy as np
 
 #: sigma convention of paper 000, Sec. 3
 SAME, FREE, OPPOSITE = -1, 0, +1
+#: the one sign vocabulary: sign -> the word problem files, ``info`` and the writer use
+SIGN_WORDS = {OPPOSITE: "opposite", SAME: "same", FREE: "free"}
 
 
 @dataclass(frozen=True)
@@ -133,8 +135,7 @@ def check_problem(problem: Problem) -> None:
     if not (math.isfinite(problem.unknown_max) and problem.unknown_max >= 0):
         raise ValueError("unknown_max must be finite and >= 0")
     for o in problem.orientations:
-        if (len(o.face) != q or len(set(o.face) | set(o.apexes)) != q + 2
-                or o.sign not in (SAME, FREE, OPPOSITE)):
+        if len(o.face) != q or len(set(o.face) | set(o.apexes)) != q + 2 or o.sign not in SIGN_WORDS:
             raise ValueError(f"invalid orientation {o}")
     for d in problem.directions:
         angles = (d.angle,) if q == 2 else (d.azimuth, d.elevation) if q == 3 else (None,)

@@ -9,9 +9,7 @@ from typing import Any
 import numpy as np
 
 from locsolve.graph import connected_components, rigidity
-from locsolve.problem import Problem
-
-SIGN_WORDS = {1: "opposite", -1: "same", 0: "free"}
+from locsolve.problem import SIGN_WORDS, Problem
 
 
 def truth_violation(problem: Problem) -> float | None:

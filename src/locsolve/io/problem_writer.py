@@ -14,9 +14,7 @@ import yaml
 
 from locsolve.io.atomic import atomic_path
 from locsolve.io.problem_file import loads_problem
-from locsolve.problem import Problem, check_problem
-
-SIGN_NAMES = {1: "opposite", -1: "same", 0: "free"}
+from locsolve.problem import SIGN_WORDS, Problem, check_problem
 
 
 class _Flow(list):
@@ -89,7 +87,7 @@ def dump_problem(problem: Problem) -> str:
     if problem.orientations:
         doc["orientations"] = [
             _FlowMap(face=_Flow(labels[i] for i in o.face),
-                     apexes=_Flow(labels[i] for i in o.apexes), sign=SIGN_NAMES[o.sign])
+                     apexes=_Flow(labels[i] for i in o.apexes), sign=SIGN_WORDS[o.sign])
             for o in problem.orientations
         ]
     if problem.directions:

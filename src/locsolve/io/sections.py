@@ -14,10 +14,12 @@ from yaml.nodes import Node, ScalarNode, SequenceNode
 
 from locsolve import errors
 from locsolve.io.nodes import Reader, join, kind, short
-from locsolve.problem import Bearing, Direction, Orientation
+from locsolve.problem import SIGN_WORDS, Bearing, Direction, Orientation
 
 DISTANCE_KEYS = ("pair", "squared", "range", "value", "tolerance", "error")
-SIGN_WORDS = {"opposite": 1, "+1": 1, "same": -1, "-1": -1, "free": 0, "0": 0}
+#: text of a sign in a file -> sign: its word or, quoted, its number ("+1", "-1", "0")
+SIGN_OF_TEXT = {text: sign for sign, word in SIGN_WORDS.items()
+                for text in (word, f"{sign:+d}" if sign else "0")}
 UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 
 
@@ -209,8 +211,8 @@ def _sign(r: Reader, node: Node, field: str) -> int:
             value = r.integer(node, field)
             if value in (-1, 0, 1):
                 return value
-        elif node.tag.endswith(":str") and node.value.strip() in SIGN_WORDS:
-            return SIGN_WORDS[node.value.strip()]
+        elif node.tag.endswith(":str") and node.value.strip() in SIGN_OF_TEXT:
+            return SIGN_OF_TEXT[node.value.strip()]
     r.fail(errors.SignError, node, field,
            f"expected opposite (+1), same (-1) or free (0), got {kind(node)}")
 
