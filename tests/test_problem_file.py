@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from pathlib import Path
@@ -289,6 +290,15 @@ def test_dump_refuses_a_problem_no_file_can_hold() -> None:
     p.lower[0, 1] = 1e9
     with pytest.raises(ValueError):
         check_problem(p)
+
+
+def test_sha256_is_the_hash_of_the_file_bytes(tmp_path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_bytes((HEAD + "name: Café\nunknown_max: 5\n").replace("\n", "\r\n").encode("utf-8"))
+    assert load_problem(path).sha256() == hashlib.sha256(path.read_bytes()).hexdigest()
+    built = Problem(labels=("A",), dimension=1, lower=[[0.0]], upper=[[0.0]], measured=[[False]],
+                    unknown_max=1.0)
+    assert built.sha256() == hashlib.sha256(b"").hexdigest()
 
 
 def test_write_problem_is_atomic_and_verified(tmp_path, monkeypatch) -> None:

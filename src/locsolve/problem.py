@@ -9,6 +9,7 @@ format, so that the reader needs nothing from the writer (the writer uses the re
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -77,7 +78,7 @@ class Problem:
     solver: dict[str, Any] = field(default_factory=dict)
     expect: dict[str, Any] = field(default_factory=dict)
     #: text of the problem file this was loaded from ("" when built in code); its UTF-8
-    #: encoding is exactly the file's bytes, so ``sha256(source_text.encode())`` is the file hash
+    #: encoding is exactly the file's bytes, so :meth:`sha256` is the file hash
     source_text: str = field(default="", repr=False, compare=False)
     #: path of the problem file this was loaded from (None when built in code)
     path: str | None = field(default=None, compare=False)
@@ -101,6 +102,11 @@ class Problem:
     def measured_pairs(self) -> list[tuple[int, int]]:
         i, k = np.nonzero(np.triu(self.measured, 1))
         return list(zip(i.tolist(), k.tolist()))
+
+    def sha256(self) -> str:
+        """Hex SHA-256 of the problem file's bytes (of "" when built in code): the one hash
+        that ties results and summaries to the file they came from."""
+        return hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
 
     def with_orientations(self, orientations: tuple[Orientation, ...]) -> "Problem":
         """A copy with other orientation signs (for ablations such as ``--no-orientation``)."""

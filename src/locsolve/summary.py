@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import math
 from typing import Any
 
@@ -42,8 +41,7 @@ def summarize(problem: Problem, *, seed: int = 0) -> dict[str, Any]:
         truth_labels = [labels[i] for i in np.flatnonzero(rows)]
     return {
         "file": problem.path,
-        "sha256": (hashlib.sha256(problem.source_text.encode("utf-8")).hexdigest()
-                   if problem.source_text else None),
+        "sha256": problem.sha256() if problem.source_text else None,
         "name": problem.name,
         "description": problem.description,
         "dimension": q,
