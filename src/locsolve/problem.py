@@ -108,12 +108,6 @@ class Problem:
         that ties results and summaries to the file they came from."""
         return hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
 
-    def with_orientations(self, orientations: tuple[Orientation, ...]) -> "Problem":
-        """A copy with other orientation signs (for ablations such as ``--no-orientation``)."""
-        from dataclasses import replace
-
-        return replace(self, orientations=tuple(orientations))
-
 
 def check_problem(problem: Problem) -> None:
     """Raise ValueError when ``problem`` breaks an invariant of the model (so no file could
