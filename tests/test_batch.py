@@ -6,6 +6,7 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -44,7 +45,7 @@ def test_same_results_on_every_executor(tmp_path, files):
         with executor(**kw) as ex:
             rows = solve_files(files, out, {}, ex)
         results[name] = _key(rows)
-        coords = read_result(out / "robots6-free.h5")["solutions/coordinates"]
+        coords = np.array([s.coordinates for s in read_result(out / "robots6-free.h5").solutions])
         results[name + "-coords"] = coords.round(9).tolist()
     assert results["serial"] == results["pool"] == results["dask"]
     assert results["serial-coords"] == results["pool-coords"] == results["dask-coords"]

@@ -69,7 +69,8 @@ def test_solve_json_and_output_option(tmp_path):
     assert summary["status"] == "complete" and len(summary["solutions"]) == 8
     assert summary["stats"]["boxes_empty"] == 0
     data = read_result(tmp_path / "free.h5")
-    assert data["status"] == "complete" and data["solutions/coordinates"].shape == (8, 6, 2)
+    assert data.status == "complete" and len(data.solutions) == 8
+    assert all(s.coordinates.shape == (6, 2) for s in data.solutions)
 
 
 def test_no_orientation_flag(tmp_path):
@@ -86,7 +87,7 @@ def test_infeasible_is_a_result_not_a_crash(tmp_path):
     res = run(["solve", str(f)], tmp_path)
     assert res.exit_code == 0
     assert "infeasible" in res.output and "triangle" in res.output
-    assert read_result(tmp_path / "bad.h5")["status"] == "infeasible"
+    assert read_result(tmp_path / "bad.h5").status == "infeasible"
 
 
 @pytest.mark.parametrize("text", ["", "locsolve: 1\ndimension: 2\npoints: [A, A]\n",
@@ -116,7 +117,7 @@ def test_budget_gives_incomplete_with_pending(tmp_path):
     assert res.exit_code == 0 and "incomplete" in res.output
     assert "not rigid in 2-D" in res.output  # the warning before a search that cannot end
     data = read_result(tmp_path / "fourbar.h5")
-    assert data["status"] == "incomplete" and data["stats"]["boxes_pending"] > 0
+    assert data.status == "incomplete" and data.stats.boxes_pending > 0
 
 
 def test_read_result_rejects_other_files(tmp_path):

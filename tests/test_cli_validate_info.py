@@ -245,7 +245,7 @@ def test_internal_error_is_one_line_exit_1(monkeypatch) -> None:
         raise RuntimeError("boom")
 
     # (the name locsolve.cli.info is the click command; the module is in sys.modules)
-    monkeypatch.setattr(importlib.import_module("locsolve.cli.info"), "summarize", broken)
+    monkeypatch.setattr(importlib.import_module("locsolve.cli.info"), "describe", broken)
     path = str(ROOT / "problems" / "robots6.yaml")
     result = run("info", path)
     assert result.exit_code == 1

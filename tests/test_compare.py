@@ -218,7 +218,7 @@ def test_summary_mean_and_spread():
     ]
     rows.append({**rows[0], "method": "n", "rmse": None, "in_range": None, "solutions": 0,
                  "status": "not_applicable", "reason": "needs directions"})
-    (m, n) = lib.summarize(rows)
+    (m, n) = lib.aggregate(rows)
     assert m["rows"] == 4 and m["statuses"] == {"ok": 3, "failed": 1}
     assert m["rmse"]["mean"] == pytest.approx(7 / 3)
     assert m["rmse"]["std"] == pytest.approx(np.std([1.0, 2.0, 4.0], ddof=1))

@@ -41,9 +41,9 @@ def test_signal_writes_partial_result(tmp_path, sig, code):
     assert proc.returncode == code, (out, err)
     assert "Traceback" not in err
     data = read_result(tmp_path / "fourbar.h5")
-    assert data["status"] == "incomplete"
-    assert data["stats"]["boxes_pending"] > 0 and data["stats"]["boxes_total"] > 0
-    assert "interrupted" in data["stop_reason"]
+    assert data.status == "incomplete"
+    assert data.stats.boxes_pending > 0 and data.stats.boxes_total > 0
+    assert "interrupted" in data.stop_reason
     assert sorted(os.listdir(tmp_path)) == ["fourbar.h5", "fourbar.yaml"]  # no temp file
 
 

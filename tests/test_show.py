@@ -15,7 +15,7 @@ from locsolve.bnp import solve
 from locsolve.cli import main
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import write_result
-from locsolve.report import summary_from_result
+from locsolve.report import summary
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 
@@ -51,7 +51,7 @@ def test_show_json_is_the_summary_of_the_result(written):
         res = invoke("show", path, "--json")
         assert res.exit_code == 0, res.output
         got = json.loads(res.output)
-        want = json.loads(json.dumps(summary_from_result(result)))
+        want = json.loads(json.dumps(summary(result)))
         assert got["result"] == str(path)
         for key in ("problem", "status", "points", "dimension", "orientations",
                     "infeasible_reason", "stop_reason", "looks_continuous"):

@@ -1,8 +1,7 @@
 """locsolve: every configuration that bounded-error distances and orientation signs allow."""
 
-__version__ = "0.1.0"
-
-from locsolve.problem import Bearing, Direction, Orientation, Problem  # noqa: E402
+from locsolve._version import __version__
+from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 
 

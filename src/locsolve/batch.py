@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from locsolve.bnp.result import Status
 from locsolve.errors import LocsolveError
 
 
@@ -24,25 +25,22 @@ def solve_one(task: tuple[str, str, dict]) -> dict[str, Any]:
     options = dict(options)
     force = options.pop("force", False)
     from locsolve.bnp import solve
-    from locsolve.bnp.limits import check_size
-    from locsolve.io import load_problem
     from locsolve.io.hdf5 import write_result
+    from locsolve.run import load_checked
 
     row: dict[str, Any] = {"file": path, "problem": Path(path).stem, "status": None,
                            "solutions": None, "boxes": None, "seconds": None,
                            "result": None, "error": None}
     t0 = time.perf_counter()
     try:
-        problem = load_problem(path)
+        problem, _ = load_checked(path, options, force=force)
         row["problem"] = problem.name
-        if not force:
-            check_size(problem)
         r = solve(problem, **options)
         write_result(r, out)
     except LocsolveError as err:
-        row["status"], row["error"] = "error", str(err)
+        row["status"], row["error"] = str(Status.ERROR), str(err)
         return row
-    row.update(status=r.status, solutions=len(r.solutions), boxes=r.stats.boxes_total,
+    row.update(status=str(r.status), solutions=len(r.solutions), boxes=r.stats.boxes_total,
                seconds=time.perf_counter() - t0, result=str(out))
     return row
 
@@ -76,7 +74,7 @@ def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None 
         pass
     for i, (path, _, _) in enumerate(tasks):
         if rows[i] is None:
-            rows[i] = {"file": path, "problem": Path(path).stem, "status": "interrupted",
+            rows[i] = {"file": path, "problem": Path(path).stem, "status": str(Status.INTERRUPTED),
                        "solutions": None, "boxes": None, "seconds": None, "result": None,
                        "error": "not finished: the batch was interrupted"}
     return rows  # type: ignore[return-value]
@@ -84,9 +82,6 @@ def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None 
 
 def write_summary(rows, out_dir) -> Path:
     """``summary.json`` in ``out_dir``, written atomically."""
-    from locsolve.io.atomic import atomic_path
+    from locsolve.io.atomic import write_text
 
-    path = Path(out_dir) / "summary.json"
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps({"rows": rows}, indent=2) + "\n", encoding="utf-8")
-    return path
+    return write_text(Path(out_dir) / "summary.json", json.dumps({"rows": rows}, indent=2) + "\n")

@@ -20,7 +20,7 @@ of :mod:`locsolve.evaluate` and the time of the method call alone:
 Row ``status``: the estimate's ``ok``, ``not_applicable`` or ``failed``; for bnp also
 ``incomplete`` (budget reached) or ``infeasible`` (no configuration satisfies the ranges).
 
-:func:`summarize` groups rows by (problem, noise level, method) with the mean and standard
+:func:`aggregate` groups rows by (problem, noise level, method) with the mean and standard
 deviation over trials; :func:`plot` draws the figure of ``--plot``.
 """
 
@@ -226,7 +226,7 @@ def _stats(values: list[float]) -> tuple[float | None, float | None]:
     return float(a.mean()), (float(a.std(ddof=1)) if len(a) > 1 else None)
 
 
-def summarize(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+def aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """One entry per (problem, noise_distance, noise_angle, method), in first-seen order.
 
     Each metric has ``{"mean", "std", "count"}`` over the rows where it is defined and the

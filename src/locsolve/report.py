@@ -1,7 +1,9 @@
-"""Rich rendering of solve results (shared by ``solve`` and ``show``) and a JSON summary."""
+"""What a solve says: the JSON summary of a result, and its rich rendering (shared by ``solve``
+and ``show``), and the table of a batch."""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -9,32 +11,35 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-STATUS_STYLE = {"complete": "green", "incomplete": "yellow", "infeasible": "red"}
+from locsolve.bnp.result import Status
+
+STATUS_STYLE = {Status.COMPLETE: "green", Status.INCOMPLETE: "yellow", Status.INFEASIBLE: "red",
+                Status.ERROR: "red", Status.INTERRUPTED: "yellow"}
 #: at most this many solutions get a coordinate table (the rest are in the file)
 MAX_COORDINATE_TABLES = 8
 
 
-def summary_from_result(result, *, output: str | None = None) -> dict[str, Any]:
-    """A JSON-ready summary of a :class:`locsolve.bnp.Result`."""
+def summary(result, *, output: str | None = None) -> dict[str, Any]:
+    """The JSON-ready summary of a :class:`locsolve.bnp.Result`, made by a solve or read
+    back from a result file (``locsolve show``): the one summary of ``solve --json``."""
     p = result.problem
-    st = result.stats
     return {
         "problem": p.name,
         "file": p.path,
         "output": output,
-        "status": result.status,
+        "status": str(result.status),
         "stop_reason": result.stop_reason,
         "infeasible_reason": result.infeasible_reason,
-        "looks_continuous": result.looks_continuous,
+        "looks_continuous": bool(result.looks_continuous),
         "points": list(p.labels),
         "dimension": p.dimension,
-        "tolerance": result.tolerance,
+        "tolerance": float(result.tolerance),
         "solutions": [
             {
-                "coordinates": s.coordinates.tolist(),
-                "residual": s.residual,
-                "boxes": s.boxes,
-                "signs": list(s.signs),
+                "coordinates": np.asarray(s.coordinates).tolist(),
+                "residual": float(s.residual),
+                "boxes": int(s.boxes),
+                "signs": [int(x) for x in s.signs],
                 "signs_ok": all(o.sign == 0 or o.sign == g
                                 for o, g in zip(p.orientations, s.signs)),
                 "max_width": float(np.max(s.upper - s.lower)),
@@ -44,54 +49,12 @@ def summary_from_result(result, *, output: str | None = None) -> dict[str, Any]:
         "orientations": [{"face": [p.labels[i] for i in o.face],
                           "apexes": [p.labels[i] for i in o.apexes], "sign": o.sign}
                          for o in p.orientations],
-        "stats": {k: getattr(st, k) for k in ("boxes_total", "boxes_solution", "boxes_empty",
-                                              "boxes_internal", "boxes_pending", "reductions",
-                                              "seconds")},
+        "stats": result.stats.as_dict(),
     }
 
 
-def summary_from_file(data: dict[str, Any], *, output: str | None = None) -> dict[str, Any]:
-    """The same summary from what :func:`locsolve.io.hdf5.read_result` returns."""
-    k = data["solutions/coordinates"].shape[0]
-    faces = data.get("problem/orientation_faces")
-    signs_in = data.get("problem/orientation_signs")
-    sols = []
-    for j in range(k):
-        got = [int(x) for x in data["solutions/signs"][j]]
-        want = [] if signs_in is None else [int(x) for x in signs_in]
-        sols.append({
-            "coordinates": data["solutions/coordinates"][j].tolist(),
-            "residual": float(data["solutions/residual"][j]),
-            "boxes": int(data["solutions/boxes"][j]),
-            "signs": got,
-            "signs_ok": all(w == 0 or w == g for w, g in zip(want, got)),
-            "max_width": float(np.max(data["solutions/upper"][j] - data["solutions/lower"][j])),
-        })
-    labels = data["points"]
-    orients = []
-    if faces is not None:
-        for f, a, s in zip(faces, data["problem/orientation_apexes"], signs_in):
-            orients.append({"face": [labels[i] for i in f], "apexes": [labels[i] for i in a],
-                            "sign": int(s)})
-    return {
-        "problem": data.get("problem_name"),
-        "file": None,
-        "output": output,
-        "status": data["status"],
-        "stop_reason": data.get("stop_reason") or None,
-        "infeasible_reason": data.get("infeasible_reason") or None,
-        "looks_continuous": bool(data.get("looks_continuous", False)),
-        "points": labels,
-        "dimension": data["dimension"],
-        "tolerance": data["parameters"].get("tolerance"),
-        "solutions": sols,
-        "orientations": orients,
-        "stats": data["stats"],
-    }
-
-
-def render(summary: dict[str, Any], console: Console) -> None:
-    s = summary
+def render(s: dict[str, Any], console: Console) -> None:
+    """The summary of one solve (:func:`summary`) on ``console``."""
     st = s["stats"]
     title = Text(f"{s['problem']}: ", style="bold")
     title.append(s["status"], style=f"bold {STATUS_STYLE.get(s['status'], '')}")
@@ -145,3 +108,50 @@ def render(summary: dict[str, Any], console: Console) -> None:
                           "solutions are in the result file")
     if s.get("output"):
         console.print(Text(f"written: {s['output']}", style="dim"))
+
+
+def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:
+    """The table of a batch solve: one row per file."""
+    t = Table(title=title, header_style="bold")
+    for col in ("problem", "status", "solutions", "boxes", "seconds", "result"):
+        t.add_column(col, justify="right" if col in ("solutions", "boxes", "seconds") else "left")
+    for row in rows:
+        style = STATUS_STYLE.get(row["status"], "")
+        t.add_row(row["problem"], f"[{style}]{row['status']}[/]",
+                  "" if row["solutions"] is None else str(row["solutions"]),
+                  "" if row["boxes"] is None else str(row["boxes"]),
+                  "" if row["seconds"] is None else f"{row['seconds']:.3f}",
+                  row["result"] or row["error"] or "")
+    console.print(t)
+
+
+class SearchProgress:
+    """A live display of a search on ``console`` (a no-op unless ``enabled``); called as the
+    search's ``progress(done, pending, solution_boxes)``."""
+
+    def __init__(self, console: Console, *, enabled: bool = True):
+        self._p = None
+        if enabled:
+            from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+            self._p = Progress(SpinnerColumn(), TextColumn("{task.description}"),
+                               TimeElapsedColumn(), console=console, transient=True)
+        self._task = None
+        self._last = 0.0
+
+    def __enter__(self) -> "SearchProgress":
+        if self._p is not None:
+            self._p.__enter__()
+            self._task = self._p.add_task("searching")
+        return self
+
+    def __call__(self, done: int, pending: int, solutions: int) -> None:
+        now = time.monotonic()
+        if self._p is not None and now - self._last >= 0.1:
+            self._last = now
+            self._p.update(self._task, description=(
+                f"boxes done {done}, pending {pending}, solution boxes {solutions}"))
+
+    def __exit__(self, *exc) -> None:
+        if self._p is not None:
+            self._p.__exit__(*exc)

@@ -76,3 +76,5 @@ class Result:
     infeasible_reason: str | None = None
     looks_continuous: bool = False
     tolerance: float = 0.0
+    #: the attributes of the result file this was read from (None when made by a solve)
+    file: dict | None = None

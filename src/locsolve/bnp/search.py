@@ -57,9 +57,11 @@ class Budget:
                    opts.time_limit, **callbacks)
 
     def stop_reason(self) -> str | None:
-        """Why the search must stop now (a time limit or a signal), or None."""
-        if self.should_stop is not None and self.should_stop():
-            return "interrupted"
+        """Why the search must stop now (a time limit or a signal), or None.  A
+        ``should_stop()`` that returns text names the reason itself ("interrupted by SIGINT")."""
+        stop = self.should_stop() if self.should_stop is not None else None
+        if stop:
+            return stop if isinstance(stop, str) else "interrupted"
         if self.deadline is not None and time.time() > self.deadline:
             return f"time limit reached ({self.time_limit:g} s)"
         return None

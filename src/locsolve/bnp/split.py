@@ -49,8 +49,9 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     while frontier and len(frontier) < parts and left > 0 and stop_reason is None:
         take(search(setup, [frontier.pop(0)], Budget.of(setup, 1, should_stop=should_stop)))
     while frontier and left > 0 and stop_reason is None:
-        if should_stop is not None and should_stop():
-            stop_reason = "interrupted"
+        stop = should_stop() if should_stop is not None else None
+        if stop:
+            stop_reason = stop if isinstance(stop, str) else "interrupted"
             break
         frontier.sort(key=lambda b: b.path)
         k = min(parts, len(frontier), left)

@@ -1,24 +1,18 @@
-"""The ``locsolve`` command line: a click group with one module per command.
-
-To add a command, import it and register it below (see "REGISTER COMMANDS HERE").
-"""
+"""The ``locsolve`` command line: a click group with one module per command."""
 
 from __future__ import annotations
 
 import click
 
-from locsolve import __version__
+from locsolve._version import __version__
 from locsolve.cli.common import LocsolveGroup
+from locsolve.cli.compare import compare
+from locsolve.cli.generate import generate
 from locsolve.cli.info import info
+from locsolve.cli.regress import regress
+from locsolve.cli.show import show
+from locsolve.cli.solve import solve
 from locsolve.cli.validate import validate
-
-# ---- REGISTER COMMANDS HERE: imports --------------------------------------------------
-from locsolve.cli.solve import solve  # noqa: E402
-from locsolve.cli.regress import regress  # noqa: E402
-from locsolve.cli.show import show  # noqa: E402
-from locsolve.cli.compare import compare  # noqa: E402
-from locsolve.cli.generate import generate  # noqa: E402
-# ----------------------------------------------------------------------------------------
 
 
 @click.group(
@@ -47,15 +41,7 @@ def main(ctx: click.Context, debug: bool) -> None:
     ctx.ensure_object(dict)["debug"] = debug
 
 
-main.add_command(validate)
-main.add_command(info)
-
-# ---- REGISTER COMMANDS HERE: main.add_command(...) -------------------------------------
-main.add_command(solve)
-main.add_command(regress)
-main.add_command(show)
-main.add_command(compare)
-main.add_command(generate)
-# ----------------------------------------------------------------------------------------
+for command in (validate, info, solve, show, regress, compare, generate):
+    main.add_command(command)
 
 __all__ = ["main"]

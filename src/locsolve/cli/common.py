@@ -19,8 +19,9 @@ from typing import Any
 
 import click
 
-from locsolve.errors import LocsolveError
-from locsolve.io.problem_file import load_problem
+from locsolve import options as opts
+from locsolve.errors import LocsolveError, OptionError
+from locsolve.io import load_problem
 from locsolve.problem import Problem
 
 #: exit statuses
@@ -30,6 +31,61 @@ EXIT_OK, EXIT_INTERNAL, EXIT_USER = 0, 1, 2
 def load(path: str) -> Problem:
     """Load a problem file; errors propagate to :class:`LocsolveGroup` (exit 2)."""
     return load_problem(path)
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def solver_flags(command):
+    """Add a flag for every solver option marked ``cli`` in :mod:`locsolve.options`, with its
+    help text.  Values arrive as text and are checked by :func:`solver_options`, so a bad
+    one is one line ``--option: what is wrong`` (exit 2), as everywhere else."""
+    for f in reversed(list(opts.SPECS.values())):
+        if not f.metadata["cli"]:
+            continue
+        kind, help_text = f.metadata["kind"], f.metadata["help"]
+        if f.default is not None and kind != "flag":
+            help_text += f" [default: {f.default}]"
+        if kind == "flag" and f.default is True:
+            decl = click.option(f"{_flag(f.name)}/--no-{f.name.replace('_', '-')}", f.name,
+                                default=None, help=help_text)
+        elif kind == "flag":
+            decl = click.option(_flag(f.name), f.name, is_flag=True, default=None, help=help_text)
+        else:
+            metavar = "|".join(f.metadata["choices"]) if kind == "choice" else (
+                "N|all|auto" if kind == "axes" else ("N" if kind in ("count", "nonnegative")
+                                                     else "X"))
+            decl = click.option(_flag(f.name), f.name, metavar=metavar, help=help_text)
+        command = decl(command)
+    return command
+
+
+def _parse(name: str, text):
+    """A flag's text as the option's value (checked by :func:`locsolve.options.check`)."""
+    kind = opts.SPECS[name].metadata["kind"]
+    if not isinstance(text, str) or kind == "choice":
+        return text
+    if kind == "axes" and text in ("all", "auto"):
+        return text
+    try:
+        return int(text) if kind in ("count", "nonnegative", "axes") else float(text)
+    except ValueError:
+        raise OptionError(f"not a {'whole ' if kind != 'positive' and kind != 'fraction' else ''}"
+                          f"number: {text!r}", option=_flag(name)) from None
+
+
+def solver_options(flags: dict) -> dict:
+    """The solver options given on the command line (None: not given), checked."""
+    out = {}
+    for name, text in flags.items():
+        if text is None:
+            continue
+        try:
+            out[name] = opts.check(name, _parse(name, text))
+        except OptionError as err:
+            raise OptionError(err.message, option=_flag(name)) from None
+    return out
 
 
 def debug_enabled(ctx: click.Context | None = None) -> bool:

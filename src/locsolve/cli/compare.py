@@ -36,10 +36,10 @@ def _status(counts: dict[str, int]) -> Text:
     return Text(", ".join(f"{s} {c}" for s, c in counts.items()), style="yellow")
 
 
-def render(summary: list[dict[str, Any]], console: Console, *, trials: int | None, seed: int) -> None:
+def render(groups: list[dict[str, Any]], console: Console, *, trials: int | None, seed: int) -> None:
     """One table per (problem, noise level): methods down, metrics across."""
     tables: dict[tuple, list[dict[str, Any]]] = {}
-    for entry in summary:
+    for entry in groups:
         tables.setdefault((entry["problem"], entry["noise_distance"], entry["noise_angle"]), []).append(entry)
     spread = "mean ± std over trials" if trials and trials > 1 else None
     for (problem, sd, sa), entries in tables.items():
@@ -162,7 +162,7 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
         out = Console(highlight=False)
         if not out.is_terminal:
             out = Console(highlight=False, width=120)
-        render(lib.summarize(rows), out, trials=trials, seed=seed)
+        render(lib.aggregate(rows), out, trials=trials, seed=seed)
         if json_out:
             Path(json_out).write_text(document + "\n", encoding="utf-8")
             click.echo(f"wrote {len(rows)} rows to {json_out}")

@@ -11,7 +11,7 @@ from rich.table import Table
 from rich.text import Text
 
 from locsolve.cli.common import load
-from locsolve.summary import summarize
+from locsolve.describe import describe
 
 
 def _fmt(x: float) -> str:
@@ -22,9 +22,9 @@ def _yes(flag: bool) -> Text:
     return Text("yes", style="green") if flag else Text("no", style="yellow")
 
 
-def render(summary: dict[str, Any], console: Console) -> None:
-    """Print ``summary`` (from :func:`locsolve.summary.summarize`) as rich tables."""
-    s, g, pairs = summary, summary["graph"], summary["pairs"]
+def render(description: dict[str, Any], console: Console) -> None:
+    """Print ``description`` (from :func:`locsolve.describe.describe`) as rich tables."""
+    s, g, pairs = description, description["graph"], description["pairs"]
     title = Text(s["name"], style="bold")
     if s["file"]:
         title.append(f"  ({s['file']})", style="dim")
@@ -111,8 +111,8 @@ def info(file: str, as_json: bool) -> None:
     whether it is generically rigid in the problem's dimension (rank of the rigidity matrix at
     a random realization drawn with numpy.random.default_rng(0)).
     """
-    summary = summarize(load(file))
+    description = describe(load(file))
     if as_json:
-        click.echo(json.dumps(summary, indent=2, allow_nan=False))
+        click.echo(json.dumps(description, indent=2, allow_nan=False))
         return
-    render(summary, Console(highlight=False, soft_wrap=False))
+    render(description, Console(highlight=False, soft_wrap=False))

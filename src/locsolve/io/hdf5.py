@@ -7,8 +7,8 @@ write never leaves a half-written file under the final name.
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -16,22 +16,16 @@ from typing import Any
 import h5py
 import numpy as np
 
-from locsolve import __version__
-from locsolve.errors import LocsolveError
+from locsolve._version import __version__
+from locsolve.bnp.result import Result, Solution, Stats, Status, TreeNode
+from locsolve.errors import ResultFileError
 from locsolve.io.atomic import atomic_path
+from locsolve.io.problem_file import loads_problem
+from locsolve.problem import Orientation, Problem
 
 FORMAT = "locsolve-result"
 FORMAT_VERSION = 1
 _STR = h5py.string_dtype("utf-8")
-
-
-class ResultFileError(LocsolveError):
-    """A file that is not a readable locsolve result."""
-
-
-def problem_sha256(problem) -> str:
-    text = getattr(problem, "source_text", "") or ""
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _json_default(value):
@@ -58,9 +52,9 @@ def _fill(f: h5py.File, result) -> None:
     f.attrs["locsolve_version"] = __version__
     f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     f.attrs["problem_name"] = p.name
-    f.attrs["problem_sha256"] = problem_sha256(p)
+    f.attrs["problem_sha256"] = p.sha256()
     f.attrs["method"] = "bnp"
-    f.attrs["status"] = result.status
+    f.attrs["status"] = str(result.status)
     f.attrs["parameters"] = json.dumps(result.parameters, sort_keys=True, default=_json_default)
     f.attrs["stop_reason"] = result.stop_reason or ""
     f.attrs["infeasible_reason"] = result.infeasible_reason or ""
@@ -98,8 +92,7 @@ def _fill(f: h5py.File, result) -> None:
 
     st = result.stats
     g = f.create_group("stats")
-    for key in ("boxes_total", "boxes_solution", "boxes_empty", "boxes_internal",
-                "boxes_pending", "reductions"):
+    for key in Stats.COUNTS:
         g.attrs[key] = int(getattr(st, key))
     g.attrs["seconds"] = float(st.seconds)
 
@@ -120,17 +113,23 @@ def _text(value) -> str:
     return value.decode("utf-8") if isinstance(value, bytes) else str(value)
 
 
-def read_result(path: str | os.PathLike) -> dict[str, Any]:
-    """Read a result file back into plain Python/numpy values.
+def read_result(path: str | os.PathLike) -> Result:
+    """Read a result file back into a :class:`~locsolve.bnp.result.Result` (its ``problem``
+    rebuilt from the stored source, or from the stored arrays when there is none; the file's
+    own attributes in ``Result.file``).
 
     Raises :class:`ResultFileError` (one line, naming the file) for anything that is not a
-    locsolve result file.
+    readable locsolve result file.
     """
     path = str(path)
     if os.path.isdir(path):
         raise ResultFileError("is a folder, not a result file", path=path, field="file")
     if not os.path.exists(path):
         raise ResultFileError("no such file", path=path, field="file")
+    if not os.path.isfile(path):  # a FIFO or a device: HDF5 would block or fail obscurely
+        raise ResultFileError("not a regular file", path=path, field="file")
+    if not os.access(path, os.R_OK):
+        raise ResultFileError("permission denied", path=path, field="file")
     try:
         f = h5py.File(path, "r")
     except OSError:
@@ -145,24 +144,70 @@ def read_result(path: str | os.PathLike) -> dict[str, Any]:
                                   f"locsolve reads ({FORMAT_VERSION})", path=path,
                                   field="format_version")
         try:
-            out: dict[str, Any] = {k: (_text(v) if isinstance(v, (str, bytes)) else v)
-                                   for k, v in f.attrs.items()}
-            out["parameters"] = json.loads(out.get("parameters", "{}"))
-            out["points"] = [_text(x) for x in f["problem/points"][()]]
-            out["dimension"] = int(f["problem"].attrs["dimension"])
-            for grp in ("problem", "smoothed", "reduced", "solutions"):
-                for key in f[grp]:
-                    if key in ("points", "source"):
-                        continue
-                    out[f"{grp}/{key}"] = f[grp][key][()]
-            out["source"] = _text(f["problem/source"][()])
-            out["stats"] = {k: (v.item() if hasattr(v, "item") else v)
-                            for k, v in f["stats"].attrs.items()}
-            if "tree" in f:
-                out["tree/kind"] = [_text(x) for x in f["tree/kind"][()]]
-                for key in ("parent", "depth", "lower", "upper"):
-                    out[f"tree/{key}"] = f["tree"][key][()]
+            return _result(f)
         except KeyError as err:
             raise ResultFileError(f"missing part of a result file: {err}", path=path,
                                   field="layout") from None
-    return out
+        except (IndexError, ValueError, TypeError) as err:
+            raise ResultFileError(f"damaged result file ({type(err).__name__}: {err})",
+                                  path=path, field="layout") from None
+
+
+def _box(g) -> tuple[np.ndarray, np.ndarray] | None:
+    lo, hi = g["lower"][()], g["upper"][()]
+    return None if np.isnan(lo).all() else (lo, hi)
+
+
+def _problem(f) -> Problem:
+    g = f["problem"]
+    source = _text(g["source"][()])
+    if source:
+        return loads_problem(source)
+    labels = tuple(_text(x) for x in g["points"][()])
+    lower, upper, measured = g["lower"][()], g["upper"][()], g["measured"][()]
+    free = ~measured & ~np.eye(len(labels), dtype=bool)
+    orientations = ()
+    if "orientation_faces" in g:
+        orientations = tuple(
+            Orientation(tuple(int(i) for i in face), tuple(int(i) for i in apexes), int(sign))
+            for face, apexes, sign in zip(g["orientation_faces"][()],
+                                          g["orientation_apexes"][()],
+                                          g["orientation_signs"][()]))
+    return Problem(labels, int(g.attrs["dimension"]), lower, upper, measured,
+                   math.sqrt(float(upper[free].max())) if free.any() else 0.0,
+                   name=_text(f.attrs.get("problem_name", "problem")),
+                   orientations=orientations)
+
+
+def _result(f) -> Result:
+    problem = _problem(f)
+    s = f["solutions"]
+    solutions = [
+        Solution(s["lower"][j], s["upper"][j], s["coordinates"][j], float(s["residual"][j]),
+                 tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]))
+        for j in range(s["coordinates"].shape[0])
+    ]
+    stats = Stats(**{k: int(f["stats"].attrs[k]) for k in Stats.COUNTS},
+                  seconds=float(f["stats"].attrs["seconds"]))
+    tree = None
+    if "tree" in f:
+        t = f["tree"]
+        tree = [TreeNode(int(p), int(d), _text(k), lo, hi) for p, d, k, lo, hi in zip(
+            t["parent"][()], t["depth"][()], t["kind"][()], t["lower"][()], t["upper"][()])]
+    parameters = json.loads(_text(f.attrs.get("parameters", "{}")))
+    attrs = {k: (_text(v) if isinstance(v, (str, bytes)) else v) for k, v in f.attrs.items()}
+    return Result(
+        problem=problem,
+        status=Status(_text(f.attrs["status"])),
+        solutions=solutions,
+        stats=stats,
+        smoothed=_box(f["smoothed"]),
+        reduced=_box(f["reduced"]),
+        parameters=parameters,
+        tree=tree,
+        stop_reason=_text(f.attrs.get("stop_reason", "")) or None,
+        infeasible_reason=_text(f.attrs.get("infeasible_reason", "")) or None,
+        looks_continuous=bool(f.attrs.get("looks_continuous", False)),
+        tolerance=float(parameters.get("tolerance", 0.0)),
+        file=attrs,
+    )

@@ -1,4 +1,4 @@
-"""What a problem holds, as plain JSON-ready data (used by ``locsolve info``)."""
+"""What a problem holds, as plain JSON-ready data: its description (``locsolve info``)."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ def truth_violation(problem: Problem) -> float | None:
     return float(max(0.0, excess.max()))
 
 
-def summarize(problem: Problem, *, seed: int = 0) -> dict[str, Any]:
+def describe(problem: Problem, *, seed: int = 0) -> dict[str, Any]:
     """Counts, the measured ranges, orientations and the measurement graph of ``problem``."""
     labels = list(problem.labels)
     n, q = problem.n, problem.dimension
