@@ -6,13 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from locsolve import generate
+from locsolve.angles import wrap
 from locsolve.evaluate import rmse
 from locsolve.methods import METHODS, bearings_to_directions, orient
 from locsolve.methods.orient import (
     cycle_basis,
     distribute_cycle_errors,
     localize_orientations,
-    proj,
     relative_orientations,
     step_bound,
 )
@@ -27,7 +27,7 @@ def bearing_problem(x, frames, pairs, noise, rng):
         for i, k in ((a, b), (b, a)):
             v = x[k] - x[i]
             angle = np.arctan2(v[1], v[0]) - frames[i] + noise * rng.standard_normal()
-            bearings.append(Bearing(pair=(i, k), angle=float(proj(angle))))
+            bearings.append(Bearing(pair=(i, k), angle=float(wrap(angle))))
     s = ((x[:, None] - x[None]) ** 2).sum(-1)
     measured = np.zeros((n, n), bool)
     for a, b in pairs:
@@ -48,7 +48,7 @@ def test_eq8_gives_the_relative_orientation_of_every_edge():
     x, frames = rng.uniform(size=(6, 2)), rng.uniform(-np.pi, np.pi, 6)
     rel = relative_orientations(bearing_problem(x, frames, complete(6), 0.0, rng))
     assert np.all(rel.tail < rel.head) and len(rel.tail) == 15
-    np.testing.assert_allclose(proj(rel.y - (frames[rel.head] - frames[rel.tail]) + 1.0) - 1.0, 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrap(rel.y - (frames[rel.head] - frames[rel.tail]) + 1.0) - 1.0, 0.0, atol=1e-12)
 
 
 @settings(derandomize=True, max_examples=50, deadline=None)
@@ -92,7 +92,7 @@ def test_converges_for_steps_inside_the_bound(fraction):
     kappa = fraction * step_bound(basis.cycles)
     psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=kappa, max_iterations=100_000, finish="iterate")
     assert info["converged"] and info["cycle_error"] <= 1e-12 and info["iterations"] > 0
-    assert np.abs(proj(basis.cycles @ psi)).max() <= 1e-12
+    assert np.abs(wrap(basis.cycles @ psi)).max() <= 1e-12
     # the default jumps to the limit of the same iteration once no proj can wrap any more
     limit, record = distribute_cycle_errors(rel.y, basis.cycles, step=kappa)
     assert record["converged"] and record["cycle_error"] < 1e-12
@@ -104,7 +104,7 @@ def test_converges_for_steps_inside_the_bound(fraction):
 def test_limit_finish_after_wrapping_matches_the_iteration(seed):
     # large noise: cycle errors start beyond pi, so explicit steps come first
     _, rel, basis, _ = noisy_complete(8, 1.2, seed=seed)
-    assert np.linalg.norm(proj(basis.cycles @ rel.y)) > np.pi
+    assert np.linalg.norm(wrap(basis.cycles @ rel.y)) > np.pi
     kappa = 0.9 * step_bound(basis.cycles)
     psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=kappa, finish="iterate", max_iterations=100_000)
     limit, record = distribute_cycle_errors(rel.y, basis.cycles, step=kappa)
@@ -125,11 +125,11 @@ def test_does_not_converge_beyond_the_linear_stability_limit():
 
 def test_limit_is_the_least_squares_projection():
     # from psi(0) = y the updates stay in the row space of C_f: in the linear regime the limit
-    # is y - C^T (C C^T)^-1 proj(C y), the least-squares estimate of eq. 15
+    # is y - C^T (C C^T)^-1 wrap(C y), the least-squares estimate of eq. 15
     _, rel, basis, _ = noisy_complete(9, 0.05, seed=2)
     c = basis.cycles
     psi, info = distribute_cycle_errors(rel.y, c, step=0.9 * step_bound(c), finish="iterate")
-    expected = rel.y - c.T @ np.linalg.solve(c @ c.T, proj(c @ rel.y))
+    expected = rel.y - c.T @ np.linalg.solve(c @ c.T, wrap(c @ rel.y))
     assert info["converged"]
     np.testing.assert_allclose(psi, expected, atol=1e-10)
 
@@ -148,8 +148,8 @@ def test_mse_reduction_approaches_eq16_on_complete_graphs():
         truth = frames[rel.head] - frames[rel.tail]
         psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=0.9 * step_bound(basis.cycles))
         assert info["converged"]
-        error_sum += np.sum(proj(psi - truth) ** 2)
-        measurement_sum += np.sum(proj(rel.y - truth) ** 2)
+        error_sum += np.sum(wrap(psi - truth) ** 2)
+        measurement_sum += np.sum(wrap(rel.y - truth) ** 2)
     ratio = error_sum / measurement_sum
     sd = np.sqrt(2 * (n - 1) * (m - n + 1) / m**3 / trials)
     assert abs(sd - 0.0049) < 1e-4
@@ -164,14 +164,14 @@ def test_orientations_and_directions_noiseless():
     pairs = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (0, 2), (2, 5), (1, 6)]
     problem = bearing_problem(x, frames, pairs, 0.0, rng)
     result = localize_orientations(problem, reference=0)
-    np.testing.assert_allclose(proj(result.theta - (frames - frames[0]) + 1.0) - 1.0, 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrap(result.theta - (frames - frames[0]) + 1.0) - 1.0, 0.0, atol=1e-12)
     with_directions = bearings_to_directions(problem, reference=0)
     assert len(with_directions.directions) == len(problem.bearings)
     assert with_directions.bearings == problem.bearings and problem.directions == ()
     for d in with_directions.directions:
         v = x[d.pair[1]] - x[d.pair[0]]
         # the reference node's frame: the common frame rotated by frames[0]
-        assert abs(proj(d.angle - (np.arctan2(v[1], v[0]) - frames[0]) + 1.0) - 1.0) < 1e-12
+        assert abs(wrap(d.angle - (np.arctan2(v[1], v[0]) - frames[0]) + 1.0) - 1.0) < 1e-12
 
 
 def test_orient_estimate_noiseless_and_relative():
@@ -202,8 +202,8 @@ def test_cycle_distribution_improves_node_orientations_over_tree_integration():
         tree = localize_orientations(problem, reference=0, max_iterations=0, finish="iterate")
         full = localize_orientations(problem, reference=0)
         assert full.info["converged"] and full.info["cycles"] == 36 and tree.info["iterations"] == 0
-        raw += np.sum(proj(tree.theta - truth) ** 2)
-        improved += np.sum(proj(full.theta - truth) ** 2)
+        raw += np.sum(wrap(tree.theta - truth) ** 2)
+        improved += np.sum(wrap(full.theta - truth) ** 2)
     assert improved < 0.5 * raw
 
 

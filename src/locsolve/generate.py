@@ -21,15 +21,12 @@ from itertools import combinations
 
 import numpy as np
 
+from locsolve.angles import wrap
 from locsolve.evaluate import orientation_determinants
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
 RANGE_SIGMAS = 3.0
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)
@@ -75,11 +72,11 @@ def draw(
         pairs = np.array([d.pair for d in directions], dtype=np.intp)
         v = diff[pairs[:, 0], pairs[:, 1]]
         if q == 2:
-            angle = _wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
+            angle = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
             directions = tuple(Direction(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
         else:
             noise = noise_angle * rng.standard_normal((len(pairs), 2))
-            azimuth = _wrap(np.arctan2(v[:, 1], v[:, 0]) + noise[:, 0])
+            azimuth = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise[:, 0])
             elevation = np.arcsin(np.clip(v[:, 2] / np.linalg.norm(v, axis=1), -1.0, 1.0)) + noise[:, 1]
             directions = tuple(
                 Direction(pair=tuple(p), azimuth=float(a), elevation=float(e), sigma=sigma)
@@ -92,7 +89,7 @@ def draw(
         pairs = np.array([b.pair for b in bearings], dtype=np.intp)
         v = diff[pairs[:, 0], pairs[:, 1]]
         angle = np.arctan2(v[:, 1], v[:, 0]) - frames[pairs[:, 0]]
-        angle = _wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
+        angle = wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
         bearings = tuple(Bearing(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
 
     new = replace(problem, lower=lower, upper=upper, directions=directions, bearings=bearings)

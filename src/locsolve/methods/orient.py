@@ -5,7 +5,7 @@ both ends the relative orientation of the two frames follows from the two bearin
 noisy: eq. 9).  Edges are oriented from the lower index j to the higher i, and
 ``psi_e ~ theta_i - theta_j``.  The cycle errors over a fundamental cycle basis (one cycle per
 edge outside a BFS spanning tree) are distributed over their edges by the iteration of eq. 12,
-``psi <- psi - kappa C_f^T proj(C_f psi)``, with a step inside the bound of Theorem 12,
+``psi <- psi - kappa C_f^T wrap(C_f psi)``, with a step inside the bound of Theorem 12,
 ``kappa < 2 / (1 + lambda_max(C_f C_f^T))``.  Node orientations follow by integration along
 the spanning tree from the reference node (orientation 0), and each bearing becomes a
 direction in the reference node's frame: ``angle = bearing + theta_observer``.
@@ -22,16 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from locsolve.angles import wrap
 from locsolve.methods.base import RELATIVE, Estimate, connected, distance_values
 from locsolve.methods.edges import EdgeVectors, cdm_points
 from locsolve.problem import Direction, Problem
 
 NAME = "orient"
-
-
-def proj(x):
-    """Eq. 1: wrap angles to [-pi, pi)."""
-    return np.mod(np.asarray(x) + np.pi, 2.0 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)
@@ -58,7 +54,7 @@ def relative_orientations(problem: Problem) -> RelativeOrientations:
     np.fill_diagonal(seen, False)
     bearing = np.where(seen, np.arctan2(s, c), np.nan)
     tail, head = np.nonzero(np.triu(seen & seen.T, 1))
-    y = proj(bearing[tail, head] - bearing[head, tail] + np.pi)
+    y = wrap(bearing[tail, head] - bearing[head, tail] + np.pi)
     return RelativeOrientations(n, tail, head, y, bearing)
 
 
@@ -147,18 +143,18 @@ def distribute_cycle_errors(
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Eq. 12 from psi(0) = y; returns its limit (or the last iterate) and a record.
 
-    The iteration runs on the cycle errors, ``eps(t+1) = proj((I - kappa F) eps(t))`` with
+    The iteration runs on the cycle errors, ``eps(t+1) = wrap((I - kappa F) eps(t))`` with
     ``F = C_f C_f^T`` (eq. 13 of the proof), which is eq. 12 exactly because
     ``psi(t) = y - kappa C_f^T sum_{s<t} eps(s)``.
 
     ``finish="iterate"``: iterate until every cycle error is below ``tolerance``.
     ``finish="limit"`` (default): iterate only until the linear regime is certified, i.e.
-    ``||eps||_2 < pi`` and ``rho = max |1 - kappa lambda_i(F)| < 1``; from then on no proj
-    wraps (every later error vector is shorter than pi), the rest of the iteration is linear,
-    and its sum is the geometric series ``sum_{s>=t} eps(s) = (kappa F)^-1 eps(t)``, so the
-    limit ``psi(t) - C_f^T F^-1 eps(t)`` is taken in one solve.  ``iterations`` counts the
-    explicit steps; ``predicted_iterations`` the steps eq. 12 would need to reach
-    ``tolerance`` from there.
+    ``||eps||_2 < pi`` and ``rho = max |1 - kappa lambda_i(F)| < 1``; from then on the wrap
+    (proj, eq. 1) changes no error (every later error vector is shorter than pi), the rest of
+    the iteration is linear, and its sum is the geometric series
+    ``sum_{s>=t} eps(s) = (kappa F)^-1 eps(t)``, so the limit ``psi(t) - C_f^T F^-1 eps(t)``
+    is taken in one solve.  ``iterations`` counts the explicit steps;
+    ``predicted_iterations`` the steps eq. 12 would need to reach ``tolerance`` from there.
     """
     if finish not in ("limit", "iterate"):
         raise ValueError(f"finish must be 'limit' or 'iterate', not {finish!r}")
@@ -172,7 +168,7 @@ def distribute_cycle_errors(
     eigenvalues = np.linalg.eigvalsh(f)
     rho = float(np.max(np.abs(1.0 - step * eigenvalues)))
     a = np.eye(r) - step * f
-    error = proj(cycles @ y)
+    error = wrap(cycles @ y)
     total = np.zeros(r)
     iterations = 0
     linear = False
@@ -183,7 +179,7 @@ def distribute_cycle_errors(
         if np.abs(error).max() <= tolerance:
             break
         total += error
-        error = proj(a @ error)
+        error = wrap(a @ error)
         iterations += 1
     psi = y - step * (cycles.T @ total)
     if linear:
@@ -191,7 +187,7 @@ def distribute_cycle_errors(
         if size > tolerance:
             info["predicted_iterations"] = int(np.ceil(np.log(tolerance / size) / np.log(rho))) if rho > 0 else 1
         psi = psi - cycles.T @ np.linalg.solve(f, error)
-    residual = float(np.abs(proj(cycles @ psi)).max())
+    residual = float(np.abs(wrap(cycles @ psi)).max())
     info.update(
         iterations=iterations,
         converged=bool(linear or np.abs(error).max() <= tolerance),
@@ -234,7 +230,7 @@ def localize_orientations(
     psi, info = distribute_cycle_errors(
         rel.y, basis.cycles, step=kappa, max_iterations=max_iterations, tolerance=tolerance, finish=finish
     )
-    theta = np.where(basis.reached, proj(basis.path @ psi), np.nan)
+    theta = np.where(basis.reached, wrap(basis.path @ psi), np.nan)
     info.update(
         edges=int(len(rel.tail)),
         cycles=int(basis.cycles.shape[0]),
@@ -253,7 +249,7 @@ def oriented_bearings(problem: Problem, orientations: Orientations) -> tuple[np.
     angles = np.array([b.angle for b in problem.bearings], dtype=float)
     observer = orientations.theta[pairs[:, 0]]
     keep = np.isfinite(observer)
-    return pairs[keep], proj(angles[keep] + observer[keep])
+    return pairs[keep], wrap(angles[keep] + observer[keep])
 
 
 def directions_from_bearings(problem: Problem, orientations: Orientations) -> tuple[Direction, ...]:
