@@ -35,6 +35,8 @@ def cholesky_embed(s: np.ndarray, q: int) -> tuple[np.ndarray, float]:
 
 
 def squared_distances(X: np.ndarray) -> np.ndarray:
+    """(n, n) squared distances between the rows of X, computed from the differences (not
+    ``|x|^2 + |y|^2 - 2 x.y``, which cancels for nearby points); the diagonal is exactly 0."""
     diff = X[:, None, :] - X[None, :, :]
     return np.einsum("ijk,ijk->ij", diff, diff)
 

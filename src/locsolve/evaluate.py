@@ -20,6 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from locsolve.embed import squared_distances
 from locsolve.problem import Problem
 
 #: relative tolerance of the range test, on the squared bounds
@@ -60,11 +61,6 @@ def rmse(coordinates: np.ndarray | Sequence[np.ndarray], truth: np.ndarray, fram
     if not sets:
         raise ValueError("no coordinate set")
     return min(point_rmse(x, truth, frame) for x in sets)
-
-
-def squared_distances(x: np.ndarray) -> np.ndarray:
-    diff = x[:, None, :] - x[None, :, :]
-    return np.einsum("ijk,ijk->ij", diff, diff)
 
 
 def in_range(coordinates: np.ndarray, problem: Problem) -> float | None:
