@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from locsolve import generate
+from locsolve.embed import orthogonal_procrustes
 from locsolve.evaluate import rmse
 from locsolve.methods import cdm, emds
 from locsolve.methods.base import distance_values
@@ -69,7 +70,7 @@ def test_one_direction_per_edge_makes_emds_the_cdm_solution():
     np.testing.assert_allclose(a, b, atol=1e-10)
     edges = edge_vectors(problem, distance_values(problem))
     factor = emds.kernel_factor(edges.vectors)
-    q = emds.procrustes_rotation(factor, edges.vectors)
+    q = orthogonal_procrustes(factor, edges.vectors)
     np.testing.assert_allclose(q @ q.T, np.eye(2), atol=1e-12)
     np.testing.assert_allclose(factor @ q, edges.vectors, atol=1e-10)
 

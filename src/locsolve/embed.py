@@ -86,15 +86,26 @@ def orientation_sign(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> int:
     return -1 if sides[0] == sides[1] else +1
 
 
-def kabsch(X: np.ndarray, Y: np.ndarray, *, reflection: bool = True):
-    """Rigid transform (R, t) minimizing |X R + t - Y| over the rows given (Kabsch)."""
-    cx, cy = X.mean(axis=0), Y.mean(axis=0)
-    H = (X - cx).T @ (Y - cy)
-    U, _, Vt = np.linalg.svd(H)
+def orthogonal_procrustes(A: np.ndarray, B: np.ndarray, *, reflection: bool = True) -> np.ndarray:
+    """Orthogonal R minimizing |A R - B|_F: ``U V^T`` of the SVD of ``A^T B``.
+
+    Without ``reflection`` the last singular direction is flipped when ``det(U V^T) < 0``.
+    Written out rather than ``scipy.linalg.orthogonal_procrustes``: numpy is the only
+    dependency, and the reflection-free variant is needed too.
+    """
+    U, _, Vt = np.linalg.svd(A.T @ B)
     R = U @ Vt
     if not reflection and np.linalg.det(R) < 0:
         U[:, -1] *= -1
         R = U @ Vt
+    return R
+
+
+def kabsch(X: np.ndarray, Y: np.ndarray, *, reflection: bool = True):
+    """Rigid transform (R, t) minimizing |X R + t - Y| over the rows given (Kabsch): the
+    orthogonal Procrustes rotation of the centred rows, then the centroids' offset."""
+    cx, cy = X.mean(axis=0), Y.mean(axis=0)
+    R = orthogonal_procrustes(X - cx, Y - cy, reflection=reflection)
     return R, cy - cx @ R
 
 

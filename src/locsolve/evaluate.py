@@ -20,7 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from locsolve.embed import squared_distances
+from locsolve.embed import kabsch, squared_distances
 from locsolve.problem import Problem
 
 #: relative tolerance of the range test, on the squared bounds
@@ -44,8 +44,8 @@ def align(coordinates: np.ndarray, truth: np.ndarray, frame: str) -> np.ndarray:
         return x - cx + cy
     if frame not in ("relative", "solutions"):
         raise ValueError(f"unknown frame {frame!r}")
-    u, _, vt = np.linalg.svd((x[rows] - cx).T @ (y[rows] - cy))
-    return (x - cx) @ (u @ vt) + cy
+    rotation, _ = kabsch(x[rows], y[rows])
+    return (x - cx) @ rotation + cy
 
 
 def point_rmse(coordinates: np.ndarray, truth: np.ndarray, frame: str) -> float:

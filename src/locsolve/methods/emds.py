@@ -21,16 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from locsolve.embed import orthogonal_procrustes
 from locsolve.methods.base import Estimate
 from locsolve.methods.edges import EdgeVectors, cdm_points, prepare
 
 NAME = "emds"
-
-
-def procrustes_rotation(factor: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Orthogonal Q (reflection allowed) minimizing ``||factor Q - target||_F``."""
-    u, _, vt = np.linalg.svd(factor.T @ target)
-    return u @ vt
 
 
 def kernel_factor(vectors: np.ndarray) -> np.ndarray:
@@ -61,8 +56,12 @@ def star_points(edges: EdgeVectors, vectors: np.ndarray, reference: int) -> np.n
 
 
 def points_from_factor(edges: EdgeVectors, factor: np.ndarray, recover: str, reference: int):
-    """Common-frame points from a kernel factor: Procrustes to the measurements, then recover."""
-    q_rotation = procrustes_rotation(factor, edges.vectors)
+    """Common-frame points from a kernel factor: Procrustes to the measurements, then recover.
+
+    Orthogonal Procrustes without centring (not Kabsch): edge vectors are differences, so a
+    translation does not act on them.
+    """
+    q_rotation = orthogonal_procrustes(factor, edges.vectors)
     vectors = factor @ q_rotation
     if recover == "edges":
         return cdm_points(edges.n, edges.tail, edges.head, vectors)
