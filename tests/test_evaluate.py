@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from locsolve import embed
 from locsolve import evaluate as ev
 from locsolve import generate
 from locsolve.methods.base import Estimate
@@ -97,7 +98,7 @@ def test_orientation_signs_follow_paper_000_convention():
 
 def test_orientation_determinants_3d():
     x = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 2], [0, 0, -1]])
-    d = ev.orientation_determinants(x, np.array([[0, 1, 2], [0, 1, 2]]), np.array([3, 4]))
+    d = embed.orientation_determinants(x, np.array([[0, 1, 2], [0, 1, 2]]), np.array([3, 4]))
     np.testing.assert_allclose(d, [2.0, -1.0])
 
 

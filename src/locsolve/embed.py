@@ -72,18 +72,35 @@ def residual(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
     return float(np.max(np.maximum(np.maximum(lower - s, s - upper), 0.0)))
 
 
-def orientation_sign(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> int:
-    """The sign sigma realized by X: -1 same side of the face's hyperplane, +1 opposite, 0 on it."""
-    f = np.asarray(face)
-    base = X[f[1:]] - X[f[0]]
+def orientation_determinants(X: np.ndarray, face, apex) -> np.ndarray:
+    """det [x_f2 - x_f1, ..., x_fq - x_f1, x_apex - x_f1] for each row of ``face`` (m, q)."""
+    X = np.asarray(X, dtype=np.float64)
+    face = np.asarray(face, dtype=np.intp).reshape(-1, X.shape[1])
+    origin = X[face[:, 0]]
+    columns = np.concatenate([X[face[:, 1:]], X[np.asarray(apex, dtype=np.intp)][:, None, :]], axis=1)
+    return np.linalg.det(columns - origin[:, None, :])
+
+
+def realized_signs(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> np.ndarray:
+    """Sign sigma realized by X for each (face, apex pair) row (paper 000, Porta et al. 2016):
+    -1 both apexes on the same side of the face's hyperplane, +1 opposite, 0 an apex on it.
+
+    The one degeneracy rule: an apex is on the hyperplane when ``|det| <= rtol * s^q`` with
+    ``s = max(|X|, 1)``, since the determinant scales as a length to the power q.
+    """
+    X = np.asarray(X, dtype=np.float64)
+    apexes = np.asarray(apexes, dtype=np.intp).reshape(-1, 2)
     scale = max(float(np.abs(X).max()), 1.0) ** X.shape[1]
     sides = []
-    for a in apexes:
-        det = np.linalg.det(np.vstack([base, X[a] - X[f[0]]]))
-        sides.append(0 if abs(det) <= rtol * scale else int(np.sign(det)))
-    if 0 in sides:
-        return 0
-    return -1 if sides[0] == sides[1] else +1
+    for apex in apexes.T:
+        det = orientation_determinants(X, face, apex)
+        sides.append(np.where(np.abs(det) <= rtol * scale, 0, np.sign(det)).astype(int))
+    return np.where((sides[0] == 0) | (sides[1] == 0), 0, np.where(sides[0] == sides[1], -1, 1))
+
+
+def orientation_sign(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> int:
+    """The sign sigma realized by X for one face and apex pair (see :func:`realized_signs`)."""
+    return int(realized_signs(X, [face], [apexes], rtol=rtol)[0])
 
 
 def orthogonal_procrustes(A: np.ndarray, B: np.ndarray, *, reflection: bool = True) -> np.ndarray:

@@ -20,7 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from locsolve.embed import kabsch, squared_distances
+from locsolve.embed import kabsch, realized_signs, squared_distances
 from locsolve.problem import Problem
 
 #: relative tolerance of the range test, on the squared bounds
@@ -77,18 +77,11 @@ def in_range(coordinates: np.ndarray, problem: Problem) -> float | None:
     return float(np.mean((s >= lower - slack) & (s <= upper + slack)))
 
 
-def orientation_determinants(coordinates: np.ndarray, face: np.ndarray, apex: np.ndarray) -> np.ndarray:
-    """det [x_f2 - x_f1, ..., x_fq - x_f1, x_apex - x_f1] for each row of ``face`` (m, q)."""
-    x = np.asarray(coordinates, dtype=np.float64)
-    origin = x[face[:, 0]]
-    columns = np.concatenate([x[face[:, 1:]], x[apex][:, None, :]], axis=1) - origin[:, None, :]
-    return np.linalg.det(columns)
-
-
 def orientation_ok(coordinates: np.ndarray, problem: Problem) -> float | None:
     """Fraction of nonzero signs satisfied: -1 same side (equal determinant signs), +1 opposite.
 
-    A zero determinant (an apex on the face's hyperplane) satisfies neither.
+    An apex on the face's hyperplane satisfies neither; "on" is the solver's own rule
+    (:func:`locsolve.embed.realized_signs`), so a sign counts here as bnp reads it.
     """
     signed = [o for o in problem.orientations if o.sign != 0]
     if not signed:
@@ -96,9 +89,7 @@ def orientation_ok(coordinates: np.ndarray, problem: Problem) -> float | None:
     face = np.array([o.face for o in signed], dtype=np.intp)
     apexes = np.array([o.apexes for o in signed], dtype=np.intp)
     sign = np.array([o.sign for o in signed])
-    d1 = np.sign(orientation_determinants(coordinates, face, apexes[:, 0]))
-    d2 = np.sign(orientation_determinants(coordinates, face, apexes[:, 1]))
-    return float(np.mean((d1 * d2 == -sign) & (d1 != 0)))
+    return float(np.mean(realized_signs(coordinates, face, apexes) == sign))
 
 
 def evaluate(problem: Problem, estimate: Any) -> dict[str, Any]:

@@ -22,7 +22,7 @@ from itertools import combinations
 import numpy as np
 
 from locsolve.angles import wrap
-from locsolve.evaluate import orientation_determinants
+from locsolve.embed import orientation_determinants
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
