@@ -22,7 +22,7 @@ from itertools import combinations
 import numpy as np
 
 from locsolve.angles import wrap
-from locsolve.embed import orientation_determinants
+from locsolve.embed import realized_signs
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
@@ -102,12 +102,13 @@ def redraw(problem: Problem, *, noise_distance: float, noise_angle: float, rng: 
 
 
 def orientation_signs(
-    truth: np.ndarray, fraction: float, rng: np.random.Generator, *, degenerate: float = 1e-9
+    truth: np.ndarray, fraction: float, rng: np.random.Generator
 ) -> tuple[Orientation, ...]:
     """Signs from the truth for ``round(fraction * total)`` distinct random (face, apex pair) choices.
 
     A face is ``dimension`` points, the apexes two others; -1 same side, +1 opposite.  Choices
-    with an apex (nearly) on the face's hyperplane are dropped.
+    with an apex (nearly) on the face's hyperplane are dropped, by the rule the solver reads
+    signs with (:func:`locsolve.embed.realized_signs`), so that the truth satisfies every sign.
     """
     n, q = truth.shape
     if fraction <= 0 or n < q + 2:
@@ -136,14 +137,11 @@ def orientation_signs(
         return ()
     face = np.array([c[0] for c in chosen], dtype=np.intp)
     apexes = np.array([c[1] for c in chosen], dtype=np.intp)
-    d1 = orientation_determinants(truth, face, apexes[:, 0])
-    d2 = orientation_determinants(truth, face, apexes[:, 1])
-    keep = np.minimum(np.abs(d1), np.abs(d2)) > degenerate
-    sign = np.where(d1 * d2 > 0, -1, 1)
+    sign = realized_signs(truth, face, apexes)
     return tuple(
         Orientation(face=tuple(f), apexes=tuple(a), sign=int(s))
-        for f, a, s, ok in zip(face.tolist(), apexes.tolist(), sign.tolist(), keep.tolist())
-        if ok
+        for f, a, s in zip(face.tolist(), apexes.tolist(), sign.tolist())
+        if s != 0
     )
 
 
