@@ -100,20 +100,3 @@ def distance_values(
     else:
         raise ValueError(f"sample must be 'midpoint' or 'random', not {sample!r}")
     return np.where(measured, values, np.nan)
-
-
-def connected(n: int, tail: np.ndarray, head: np.ndarray) -> bool:
-    """Whether the undirected graph on n nodes with the given edges is connected."""
-    if n <= 1:
-        return True
-    adjacency = np.zeros((n, n), dtype=bool)
-    adjacency[tail, head] = True
-    adjacency[head, tail] = True
-    reached = np.zeros(n, dtype=bool)
-    reached[0] = True
-    frontier = reached.copy()
-    while frontier.any():
-        new = adjacency[frontier].any(axis=0) & ~reached
-        reached |= new
-        frontier = new
-    return bool(reached.all())

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from locsolve.methods.base import COMMON, RELATIVE, Estimate, connected, distance_values
+from locsolve.graph import is_connected
+from locsolve.methods.base import COMMON, RELATIVE, Estimate, distance_values
 from locsolve.problem import Direction, Problem
 
 
@@ -32,6 +33,13 @@ class EdgeVectors:
     @property
     def frame(self) -> str:
         return COMMON if self.source == "directions" else RELATIVE
+
+    @property
+    def connected(self) -> bool:
+        """Whether the rows connect all n points: else the points cannot be placed together."""
+        measured = np.zeros((self.n, self.n), dtype=bool)
+        measured[self.tail, self.head] = measured[self.head, self.tail] = True
+        return is_connected(measured)
 
 
 def unit_vectors(directions: tuple[Direction, ...] | list[Direction], dimension: int) -> np.ndarray:
@@ -101,7 +109,7 @@ def prepare(
         edges = orient.bearing_edges(problem, orientations, distance_values(problem, distances=distances))
     else:
         edges = edge_vectors(problem, distance_values(problem, distances=distances), source)
-    if not connected(problem.n, edges.tail, edges.head):
+    if not edges.connected:
         return Estimate.failed(
             edges.frame,
             f"{method}: the pairs with both a distance and a direction do not connect all points",

@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from locsolve.angles import wrap
-from locsolve.methods.base import RELATIVE, Estimate, connected, distance_values
+from locsolve.graph import connected_components
+from locsolve.methods.base import RELATIVE, Estimate, distance_values
 from locsolve.methods.edges import EdgeVectors, cdm_points
 from locsolve.problem import Direction, Problem
 
@@ -80,7 +81,8 @@ def cycle_basis(n: int, tail: np.ndarray, head: np.ndarray, root: int | None = N
     adjacency[tail, head] = np.arange(m)
     adjacency[head, tail] = np.arange(m)
     if root is None:
-        root = _largest_component_root(adjacency >= 0)
+        # max keeps the first of equal sizes, and components come ordered by their lowest point
+        root = max(connected_components(adjacency >= 0), key=len)[0]
     path = np.zeros((n, m))
     reached = np.zeros(n, dtype=bool)
     reached[root] = True
@@ -105,24 +107,6 @@ def cycle_basis(n: int, tail: np.ndarray, head: np.ndarray, root: int | None = N
     cycles[np.arange(len(chords)), chords] = 1.0
     cycles -= path[head[chords]] - path[tail[chords]]
     return CycleBasis(int(root), reached, path, cycles)
-
-
-def _largest_component_root(adjacency: np.ndarray) -> int:
-    n = adjacency.shape[0]
-    label = np.full(n, -1)
-    for start in range(n):
-        if label[start] >= 0:
-            continue
-        members = np.zeros(n, dtype=bool)
-        members[start] = True
-        frontier = members.copy()
-        while frontier.any():
-            new = adjacency[frontier].any(axis=0) & ~members
-            members |= new
-            frontier = new
-        label[members] = start
-    sizes = np.bincount(label, minlength=n)
-    return int(np.argmax(sizes))  # argmax takes the first, i.e. lowest, start of the largest
 
 
 def step_bound(cycles: np.ndarray) -> float:
@@ -312,7 +296,7 @@ def estimate(
     if orientations.root < 0:
         return Estimate.failed(RELATIVE, "orient: no edge has bearings from both ends", **info)
     edges = bearing_edges(problem, orientations, distance_values(problem, distances=distances))
-    if not connected(problem.n, edges.tail, edges.head):
+    if not edges.connected:
         return Estimate.failed(
             RELATIVE, "orient: the oriented bearings with distances do not connect all points", **info
         )
