@@ -9,7 +9,7 @@ from locsolve import generate
 from locsolve.angles import wrap
 from locsolve.evaluate import rmse
 from locsolve.methods import METHODS, bearings_to_directions, orient
-from locsolve.methods.orient import (
+from locsolve.methods.frames import (
     cycle_basis,
     distribute_cycle_errors,
     localize_orientations,

@@ -23,7 +23,7 @@ from locsolve.methods.base import (
     SOLUTIONS,
     Estimate,
 )
-from locsolve.methods.orient import bearings_to_directions
+from locsolve.methods.frames import bearings_to_directions
 from locsolve.problem import Problem
 
 #: name -> module with ``estimate(problem, *, rng=None, **options) -> Estimate``

@@ -1,10 +1,10 @@
-"""cdm: coordinate difference matrices (paper 002, Sec. 4, Algorithm 1, eqs. 12-16).
+"""cdm: coordinate difference matrices (Baechler et al. 2018, paper 002, Sec. 4, Algorithm 1, eqs. 12-16).
 
 Each axis is a 1-D least-squares problem (eq. 13) over the measured edge vectors, with the
 mask W counting missing (0) and repeated (> 1) measurements.  2-D from angles, 3-D from
 azimuth and elevation.  The result is the weighted least-squares solution of eq. 13 with the
 first point at the origin; it is unique up to translation, so the frame is ``common`` (or
-``relative`` when the directions were recovered from bearings by orient).
+``relative`` when the directions were recovered from bearings, :mod:`locsolve.methods.frames`).
 """
 
 from __future__ import annotations

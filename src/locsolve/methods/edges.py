@@ -1,9 +1,10 @@
 """Edge vectors from distances and directions, and points from edge vectors.
 
-Shared by cdm, emds and cemds (paper 002): a measured edge vector is
+Shared by cdm, emds and cemds (Baechler et al. 2018, paper 002): a measured edge vector is
 ``v = d * u`` with ``d`` the pair's distance value and ``u`` the unit vector of its
 common-frame direction (eq. 3; in 3-D from azimuth and elevation).  One row per
-direction, so a pair measured twice (e.g. both ways) gives two rows.
+direction, so a pair measured twice (e.g. both ways) gives two rows.  A bearings-only
+problem gets its directions from :mod:`locsolve.methods.frames` (Piovan et al. 2013) first.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 from locsolve.graph import is_connected
 from locsolve.methods.base import COMMON, RELATIVE, Estimate, distance_values
+from locsolve.methods.frames import Orientations, localize_orientations, oriented_bearings
 from locsolve.problem import Direction, Problem
 
 
@@ -27,7 +29,7 @@ class EdgeVectors:
     vectors: np.ndarray
     #: directions dropped because their pair has no measured distance
     skipped: int = 0
-    #: "directions" (common frame given) or "bearings" (frame recovered by orient)
+    #: "directions" (common frame given) or "bearings" (frame recovered by methods.frames)
     source: str = "directions"
 
     @property
@@ -79,6 +81,17 @@ def edge_vectors(problem: Problem, values: np.ndarray, source: str = "directions
     )
 
 
+def bearing_edges(problem: Problem, orientations: Orientations, values: np.ndarray) -> EdgeVectors:
+    """Edge vectors from the oriented bearings and (n, n) distance values: the same rows that
+    :func:`~locsolve.methods.frames.bearings_to_directions` followed by :func:`edge_vectors`
+    gives, without building Direction objects."""
+    pairs, angles = oriented_bearings(problem, orientations)
+    length = values[pairs[:, 0], pairs[:, 1]]
+    keep = np.isfinite(length)
+    vectors = length[keep, None] * np.stack([np.cos(angles[keep]), np.sin(angles[keep])], axis=1)
+    return EdgeVectors(problem.n, pairs[keep, 0], pairs[keep, 1], vectors, int((~keep).sum()), "bearings")
+
+
 def prepare(
     problem: Problem,
     method: str,
@@ -87,10 +100,11 @@ def prepare(
 ) -> EdgeVectors | Estimate:
     """The edge vectors a direction-based method needs, or the Estimate saying why there are none.
 
-    A problem with bearings but no directions is first oriented by paper 001's method (2-D
-    only): the rows are those of :func:`locsolve.methods.orient.bearings_to_directions`
-    (built directly, without Direction objects); the directions are then in the frame of
-    orient's reference node, so the estimate is ``relative``.
+    A problem with bearings but no directions is first oriented by the method of Piovan et
+    al. 2013 (2-D only): the rows are those of
+    :func:`locsolve.methods.frames.bearings_to_directions` (built by :func:`bearing_edges`,
+    without Direction objects); the directions are then in the frame of the reference node,
+    so the estimate is ``relative``.
     """
     source = "directions"
     if problem.dimension not in (2, 3):
@@ -100,13 +114,10 @@ def prepare(
             return Estimate.not_applicable(COMMON, f"{method} needs directions or bearings")
         if problem.dimension != 2:
             return Estimate.not_applicable(RELATIVE, f"{method}: bearings are handled in 2-D only")
-        from locsolve.methods import orient
-
-        # the rows bearings_to_directions(problem) would give, built directly
-        orientations = orient.localize_orientations(problem)
+        orientations = localize_orientations(problem)
         if orientations.root < 0:
             return Estimate.failed(RELATIVE, f"{method}: no edge has bearings from both ends")
-        edges = orient.bearing_edges(problem, orientations, distance_values(problem, distances=distances))
+        edges = bearing_edges(problem, orientations, distance_values(problem, distances=distances))
     else:
         edges = edge_vectors(problem, distance_values(problem, distances=distances), source)
     if not edges.connected:
