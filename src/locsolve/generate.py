@@ -21,15 +21,12 @@ from itertools import combinations
 
 import numpy as np
 
-from locsolve.evaluate import orientation_determinants
+from locsolve.angles import wrap
+from locsolve.embed import realized_signs
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
 RANGE_SIGMAS = 3.0
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)
@@ -75,11 +72,11 @@ def draw(
         pairs = np.array([d.pair for d in directions], dtype=np.intp)
         v = diff[pairs[:, 0], pairs[:, 1]]
         if q == 2:
-            angle = _wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
+            angle = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
             directions = tuple(Direction(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
         else:
             noise = noise_angle * rng.standard_normal((len(pairs), 2))
-            azimuth = _wrap(np.arctan2(v[:, 1], v[:, 0]) + noise[:, 0])
+            azimuth = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise[:, 0])
             elevation = np.arcsin(np.clip(v[:, 2] / np.linalg.norm(v, axis=1), -1.0, 1.0)) + noise[:, 1]
             directions = tuple(
                 Direction(pair=tuple(p), azimuth=float(a), elevation=float(e), sigma=sigma)
@@ -92,7 +89,7 @@ def draw(
         pairs = np.array([b.pair for b in bearings], dtype=np.intp)
         v = diff[pairs[:, 0], pairs[:, 1]]
         angle = np.arctan2(v[:, 1], v[:, 0]) - frames[pairs[:, 0]]
-        angle = _wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
+        angle = wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
         bearings = tuple(Bearing(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
 
     new = replace(problem, lower=lower, upper=upper, directions=directions, bearings=bearings)
@@ -105,12 +102,13 @@ def redraw(problem: Problem, *, noise_distance: float, noise_angle: float, rng: 
 
 
 def orientation_signs(
-    truth: np.ndarray, fraction: float, rng: np.random.Generator, *, degenerate: float = 1e-9
+    truth: np.ndarray, fraction: float, rng: np.random.Generator
 ) -> tuple[Orientation, ...]:
     """Signs from the truth for ``round(fraction * total)`` distinct random (face, apex pair) choices.
 
     A face is ``dimension`` points, the apexes two others; -1 same side, +1 opposite.  Choices
-    with an apex (nearly) on the face's hyperplane are dropped.
+    with an apex (nearly) on the face's hyperplane are dropped, by the rule the solver reads
+    signs with (:func:`locsolve.embed.realized_signs`), so that the truth satisfies every sign.
     """
     n, q = truth.shape
     if fraction <= 0 or n < q + 2:
@@ -139,14 +137,11 @@ def orientation_signs(
         return ()
     face = np.array([c[0] for c in chosen], dtype=np.intp)
     apexes = np.array([c[1] for c in chosen], dtype=np.intp)
-    d1 = orientation_determinants(truth, face, apexes[:, 0])
-    d2 = orientation_determinants(truth, face, apexes[:, 1])
-    keep = np.minimum(np.abs(d1), np.abs(d2)) > degenerate
-    sign = np.where(d1 * d2 > 0, -1, 1)
+    sign = realized_signs(truth, face, apexes)
     return tuple(
         Orientation(face=tuple(f), apexes=tuple(a), sign=int(s))
-        for f, a, s, ok in zip(face.tolist(), apexes.tolist(), sign.tolist(), keep.tolist())
-        if ok
+        for f, a, s in zip(face.tolist(), apexes.tolist(), sign.tolist())
+        if s != 0
     )
 
 
