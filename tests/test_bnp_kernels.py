@@ -96,14 +96,15 @@ def test_projection_ranges_are_exact(x, y, D, wx, wy, wD):
 @SETTINGS
 @given(seed=st.integers(0, 10**6), k=st.integers(1, 40), spread=st.sampled_from([0.5, 2.0, 8.0]))
 def test_merge_of_touching_boxes_matches_pairwise_reference(seed, k, spread):
-    from locsolve.bnp.search import _merge
+    from locsolve.bnp.finish import touching_groups
+    from locsolve.bnp.search import Box
     from reference import merge_loop
 
     rng = np.random.default_rng(seed)
     c = rng.random((k, 3, 3)) * spread
     w = rng.random((k, 3, 3)) * 0.4
     boxes = [(c[a], c[a] + w[a]) for a in range(k)]
-    groups = _merge(boxes, 1e-9)
-    assert sorted(g[2] for g in groups) == merge_loop(boxes, 1e-9)
-    for lo, hi, _ in groups:  # hulls hold their members
-        assert (lo <= hi).all()
+    labels = touching_groups([Box(lo, hi) for lo, hi in boxes], 1e-9)
+    assert sorted(np.bincount(labels).tolist()) == merge_loop(boxes, 1e-9)
+    # labels are numbered in order of first appearance
+    assert [int(x) for x in dict.fromkeys(labels.tolist())] == list(range(labels.max() + 1))

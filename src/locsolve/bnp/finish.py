@@ -68,6 +68,8 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
     stats = Stats()
     for r in records:
         stats.add(r.stats)
+    if setup.root is None:  # smoothing emptied the root: one box, empty
+        stats.boxes_total = stats.boxes_empty = 1
     by_path = lambda b: b.path  # noqa: E731 - the order of one depth-first search
     sol = sorted((b for r in records for b in r.solutions), key=by_path)
     pending = sorted((b for r in records for b in r.pending), key=by_path)
