@@ -51,13 +51,17 @@ def inside(s, lo, hi, rtol=1e-9):
 @pytest.mark.parametrize("q", [1, 2, 3])
 @pytest.mark.parametrize("mode,subset", [("monotone", None), ("interval", None), ("monotone", 2)])
 def test_truth_survives_every_reduction(q, mode, subset):
-    checked = 0
+    """...and the reductions do real work: in at least a quarter of the problems the eight
+    sweeps halve the total width of the smoothed box (a sweep that changed nothing would keep
+    the truth trivially)."""
+    halved = 0
     for seed in range(40):
         p, s = random_problem(1000 * q + seed, q)
         scale = p.upper[p.measured].max()
         lo, hi, conflict = smooth(p.lower / scale, p.upper / scale)
         assert conflict is None, seed
         assert inside(s / scale, lo, hi), f"smoothing cut the truth (seed {seed})"
+        width = (hi - lo).sum()
         plan = make_plan(p.n, q, p.orientations, mode=mode, axes_per_sweep=subset, seed=seed)
         for step in range(8):
             lo, hi, empty = sweep(plan, lo, hi, part=step)
@@ -65,8 +69,8 @@ def test_truth_survives_every_reduction(q, mode, subset):
             assert inside(s / scale, lo, hi), f"sweep {step} cut the truth (seed {seed})"
             lo, hi, conflict = smooth(lo, hi)
             assert conflict is None
-            checked += 1
-    assert checked == 40 * 8
+        halved += (hi - lo).sum() < 0.5 * width
+    assert halved >= 10, halved
 
 
 @pytest.mark.parametrize("q", [1, 2, 3])
@@ -109,3 +113,28 @@ def test_exact_data_with_collinear_triples_is_not_declared_infeasible(q):
         if r.status == "incomplete":
             held += [inside(s, t.lower, t.upper, 1e-7) for t in r.tree if t.kind == "pending"]
         assert any(held), (q, seed)
+
+
+@pytest.mark.xfail(strict=True, reason="src bug: project() widens h_i^2 and t_i - t_j by "
+                   "ATOL + OPERAND_REL * operands, but their rounding error grows as 1 / d_ab "
+                   "(see tests/test_projection_reference.py::"
+                   "test_children_hold_the_exact_values_on_short_axes)")
+def test_exact_data_with_two_close_points_is_not_declared_infeasible():
+    """Exact distances of five random planar points, two of them 1e-5 apart (a valid axis,
+    100 x MIN_AXIS in internal units): every such problem is realizable, yet today 10 of these
+    15 are declared infeasible ('projection range reduction emptied the root box'; seed 0 is
+    one).  The distances 1e-4 apart all solve."""
+    infeasible = []
+    for seed in range(15):
+        rng = np.random.default_rng(seed)
+        n, q = 5, 2
+        X = rng.uniform(-1, 1, (n, q))
+        v = rng.normal(size=q)
+        X[1] = X[0] + 1e-5 * v / np.linalg.norm(v)
+        s = squared_distances(X)
+        meas = ~np.eye(n, dtype=bool)
+        p = Problem(tuple(f"p{i}" for i in range(n)), q, s.copy(), s.copy(), meas, 10.0)
+        r = solve(p, max_boxes=50)
+        if r.status == "infeasible":
+            infeasible.append((seed, r.infeasible_reason))
+    assert not infeasible, infeasible
