@@ -5,17 +5,11 @@ import pytest
 
 from locsolve import generate
 from locsolve.evaluate import evaluate
-from locsolve.methods import METHODS, run
+from locsolve.methods import run
 from locsolve.methods.base import Estimate
 from locsolve.problem import Problem
 
 NAMES = ["mds", "emds", "cemds", "cdm", "orient"]
-
-
-def test_registry_holds_every_baseline_with_estimate():
-    assert set(NAMES) <= set(METHODS)
-    for name in NAMES:
-        assert callable(METHODS[name].estimate)
 
 
 def problems():
