@@ -235,14 +235,17 @@ def project_loop(lo, hi, mode="monotone", sel=None):
             Dl = max(Dl, MIN_AXIS)
             Dh = max(Dh, Dl)
             bad = False
-            t, h = [], []
+            t, h, mags = [], [], []
             for i in others:
                 x2, y2 = (L[a][i], U[a][i]), (L[b][i], U[b][i])
                 (t_lo, t_hi), (h_lo, h_hi) = th(x2, y2, (Dl, Dh))
                 # outward rounding relative to the operands (x^2 - t^2 cancels)
+                # (h^2 = x^2 - t^2 also carries 2 |t| times t's error, which grows as 1 / D)
                 mag = max(x2[1], y2[1], Dh * Dh)
+                t_abs = max(abs(t_lo), abs(t_hi))
                 t_lo, t_hi = _widen(t_lo, t_hi, ATOL + OPERAND_REL * mag / Dl)
-                h_lo, h_hi = _widen(h_lo, h_hi, ATOL + OPERAND_REL * mag)
+                h_lo, h_hi = _widen(h_lo, h_hi, ATOL + OPERAND_REL * mag * (1.0 + 4.0 * t_abs / Dl))
+                mags.append(mag)
                 # a realizable point: |t| <= x, |t - D| <= y, 0 <= h^2 <= min(x^2, y^2)
                 x, y = math.sqrt(max(x2[1], 0.0)), math.sqrt(max(y2[1], 0.0))
                 t_lo, t_hi = max(t_lo, -x, Dl - y), min(t_hi, x, Dh + y)
@@ -259,7 +262,9 @@ def project_loop(lo, hi, mode="monotone", sel=None):
                         n_lo = L[a][i] - U[b][i] - U[a][j] + L[b][j]
                         n_hi = U[a][i] - L[b][i] - L[a][j] + U[b][j]
                         q = [n / (2.0 * d) for n in (n_lo, n_hi) for d in (Dl, Dh)]
-                        q_lo, q_hi = _widen(min(q), max(q), ATOL)
+                        # the four terms cancel: rounding of the operands, over 2 D
+                        q_lo, q_hi = _widen(min(q), max(q),
+                                            ATOL + 4.0 * OPERAND_REL * max(mags[p], mags[r]) / Dl)
                         d_lo, d_hi = max(d_lo, q_lo), min(d_hi, q_hi)
                     d2_lo, d2_hi = _square(d_lo, d_hi)
                     s_lo, s_hi = _widen(L[i][j] - d2_hi, U[i][j] - d2_lo,

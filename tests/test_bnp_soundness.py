@@ -115,15 +115,11 @@ def test_exact_data_with_collinear_triples_is_not_declared_infeasible(q):
         assert any(held), (q, seed)
 
 
-@pytest.mark.xfail(strict=True, reason="src bug: project() widens h_i^2 and t_i - t_j by "
-                   "ATOL + OPERAND_REL * operands, but their rounding error grows as 1 / d_ab "
-                   "(see tests/test_projection_reference.py::"
-                   "test_children_hold_the_exact_values_on_short_axes)")
 def test_exact_data_with_two_close_points_is_not_declared_infeasible():
     """Exact distances of five random planar points, two of them 1e-5 apart (a valid axis,
-    100 x MIN_AXIS in internal units): every such problem is realizable, yet today 10 of these
-    15 are declared infeasible ('projection range reduction emptied the root box'; seed 0 is
-    one).  The distances 1e-4 apart all solve."""
+    100 x MIN_AXIS in internal units): every such problem is realizable.  Before projection's
+    rounding carried the 1 / d_ab of its division, 10 of these 15 were declared infeasible
+    ('projection range reduction emptied the root box'; seed 0 was one)."""
     infeasible = []
     for seed in range(15):
         rng = np.random.default_rng(seed)

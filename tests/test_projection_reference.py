@@ -260,14 +260,11 @@ def test_children_hold_the_exact_values_of_exact_data(mode):
     assert checked >= 400  # the draw really has that many long axes
 
 
-@pytest.mark.xfail(strict=True, reason="src bug: projection widens h_i^2 and (in monotone mode) "
-                   "t_i - t_j by ATOL + OPERAND_REL * operands, without the 1/d_ab that the "
-                   "division by d_ab puts on their rounding error; children miss exact values "
-                   "by up to 2e-9 on axes near MIN_AXIS")
 @pytest.mark.parametrize("mode", MODES)
 def test_children_hold_the_exact_values_on_short_axes(mode):
-    """As above for axes from 1e-6 to 1e-4 long (valid: above MIN_AXIS = 1e-7).  Fails today,
-    e.g. seed 1, gap 1e-6 (monotone): a child misses its exact value by 3.5e-10."""
+    """As above for axes from 1e-6 to 1e-4 long (valid: above MIN_AXIS = 1e-7).  Before the
+    rounding of h_i^2 and t_i - t_j carried the 1 / d_ab of their division, seed 1, gap 1e-6
+    (monotone) missed its exact value by 3.5e-10."""
     misses = [(seed, gap, D, miss) for gap in (1e-6, 1e-5, 1e-4) for seed in range(10)
               for D, miss in exact_misses(exact_boxes(seed, gap), mode) if miss > 0]
     assert not misses, misses[:5]

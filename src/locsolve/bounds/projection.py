@@ -135,9 +135,12 @@ def project(lo, hi, *, mode: str = "monotone", sel=None):
     kernel = _t_h_monotone if mode == "monotone" else _t_h_interval
     (t_lo, t_hi), (h_lo, h_hi) = kernel((sai_l, sai_h), (sbi_l, sbi_h), Dl3, Dh3)
     # rounding relative to the operands, not the result: h^2 = x^2 - t^2 cancels
+    # t's error is that of its numerator over 2 d_ab; h^2 = x^2 - t^2 adds 2 |t| times it, which
+    # grows as 1 / d_ab on short axes (exact data with close points was declared empty)
     mag = np.maximum(np.maximum(sai_h, sbi_h), Dh3 * Dh3)
+    t_abs = np.maximum(np.abs(t_lo), np.abs(t_hi))
     t_lo, t_hi = widen(t_lo, t_hi, ATOL + OPERAND_REL * mag / Dl3)
-    h_lo, h_hi = widen(h_lo, h_hi, ATOL + OPERAND_REL * mag)
+    h_lo, h_hi = widen(h_lo, h_hi, ATOL + OPERAND_REL * mag * (1.0 + 4.0 * t_abs / Dl3))
     # where the configuration is realizable, |t| <= x and |t - D| <= y
     xh, yh = np.sqrt(np.maximum(sai_h, 0.0)), np.sqrt(np.maximum(sbi_h, 0.0))
     t_lo = np.maximum(t_lo, np.maximum(-xh, Dl3 - yh))
@@ -156,7 +159,9 @@ def project(lo, hi, *, mode: str = "monotone", sel=None):
         n_lo = sai_l[..., :, None] - sbi_h[..., :, None] - sai_h[..., None, :] + sbi_l[..., None, :]
         n_hi = sai_h[..., :, None] - sbi_l[..., :, None] - sai_l[..., None, :] + sbi_h[..., None, :]
         q_lo, q_hi = _div_pos(n_lo, n_hi, 2.0 * Dl3[..., None], 2.0 * Dh3[..., None])
-        q_lo, q_hi = widen(q_lo, q_hi, ATOL)
+        # the numerator's four terms cancel: its rounding is that of the operands, over 2 d_ab
+        pair_mag = np.maximum(mag[..., :, None], mag[..., None, :])
+        q_lo, q_hi = widen(q_lo, q_hi, ATOL + 4.0 * OPERAND_REL * pair_mag / Dl3[..., None])
         dt_lo, dt_hi = np.maximum(dt_lo, q_lo), np.minimum(dt_hi, q_hi)
     d2_lo, d2_hi = square_iv(dt_lo, dt_hi)
     sp_lo, sp_hi = widen(sij_l - d2_hi, sij_h - d2_lo,
