@@ -254,7 +254,7 @@ def test_unknown_method_is_a_usage_error(tmp_path):
 
 
 def test_trials_need_truth():
-    one_error_line(cli("compare", ROBOTS6, "--trials", "2"), f"{ROBOTS6}: --trials draws new measurements")
+    one_error_line(cli("compare", ROBOTS6, "--trials", "2"), f"{ROBOTS6}: truth: --trials draws new measurements")
 
 
 def test_noise_levels_need_trials_and_must_be_numbers(scenario):
@@ -271,8 +271,10 @@ def test_bad_problem_file_is_one_line(tmp_path):
 
 
 def test_unwritable_output_fails_before_any_work(tmp_path):
-    one_error_line(cli("compare", ROBOTS6, "--json", str(tmp_path / "no" / "rows.json")), "--json: cannot write")
-    one_error_line(cli("compare", ROBOTS6, "--plot", str(tmp_path / "no" / "fig.png")), "--plot: cannot write")
+    # the output error names the output path first, then the option
+    for option, name in (("--json", "rows.json"), ("--plot", "fig.png")):
+        target = str(tmp_path / "no" / name)
+        one_error_line(cli("compare", ROBOTS6, option, target), f"{target}: {option}: cannot write")
     folder = cli("compare", ROBOTS6, "--plot", str(tmp_path))  # click's own check: usage error
     assert folder.exit_code == 2 and "is a directory" in folder.stderr
 

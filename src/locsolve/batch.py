@@ -50,7 +50,7 @@ def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None 
     """Solve every file on executor ``ex``; rows in the order of ``paths``.
 
     When ``should_stop()`` turns True, finished rows are kept and the others are marked
-    ``status = "interrupted"``.
+    ``status = interrupted``.
     """
     out_dir = Path(out_dir)
     tasks, used = [], set()

@@ -15,7 +15,7 @@ of :mod:`locsolve.evaluate` and the time of the method call alone:
   numbers: the levels differ only in the noise scale), and every method call gets its own
   ``default_rng([seed, t, 1])``, so a row does not depend on which other methods were run.
   The baselines that take raw distances (``distances=``) get the noisy values themselves,
-  as in paper 002's protocol; bnp works on the ranges.
+  as in the protocol of Baechler et al. (2018); bnp works on the ranges.
 
 Row ``status``: the estimate's ``ok``, ``not_applicable`` or ``failed``; for bnp also
 ``incomplete`` (budget reached) or ``infeasible`` (no configuration satisfies the ranges).
@@ -35,25 +35,22 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from locsolve import generate
-from locsolve.errors import LocsolveError
+from locsolve.bnp.result import Status
+from locsolve.errors import CompareError, LocsolveError
 from locsolve.evaluate import evaluate
 from locsolve.methods import METHODS, run
 from locsolve.methods.base import NOT_APPLICABLE, OK
 from locsolve.problem import Problem
-from locsolve.io.atomic import atomic_path
+from locsolve.io.atomic import atomic_path, check_writable
 
 #: the metrics of a row, in table order
 METRICS = ("rmse", "in_range", "orientation_ok", "solutions", "seconds")
 #: row keys, in JSON order
 FIELDS = ("problem", "method", "trial", "noise_distance", "noise_angle", *METRICS, "status", "reason")
 
-#: noise levels of ``--trials`` when none is given: paper 002's lowest cell (sigma_d, sigma_alpha)
+#: noise levels of ``--trials`` when none is given: the lowest cell of Baechler et al. (2018) (sigma_d, sigma_alpha)
 DEFAULT_NOISE_DISTANCE = (0.01,)
 DEFAULT_NOISE_ANGLE = (0.108,)
-
-
-class CompareError(LocsolveError):
-    """A compare option or input the user has to fix (one line, exit status 2)."""
 
 
 def parse_methods(text: str | Iterable[str] | None) -> list[str]:
@@ -65,9 +62,9 @@ def parse_methods(text: str | Iterable[str] | None) -> list[str]:
     for item in items:
         name = item.strip()
         if not name:
-            raise CompareError("empty method name in the list", path="--methods")
+            raise CompareError("empty method name in the list", option="--methods")
         if name not in METHODS:
-            raise CompareError(f"unknown method {name!r}; choose from {', '.join(METHODS)}", path="--methods")
+            raise CompareError(f"unknown method {name!r}; choose from {', '.join(METHODS)}", option="--methods")
         if name not in names:
             names.append(name)
     return names
@@ -83,25 +80,14 @@ def parse_levels(text: str | Sequence[float] | None, option: str) -> tuple[float
         try:
             value = float(item.strip()) if isinstance(item, str) else float(item)
         except ValueError:
-            raise CompareError(f"not a number: {str(item).strip()!r}", path=option) from None
+            raise CompareError(f"not a number: {str(item).strip()!r}", option=option) from None
         if not math.isfinite(value) or value < 0:
-            raise CompareError(f"a standard deviation must be finite and >= 0, not {item!r}", path=option)
+            raise CompareError(f"a standard deviation must be finite and >= 0, not {item!r}", option=option)
         if value not in levels:
             levels.append(value)
     if not levels:
-        raise CompareError("no level given", path=option)
+        raise CompareError("no level given", option=option)
     return tuple(levels)
-
-
-def check_output(path: str | None, option: str) -> None:
-    """Fail early (before any work) when ``path`` cannot be written: no such folder."""
-    if path is None or path == "-":
-        return
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise CompareError(f"cannot write {path}: no folder {folder}", path=option)
-    if os.path.isdir(path):
-        raise CompareError(f"cannot write {path}: it is a folder", path=option)
 
 
 def label(problem: Problem) -> str:
@@ -115,10 +101,9 @@ def check_scenarios(problems: Sequence[Problem]) -> None:
         truth = problem.truth
         if truth is None or not np.isfinite(np.asarray(truth, dtype=np.float64)).all():
             what = "no truth" if truth is None else "truth for only some points"
-            raise CompareError(
+            raise LocsolveError(
                 f"--trials draws new measurements around the truth, and this problem has {what}",
-                path=label(problem),
-            )
+                path=label(problem), field="truth")
 
 
 def _takes_distances(name: str) -> bool:
@@ -138,7 +123,7 @@ def _row(problem: Problem, method: str, estimate, **where: Any) -> dict[str, Any
     metrics = evaluate(problem, estimate)
     status = metrics["status"]
     detail = estimate.info.get("status")
-    if status == OK and detail in ("incomplete", "infeasible"):
+    if status == OK and detail in (Status.INCOMPLETE, Status.INFEASIBLE):
         status = detail
     row = {
         "problem": where["name"],
@@ -177,13 +162,13 @@ def compare(
     methods = parse_methods(methods)
     unknown = set(options or {}) - set(METHODS)
     if unknown:
-        raise CompareError(f"options for unknown method(s) {', '.join(sorted(unknown))}", path="--methods")
+        raise CompareError(f"options for unknown method(s) {', '.join(sorted(unknown))}", option="--methods")
     options = {name: dict((options or {}).get(name, {})) for name in methods}
     rows: list[dict[str, Any]] = []
     if trials is None:
         if noise_distance is not None or noise_angle is not None:
             raise CompareError("noise levels need --trials (without it the files' measurements are used)",
-                               path="--noise-distance" if noise_distance is not None else "--noise-angle")
+                               option="--noise-distance" if noise_distance is not None else "--noise-angle")
         for done, problem in enumerate(problems, 1):
             for name in methods:
                 estimate = run(name, problem, rng=np.random.default_rng([seed]), **options[name])
@@ -193,7 +178,7 @@ def compare(
         return rows
 
     if trials < 1:
-        raise CompareError(f"the number of trials must be at least 1, not {trials}", path="--trials")
+        raise CompareError(f"the number of trials must be at least 1, not {trials}", option="--trials")
     check_scenarios(problems)
     sigmas_d = tuple(noise_distance) if noise_distance is not None else DEFAULT_NOISE_DISTANCE
     sigmas_a = tuple(noise_angle) if noise_angle is not None else DEFAULT_NOISE_ANGLE
@@ -269,7 +254,7 @@ def require_matplotlib() -> None:
     except ImportError as error:
         raise CompareError(
             f"needs matplotlib ({error}); install the plot extra: pip install 'locsolve[plot]'",
-            path="--plot",
+            option="--plot",
         ) from None
 
 
@@ -288,8 +273,8 @@ def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = No
     ``"bars"``: one bar per method with the standard deviation as error bar, when there is
     one noise level (or no trials); ``"lines"``: RMSE against distance noise, one line per
     method (and angle level, unless the method's curve is the same at every angle level),
-    when several distance levels were run, like paper 002's
-    Fig. 2 (against angle noise when only the angle varies).  Methods without any RMSE (no
+    when several distance levels were run, like Fig. 2 of Baechler et al. (2018)
+    (against angle noise when only the angle varies).  Methods without any RMSE (no
     truth, not applicable) are left out and named in the title.  Uses matplotlib's Agg
     canvas directly, so no global backend is changed.
     """

@@ -1,8 +1,11 @@
-"""Cholesky embedding of a squared-distance box (paper 000, Sec. 3), alignment and residuals."""
+"""Cholesky embedding of a squared-distance box (Porta et al. 2016, Sec. 3), alignment and
+residuals."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from locsolve.numerics import ORIENTATION_RTOL, REFINE_STEP_RTOL
 
 
 def gram(s: np.ndarray) -> np.ndarray:
@@ -61,7 +64,7 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
         J = J.reshape(len(iu), n * q)
         step, *_ = np.linalg.lstsq(J, -r, rcond=None)
         X = X + step.reshape(n, q)
-        if np.abs(step).max() <= 1e-15 * (1.0 + np.abs(X).max()):
+        if np.abs(step).max() <= REFINE_STEP_RTOL * (1.0 + np.abs(X).max()):
             break
     return X
 
@@ -81,8 +84,8 @@ def orientation_determinants(X: np.ndarray, face, apex) -> np.ndarray:
     return np.linalg.det(columns - origin[:, None, :])
 
 
-def realized_signs(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> np.ndarray:
-    """Sign sigma realized by X for each (face, apex pair) row (paper 000, Porta et al. 2016):
+def realized_signs(X: np.ndarray, face, apexes, *, rtol: float = ORIENTATION_RTOL) -> np.ndarray:
+    """Sign sigma realized by X for each (face, apex pair) row (Porta et al. 2016):
     -1 both apexes on the same side of the face's hyperplane, +1 opposite, 0 an apex on it.
 
     The one degeneracy rule: an apex is on the hyperplane when ``|det| <= rtol * s^q`` with
@@ -98,7 +101,7 @@ def realized_signs(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> np.nda
     return np.where((sides[0] == 0) | (sides[1] == 0), 0, np.where(sides[0] == sides[1], -1, 1))
 
 
-def orientation_sign(X: np.ndarray, face, apexes, *, rtol: float = 1e-9) -> int:
+def orientation_sign(X: np.ndarray, face, apexes, *, rtol: float = ORIENTATION_RTOL) -> int:
     """The sign sigma realized by X for one face and apex pair (see :func:`realized_signs`)."""
     return int(realized_signs(X, [face], [apexes], rtol=rtol)[0])
 
@@ -141,11 +144,11 @@ def align_to_anchors(X: np.ndarray, anchors: dict[int, np.ndarray]) -> np.ndarra
 def embed_box(lower, upper, q, *, input_lower, input_upper, anchors=None):
     """Coordinates for a solution box: Cholesky of its midpoint, refined to the box.
 
-    Returns ``(X, residual, smallest_pivot)``; the residual is measured against the input ranges.
+    Returns ``(X, residual)``; the residual is measured against the input ranges.
     """
     mid = 0.5 * (lower + upper)
-    X, pivot = cholesky_embed(mid, q)
-    scale = max(float(np.max(upper)), 1e-300)
+    X, _ = cholesky_embed(mid, q)  # a negative pivot is what refine() is for
+    scale = max(float(np.max(upper)), np.finfo(float).tiny)  # all-zero boxes: no division by 0
     weight = np.ones_like(mid) / scale
     X = refine(X, mid, weight)
     # then pull every pair into the box itself (a point inside it usually exists)
@@ -156,4 +159,4 @@ def embed_box(lower, upper, q, *, input_lower, input_upper, anchors=None):
         X = refine(X, np.clip(s, lower, upper), weight, iterations=3)
     if anchors:
         X = align_to_anchors(X, anchors)
-    return X, residual(X, input_lower, input_upper), pivot
+    return X, residual(X, input_lower, input_upper)

@@ -231,7 +231,7 @@ class ExecutorError(OptionError):
     """An executor cannot be set up (bad --jobs / --scheduler, dask not installed...)."""
 
 
-class CompareError(LocsolveError):
+class CompareError(OptionError):
     """``locsolve compare`` cannot run as asked (unknown method, bad trials...)."""
 
 

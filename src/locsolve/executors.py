@@ -15,11 +15,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable, Iterator
 
-from locsolve.errors import LocsolveError
-
-
-class ExecutorError(LocsolveError):
-    """An executor cannot be set up (bad --jobs / --scheduler, dask not installed...)."""
+from locsolve.errors import ExecutorError
 
 
 class Serial:
@@ -81,8 +77,8 @@ class Dask:
         try:
             from distributed import Client, LocalCluster
         except ImportError:
-            raise ExecutorError("--scheduler needs dask.distributed: pip install 'locsolve[dask]'",
-                                field="--scheduler") from None
+            raise ExecutorError("needs dask.distributed: pip install 'locsolve[dask]'",
+                                option="--scheduler") from None
         self._cluster = None
         try:
             if address == "local":
@@ -95,7 +91,7 @@ class Dask:
             if self._cluster is not None:
                 self._cluster.close()
             raise ExecutorError(f"cannot reach the dask scheduler at {address}: {err}",
-                                field="--scheduler") from None
+                                option="--scheduler") from None
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     def imap(self, fn, items):
@@ -126,7 +122,7 @@ def executor(jobs: int | None = None, scheduler: str | None = None):
     if scheduler:
         ex = Dask(scheduler, local_workers=jobs or 2)
     elif jobs is not None and jobs < 1:
-        raise ExecutorError(f"--jobs must be at least 1, got {jobs}", field="--jobs")
+        raise ExecutorError(f"must be at least 1, got {jobs}", option="--jobs")
     elif (jobs or default_jobs()) == 1:
         ex = Serial()
     else:

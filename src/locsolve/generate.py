@@ -1,4 +1,4 @@
-"""Scenarios with truth: random networks (paper 002, Sec. 5) and fresh noisy draws of them.
+"""Scenarios with truth: random networks (Baechler et al. 2018, Sec. 5) and fresh noisy draws of them.
 
 :func:`network` places N points uniformly in a square or cube of side ``square``, measures the
 pairs of a random geometric graph (sensing ``radius``; every pair when None) and derives from
@@ -10,7 +10,7 @@ get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.
 :func:`redraw` keeps a problem's truth, measured pairs, orientation signs and which pairs have
 bearings or directions, and draws new noisy measurements (``compare --trials``);
 :func:`draw` does the same and also returns the raw noisy distances, whose range midpoint
-differs from the value when the range was clipped at 0 (paper 002's protocol uses the values).
+differs from the value when the range was clipped at 0 (the protocol of Baechler et al. 2018 uses the values).
 """
 
 from __future__ import annotations

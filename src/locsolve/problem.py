@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-#: sigma convention of paper 000, Sec. 3
+#: sigma convention of Porta et al. 2016, Sec. 3
 SAME, FREE, OPPOSITE = -1, 0, +1
 #: the one sign vocabulary: sign -> the word problem files, ``info`` and the writer use
 SIGN_WORDS = {OPPOSITE: "opposite", SAME: "same", FREE: "free"}

@@ -28,7 +28,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from locsolve.errors import LocsolveError, MissingFileError, NotAFileError
+from locsolve.errors import LocsolveError, MissingFileError, NotAFileError, RegressInputError
 from locsolve.io.problem_file import load_problem
 from locsolve.problem import Problem
 from locsolve.bnp.prepare import problem_scale
@@ -58,10 +58,6 @@ class Row:
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-class RegressInputError(LocsolveError):
-    """A path or an ``expect:`` block that regress cannot use (exit status 2)."""
 
 
 # --- input ---------------------------------------------------------------------------------
@@ -179,7 +175,7 @@ def _solver_rows(problem: Problem, base: dict[str, str]) -> list[Row]:
             continue
         want = expect[key]
         if key == "status":
-            got, ok, note = result.status, result.status == want, result.stop_reason or ""
+            got, ok, note = str(result.status), result.status == want, result.stop_reason or ""
         elif key == "solutions":
             got = len(result.solutions)
             ok, note = got == want, ""

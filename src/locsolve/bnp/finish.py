@@ -127,7 +127,7 @@ def _solution(problem: Problem, setup: Setup, members: list[Box]) -> Solution:
 
     def embed(lower, upper):
         return embed_box(lower, upper, problem.dimension, input_lower=problem.lower,
-                         input_upper=problem.upper, anchors=problem.anchors)[:2]
+                         input_upper=problem.upper, anchors=problem.anchors)
 
     X, res = embed(lo, hi)
     if res > 0 and len(members) > 1:

@@ -45,7 +45,7 @@ def hull_of_intersections(lo, hi, alo, ahi, blo, bhi):
 def signed_sqrt_hull(lo, hi, rlo, rhi):
     """Intersect [lo, hi] with +-sqrt([rlo, rhi]) and take the hull of the two parts.
 
-    Used where |x| = sqrt(r) is known (eq. 20 of paper 000 and its relatives).
+    Used where |x| = sqrt(r) is known (eq. 20 of Porta et al. 2016 and its relatives).
     Returns (lo, hi, empty).
     """
     wlo, whi = sqrt_iv(rlo, rhi)

@@ -1,4 +1,4 @@
-"""1-D range reduction with orientation signs (paper 000, Algorithm 1).
+"""1-D range reduction with orientation signs (Porta et al. 2016, Algorithm 1).
 
 On a line, d_ik is either |d_ij - d_jk| or d_ij + d_jk.  Each candidate is intersected with the
 current range and the hull of what is left is kept (tighter than the triangle inequality, which

@@ -1,4 +1,4 @@
-"""Projection along an axis (a, b) and back-projection (paper 000, Secs. 4.1 and 4.3).
+"""Projection along an axis (a, b) and back-projection (Porta et al. 2016, Secs. 4.1 and 4.3).
 
 Batched over boxes and over every axis of each box: ``project`` takes squared-distance boxes
 ``(B, m, m)`` and returns, for each of the ``A = m(m-1)/2`` axes, the box of the projections onto

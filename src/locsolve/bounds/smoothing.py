@@ -1,4 +1,4 @@
-"""Triangle-inequality bound smoothing (paper 000, Sec. 5.1: D1 -> D2).
+"""Triangle-inequality bound smoothing (Porta et al. 2016, Sec. 5.1: D1 -> D2).
 
 In distance space, Floyd-Warshall order: ``u_ik <= u_ij + u_jk`` and
 ``l_ik >= max(l_ij - u_jk, l_jk - u_ij)``.  One pass over the pivots j is vectorized over all

@@ -13,6 +13,7 @@ from rich.text import Text
 
 from locsolve import compare as lib
 from locsolve.cli.common import load
+from locsolve.io.atomic import check_writable
 from locsolve.methods import METHODS
 
 
@@ -99,7 +100,7 @@ With --trials each file is a scenario: its truth and which pairs are measured.  
 draws new measurements with numpy.random.default_rng([SEED, t]): Gaussian noise of
 standard deviation --noise-distance on each distance (the range is value +- 3 sigma)
 and --noise-angle (radians) on each direction and bearing.  Lists of levels make a sweep
-over every (distance, angle) combination; the default is 0.01 and 0.108 (paper 002).
+over every (distance, angle) combination; the default is 0.01 and 0.108 (Baechler et al. 2018).
 
 \b
 Exit status: 0 (also when a method is not applicable: its row says so); 2 for bad
@@ -136,8 +137,8 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     methods = lib.parse_methods(methods_text)
     noise_distance = lib.parse_levels(noise_distance_text, "--noise-distance")
     noise_angle = lib.parse_levels(noise_angle_text, "--noise-angle")
-    lib.check_output(json_out, "--json")
-    lib.check_output(plot_out, "--plot")
+    check_writable(json_out, "--json")
+    check_writable(plot_out, "--plot")
     if plot_out:
         lib.require_matplotlib()
     problems = [load(path) for path in files]
@@ -147,8 +148,7 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     if trials is not None:
         lib.check_scenarios(problems)
     elif noise_distance is not None or noise_angle is not None:
-        raise lib.CompareError("noise levels need --trials (without it the files' measurements are used)",
-                               path="--noise-distance" if noise_distance is not None else "--noise-angle")
+        raise lib.CompareError("noise levels need --trials (without it the files' measurements are used)", option="--noise-distance" if noise_distance is not None else "--noise-angle")
     err = Console(stderr=True)
     if err.is_terminal and trials is not None:
         with _Bar(err, "trials") as bar:

@@ -6,7 +6,7 @@ import click
 
 from locsolve import generate as lib
 from locsolve.cli.validate import ok_line
-from locsolve.errors import LocsolveError
+from locsolve.errors import OptionError, OutputError
 from locsolve.io import dump_problem, write_problem
 
 
@@ -48,7 +48,7 @@ def network(nodes, dim, radius, square, orient_fraction, bearings, directions, n
             seed, output):
     """A random network with truth: N points uniform in a square or cube.
 
-    As in paper 002, Sec. 5: the pairs of a random geometric graph (sensing radius) are
+    As in Baechler et al. 2018, Sec. 5: the pairs of a random geometric graph (sensing radius) are
     measured; orientation signs, bearings and directions are derived from the truth.
 
     Unmeasured pairs get [0, unknown_max] with unknown_max the diagonal of the square.
@@ -59,12 +59,16 @@ def network(nodes, dim, radius, square, orient_fraction, bearings, directions, n
                               bearings=bearings, directions=directions, noise_distance=noise_distance,
                               noise_angle=noise_angle, seed=seed)
     except ValueError as error:
-        raise LocsolveError(str(error), path="generate network") from None
+        text = str(error)  # the generator's rules, each about one option
+        option = next((flag for word, flag in (("bearings", "--bearings"), ("directions",
+                       "--directions"), ("dimension", "--dim")) if word in text), "--nodes")
+        raise OptionError(text, option=option) from None
     if output == "-":
         click.echo(dump_problem(problem), nl=False)
         return
     try:
         write_problem(problem, output)
     except OSError as error:
-        raise LocsolveError(f"cannot write: {error.strerror or error}", path=output) from None
+        raise OutputError(f"cannot write: {error.strerror or error}", path=output,
+                          field="-o") from None
     click.echo("wrote " + ok_line(output, problem).replace(": ok (", " (", 1))

@@ -9,7 +9,7 @@ Every rule violation raises its own :class:`locsolve.errors.ProblemError` subcla
 
 Conventions beyond the format page (documented in README):
 
-* a missing ``unknown_max`` defaults to the sum of the measured upper distances (paper 000,
+* a missing ``unknown_max`` defaults to the sum of the measured upper distances (Porta et al. 2016,
   Sec. 5.1: "larger than the sum of all the measured distances"); a file whose unknown pairs
   cannot get a positive default this way must give it;
 * ``error: 3%`` means the distance lies in ``[v (1 - 0.03), v (1 + 0.03)]``;

@@ -13,6 +13,7 @@ import numpy as np
 from yaml.nodes import Node, ScalarNode, SequenceNode
 
 from locsolve import errors
+from locsolve.bnp.result import Status
 from locsolve.io.nodes import Reader, join, kind, short
 from locsolve.options import SPECS
 from locsolve.problem import SIGN_WORDS, Bearing, Direction, Orientation
@@ -412,7 +413,7 @@ SOLVER_OPTIONS = {
     for f in SPECS.values() if f.metadata["file"]
 }
 EXPECT_OPTIONS = {
-    "status": _choice("complete", "incomplete", "infeasible"),
+    "status": _choice(Status.COMPLETE, Status.INCOMPLETE, Status.INFEASIBLE),
     "solutions": _nonnegative_int,
     "max_empty_boxes": _nonnegative_int,
     "max_boxes": _positive_int,

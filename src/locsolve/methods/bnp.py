@@ -1,4 +1,4 @@
-"""bnp: the branch-and-prune solver (paper 000) as a compared method: every solution.
+"""bnp: the branch-and-prune solver (Porta et al. 2016) as a compared method: every solution.
 
 :func:`estimate` calls :func:`locsolve.bnp.solve` and returns the coordinates of every
 solution it isolates (frame ``solutions``: each set up to a rigid transform, so the metrics

@@ -1,4 +1,4 @@
-"""cdm: coordinate difference matrices (Baechler et al. 2018, paper 002, Sec. 4, Algorithm 1, eqs. 12-16).
+"""cdm: coordinate difference matrices (Baechler et al. 2018, Sec. 4, Algorithm 1, eqs. 12-16).
 
 Each axis is a 1-D least-squares problem (eq. 13) over the measured edge vectors, with the
 mask W counting missing (0) and repeated (> 1) measurements.  2-D from angles, 3-D from

@@ -1,4 +1,4 @@
-"""cemds: constrained edge-kernel MDS by lift-and-project (paper 002 Sec. 3.2, eqs. 7-11).
+"""cemds: constrained edge-kernel MDS by lift-and-project (Baechler et al. 2018 Sec. 3.2, eqs. 7-11).
 
 Alternate between the two feasibility sets of eq. 7, starting from the measured edge kernel
 ``K = V V^T`` (one row per measured edge vector):

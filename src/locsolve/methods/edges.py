@@ -1,6 +1,6 @@
 """Edge vectors from distances and directions, and points from edge vectors.
 
-Shared by cdm, emds and cemds (Baechler et al. 2018, paper 002): a measured edge vector is
+Shared by cdm, emds and cemds (Baechler et al. 2018): a measured edge vector is
 ``v = d * u`` with ``d`` the pair's distance value and ``u`` the unit vector of its
 common-frame direction (eq. 3; in 3-D from azimuth and elevation).  One row per
 direction, so a pair measured twice (e.g. both ways) gives two rows.  A bearings-only
@@ -140,7 +140,7 @@ def incidence(n: int, tail: np.ndarray, head: np.ndarray) -> np.ndarray:
 
 
 def cdm_points(n: int, tail: np.ndarray, head: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """Algorithm 1 of paper 002 on every axis at once: points ``[0, s']`` from edge vectors.
+    """Algorithm 1 of Baechler et al. 2018 on every axis at once: points ``[0, s']`` from edge vectors.
 
     The coordinate difference matrix of an axis has ``S[m, k] = s_m - s_k``, so a row
     ``v ~ x_head - x_tail`` adds ``v`` to ``S[head, tail]`` and ``-v`` to ``S[tail, head]``, and

@@ -1,4 +1,4 @@
-"""emds: edge-kernel MDS (E-MDS, paper 002 Sec. 3.1, eqs. 4-6, after Macagnano et al.).
+"""emds: edge-kernel MDS (E-MDS, Baechler et al. 2018 Sec. 3.1, eqs. 4-6, after Macagnano et al.).
 
 The entities are the measured edge vectors (one row per direction, all measured pairs, not
 only the edges at one node).  The angle matrix ``Omega`` holds the cosines of the inner angles

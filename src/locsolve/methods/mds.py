@@ -1,4 +1,4 @@
-"""mds: MDS-MAP as paper 000 (Sec. 5.1) describes it.
+"""mds: MDS-MAP as Porta et al. 2016 (Sec. 5.1) describes it.
 
 A distance inside each measured range (its midpoint, or a seeded uniform draw with
 ``sample="random"``), shortest-path completion of the unmeasured pairs over the measurement

@@ -37,7 +37,7 @@ def estimate(
     if not problem.bearings:
         return Estimate.not_applicable(RELATIVE, "orient needs bearings")
     if problem.dimension != 2:
-        return Estimate.not_applicable(RELATIVE, "orient is planar (paper 001, Sec. 4)")
+        return Estimate.not_applicable(RELATIVE, "orient is planar (Piovan et al. 2013, Sec. 4)")
     orientations = localize_orientations(problem, **options)
     info = {k: v for k, v in orientations.info.items() if k not in ("psi", "y")}
     info.update(
