@@ -98,7 +98,7 @@ def test_bad_combinations_are_one_line_and_write_nothing(tmp_path):
     one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "4", "--directions", "-o", str(path)),
                    "--directions: directions are 2-D or 3-D")
     one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "2", "-o", str(tmp_path / "no" / "x.yaml")),
-                   f"{tmp_path / 'no' / 'x.yaml'}: cannot write")
+                   f"{tmp_path / 'no' / 'x.yaml'}: -o: cannot write")
     assert list(tmp_path.iterdir()) == []
 
 
