@@ -108,8 +108,9 @@ def solves(ctx: click.Context, inputs: list[str]) -> int:
 
 
 def same(line: str) -> str:
-    """A printed line up to its timings (decimal numbers) and the spacing of table columns."""
-    return " ".join(re.sub(r"\d+\.\d+", "#", line).split())
+    """A printed line up to its timings (decimal numbers), the spacing of table columns and the
+    width of table rules (which follows the width of the timings)."""
+    return " ".join(re.sub(r"━+", "━", re.sub(r"\d+\.\d+", "#", line)).split())
 
 
 def test_every_locsolve_command_parses() -> None:
