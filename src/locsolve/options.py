@@ -70,9 +70,15 @@ class Options:
         32, "count", "Members of a merged solution tried for an embedding that fits the input "
         "ranges when the hull's own embedding does not.")
     flex_boxes: int = _opt(
-        3, "count", "A solution made of this many touching boxes looks continuous (a flex).")
-    flex_incomplete_boxes: int = _opt(
-        16, "count", "An incomplete search with this many solution boxes looks continuous.")
+        3, "count", "A group of this many touching solution boxes is a continuum when it also "
+        "spans flex_extent tolerances, or when the measured pairs are not rigid.")
+    flex_extent: float = _opt(
+        4.0, "positive", "...that is, when its hull is wider than this many tolerances "
+        "(fragments of one isolated solution stay within a few).")
+    continuum_boxes: int = _opt(
+        16, "count", "A group of this many touching solution boxes is a continuum whatever its "
+        "width; with measured pairs that are not rigid, so is a stopped search with this many "
+        "solution boxes.")
     auto_axes_above: int = _opt(
         12, "count", "axes_per_sweep auto: above this many points take a subset of the axes.")
     auto_axes_factor: int = _opt(

@@ -31,6 +31,7 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
         "stop_reason": result.stop_reason,
         "infeasible_reason": result.infeasible_reason,
         "looks_continuous": bool(result.looks_continuous),
+        "continuum": result.continuum,
         "points": list(p.labels),
         "dimension": p.dimension,
         "tolerance": float(result.tolerance),
@@ -67,8 +68,8 @@ def render(s: dict[str, Any], console: Console) -> None:
     if s.get("infeasible_reason"):
         console.print(Text(f"no configuration fits: {s['infeasible_reason']}", style="red"))
     if s.get("looks_continuous"):
-        console.print(Text("the solution set looks continuous (a flex): solution boxes touch "
-                           "each other in chains", style="yellow"))
+        why = s.get("continuum") or "solution boxes touch each other in chains"
+        console.print(Text(f"the solution set looks continuous, {why}", style="yellow"))
 
     boxes = Table(title="search", show_header=True, header_style="bold")
     for col in ("boxes", "solution", "empty", "internal", "pending", "reductions", "seconds"):

@@ -84,9 +84,8 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
 
     slack = max(opts.merge_slack * setup.tol, MERGE_FLOOR)
     labels = touching_groups(sol, slack)
-    counts = np.bincount(labels) if len(sol) else np.zeros(0, dtype=int)
-    continuous = bool((counts >= opts.flex_boxes).any()) or (
-        status == Status.INCOMPLETE and len(sol) >= opts.flex_incomplete_boxes)
+    continuum = _continuum(problem, setup, sol, labels, incomplete=status == Status.INCOMPLETE)
+    continuous = continuum is not None
     if continuous and pending:
         # a continuum whose search stopped: pieces separated only by unexplored (pending)
         # boxes may be one region, so they are not reported as isolated solutions
@@ -114,8 +113,47 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         stop_reason=stop_reason,
         infeasible_reason=infeasible_reason,
         looks_continuous=continuous,
+        continuum=continuum,
         tolerance=setup.tolerance,
     )
+
+
+def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarray, *,
+               incomplete: bool) -> str | None:
+    """Why the solution set looks continuous, or None when it looks like isolated solutions.
+
+    Touching solution boxes alone are no evidence: one isolated solution can be cut into a few
+    fragments.  A continuum shows as a group of many boxes, or of several boxes spanning many
+    tolerances; with measured pairs that are not rigid, a few touching boxes (or a stopped search
+    with many solution boxes) suffice, since a flex is what rigidity theory predicts.
+    """
+    if not sol:
+        return None
+    opts = setup.options
+    counts = np.bincount(labels)
+    lo = np.array([b.lower for b in sol])
+    hi = np.array([b.upper for b in sol])
+    extent = np.array([float((hi[labels == g].max(axis=0) - lo[labels == g].min(axis=0)).max())
+                       for g in range(len(counts))]) / setup.tol
+    from locsolve.graph import rigidity  # only when touching boxes ask for it
+
+    many = counts >= opts.continuum_boxes
+    wide = (counts >= opts.flex_boxes) & (extent >= opts.flex_extent)
+    if not (many.any() or wide.any() or (counts >= opts.flex_boxes).any()
+            or (incomplete and len(sol) >= opts.continuum_boxes)):
+        return None
+    r = rigidity(problem.measured, problem.dimension)
+    if not r.rigid:
+        if (counts >= opts.flex_boxes).any() or (incomplete and len(sol) >= opts.continuum_boxes):
+            return (f"a flex: the measured pairs are not rigid in {problem.dimension}-D "
+                    f"(rigidity rank {r.rank} of {r.required})")
+        return None
+    if many.any() or wide.any():
+        g = int(np.argmax(extent))
+        return (f"a region: {int(counts[g])} touching solution boxes span {extent[g]:.3g} "
+                "tolerances; the ranges allow a continuum of configurations (a larger "
+                "--tolerance reports it as one box)")
+    return None
 
 
 def _solution(problem: Problem, setup: Setup, members: list[Box]) -> Solution:

@@ -75,6 +75,8 @@ class Result:
     stop_reason: str | None = None
     infeasible_reason: str | None = None
     looks_continuous: bool = False
+    #: why the solution set looks continuous ("a flex: ...", "a region: ..."), None otherwise
+    continuum: str | None = None
     tolerance: float = 0.0
     #: the attributes of the result file this was read from (None when made by a solve)
     file: dict | None = None

@@ -59,6 +59,7 @@ def _fill(f: h5py.File, result) -> None:
     f.attrs["stop_reason"] = result.stop_reason or ""
     f.attrs["infeasible_reason"] = result.infeasible_reason or ""
     f.attrs["looks_continuous"] = bool(result.looks_continuous)
+    f.attrs["continuum"] = result.continuum or ""
 
     g = f.create_group("problem")
     g.attrs["dimension"] = q
@@ -208,6 +209,7 @@ def _result(f) -> Result:
         stop_reason=_text(f.attrs.get("stop_reason", "")) or None,
         infeasible_reason=_text(f.attrs.get("infeasible_reason", "")) or None,
         looks_continuous=bool(f.attrs.get("looks_continuous", False)),
+        continuum=_text(f.attrs.get("continuum", "")) or None,
         tolerance=float(parameters.get("tolerance", 0.0)),
         file=attrs,
     )
