@@ -51,7 +51,16 @@ class Options:
         "to auto_axes_above points, then auto_axes_factor x n).", cli=True)
     seed: int = _opt(0, "nonnegative", "Seed of the order in which sweeps take the first-level "
                      "axes when axes_per_sweep limits them.", cli=True)
+    newton: bool = _opt(True, "flag", "Krawczyk (interval Newton) steps where projection "
+                        "converges slowly: the quadratic endgame near isolated solutions.",
+                        cli=True)
     # --- the search policy ------------------------------------------------------------------
+    newton_slow: float = _opt(
+        0.8, "fraction", "A Krawczyk step follows a sweep that shrinks no range by more than "
+        "this fraction of its width.")
+    newton_points: int = _opt(
+        60, "count", "Krawczyk steps only up to this many points (their linear algebra grows as "
+        "the cube of the coordinates).")
     stall: float = _opt(0.01, "fraction", "A box is reduced to its fixpoint when no range "
                         "shrinks by more than this fraction of its width in a sweep.")
     max_sweeps: int = _opt(1000, "count", "Reduction sweeps of one box at most.")

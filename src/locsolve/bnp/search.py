@@ -110,6 +110,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
     st = rec.stats
     pending = list(reversed(boxes))  # a stack: the first box is processed first
     stop = budget.stop_reason
+    newton_slow = (opts.newton_slow if opts.newton and len(setup.labels) <= opts.newton_points
+                   else None)
 
     while pending:
         if st.boxes_total >= budget.max_boxes:
@@ -121,8 +123,10 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             break
         box = pending.pop()
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
-                     max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None)
+                     max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
+                     newton_slow=newton_slow)
         st.reductions += c.sweeps
+        st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again
             pending.append(Box(c.lower, c.upper, box.path))
             rec.stop_reason = stop() or "interrupted"
@@ -142,6 +146,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             # the queue is full: keep the box, unsplit, as pending; its sweeps are given back
             pending.append(Box(c.lower, c.upper, box.path))
             st.reductions -= c.sweeps
+            st.newton -= c.newton
             rec.stop_reason = f"pending-box queue full ({opts.max_pending} boxes)"
             break
         else:

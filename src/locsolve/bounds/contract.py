@@ -14,6 +14,7 @@ from typing import Callable
 import numpy as np
 
 from locsolve.bounds.line import reduce_line
+from locsolve.bounds.newton import krawczyk
 from locsolve.bounds.projection import axes_of, backproject, project
 from locsolve.bounds.smoothing import Conflict, smooth
 
@@ -147,38 +148,64 @@ class Contraction:
     conflict: Conflict | None = None
     #: ``stop()`` ended the reduction before its fixpoint: the box is sound but not reduced
     stopped: bool = False
+    #: Krawczyk steps taken (:mod:`locsolve.bounds.newton`)
+    newton: int = 0
+
+
+def _shrink(w_old, w_new, floor) -> float | None:
+    """Largest relative shrink of a range wider than ``floor`` (None: all below it)."""
+    big = w_old > floor
+    if not big.any():
+        return None
+    return float(((w_old - w_new)[big] / w_old[big]).max())
 
 
 def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: float,
-             stop: Callable[[], bool] | None = None) -> Contraction:
+             stop: Callable[[], bool] | None = None, newton_slow: float | None = None
+             ) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width.
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
     rounding floor).  ``stop()`` is polled before every sweep, so that a time limit or a signal
-    takes effect within one sweep even when a box needs hundreds of them.
+    takes effect within one sweep even when a box needs hundreds of them.  ``newton_slow``:
+    when a sweep shrinks no range by more than this fraction (projection converging linearly),
+    a Krawczyk step follows (None: never); after a step that gains nothing, the next waits for
+    four sweeps.
     """
     lo, hi = lower.copy(), upper.copy()
-    sweeps = quiet = 0
+    sweeps = quiet = newton_steps = wait = 0
     while True:
         lo, hi, conflict = smooth(lo, hi)
         if conflict is not None:
-            return Contraction(lo, hi, True, sweeps, conflict)
+            return Contraction(lo, hi, True, sweeps, conflict, newton=newton_steps)
         if sweeps >= max_sweeps:
-            return Contraction(lo, hi, False, sweeps)
+            return Contraction(lo, hi, False, sweeps, newton=newton_steps)
         if stop is not None and stop():
-            return Contraction(lo, hi, False, sweeps, stopped=True)
+            return Contraction(lo, hi, False, sweeps, stopped=True, newton=newton_steps)
         nlo, nhi, empty = sweep(plan, lo, hi, part=sweeps)
         sweeps += 1
         if empty:
-            return Contraction(nlo, nhi, True, sweeps)
-        w_old = hi - lo
-        w_new = nhi - nlo
+            return Contraction(nlo, nhi, True, sweeps, newton=newton_steps)
+        shrink = _shrink(hi - lo, nhi - nlo, floor)
         lo, hi = nlo, nhi
-        big = w_old > floor
-        if not big.any():
-            return Contraction(lo, hi, False, sweeps)
-        shrink = ((w_old - w_new)[big] / w_old[big]).max()
+        if shrink is None:
+            return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+        wait -= 1
+        if newton_slow is not None and shrink < newton_slow and wait <= 0 and plan.levels > 0:
+            step = krawczyk(lo, hi, plan.dimension)
+            if step is not None:
+                newton_steps += step.steps
+                if step.empty:
+                    return Contraction(lo, hi, True, sweeps, newton=newton_steps)
+                gain = _shrink(hi - lo, step.upper - step.lower, floor)
+                lo, hi = step.lower, step.upper
+                if gain is None:
+                    return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+                shrink = max(shrink, gain)
+                wait = 0 if gain >= stall else 4
+            else:
+                wait = 4
         quiet = quiet + 1 if shrink < stall else 0
         # with a subset of the axes per sweep, stall only after a quiet full cycle
         if quiet >= plan.parts():
-            return Contraction(lo, hi, False, sweeps)
+            return Contraction(lo, hi, False, sweeps, newton=newton_steps)

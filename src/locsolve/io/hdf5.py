@@ -188,7 +188,7 @@ def _result(f) -> Result:
                  tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]))
         for j in range(s["coordinates"].shape[0])
     ]
-    stats = Stats(**{k: int(f["stats"].attrs[k]) for k in Stats.COUNTS},
+    stats = Stats(**{k: int(f["stats"].attrs.get(k, 0)) for k in Stats.COUNTS},
                   seconds=float(f["stats"].attrs["seconds"]))
     tree = None
     if "tree" in f:

@@ -1,0 +1,240 @@
+"""An interval Newton (Krawczyk) contractor on the distance equations: the quadratic endgame.
+
+Near an isolated regular solution projection contracts only linearly (about 0.95 per sweep
+on the octahedral manipulator).  Here the box of squared distances is turned into a box of
+Cartesian coordinates with the gauge fixed, and the Krawczyk operator (Moore 1979; Neumaier
+1990, Sec. 5.2) contracts that box quadratically; the squared distances of what is left are
+intersected with the box.
+
+Gauge: point ``a`` at the origin, ``b`` on the +x axis, ``c`` in the upper half-plane (2-D) or
+in the xy-plane with y > 0, and ``d`` at z > 0 (3-D).  Every configuration whose squared
+distances lie in the box has exactly one such representative (rotations and reflections keep
+distances), and its coordinates lie in the box :func:`coordinate_box` derives from the
+projections of Porta et al. 2016 (Sec. 4.1): ``x_i = t_i`` along the axis ``ab``, ``|y_i| = h_i``
+and the side of ``y_i`` read from the projected distance to ``c``.  So intersecting with what the
+operator proves never loses a configuration of the box.
+
+Krawczyk: for any real matrix ``M`` (k x P), every zero ``x`` in ``X`` of ``F(x) = s(x) - S``
+(one row per pair, ``S`` the pair's range) lies in
+``K = c - M F(c) + (I - M J(X)) (X - c)``, with ``J(X)`` the interval Jacobian over ``X``
+(mean-value form, row by row).  ``M`` is the weighted least-squares inverse at the midpoint, so
+over-determined systems use every pair.  All interval products are midpoint-radius with the
+rounding error of each dot product added (Rump 1999), so the enclosure is rigorous.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from locsolve.bounds.interval import square_iv, widen
+from locsolve.bounds.projection import axes_of, project
+from locsolve.numerics import ATOL, MIN_AXIS, SLACK, crossed
+
+#: unit roundoff of float64
+U = np.finfo(float).eps / 2
+
+
+@dataclass
+class NewtonStep:
+    lower: np.ndarray
+    upper: np.ndarray
+    empty: bool
+    #: the Krawczyk image lay inside the coordinate box: one zero of the weighted system there
+    inside: bool
+    #: Krawczyk iterations done
+    steps: int
+
+
+def _axis_index(m: int, a: int, b: int) -> int:
+    aa, bb, _ = axes_of(m)
+    return int(np.flatnonzero((aa == min(a, b)) & (bb == max(a, b)))[0])
+
+
+def _side(abs_lo, abs_hi, ref_lo, ref_hi, s_lo, s_hi):
+    """Which signs of ``y`` (|y| in [abs_lo, abs_hi]) fit the projected squared distance
+    ``s`` to the reference (at +[ref_lo, ref_hi]): (same side possible, opposite possible)."""
+    same_lo, same_hi = square_iv(abs_lo - ref_hi, abs_hi - ref_lo)
+    opp_lo, opp_hi = (abs_lo + ref_lo) ** 2, (abs_hi + ref_hi) ** 2
+    same = ~(crossed(same_lo, s_hi) | crossed(s_lo, same_hi))
+    opposite = ~(crossed(opp_lo, s_hi) | crossed(s_lo, opp_hi))
+    return same, opposite
+
+
+def _signed(abs_lo, abs_hi, same, opposite):
+    """y from |y| and its possible sides (both or neither: the whole symmetric range)."""
+    lo = np.where(same & ~opposite, abs_lo, -abs_hi)
+    hi = np.where(opposite & ~same, -abs_lo, abs_hi)
+    return lo, hi
+
+
+def coordinate_box(lo, hi, q: int):
+    """A box (n, q) holding the gauge-fixed coordinates of every configuration of the
+    squared-distance box ``lo, hi``: ``(Xlo, Xhi, free, gauge)`` with the mask of free
+    coordinates and the gauge points ``(a, b, c[, d])`` (``None`` for a reference no point
+    could take: its sign is then open); None when ``a, b`` cannot be chosen."""
+    n = lo.shape[0]
+    if q not in (2, 3) or n < q + 1:
+        return None
+    a, b = np.unravel_index(int(np.argmax(np.triu(lo, 1))), lo.shape)
+    if np.sqrt(max(lo[a, b], 0.0)) <= MIN_AXIS:
+        return None
+    Xlo, Xhi = np.zeros((n, q)), np.zeros((n, q))
+    free = np.zeros((n, q), dtype=bool)
+    c1, c2, info = project(lo[None], hi[None], sel=np.array([_axis_index(n, a, b)]))
+    others = axes_of(n)[2][_axis_index(n, a, b)]
+    Dl, Dh = info.D[0][0, 0], info.D[1][0, 0]
+    Xlo[b, 0], Xhi[b, 0] = Dl, Dh
+    free[b, 0] = True
+    Xlo[others, 0], Xhi[others, 0] = info.T[0][0, 0], info.T[1][0, 0]
+    free[others, 0] = True
+    child_lo, child_hi = c1[0], c2[0]  # the plane (3-D) or line (2-D) orthogonal to ab
+    if q == 2:
+        c = _last_axis(child_lo, child_hi, others, Xlo, Xhi, free, axis=1)
+        return Xlo, Xhi, free, (int(a), int(b), c)
+    # 3-D: a second axis in the plane, from the merged point ab to the point farthest from ab
+    H = child_lo[0, 1:]
+    k = int(np.argmax(H)) + 1
+    if np.sqrt(max(H[k - 1], 0.0)) <= MIN_AXIS:
+        return None
+    m1 = child_lo.shape[0]
+    g1, g2, info2 = project(child_lo[None], child_hi[None], sel=np.array([_axis_index(m1, 0, k)]))
+    others2 = axes_of(m1)[2][_axis_index(m1, 0, k)]  # child indices, 1.. (0 is ab)
+    c = others[k - 1]
+    Xlo[c, 1], Xhi[c, 1] = info2.D[0][0, 0], info2.D[1][0, 0]
+    free[c, 1] = True
+    Xlo[others[others2 - 1], 1], Xhi[others[others2 - 1], 1] = info2.T[0][0, 0], info2.T[1][0, 0]
+    free[others[others2 - 1], 1] = True
+    d = _last_axis(g1[0], g2[0], others[others2 - 1], Xlo, Xhi, free, axis=2)
+    return Xlo, Xhi, free, (int(a), int(b), int(c), d)
+
+
+def _last_axis(line_lo, line_hi, points, Xlo, Xhi, free, *, axis: int) -> int | None:
+    """The last coordinate: ``|x| = h`` (the distance to the projection axis), the reference
+    point (largest ``h``) on the positive side, the others' sides read from the line.
+    Returns the reference point (None when no point is surely off the axis)."""
+    H_lo, H_hi = line_lo[0, 1:], line_hi[0, 1:]
+    r = int(np.argmax(H_lo))
+    if np.sqrt(max(H_lo[r], 0.0)) <= MIN_AXIS:
+        # no reference point off the axis: every sign is open
+        a_lo, a_hi = np.sqrt(np.maximum(H_lo, 0.0)), np.sqrt(np.maximum(H_hi, 0.0))
+        Xlo[points, axis], Xhi[points, axis] = -a_hi, a_hi
+        free[points, axis] = True
+        return None
+    a_lo, a_hi = np.sqrt(np.maximum(H_lo, 0.0)), np.sqrt(np.maximum(H_hi, 0.0))
+    same, opposite = _side(a_lo, a_hi, a_lo[r], a_hi[r], line_lo[1 + r, 1:], line_hi[1 + r, 1:])
+    same[r], opposite[r] = True, False  # the gauge: the reference point is on the + side
+    y_lo, y_hi = _signed(a_lo, a_hi, same, opposite)
+    Xlo[points, axis], Xhi[points, axis] = widen(y_lo, y_hi, ATOL)
+    free[points, axis] = True
+    return int(points[r])
+
+
+def _mid_rad(lo, hi):
+    """Midpoint and a radius that covers [lo, hi] despite rounding."""
+    c = 0.5 * (lo + hi)
+    r = np.maximum(hi - c, c - lo)
+    return c, r * (1.0 + 4.0 * U) + np.finfo(float).tiny
+
+
+def _mul_real_interval(M, bc, br):
+    """M (exact real) times the interval [bc ± br]: midpoint and radius, rounding included."""
+    c = M @ bc
+    absM = np.abs(M)
+    L = M.shape[-1] + 2
+    r = absM @ br + 2.0 * L * U * (absM @ np.abs(bc)) + np.finfo(float).tiny
+    return c, r * (1.0 + 4.0 * U)
+
+
+def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12):
+    """Contract the squared-distance box ``lo, hi`` (internal units) by Krawczyk steps on the
+    gauge-fixed coordinates.  Returns a :class:`NewtonStep`, or None where Newton cannot apply
+    (no gauge, singular midpoint Jacobian)."""
+    box = coordinate_box(lo, hi, q)
+    if box is None:
+        return None
+    Xlo, Xhi, free, _ = box
+    n = lo.shape[0]
+    iu, ju = np.triu_indices(n, 1)
+    S_lo, S_hi = lo[iu, ju], hi[iu, ju]
+    # weight each pair by its precision: the narrow (measured) ranges carry the system
+    w = 1.0 / (S_hi - S_lo + weight_floor)
+    cols = np.flatnonzero(free.ravel())
+    k = len(cols)
+    inside = False
+    steps = 0
+    for _ in range(iterations):
+        c = 0.5 * (Xlo + Xhi)
+        # residuals F(c) = s(c) - S, enclosed (the sum of q squares rounds by (q + 1) u)
+        d = c[iu] - c[ju]
+        s_c = np.einsum("pk,pk->p", d, d)
+        err = 2.0 * (q + 1) * U * s_c + np.finfo(float).tiny
+        F_lo, F_hi = s_c - err - S_hi, s_c + err - S_lo
+        Fc, Fr = _mid_rad(F_lo, F_hi)
+        # Jacobian rows: d s_ij / d x_i = 2 (x_i - x_j), d / d x_j = -2 (x_i - x_j)
+        Jmid = np.zeros((len(iu), n, q))
+        rows = np.arange(len(iu))
+        Jmid[rows, iu] = 2.0 * d
+        Jmid[rows, ju] = -2.0 * d
+        A = Jmid.reshape(len(iu), n * q)[:, cols]
+        N = A.T @ (w[:, None] * A)
+        try:
+            M = np.linalg.solve(N, A.T * w[None, :])  # (k, P): any real M is valid
+        except np.linalg.LinAlgError:
+            return None
+        if not np.isfinite(M).all():
+            return None
+        # interval Jacobian over X: 2 (X_i - X_j) per coordinate, as midpoint-radius
+        DX_lo, DX_hi = Xlo[iu] - Xhi[ju], Xhi[iu] - Xlo[ju]
+        Dc, Dr = _mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
+        Jc = np.zeros((len(iu), n, q))
+        Jr = np.zeros((len(iu), n, q))
+        Jc[rows, iu], Jr[rows, iu] = Dc, Dr
+        Jc[rows, ju], Jr[rows, ju] = -Dc, Dr
+        Jc = Jc.reshape(len(iu), n * q)[:, cols]
+        Jr = Jr.reshape(len(iu), n * q)[:, cols]
+        # R = I - M J(X)
+        Rc, Rr = _mul_real_interval(M, Jc, Jr)
+        Rc = np.eye(k) - Rc
+        Rr = Rr + 4.0 * U * np.abs(Rc)
+        # v = X - c on the free coordinates
+        cf = c.ravel()[cols]
+        vc, vr = _mid_rad(Xlo.ravel()[cols] - cf, Xhi.ravel()[cols] - cf)
+        # K = c - M F(c) + R v
+        mf_c, mf_r = _mul_real_interval(M, Fc, Fr)
+        L = k + 2
+        rv_c = Rc @ vc
+        rv_r = (np.abs(Rc) @ vr + Rr @ np.abs(vc) + Rr @ vr
+                + 2.0 * L * U * (np.abs(Rc) @ np.abs(vc)) + np.finfo(float).tiny)
+        Kc = cf - mf_c + rv_c
+        Kr = (mf_r + rv_r) * (1.0 + 8.0 * U) + 4.0 * U * (np.abs(cf) + np.abs(mf_c)
+                                                          + np.abs(rv_c))
+        K_lo, K_hi = widen(Kc - Kr, Kc + Kr)
+        x_lo, x_hi = Xlo.ravel()[cols], Xhi.ravel()[cols]
+        steps += 1
+        if crossed(K_lo, x_hi).any() or crossed(x_lo, K_hi).any():
+            return NewtonStep(lo, hi, True, False, steps)
+        inside = bool(((K_lo > x_lo) & (K_hi < x_hi)).all())
+        n_lo, n_hi = np.maximum(x_lo, K_lo), np.minimum(x_hi, K_hi)
+        n_hi = np.maximum(n_hi, n_lo)
+        shrink = float(((x_hi - x_lo) - (n_hi - n_lo)).max() / max((x_hi - x_lo).max(), 1e-300))
+        flat_lo, flat_hi = Xlo.ravel().copy(), Xhi.ravel().copy()
+        flat_lo[cols], flat_hi[cols] = n_lo, n_hi
+        Xlo, Xhi = flat_lo.reshape(n, q), flat_hi.reshape(n, q)
+        if shrink < 0.1:
+            break
+    # back to squared distances: sum over coordinates of (X_i - X_j)^2, rounded outward
+    dlo, dhi = Xlo[iu] - Xhi[ju], Xhi[iu] - Xlo[ju]
+    sq_lo, sq_hi = square_iv(dlo, dhi)
+    s_lo, s_hi = sq_lo.sum(axis=1), sq_hi.sum(axis=1)
+    s_lo, s_hi = widen(s_lo, s_hi, ATOL)
+    out_lo, out_hi = lo.copy(), hi.copy()
+    new_lo = np.maximum(S_lo, s_lo)
+    new_hi = np.minimum(S_hi, s_hi)
+    if crossed(new_lo, new_hi, SLACK).any():
+        return NewtonStep(lo, hi, True, inside, steps)
+    new_hi = np.maximum(new_hi, new_lo)
+    out_lo[iu, ju] = out_lo[ju, iu] = new_lo
+    out_hi[iu, ju] = out_hi[ju, iu] = new_hi
+    return NewtonStep(out_lo, out_hi, False, inside, steps)
