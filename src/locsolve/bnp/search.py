@@ -19,6 +19,7 @@ import numpy as np
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Stats
 from locsolve.bounds.contract import contract
+from locsolve.bounds.explain import explain_empty
 
 #: kinds of search-tree nodes
 SOLUTION, EMPTY, INTERNAL, PENDING = "solution", "empty", "internal", "pending"
@@ -168,9 +169,12 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
 
 
 def _root_reason(setup: Setup, c) -> str:
+    lab = setup.labels
     if c.conflict is not None:
-        lab = setup.labels
         i, k = c.conflict.pair
         return (f"the range of {lab[i]}-{lab[k]} emptied through {lab[c.conflict.via]} "
                 "during reduction")
-    return "projection range reduction emptied the root box"
+    why = explain_empty(setup.plan, c.lower, c.upper, lab)
+    if why is None:
+        return "projection range reduction emptied the root box"
+    return f"projection range reduction emptied the root box: {why}"

@@ -184,8 +184,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
             return Contraction(lo, hi, False, sweeps, stopped=True, newton=newton_steps)
         nlo, nhi, empty = sweep(plan, lo, hi, part=sweeps)
         sweeps += 1
-        if empty:
-            return Contraction(nlo, nhi, True, sweeps, newton=newton_steps)
+        if empty:  # the box the sweep emptied (what it made of it means nothing)
+            return Contraction(lo, hi, True, sweeps, newton=newton_steps)
         shrink = _shrink(hi - lo, nhi - nlo, floor)
         lo, hi = nlo, nhi
         if shrink is None:
