@@ -130,9 +130,10 @@ def _near_pose_box(p, setup, pose):
 
 
 def test_a_stop_bites_inside_a_long_reduction():
-    """The poll comes before every sweep: a stop mid-reduction leaves the box pending, sound."""
+    """The poll comes before every sweep: a stop mid-reduction leaves the box pending, sound.
+    (Projection alone: the Newton endgame would reduce this box in two sweeps.)"""
     p = load_problem(PROBLEMS / "octahedral.yaml")
-    setup = prepare(p, Options.from_problem(p))
+    setup = prepare(p, Options.from_problem(p, newton=False))
     poses = solve(p).solutions
     lo, hi = _near_pose_box(p, setup, poses[-1])
     full = contract(setup.plan, lo, hi, stall=0.01, max_sweeps=1000, floor=setup.floor)

@@ -14,8 +14,9 @@ PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 
 
 def test_fragments_of_isolated_solutions_are_not_a_flex():
-    # the ablation cuts one of the six assembly modes into 3 touching boxes (1.3 tolerances wide)
-    r = solve(load_problem(PROBLEMS / "octahedral.yaml"), projection="interval")
+    # the ablation (plain intervals, no Newton endgame) cuts one of the six assembly modes into
+    # 3 touching boxes (1.3 tolerances wide)
+    r = solve(load_problem(PROBLEMS / "octahedral.yaml"), projection="interval", newton=False)
     assert r.status == Status.COMPLETE and len(r.solutions) == 6
     assert max(s.boxes for s in r.solutions) >= 2  # there are fragments ...
     assert not r.looks_continuous and r.continuum is None  # ... and they are not a flex

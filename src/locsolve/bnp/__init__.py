@@ -1,9 +1,23 @@
 """The branch-and-prune solver in three stages: ``prepare`` (options, scale, plan, smoothed
 root), ``search`` (boxes to records) and ``finish`` (records to the one Result), run in this
-process (:func:`solve`) or over workers (:func:`locsolve.bnp.split.split_solve`)."""
+process (:func:`solve`) or over workers (:func:`locsolve.bnp.split.split_solve`).
+
+``solve`` and ``Options`` are loaded on first use, so that modules which only need the result
+types (the problem-file reader, the result-file reader) do not load the solver.
+"""
 
 from locsolve.bnp.result import Result, Solution, Stats, Status
-from locsolve.bnp.serial import solve
-from locsolve.options import Options
 
 __all__ = ["solve", "Options", "Result", "Solution", "Stats", "Status"]
+
+
+def __getattr__(name):
+    if name == "solve":
+        from locsolve.bnp.serial import solve
+
+        return solve
+    if name == "Options":
+        from locsolve.options import Options
+
+        return Options
+    raise AttributeError(f"module 'locsolve.bnp' has no attribute {name!r}")
