@@ -94,11 +94,11 @@ def one_error_line(result, prefix: str) -> None:
 def test_bad_combinations_are_one_line_and_write_nothing(tmp_path):
     path = tmp_path / "x.yaml"
     one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "3", "--bearings", "-o", str(path)),
-                   "generate network: bearings are planar (2-D)")
+                   "--bearings: bearings are planar (2-D)")
     one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "4", "--directions", "-o", str(path)),
-                   "generate network: directions are 2-D or 3-D")
+                   "--directions: directions are 2-D or 3-D")
     one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "2", "-o", str(tmp_path / "no" / "x.yaml")),
-                   f"{tmp_path / 'no' / 'x.yaml'}: cannot write")
+                   f"{tmp_path / 'no' / 'x.yaml'}: -o: cannot write here: no folder")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -107,3 +107,4 @@ def test_usage_errors_exit_2():
                  ["--nodes", "5", "--dim", "2"], ["--nodes", "5", "--dim", "2", "--orient-fraction", "2", "-o", "x"]):
         result = cli("generate", "network", *args)
         assert result.exit_code == 2 and "Error" in result.stderr, args
+

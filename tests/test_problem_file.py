@@ -314,7 +314,7 @@ def test_write_problem_is_atomic_and_verified(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(os, "replace", broken_replace)
     changed = _example()
     changed.name = "changed"
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(errors.OutputError, match="out.yaml: cannot write: disk full"):
         write_problem(changed, target)
     assert target.read_bytes() == before
     assert sorted(os.listdir(tmp_path)) == ["out.yaml"]

@@ -36,7 +36,7 @@ def solve_one(task: tuple[str, str, dict]) -> dict[str, Any]:
         problem, _ = load_checked(path, options, force=force)
         row["problem"] = problem.name
         r = solve(problem, **options)
-        write_result(r, out)
+        write_result(r, out, option="-o")
     except LocsolveError as err:
         row["status"], row["error"] = str(Status.ERROR), str(err)
         return row
@@ -84,4 +84,5 @@ def write_summary(rows, out_dir) -> Path:
     """``summary.json`` in ``out_dir``, written atomically."""
     from locsolve.io.atomic import write_text
 
-    return write_text(Path(out_dir) / "summary.json", json.dumps({"rows": rows}, indent=2) + "\n")
+    return write_text(Path(out_dir) / "summary.json", json.dumps({"rows": rows}, indent=2) + "\n",
+                      option="-o")

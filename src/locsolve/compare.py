@@ -36,12 +36,12 @@ import numpy as np
 
 from locsolve import generate
 from locsolve.bnp.result import Status
-from locsolve.errors import CompareError, LocsolveError
+from locsolve.errors import CompareError, LocsolveError, OutputError
 from locsolve.evaluate import evaluate
 from locsolve.methods import METHODS, run
 from locsolve.methods.base import NOT_APPLICABLE, OK
 from locsolve.problem import Problem
-from locsolve.io.atomic import atomic_path, check_writable
+from locsolve.io.atomic import atomic_path
 
 #: the metrics of a row, in table order
 METRICS = ("rmse", "in_range", "orientation_ok", "solutions", "seconds")
@@ -245,6 +245,22 @@ def aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 # ---- the figure -----------------------------------------------------------------------
 
+#: the figure formats of ``--plot``, by file suffix: those matplotlib writes with no package
+#: beyond itself (its Agg, SVG and PDF backends)
+PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def plot_format(path: str | os.PathLike) -> str:
+    """The format a figure file's suffix names (``.png``, ``.svg``, ``.pdf``, any case);
+    another suffix, or none, raises :class:`OutputError` (``PATH: --plot: ...``)."""
+    suffix = os.path.splitext(os.fspath(path))[1]
+    try:
+        return PLOT_FORMATS[suffix.lower()]
+    except KeyError:
+        what = f"suffix {suffix!r}" if suffix else "no suffix"
+        raise OutputError(f"{what}: name the figure file .png, .svg or .pdf (its format)",
+                          path=os.fspath(path), field="--plot") from None
+
 
 def require_matplotlib() -> None:
     """Raise :class:`CompareError` (one line) when matplotlib cannot be imported."""
@@ -268,7 +284,9 @@ def _mean_rmse(rows: Sequence[Mapping[str, Any]], method: str, **where: Any) -> 
 
 
 def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = None) -> str:
-    """Write a PNG (atomically) of mean RMSE (over every problem and trial) and return its kind.
+    """Write a figure (atomically) of mean RMSE (over every problem and trial) and return its
+    kind.  The format is the one ``path``'s suffix names (:func:`plot_format`: PNG, SVG or
+    PDF); another suffix raises :class:`OutputError` before anything is drawn.
 
     ``"bars"``: one bar per method with the standard deviation as error bar, when there is
     one noise level (or no trials); ``"lines"``: RMSE against distance noise, one line per
@@ -278,6 +296,7 @@ def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = No
     truth, not applicable) are left out and named in the title.  Uses matplotlib's Agg
     canvas directly, so no global backend is changed.
     """
+    fmt = plot_format(path)
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -332,7 +351,9 @@ def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = No
     if parts:
         axes.set_title("; ".join(parts), fontsize=10)
     figure.tight_layout()
-    with atomic_path(path) as tmp:
+    with atomic_path(path, "--plot") as tmp:
         with open(tmp, "wb") as handle:
-            figure.savefig(handle, format="png")
+            figure.savefig(handle, format=fmt)
+            handle.flush()
+            os.fsync(handle.fileno())
     return kind

@@ -16,7 +16,7 @@ from locsolve.bnp.limits import check_size
 from locsolve.bnp.result import Result
 from locsolve.errors import OutputError
 from locsolve.io import load_problem
-from locsolve.io.atomic import check_writable
+from locsolve.io.atomic import check_folder, check_writable
 from locsolve.io.hdf5 import write_result
 from locsolve.options import Options
 
@@ -100,8 +100,9 @@ def solve_file(path: str, output: str | Path | None = None, options: dict[str, A
     (:func:`locsolve.bnp.split.split_solve`).  ``warn(text)`` hears of a measurement graph
     that is not rigid."""
     options = {k: v for k, v in (options or {}).items() if v is not None}
-    check_writable(output, "-o")
     out = default_output(path, output)
+    check_writable(out, "-o", hint=None if output else
+                   "the default is PROBLEM-STEM.h5 in the current folder: give -o FILE")
     problem, _ = load_checked(path, options, force=force)
     if warn is not None and (text := flex_warning(problem)):
         warn(text)
@@ -114,15 +115,21 @@ def solve_file(path: str, output: str | Path | None = None, options: dict[str, A
                                  **options)
     else:
         result = serial_solve(problem, should_stop=should_stop, progress=progress, **options)
-    write_result(result, out)
+    write_result(result, out, option="-o")
     return result, out
 
 
 def batch_folder(output: str | Path | None) -> Path:
-    """The folder of a batch's results (made when missing); a file there is refused."""
+    """The folder of a batch's results (made when missing); a file there, a folder that
+    cannot be written or made, or a summary.json that cannot be replaced is refused."""
     out_dir = Path(output) if output else Path.cwd()
-    if out_dir.exists() and not out_dir.is_dir():
-        raise OutputError("is a file; several problems need a folder", path=str(out_dir),
-                          field="-o")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    check_folder(out_dir, "-o", hint=None if output else
+                 "the default is the current folder: give -o FOLDER")
+    if out_dir.is_dir():
+        check_writable(out_dir / "summary.json", "-o")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OutputError(f"cannot make the folder: {err.strerror or err}", path=str(out_dir),
+                          field="-o") from err
     return out_dir

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 import click
@@ -13,7 +12,7 @@ from rich.text import Text
 
 from locsolve import compare as lib
 from locsolve.cli.common import load
-from locsolve.io.atomic import check_writable
+from locsolve.io.atomic import check_writable, write_text
 from locsolve.methods import METHODS
 
 
@@ -121,7 +120,8 @@ input, an unknown method, or --plot without matplotlib.""",
 @click.option("--json", "json_out", type=click.Path(dir_okay=False, path_type=str),
               help="Write every row as JSON to this file ('-' for stdout, instead of the table).")
 @click.option("--plot", "plot_out", type=click.Path(dir_okay=False, path_type=str),
-              help="Write a PNG of mean RMSE per method, or against noise for a sweep (needs matplotlib).")
+              help="Write a figure of mean RMSE per method, or against noise for a sweep (needs "
+                   "matplotlib); its suffix names the format: .png, .svg or .pdf.")
 def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, seed, max_boxes, time_limit,
             json_out, plot_out):
     """Run localization methods on problem files and compare RMSE, ranges met, signs met,
@@ -140,6 +140,7 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     check_writable(json_out, "--json")
     check_writable(plot_out, "--plot")
     if plot_out:
+        lib.plot_format(plot_out)
         lib.require_matplotlib()
     problems = [load(path) for path in files]
     options = {"bnp": {"max_boxes": max_boxes, "time_limit": time_limit}} if "bnp" in methods else {}
@@ -164,7 +165,7 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
             out = Console(highlight=False, width=120)
         render(lib.aggregate(rows), out, trials=trials, seed=seed)
         if json_out:
-            Path(json_out).write_text(document + "\n", encoding="utf-8")
+            write_text(json_out, document + "\n", "--json")
             click.echo(f"wrote {len(rows)} rows to {json_out}")
     if plot_out:
         kind = lib.plot(rows, plot_out)

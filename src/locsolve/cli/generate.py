@@ -6,8 +6,9 @@ import click
 
 from locsolve import generate as lib
 from locsolve.cli.validate import ok_line
-from locsolve.errors import OptionError, OutputError
+from locsolve.errors import OptionError
 from locsolve.io import dump_problem, write_problem
+from locsolve.io.atomic import check_writable
 
 
 @click.group(epilog="""\b
@@ -54,6 +55,7 @@ def network(nodes, dim, radius, square, orient_fraction, bearings, directions, n
     Unmeasured pairs get [0, unknown_max] with unknown_max the diagonal of the square.
     The file holds the truth, so it can serve as a scenario for locsolve compare --trials.
     """
+    check_writable(output, "-o")
     try:
         problem = lib.network(nodes, dim, radius=radius, square=square, orient_fraction=orient_fraction,
                               bearings=bearings, directions=directions, noise_distance=noise_distance,
@@ -66,9 +68,5 @@ def network(nodes, dim, radius, square, orient_fraction, bearings, directions, n
     if output == "-":
         click.echo(dump_problem(problem), nl=False)
         return
-    try:
-        write_problem(problem, output)
-    except OSError as error:
-        raise OutputError(f"cannot write: {error.strerror or error}", path=output,
-                          field="-o") from None
+    write_problem(problem, output, option="-o")
     click.echo("wrote " + ok_line(output, problem).replace(": ok (", " (", 1))

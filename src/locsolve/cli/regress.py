@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from locsolve.io.atomic import check_writable, write_text
 from locsolve.regress import FAIL, PASS, SKIP, all_passed, run_regress, tally
 
 #: exit status when a check fails (bad input files exit 2 through LocsolveGroup)
@@ -59,7 +60,8 @@ Examples:
 
 \b
 Exit status: 0 when every check holds (files without expect are skipped, not failed);
-1 when a check fails; 2 for a bad input file (nothing is run).""",
+1 when a check fails; 2 for a bad input file or a --json that cannot be written (nothing
+is run).""",
 )
 @click.argument("paths", nargs=-1, metavar="[DIR | FILES...]",
                 type=click.Path(path_type=str))
@@ -76,6 +78,7 @@ def regress(ctx: click.Context, paths: tuple[str, ...], json_out: str | None, qu
     method runs.  One table row per (problem, check), expected vs got.  Without paths,
     the problems/ folder of the current directory.
     """
+    check_writable(json_out, "--json")
     start = time.perf_counter()
     err = Console(stderr=True)
     if err.is_terminal and not quiet:
@@ -90,7 +93,7 @@ def regress(ctx: click.Context, paths: tuple[str, ...], json_out: str | None, qu
         if json_out == "-":
             click.echo(text)
         else:
-            Path(json_out).write_text(text + "\n", encoding="utf-8")
+            write_text(json_out, text + "\n", "--json")
     if not quiet and json_out != "-":
         out = Console()
         if not out.is_terminal:  # piped or captured: wide enough for one line per row

@@ -1,12 +1,15 @@
 """HDF5 result files (the layout of ``shared/design/results-format.md``), readable without locsolve.
 
-Written to a temporary file in the target's folder and renamed into place, so an interrupted
-write never leaves a half-written file under the final name.
+Built in memory, then written to a temporary file in the target's folder and renamed into
+place, so an interrupted write never leaves a half-written file under the final name, and a
+full disk is an ordinary :class:`OSError` of Python's own write (HDF5 writing to a full disk
+gives multi-line errors, warnings from finalizers and, at exit, a crash).
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
 import math
 import os
@@ -36,11 +39,18 @@ def _json_default(value):
     return str(value)
 
 
-def write_result(result, path: str | os.PathLike) -> Path:
-    """Write ``result`` (a :class:`locsolve.bnp.Result`) atomically to ``path``."""
+def write_result(result, path: str | os.PathLike, option: str | None = None) -> Path:
+    """Write ``result`` (a :class:`locsolve.bnp.Result`) atomically to ``path``; a write
+    that fails (disk full...) raises :class:`~locsolve.errors.OutputError` naming ``path``
+    (and ``option``, the flag it came from) and leaves ``path`` as it was."""
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    image = io.BytesIO()
+    with h5py.File(image, "w") as f:
         _fill(f, result)
+    with atomic_path(path, option) as tmp, open(tmp, "wb") as handle:
+        handle.write(image.getbuffer())
+        handle.flush()
+        os.fsync(handle.fileno())
     return path
 
 

@@ -124,14 +124,15 @@ def dump_problem(problem: Problem) -> str:
                      allow_unicode=True, width=100)
 
 
-def write_problem(problem: Problem, path: str | os.PathLike[str]) -> None:
+def write_problem(problem: Problem, path: str | os.PathLike[str], option: str | None = None) -> None:
     """Write ``problem`` to ``path`` atomically: a temporary file in the same folder, renamed
-    over ``path`` once complete, so ``path`` never holds a half-written file.  The text is
-    loaded back before writing, so an invalid problem never reaches the disk."""
+    over ``path`` once complete, so ``path`` never holds a half-written file (a failed write
+    raises :class:`~locsolve.errors.OutputError` naming ``path`` and ``option``).  The text
+    is loaded back before writing, so an invalid problem never reaches the disk."""
     target = os.fspath(path)
     text = dump_problem(problem)
     loads_problem(text, target)
-    with atomic_path(target) as tmp:
+    with atomic_path(target, option) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="\n") as handle:
             handle.write(text)
             handle.flush()
