@@ -108,3 +108,58 @@ def test_usage_errors_exit_2():
         result = cli("generate", "network", *args)
         assert result.exit_code == 2 and "Error" in result.stderr, args
 
+
+# ---- huge requests: a stated limit, one line, before anything is allocated ----------------
+
+
+@pytest.mark.parametrize("args, prefix", [
+    (["--nodes", "1000000", "--dim", "2"], "--nodes: 1,000,000 nodes: at most 200, the most points"),
+    (["--nodes", "201", "--dim", "2"], "--nodes: 201 nodes: at most 200"),
+    (["--nodes", "200", "--dim", "2", "--orient-fraction", "0.5"],
+     "--orient-fraction: 0.5 of the 388,109,700 (face, apex pair) choices of 200 points in 2-D "
+     "is 194,054,850 signs: at most 100,000"),
+    (["--nodes", "5", "--dim", "1000000"], "--dim: dimension 1,000,000: at most 1000"),
+    (["--nodes", "5", "--dim", "2", "--square", "1e200"], "--square: 1e+200: the diagonal"),
+    (["--nodes", "5", "--dim", "2", "--noise-distance", "1e200"], "--noise-distance: 1e+200: above"),
+])
+def test_huge_requests_are_refused_before_allocating(tmp_path, monkeypatch, args, prefix):
+    monkeypatch.setattr(np.random, "default_rng", None)  # nothing may be drawn, let alone allocated
+    path = tmp_path / "huge.yaml"
+    one_error_line(cli("generate", "network", *args, "-o", str(path)), prefix)
+    assert list(tmp_path.iterdir()) == []
+    debug = cli("--debug", "generate", "network", *args, "-o", str(path))
+    assert debug.exit_code == 2 and debug.stderr.splitlines()[-1].startswith(prefix)
+    assert "rerun with --debug" not in debug.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_limits_are_those_of_the_library(monkeypatch):
+    from locsolve.bnp.limits import MAX_POINTS
+    from locsolve.errors import OptionError
+
+    assert generate.MAX_NODES == MAX_POINTS
+    monkeypatch.setattr(np.random, "default_rng", None)
+    with pytest.raises(OptionError, match="^--nodes: "):
+        generate.network(10**6, 2)
+    with pytest.raises(OptionError, match="^--orient-fraction: "):
+        generate.network(200, 3, orient_fraction=0.01)
+
+
+def test_the_largest_network_is_generated(tmp_path):
+    problem = generate.network(generate.MAX_NODES, 3, radius=0.3, seed=1)
+    assert problem.n == 200 and problem.measured.any()
+
+
+def test_internal_error_under_debug_does_not_ask_for_debug(monkeypatch, tmp_path):
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(generate, "network", broken)
+    args = ["generate", "network", "--nodes", "5", "--dim", "2", "-o", str(tmp_path / "x.yaml")]
+    plain = cli(*args)
+    assert plain.exit_code == 1
+    assert plain.stderr.splitlines() == ["internal error: RuntimeError: boom (rerun with --debug)"]
+    debug = cli("--debug", *args)
+    assert debug.exit_code == 1 and "Traceback" in debug.stderr
+    assert debug.stderr.splitlines()[-1] == "internal error: RuntimeError: boom"
+

@@ -7,6 +7,9 @@ orientation signs for a fraction of random (face, apex pair) choices, bearings i
 frames (2-D, both ends of each measured pair) and common-frame directions.  Unmeasured pairs
 get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.
 
+Requests above :func:`check_request`'s limits are refused (:class:`OptionError`) before
+anything is allocated.
+
 :func:`redraw` keeps a problem's truth, measured pairs, orientation signs and which pairs have
 bearings or directions, and draws new noisy measurements (``compare --trials``);
 :func:`draw` does the same and also returns the raw noisy distances, whose range midpoint
@@ -22,11 +25,64 @@ from itertools import combinations
 import numpy as np
 
 from locsolve.angles import wrap
+from locsolve.bnp.limits import MAX_POINTS
 from locsolve.embed import realized_signs
+from locsolve.errors import OptionError
+from locsolve.io.problem_file import MAX_DIMENSION
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
 RANGE_SIGMAS = 3.0
+#: the most nodes of a network: the most points the solver takes (``bnp/limits.py``)
+MAX_NODES = MAX_POINTS
+#: the most orientation signs of a network (about 6 MB of YAML, well below what the loader
+#: reads; the solver checks every sign of every box)
+MAX_ORIENTATIONS = 100_000
+#: the largest diagonal of the square and distance noise: squared distances stay finite
+MAX_SPAN = 1e100
+
+
+def orientation_choices(nodes: int, dim: int) -> int:
+    """(face, apex pair) choices of ``nodes`` points in ``dim`` dimensions."""
+    if nodes < dim + 2:
+        return 0
+    return math.comb(nodes, dim) * math.comb(nodes - dim, 2)
+
+
+def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction: float = 0.0,
+                  noise_distance: float = 0.0) -> None:
+    """Refuse a network above the stated limits, before anything is allocated: more than
+    :data:`MAX_NODES` nodes (the solver's own limit), a dimension the loader does not read
+    (``MAX_DIMENSION``), more than :data:`MAX_ORIENTATIONS` signs, a diagonal or a distance
+    noise above :data:`MAX_SPAN` (squares would overflow).  Raises :class:`OptionError`
+    naming the option."""
+    if nodes > MAX_NODES:
+        raise OptionError(f"{nodes:,} nodes: at most {MAX_NODES}, the most points the solver "
+                          "takes (locsolve.bnp.limits.MAX_POINTS)", option="--nodes")
+    if dim > MAX_DIMENSION:
+        raise OptionError(f"dimension {dim:,}: at most {MAX_DIMENSION}, the most a problem file "
+                          "may have", option="--dim")
+    count = round(orient_fraction * orientation_choices(nodes, dim))
+    if count > MAX_ORIENTATIONS:
+        raise OptionError(f"{orient_fraction:g} of the {orientation_choices(nodes, dim):,} "
+                          f"(face, apex pair) choices of {nodes} points in {dim}-D is "
+                          f"{count:,} signs: at most {MAX_ORIENTATIONS:,}", option="--orient-fraction")
+    if not square * math.sqrt(dim) <= MAX_SPAN:
+        raise OptionError(f"{square:g}: the diagonal of the {dim}-D box is above {MAX_SPAN:g} "
+                          "(squared distances would overflow)", option="--square")
+    if not noise_distance <= MAX_SPAN:
+        raise OptionError(f"{noise_distance:g}: above {MAX_SPAN:g} (squared distances would "
+                          "overflow)", option="--noise-distance")
+
+
+def _squared(x: np.ndarray, i: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Squared distances of pairs (i, k) of the rows of ``x`` (differences, squares, sum over
+    the coordinates), a bounded number of pairs at a time."""
+    out = np.empty(len(i))
+    step = max(1, (1 << 21) // max(1, x.shape[1]))  # pairs at a time: about 16 MB of differences
+    for a in range(0, len(i), step):
+        out[a:a + step] = ((x[i[a:a + step]] - x[k[a:a + step]]) ** 2).sum(axis=1)
+    return out
 
 
 @dataclass(frozen=True)
@@ -113,7 +169,7 @@ def orientation_signs(
     n, q = truth.shape
     if fraction <= 0 or n < q + 2:
         return ()
-    total = math.comb(n, q) * math.comb(n - q, 2)
+    total = orientation_choices(n, q)
     count = min(total, round(fraction * total))
     chosen: list[tuple[tuple[int, ...], tuple[int, int]]] = []
     if count > total // 2 or total <= 5000:
@@ -171,10 +227,16 @@ def network(
         raise ValueError("bearings are planar (2-D)")
     if directions and dim not in (2, 3):
         raise ValueError("directions are 2-D or 3-D")
+    check_request(nodes, dim, square=square, orient_fraction=orient_fraction,
+                  noise_distance=noise_distance)
     rng = np.random.default_rng(seed)
     truth = rng.uniform(0.0, square, size=(nodes, dim))
-    d = np.linalg.norm(truth[:, None, :] - truth[None, :, :], axis=2)
-    measured = np.ones((nodes, nodes), dtype=bool) if radius is None else d <= radius
+    if radius is None:
+        measured = np.ones((nodes, nodes), dtype=bool)
+    else:  # row by row: (nodes, dim) at a time, not (nodes, nodes, dim)
+        rows = np.arange(nodes)
+        measured = np.array([np.sqrt(_squared(truth, np.full(nodes, j), rows)) <= radius
+                             for j in range(nodes)])
     np.fill_diagonal(measured, False)
     i, k = np.nonzero(np.triu(measured, 1))
     pairs = list(zip(i.tolist(), k.tolist()))

@@ -5,7 +5,8 @@
 * a :class:`~locsolve.errors.LocsolveError` (the user's to fix) prints ``str(err)``, i.e.
   ``FILE:LINE:COL: field: what is wrong``, as one line on stderr and exits with status 2;
 * any other exception prints ``internal error: ... (rerun with --debug)`` and exits with 1;
-* under ``locsolve --debug`` the traceback is printed first, the exit status is the same.
+* under ``locsolve --debug`` the traceback is printed first (and the line asks for no rerun),
+  the exit status is the same.
 
 Commands therefore just call the library and let errors propagate.
 """
@@ -97,13 +98,13 @@ def debug_enabled(ctx: click.Context | None = None) -> bool:
     return False
 
 
-def error_line(err: BaseException) -> str:
-    """The one line printed for an error."""
+def error_line(err: BaseException, debug: bool = False) -> str:
+    """The one line printed for an error (``debug``: --debug was given, so no hint to give it)."""
     if isinstance(err, LocsolveError):
         return str(err)
     text = str(err).replace("\n", " ").strip()
     what = f"{type(err).__name__}: {text}" if text else type(err).__name__
-    return f"internal error: {what} (rerun with --debug)"
+    return f"internal error: {what}" + ("" if debug else " (rerun with --debug)")
 
 
 class LocsolveGroup(click.Group):
@@ -128,9 +129,10 @@ class LocsolveGroup(click.Group):
 
     @staticmethod
     def _report(ctx: click.Context, err: BaseException) -> None:
-        if debug_enabled(ctx):
+        debug = debug_enabled(ctx)
+        if debug:
             click.echo("".join(traceback.format_exception(err)), err=True, nl=False)
-        click.echo(error_line(err), err=True)
+        click.echo(error_line(err, debug), err=True)
 
 
 def _has_fileno(stream: Any) -> bool:

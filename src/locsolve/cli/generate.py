@@ -27,14 +27,17 @@ Examples:
   locsolve generate network --nodes 12 --dim 2 --radius 0.5 --noise-distance 0.01 -o sparse.yaml
   locsolve generate network --nodes 8 --dim 3 --orient-fraction 0.05 -o - | less
 """)
-@click.option("--nodes", type=click.IntRange(min=2), required=True, help="Number of points N.")
-@click.option("--dim", type=click.IntRange(min=1), required=True, help="Dimension (2: square, 3: cube).")
+@click.option("--nodes", type=click.IntRange(min=2), required=True,
+              help=f"Number of points N (at most {lib.MAX_NODES}, the solver's limit).")
+@click.option("--dim", type=click.IntRange(min=1), required=True,
+              help=f"Dimension (2: square, 3: cube; at most {lib.MAX_DIMENSION}).")
 @click.option("--radius", type=click.FloatRange(min=0, min_open=True),
               help="Sensing radius: measure the pairs closer than this (default: every pair).")
 @click.option("--square", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
               help="Side of the square or cube the points are drawn in.")
 @click.option("--orient-fraction", type=click.FloatRange(0, 1), default=0.0, show_default=True,
-              help="Fraction of all (face, apex pair) choices given an orientation sign from the truth.")
+              help="Fraction of all (face, apex pair) choices given an orientation sign from the truth "
+                   f"(at most {lib.MAX_ORIENTATIONS:,} signs).")
 @click.option("--bearings", is_flag=True, help="Bearings in random local frames, both ends of each measured pair (2-D).")
 @click.option("--directions", is_flag=True, help="A common-frame direction per measured pair (2-D or 3-D).")
 @click.option("--noise-distance", type=click.FloatRange(min=0), default=0.0, show_default=True,
