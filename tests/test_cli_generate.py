@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from locsolve import generate
 from locsolve.cli import main
-from locsolve.io import load_problem, loads_problem, problems_equal
+from locsolve.io import dump_problem, load_problem, loads_problem, problems_equal
 
 
 def cli(*args: str):
@@ -163,3 +163,62 @@ def test_internal_error_under_debug_does_not_ask_for_debug(monkeypatch, tmp_path
     assert debug.exit_code == 1 and "Traceback" in debug.stderr
     assert debug.stderr.splitlines()[-1] == "internal error: RuntimeError: boom"
 
+
+# ---- generated truth lies inside its ranges, read back from the file ----------------------
+
+
+def squared_both_ways(x, i, k):
+    """The truth's squared distances as `locsolve info` and as the metrics compute them."""
+    from locsolve.embed import squared_distances
+
+    return ((x[i] - x[k]) ** 2).sum(axis=1), squared_distances(x)[i, k]
+
+
+@pytest.mark.parametrize("args", [
+    ["--nodes", "6", "--dim", "2"],  # the file of the issue: seed 0
+    *(["--nodes", "12", "--dim", str(d), "--seed", str(s)] for d in (1, 2, 3, 4) for s in range(5)),
+    ["--nodes", "30", "--dim", "3", "--radius", "0.6", "--square", "7.3", "--seed", "2"],
+    ["--nodes", "20", "--dim", "2", "--square", "1e-3", "--directions", "--seed", "4"],
+])
+def test_exact_generated_file_read_back_has_its_truth_inside_every_range(tmp_path, args):
+    from locsolve.describe import truth_violation
+
+    path = tmp_path / "net.yaml"
+    assert cli("generate", "network", *args, "-o", str(path)).exit_code == 0
+    loaded = load_problem(path)
+    assert truth_violation(loaded) == 0
+    i, k = np.nonzero(np.triu(loaded.measured, 1))
+    for s in squared_both_ways(loaded.truth, i, k):
+        assert np.all(loaded.lower[i, k] <= s) and np.all(s <= loaded.upper[i, k])
+    # still exact for every purpose: a range is the squared distance to a few ulps
+    np.testing.assert_allclose(loaded.upper[i, k], loaded.lower[i, k], rtol=1e-15, atol=0)
+    info = cli("info", str(path))
+    assert "inside every measured range" in info.stdout, info.stdout
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_noisy_draw_read_back_contains_the_truth_where_the_noise_is_within_3_sigma(seed):
+    sigma = 0.01
+    base = generate.network(25, 2, seed=seed)
+    drawn = generate.draw(base, noise_distance=sigma, noise_angle=0.0, rng=np.random.default_rng(seed))
+    loaded = loads_problem(dump_problem(drawn.problem), "net.yaml")
+    i, k = np.nonzero(np.triu(loaded.measured, 1))
+    d = np.sqrt(((loaded.truth[i] - loaded.truth[k]) ** 2).sum(axis=1))
+    within = np.abs(drawn.distances[i, k] - d) <= generate.RANGE_SIGMAS * sigma
+    assert within.mean() > 0.98
+    for s in squared_both_ways(loaded.truth, i, k):
+        assert np.all((loaded.lower[i, k] <= s)[within]) and np.all((s <= loaded.upper[i, k])[within])
+
+
+def test_description_names_only_what_was_set():
+    assert generate.network(6, 2).description == (
+        "6 points uniform in a square of side 1, every pair measured, exact distances")
+    assert generate.network(5, 4).description.startswith("5 points uniform in a 4-D box of side 1")
+    full = generate.network(8, 2, radius=0.6, square=2.5, orient_fraction=0.2, bearings=True,
+                            directions=True, noise_distance=0.01, noise_angle=0.05, seed=5).description
+    assert full == ("8 points uniform in a square of side 2.5, pairs within radius 0.6 measured, "
+                    "distance noise 0.01, orientation signs for 0.2 of the (face, apex pair) choices, "
+                    "directions, bearings, angle noise 0.05 rad")
+    for kwargs in ({}, {"radius": 0.5}, {"noise_angle": 0.1}, {"dim": 3, "directions": "both"}):
+        text = generate.network(6, kwargs.pop("dim", 2), **kwargs).description
+        assert "None" not in text and "angle" not in text

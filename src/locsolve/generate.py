@@ -5,7 +5,11 @@ pairs of a random geometric graph (sensing ``radius``; every pair when None) and
 the truth: ranges ``value +- 3 sigma`` (as squared bounds, the lower end clipped at 0),
 orientation signs for a fraction of random (face, apex pair) choices, bearings in random local
 frames (2-D, both ends of each measured pair) and common-frame directions.  Unmeasured pairs
-get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.
+get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.  Each measured
+range is rounded outward by one unit in the last place, and a range that contains the truth
+in exact arithmetic (the noise is within 3 sigma; always for exact data) is stretched to the
+truth's squared distance as computed from the coordinates, so that the written file, read
+back, has its truth inside its ranges (``locsolve info`` says so).
 
 Requests above :func:`check_request`'s limits are refused (:class:`OptionError`) before
 anything is allocated.
@@ -76,13 +80,20 @@ def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction:
 
 
 def _squared(x: np.ndarray, i: np.ndarray, k: np.ndarray) -> np.ndarray:
-    """Squared distances of pairs (i, k) of the rows of ``x`` (differences, squares, sum over
-    the coordinates), a bounded number of pairs at a time."""
+    """Squared distances of pairs (i, k) of the rows of ``x``, as ``locsolve info`` computes
+    them (differences, squares, sum over the coordinates)."""
     out = np.empty(len(i))
     step = max(1, (1 << 21) // max(1, x.shape[1]))  # pairs at a time: about 16 MB of differences
     for a in range(0, len(i), step):
         out[a:a + step] = ((x[i[a:a + step]] - x[k[a:a + step]]) ** 2).sum(axis=1)
     return out
+
+
+def _contain(low: np.ndarray, high: np.ndarray, s: np.ndarray, inside: np.ndarray):
+    """Ranges [low, high] rounded outward by one ulp; where ``inside``, also stretched to ``s``."""
+    low = np.where(inside, np.minimum(low, s), low)
+    high = np.where(inside, np.maximum(high, s), high)
+    return np.maximum(np.nextafter(low, -np.inf), 0.0), np.nextafter(high, np.inf)
 
 
 @dataclass(frozen=True)
@@ -106,13 +117,14 @@ def draw(
         raise ValueError("redrawing measurements needs a problem with truth")
     x = np.asarray(problem.truth, dtype=np.float64)
     n, q = x.shape
-    diff = x[None, :, :] - x[:, None, :]  # diff[i, k] = x_k - x_i
-    true_d = np.linalg.norm(diff, axis=2)
     i, k = np.nonzero(np.triu(problem.measured, 1))
-    noisy = true_d[i, k] + noise_distance * rng.standard_normal(len(i))
+    true_s = _squared(x, i, k)
+    true_d = np.sqrt(true_s)
+    noise = noise_distance * rng.standard_normal(len(i))
+    noisy = true_d + noise
     half = RANGE_SIGMAS * noise_distance
-    low = np.maximum(noisy - half, 0.0) ** 2
-    high = np.maximum(noisy + half, 0.0) ** 2
+    low, high = _contain(np.maximum(noisy - half, 0.0) ** 2, np.maximum(noisy + half, 0.0) ** 2,
+                         true_s, np.abs(noise) <= half)
     unknown = problem.unknown_max**2
     lower = np.zeros((n, n))
     upper = np.full((n, n), unknown)
@@ -126,7 +138,7 @@ def draw(
     directions = problem.directions
     if directions:
         pairs = np.array([d.pair for d in directions], dtype=np.intp)
-        v = diff[pairs[:, 0], pairs[:, 1]]
+        v = x[pairs[:, 1]] - x[pairs[:, 0]]
         if q == 2:
             angle = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
             directions = tuple(Direction(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
@@ -143,7 +155,7 @@ def draw(
     if bearings:
         frames = rng.uniform(-np.pi, np.pi, n)
         pairs = np.array([b.pair for b in bearings], dtype=np.intp)
-        v = diff[pairs[:, 0], pairs[:, 1]]
+        v = x[pairs[:, 1]] - x[pairs[:, 0]]
         angle = np.arctan2(v[:, 1], v[:, 0]) - frames[pairs[:, 0]]
         angle = wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
         bearings = tuple(Bearing(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
@@ -201,6 +213,24 @@ def orientation_signs(
     )
 
 
+def _description(nodes: int, dim: int, *, radius, square, orient_fraction, bearings, directions,
+                 noise_distance, noise_angle) -> str:
+    """What the network is, naming only what was set (no "radius None")."""
+    shape = "square" if dim == 2 else "cube" if dim == 3 else f"{dim}-D box"
+    parts = [f"{nodes} points uniform in a {shape} of side {square:g}",
+             "every pair measured" if radius is None else f"pairs within radius {radius:g} measured"]
+    parts.append(f"distance noise {noise_distance:g}" if noise_distance else "exact distances")
+    if orient_fraction:
+        parts.append(f"orientation signs for {orient_fraction:g} of the (face, apex pair) choices")
+    if directions:
+        parts.append("directions both ways" if directions == "both" else "directions")
+    if bearings:
+        parts.append("bearings")
+    if noise_angle and (directions or bearings):
+        parts.append(f"angle noise {noise_angle:g} rad")
+    return ", ".join(parts)
+
+
 def network(
     nodes: int,
     dim: int,
@@ -255,10 +285,10 @@ def network(
         measured=measured,
         unknown_max=float(square * math.sqrt(dim)),
         name=f"network-{nodes}-{dim}d-seed{seed}",
-        description=(
-            f"{nodes} points uniform in a {'square' if dim == 2 else 'cube' if dim == 3 else 'box'} of side "
-            f"{square}, radius {radius}, noise distance {noise_distance}, angle {noise_angle}"
-        ),
+        description=_description(nodes, dim, radius=radius, square=square,
+                                 orient_fraction=orient_fraction, bearings=bearings,
+                                 directions=directions, noise_distance=noise_distance,
+                                 noise_angle=noise_angle),
         orientations=orientation_signs(truth, orient_fraction, rng),
         directions=tuple(Direction(pair=p, angle=0.0, azimuth=0.0, elevation=0.0) for p in direction_pairs),
         bearings=tuple(Bearing(pair=p, angle=0.0) for p in bearing_pairs),
