@@ -4,7 +4,6 @@ from locsolve._version import __version__
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 
-
 def solve(problem, **options):
     """Solve ``problem`` (a :class:`Problem`, or a path to a problem file) with bnp.
 
@@ -14,12 +13,9 @@ def solve(problem, **options):
     Returns a :class:`locsolve.bnp.Result`.
     """
     from locsolve.bnp import solve as _solve
+    from locsolve.io import as_problem
 
-    if not isinstance(problem, Problem):
-        from locsolve.io import load_problem
-
-        problem = load_problem(problem)
-    return _solve(problem, **options)
+    return _solve(as_problem(problem), **options)
 
 
 __all__ = ["solve", "Problem", "Orientation", "Direction", "Bearing", "__version__"]

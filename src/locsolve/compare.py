@@ -41,6 +41,7 @@ from locsolve.evaluate import evaluate
 from locsolve.methods import METHODS, run
 from locsolve.methods.base import NOT_APPLICABLE, OK
 from locsolve.problem import Problem
+from locsolve.io import as_problems
 from locsolve.io.atomic import atomic_path
 
 #: the metrics of a row, in table order
@@ -95,9 +96,9 @@ def label(problem: Problem) -> str:
     return problem.path or problem.name
 
 
-def check_scenarios(problems: Sequence[Problem]) -> None:
+def check_scenarios(problems: Sequence[Problem | str]) -> None:
     """Trials redraw measurements around the truth: every point needs one."""
-    for problem in problems:
+    for problem in as_problems(problems):
         truth = problem.truth
         if truth is None or not np.isfinite(np.asarray(truth, dtype=np.float64)).all():
             what = "no truth" if truth is None else "truth for only some points"
@@ -143,7 +144,7 @@ def _row(problem: Problem, method: str, estimate, **where: Any) -> dict[str, Any
 
 
 def compare(
-    problems: Sequence[Problem],
+    problems: Sequence[Problem | str] | Problem | str,
     methods: Sequence[str],
     *,
     trials: int | None = None,
@@ -155,10 +156,14 @@ def compare(
 ) -> list[dict[str, Any]]:
     """Rows of metrics (see the module docstring); ``options[method]`` goes to that method.
 
+    ``problems``: problems or paths of problem files (loaded first; a single one may be given
+    as is).  ``methods``: names, or one comma-separated string as for ``--methods``.
+
     ``progress(done, total)`` is called after each problem (without trials) or each trial.
     Raises :class:`CompareError` for an unknown method, noise levels without trials, or
     trials on a problem without truth, before any method runs.
     """
+    problems = as_problems(problems)
     methods = parse_methods(methods)
     unknown = set(options or {}) - set(METHODS)
     if unknown:

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from locsolve.graph import connected_components, rigidity
+from locsolve.io import as_problem
 from locsolve.problem import SIGN_WORDS, Problem
 
 
@@ -27,8 +28,10 @@ def truth_violation(problem: Problem) -> float | None:
     return float(max(0.0, excess.max()))
 
 
-def describe(problem: Problem, *, seed: int = 0) -> dict[str, Any]:
-    """Counts, the measured ranges, orientations and the measurement graph of ``problem``."""
+def describe(problem: Problem | str, *, seed: int = 0) -> dict[str, Any]:
+    """Counts, the measured ranges, orientations and the measurement graph of ``problem`` (a
+    problem or the path of its file)."""
+    problem = as_problem(problem)
     labels = list(problem.labels)
     n, q = problem.n, problem.dimension
     measured = problem.measured_pairs()

@@ -21,6 +21,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from locsolve.embed import kabsch, realized_signs, squared_distances
+from locsolve.io import as_problem
 from locsolve.problem import Problem
 
 #: relative tolerance of the range test, on the squared bounds
@@ -63,11 +64,12 @@ def rmse(coordinates: np.ndarray | Sequence[np.ndarray], truth: np.ndarray, fram
     return min(point_rmse(x, truth, frame) for x in sets)
 
 
-def in_range(coordinates: np.ndarray, problem: Problem) -> float | None:
+def in_range(coordinates: np.ndarray, problem: Problem | str) -> float | None:
     """Fraction of measured pairs whose squared distance lies in ``[lower, upper]``.
 
-    Tolerance ``1e-9 * max(upper, 1)`` on each side.
+    Tolerance ``1e-9 * max(upper, 1)`` on each side.  ``problem``: a problem or its file.
     """
+    problem = as_problem(problem)
     i, k = np.nonzero(np.triu(problem.measured, 1))
     if len(i) == 0:
         return None
@@ -77,12 +79,14 @@ def in_range(coordinates: np.ndarray, problem: Problem) -> float | None:
     return float(np.mean((s >= lower - slack) & (s <= upper + slack)))
 
 
-def orientation_ok(coordinates: np.ndarray, problem: Problem) -> float | None:
+def orientation_ok(coordinates: np.ndarray, problem: Problem | str) -> float | None:
     """Fraction of nonzero signs satisfied: -1 same side (equal determinant signs), +1 opposite.
 
     An apex on the face's hyperplane satisfies neither; "on" is the solver's own rule
     (:func:`locsolve.embed.realized_signs`), so a sign counts here as bnp reads it.
+    ``problem``: a problem or its file.
     """
+    problem = as_problem(problem)
     signed = [o for o in problem.orientations if o.sign != 0]
     if not signed:
         return None
@@ -92,10 +96,12 @@ def orientation_ok(coordinates: np.ndarray, problem: Problem) -> float | None:
     return float(np.mean(realized_signs(coordinates, face, apexes) == sign))
 
 
-def evaluate(problem: Problem, estimate: Any) -> dict[str, Any]:
+def evaluate(problem: Problem | str, estimate: Any) -> dict[str, Any]:
     """rmse (best-matching set, None without truth), in_range and orientation_ok (the worst set:
     every reported configuration must satisfy the data), solutions (number of sets), status.
+    ``problem``: a problem or the path of its file.
     """
+    problem = as_problem(problem)
     sets = list(estimate.coordinates) if estimate.status == "ok" else []
     row: dict[str, Any] = {
         "rmse": None,

@@ -32,7 +32,7 @@ from locsolve.angles import wrap
 from locsolve.bnp.limits import MAX_POINTS
 from locsolve.embed import realized_signs
 from locsolve.errors import OptionError
-from locsolve.io.problem_file import MAX_DIMENSION
+from locsolve.io.problem_file import MAX_DIMENSION, as_problem
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
@@ -106,13 +106,15 @@ class Draw:
 
 
 def draw(
-    problem: Problem,
+    problem: Problem | str,
     *,
     noise_distance: float,
     noise_angle: float,
     rng: np.random.Generator,
 ) -> Draw:
-    """New measurements for the same truth and measured pairs (see the module docstring)."""
+    """New measurements for the same truth and measured pairs (see the module docstring);
+    ``problem``: a problem or the path of its file."""
+    problem = as_problem(problem)
     if problem.truth is None:
         raise ValueError("redrawing measurements needs a problem with truth")
     x = np.asarray(problem.truth, dtype=np.float64)
@@ -164,7 +166,8 @@ def draw(
     return Draw(new, distances)
 
 
-def redraw(problem: Problem, *, noise_distance: float, noise_angle: float, rng: np.random.Generator) -> Problem:
+def redraw(problem: Problem | str, *, noise_distance: float, noise_angle: float,
+           rng: np.random.Generator) -> Problem:
     """:func:`draw` without the raw distances."""
     return draw(problem, noise_distance=noise_distance, noise_angle=noise_angle, rng=rng).problem
 

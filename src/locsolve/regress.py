@@ -1,7 +1,7 @@
 """Corpus regression: solve every problem that has an ``expect:`` block and check what it states.
 
 :func:`run_regress` takes problem files and folders (a folder stands for its ``*.yaml`` and
-``*.yml`` files, not recursively), loads them all first (a bad file raises its
+``*.yml`` files, not recursively) and :class:`Problem` objects, loads them all first (a bad file raises its
 :class:`~locsolve.errors.LocsolveError` before anything runs) and returns one :class:`Row`
 per (problem, check):
 
@@ -236,8 +236,13 @@ def _shown(value: Any, key: str | None = None) -> Any:
     return value
 
 
-def check_problem(problem: Problem, path: str | None = None) -> list[Row]:
-    """Every check the problem's ``expect:`` block states (one ``skip`` row without one)."""
+def check_problem(problem: Problem | str | os.PathLike, path: str | None = None) -> list[Row]:
+    """Every check the problem's ``expect:`` block states (one ``skip`` row without one);
+    ``problem``: a problem or the path of its file (its ``expect:`` block checked first)."""
+    if not isinstance(problem, Problem):
+        path = path or os.fspath(problem)
+        problem = load_problem(problem)
+        check_expectations(problem, path)
     base = {"file": path or problem.path or "<problem>", "problem": problem.name}
     expect = problem.expect or {}
     if not expect:
@@ -253,14 +258,29 @@ def check_problem(problem: Problem, path: str | None = None) -> list[Row]:
     return rows
 
 
-def run_regress(paths: Iterable[str | os.PathLike], *,
+def run_regress(paths: Iterable[str | os.PathLike | Problem] | str | os.PathLike | Problem, *,
                 progress: Callable[[int, int, Problem], None] | None = None) -> list[Row]:
-    """Rows for every problem file that ``paths`` stand for (see the module docstring).
+    """Rows for every problem that ``paths`` stand for (see the module docstring): files,
+    folders and :class:`Problem` objects, or a single one of them.
 
     ``progress(index, total, problem)`` is called before each problem is run.
     """
-    files = problem_files(paths)
-    problems = load_all(files)
+    if isinstance(paths, (str, os.PathLike, Problem)):
+        paths = [paths]
+    files: list[str] = []
+    problems: list[Problem] = []
+    for item in paths:
+        if isinstance(item, Problem):
+            label = item.path or item.name or "<problem>"
+            check_expectations(item, label)
+            files.append(label)
+            problems.append(item)
+        else:
+            found = problem_files([item])
+            files.extend(found)
+            problems.extend(load_all(found))
+    if not files:
+        raise RegressInputError("no problem files given", field="file")
     rows: list[Row] = []
     for index, (path, problem) in enumerate(zip(files, problems)):
         if progress is not None:

@@ -3,6 +3,7 @@
 The one façade for problem files::
 
     load_problem(path)                 read and check a file
+    as_problem(problem_or_path)        a Problem as is, a path loaded (every public entry point)
     loads_problem(text, path=...)      the same from text (``path`` only names it in errors)
     dump_problem(problem) -> str       canonical YAML that loads back to an equal problem
     write_problem(problem, path)       dump atomically (temporary file + os.replace)
@@ -13,8 +14,8 @@ Layers: the model (:mod:`locsolve.problem`) knows no YAML; the reader
 (:mod:`~locsolve.io.problem_writer`) dumps it and reads its text back with the reader.
 """
 
-from locsolve.io.problem_file import load_problem, loads_problem
+from locsolve.io.problem_file import as_problem, as_problems, load_problem, loads_problem
 from locsolve.io.problem_writer import dump_problem, write_problem
 from locsolve.problem import problems_equal
 
-__all__ = ["load_problem", "loads_problem", "dump_problem", "write_problem", "problems_equal"]
+__all__ = ["load_problem", "loads_problem", "as_problem", "as_problems", "dump_problem", "write_problem", "problems_equal"]

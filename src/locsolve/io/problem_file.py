@@ -105,6 +105,25 @@ def load_problem(path: str | os.PathLike[str]) -> Problem:
     return _parse(read_text(shown), shown, keep_path=True)
 
 
+def as_problem(problem_or_path: Problem | str | os.PathLike[str]) -> Problem:
+    """``problem_or_path`` itself when it is a :class:`Problem`, else the problem file it
+    names, loaded with :func:`load_problem` (so its errors are the loader's, one line each).
+    What every public entry point calls on its problem argument."""
+    if isinstance(problem_or_path, Problem):
+        return problem_or_path
+    if isinstance(problem_or_path, (str, os.PathLike)):
+        return load_problem(problem_or_path)
+    raise TypeError("expected a locsolve Problem or the path of a problem file, not "
+                    f"{type(problem_or_path).__name__}")
+
+
+def as_problems(items) -> list[Problem]:
+    """:func:`as_problem` of each item; a single problem or path stands for a list of one."""
+    if isinstance(items, (Problem, str, os.PathLike)):
+        items = [items]
+    return [as_problem(item) for item in items]
+
+
 def loads_problem(text: str, path: str = "<string>") -> Problem:
     """Parse problem-file text; ``path`` names the source in errors and the default name."""
     return _parse(text, path, keep_path=path != "<string>")

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from locsolve.io import as_problem
 from locsolve.methods import bnp, cdm, cemds, emds, mds, orient
 from locsolve.methods.base import (
     COMMON,
@@ -37,8 +38,11 @@ METHODS: dict[str, ModuleType] = {
 }
 
 
-def run(name: str, problem: Problem, *, rng: np.random.Generator | None = None, **options: Any) -> Estimate:
-    """Call method ``name`` on ``problem``; ``info["seconds"]`` is the time of that call alone."""
+def run(name: str, problem: Problem | str, *, rng: np.random.Generator | None = None,
+        **options: Any) -> Estimate:
+    """Call method ``name`` on ``problem`` (a problem or the path of its file);
+    ``info["seconds"]`` is the time of that call alone (loading the file is not counted)."""
+    problem = as_problem(problem)
     try:
         method = METHODS[name]
     except KeyError:
