@@ -288,7 +288,7 @@ def test_plot_without_matplotlib_is_one_line_before_any_work(tmp_path, monkeypat
     out, png = tmp_path / "rows.json", tmp_path / "fig.png"
     result = cli("compare", scenario, "--trials", "2", "--json", str(out), "--plot", str(png))
     line = one_error_line(result, "--plot: needs matplotlib")
-    assert "locsolve[plot]" in line
+    assert "pip install -e '.[plot]'" in line  # the README's form, for a clone
     assert calls == [] and not out.exists() and not png.exists()
     with pytest.raises(lib.CompareError):
         lib.plot([], str(png))

@@ -274,7 +274,7 @@ def require_matplotlib() -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     except ImportError as error:
         raise CompareError(
-            f"needs matplotlib ({error}); install the plot extra: pip install 'locsolve[plot]'",
+            f"needs matplotlib ({error}); install the plot extra: pip install -e '.[plot]'",
             option="--plot",
         ) from None
 

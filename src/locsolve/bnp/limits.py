@@ -9,6 +9,7 @@ from locsolve.options import Options
 
 #: entries of the projected boxes in one sweep (leaf combinations x leaf pairs)
 MAX_SWEEP_ENTRIES = 2_500_000
+#: the most points of a problem in any dimension (the sweep limit binds first in 2-D and up)
 MAX_POINTS = 200
 
 
@@ -24,16 +25,37 @@ def sweep_entries(n: int, q: int, axes_per_sweep: int | None = None) -> int:
     return leaves * m * m
 
 
+def max_points(q: int, options: Options | None = None) -> int:
+    """The most points of a ``q``-D problem within both limits for these options: every n up
+    to it keeps a sweep within :data:`MAX_SWEEP_ENTRIES`, and it is at most :data:`MAX_POINTS`."""
+    options = options or Options()
+    best = 1
+    for n in range(2, MAX_POINTS + 1):
+        if sweep_entries(n, q, options.axes(n)) > MAX_SWEEP_ENTRIES:
+            break
+        best = n
+    return best
+
+
 def check_size(problem, options: Options | None = None) -> None:
-    """Raise :class:`ProblemSizeError` naming the limit when the problem exceeds it."""
+    """Raise :class:`ProblemSizeError` naming the limits that apply to the problem's dimension
+    (and its ``axes_per_sweep``) when the problem exceeds them."""
     n, q = problem.n, problem.dimension
     options = options or Options.from_problem(problem)
     entries = sweep_entries(n, q, options.axes(n))
-    if n > MAX_POINTS or entries > MAX_SWEEP_ENTRIES:
-        raise ProblemSizeError(
-            f"{n} points in {q}-D: one reduction sweep handles {entries:,} projected ranges "
-            f"(limit {MAX_SWEEP_ENTRIES:,}, at most {MAX_POINTS} points); "
-            "pass --force to solve anyway", path=problem.path, field="points")
+    if n <= MAX_POINTS and entries <= MAX_SWEEP_ENTRIES:
+        return
+    most = max_points(q, options)
+    axes = f"axes_per_sweep {options.axes_per_sweep}"
+    if entries > MAX_SWEEP_ENTRIES:
+        what = (f"one reduction sweep handles {entries:,} projected ranges (limit "
+                f"{MAX_SWEEP_ENTRIES:,}): at most {most} points in {q}-D with {axes}")
+    elif most == MAX_POINTS:
+        what = f"at most {MAX_POINTS} points in any dimension"
+    else:  # (a dimension where the sweep limit binds first is refused above)
+        what = f"at most {MAX_POINTS} points in any dimension, {most} in {q}-D with {axes}"
+    raise ProblemSizeError(f"{n} points in {q}-D: {what}; pass --force to solve anyway",
+                           path=problem.path, field="points")
 
 
 def combinations_count(n: int, q: int) -> int:
