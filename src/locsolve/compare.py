@@ -36,12 +36,13 @@ import numpy as np
 
 from locsolve import generate
 from locsolve.bnp.result import Status
-from locsolve.errors import CompareError, LocsolveError
+from locsolve.errors import CompareError, LocsolveError, OutputError
 from locsolve.evaluate import evaluate
 from locsolve.methods import METHODS, run
 from locsolve.methods.base import NOT_APPLICABLE, OK
 from locsolve.problem import Problem
-from locsolve.io.atomic import atomic_path, check_writable
+from locsolve.io import as_problems
+from locsolve.io.atomic import atomic_path
 
 #: the metrics of a row, in table order
 METRICS = ("rmse", "in_range", "orientation_ok", "solutions", "seconds")
@@ -95,9 +96,9 @@ def label(problem: Problem) -> str:
     return problem.path or problem.name
 
 
-def check_scenarios(problems: Sequence[Problem]) -> None:
+def check_scenarios(problems: Sequence[Problem | str]) -> None:
     """Trials redraw measurements around the truth: every point needs one."""
-    for problem in problems:
+    for problem in as_problems(problems):
         truth = problem.truth
         if truth is None or not np.isfinite(np.asarray(truth, dtype=np.float64)).all():
             what = "no truth" if truth is None else "truth for only some points"
@@ -143,7 +144,7 @@ def _row(problem: Problem, method: str, estimate, **where: Any) -> dict[str, Any
 
 
 def compare(
-    problems: Sequence[Problem],
+    problems: Sequence[Problem | str] | Problem | str,
     methods: Sequence[str],
     *,
     trials: int | None = None,
@@ -155,10 +156,14 @@ def compare(
 ) -> list[dict[str, Any]]:
     """Rows of metrics (see the module docstring); ``options[method]`` goes to that method.
 
+    ``problems``: problems or paths of problem files (loaded first; a single one may be given
+    as is).  ``methods``: names, or one comma-separated string as for ``--methods``.
+
     ``progress(done, total)`` is called after each problem (without trials) or each trial.
     Raises :class:`CompareError` for an unknown method, noise levels without trials, or
     trials on a problem without truth, before any method runs.
     """
+    problems = as_problems(problems)
     methods = parse_methods(methods)
     unknown = set(options or {}) - set(METHODS)
     if unknown:
@@ -245,6 +250,22 @@ def aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 # ---- the figure -----------------------------------------------------------------------
 
+#: the figure formats of ``--plot``, by file suffix: those matplotlib writes with no package
+#: beyond itself (its Agg, SVG and PDF backends)
+PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def plot_format(path: str | os.PathLike) -> str:
+    """The format a figure file's suffix names (``.png``, ``.svg``, ``.pdf``, any case);
+    another suffix, or none, raises :class:`OutputError` (``PATH: --plot: ...``)."""
+    suffix = os.path.splitext(os.fspath(path))[1]
+    try:
+        return PLOT_FORMATS[suffix.lower()]
+    except KeyError:
+        what = f"suffix {suffix!r}" if suffix else "no suffix"
+        raise OutputError(f"{what}: name the figure file .png, .svg or .pdf (its format)",
+                          path=os.fspath(path), field="--plot") from None
+
 
 def require_matplotlib() -> None:
     """Raise :class:`CompareError` (one line) when matplotlib cannot be imported."""
@@ -253,7 +274,7 @@ def require_matplotlib() -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     except ImportError as error:
         raise CompareError(
-            f"needs matplotlib ({error}); install the plot extra: pip install 'locsolve[plot]'",
+            f"needs matplotlib ({error}); install the plot extra: pip install -e '.[plot]'",
             option="--plot",
         ) from None
 
@@ -268,7 +289,9 @@ def _mean_rmse(rows: Sequence[Mapping[str, Any]], method: str, **where: Any) -> 
 
 
 def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = None) -> str:
-    """Write a PNG (atomically) of mean RMSE (over every problem and trial) and return its kind.
+    """Write a figure (atomically) of mean RMSE (over every problem and trial) and return its
+    kind.  The format is the one ``path``'s suffix names (:func:`plot_format`: PNG, SVG or
+    PDF); another suffix raises :class:`OutputError` before anything is drawn.
 
     ``"bars"``: one bar per method with the standard deviation as error bar, when there is
     one noise level (or no trials); ``"lines"``: RMSE against distance noise, one line per
@@ -278,6 +301,7 @@ def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = No
     truth, not applicable) are left out and named in the title.  Uses matplotlib's Agg
     canvas directly, so no global backend is changed.
     """
+    fmt = plot_format(path)
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -332,7 +356,9 @@ def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = No
     if parts:
         axes.set_title("; ".join(parts), fontsize=10)
     figure.tight_layout()
-    with atomic_path(path) as tmp:
+    with atomic_path(path, "--plot") as tmp:
         with open(tmp, "wb") as handle:
-            figure.savefig(handle, format="png")
+            figure.savefig(handle, format=fmt)
+            handle.flush()
+            os.fsync(handle.fileno())
     return kind

@@ -5,7 +5,14 @@ pairs of a random geometric graph (sensing ``radius``; every pair when None) and
 the truth: ranges ``value +- 3 sigma`` (as squared bounds, the lower end clipped at 0),
 orientation signs for a fraction of random (face, apex pair) choices, bearings in random local
 frames (2-D, both ends of each measured pair) and common-frame directions.  Unmeasured pairs
-get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.
+get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.  Each measured
+range is rounded outward by one unit in the last place, and a range that contains the truth
+in exact arithmetic (the noise is within 3 sigma; always for exact data) is stretched to the
+truth's squared distance as computed from the coordinates, so that the written file, read
+back, has its truth inside its ranges (``locsolve info`` says so).
+
+Requests above :func:`check_request`'s limits are refused (:class:`OptionError`) before
+anything is allocated.
 
 :func:`redraw` keeps a problem's truth, measured pairs, orientation signs and which pairs have
 bearings or directions, and draws new noisy measurements (``compare --trials``);
@@ -22,11 +29,71 @@ from itertools import combinations
 import numpy as np
 
 from locsolve.angles import wrap
+from locsolve.bnp.limits import MAX_POINTS
 from locsolve.embed import realized_signs
+from locsolve.errors import OptionError
+from locsolve.io.problem_file import MAX_DIMENSION, as_problem
 from locsolve.problem import Bearing, Direction, Orientation, Problem
 
 #: half-width of a range in standard deviations
 RANGE_SIGMAS = 3.0
+#: the most nodes of a network: the most points the solver takes (``bnp/limits.py``)
+MAX_NODES = MAX_POINTS
+#: the most orientation signs of a network (about 6 MB of YAML, well below what the loader
+#: reads; the solver checks every sign of every box)
+MAX_ORIENTATIONS = 100_000
+#: the largest diagonal of the square and distance noise: squared distances stay finite
+MAX_SPAN = 1e100
+
+
+def orientation_choices(nodes: int, dim: int) -> int:
+    """(face, apex pair) choices of ``nodes`` points in ``dim`` dimensions."""
+    if nodes < dim + 2:
+        return 0
+    return math.comb(nodes, dim) * math.comb(nodes - dim, 2)
+
+
+def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction: float = 0.0,
+                  noise_distance: float = 0.0) -> None:
+    """Refuse a network above the stated limits, before anything is allocated: more than
+    :data:`MAX_NODES` nodes (the solver's own limit), a dimension the loader does not read
+    (``MAX_DIMENSION``), more than :data:`MAX_ORIENTATIONS` signs, a diagonal or a distance
+    noise above :data:`MAX_SPAN` (squares would overflow).  Raises :class:`OptionError`
+    naming the option."""
+    if nodes > MAX_NODES:
+        raise OptionError(f"{nodes:,} nodes: at most {MAX_NODES}, the most points the solver "
+                          "takes (locsolve.bnp.limits.MAX_POINTS)", option="--nodes")
+    if dim > MAX_DIMENSION:
+        raise OptionError(f"dimension {dim:,}: at most {MAX_DIMENSION}, the most a problem file "
+                          "may have", option="--dim")
+    count = round(orient_fraction * orientation_choices(nodes, dim))
+    if count > MAX_ORIENTATIONS:
+        raise OptionError(f"{orient_fraction:g} of the {orientation_choices(nodes, dim):,} "
+                          f"(face, apex pair) choices of {nodes} points in {dim}-D is "
+                          f"{count:,} signs: at most {MAX_ORIENTATIONS:,}", option="--orient-fraction")
+    if not square * math.sqrt(dim) <= MAX_SPAN:
+        raise OptionError(f"{square:g}: the diagonal of the {dim}-D box is above {MAX_SPAN:g} "
+                          "(squared distances would overflow)", option="--square")
+    if not noise_distance <= MAX_SPAN:
+        raise OptionError(f"{noise_distance:g}: above {MAX_SPAN:g} (squared distances would "
+                          "overflow)", option="--noise-distance")
+
+
+def _squared(x: np.ndarray, i: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Squared distances of pairs (i, k) of the rows of ``x``, as ``locsolve info`` computes
+    them (differences, squares, sum over the coordinates)."""
+    out = np.empty(len(i))
+    step = max(1, (1 << 21) // max(1, x.shape[1]))  # pairs at a time: about 16 MB of differences
+    for a in range(0, len(i), step):
+        out[a:a + step] = ((x[i[a:a + step]] - x[k[a:a + step]]) ** 2).sum(axis=1)
+    return out
+
+
+def _contain(low: np.ndarray, high: np.ndarray, s: np.ndarray, inside: np.ndarray):
+    """Ranges [low, high] rounded outward by one ulp; where ``inside``, also stretched to ``s``."""
+    low = np.where(inside, np.minimum(low, s), low)
+    high = np.where(inside, np.maximum(high, s), high)
+    return np.maximum(np.nextafter(low, -np.inf), 0.0), np.nextafter(high, np.inf)
 
 
 @dataclass(frozen=True)
@@ -39,24 +106,27 @@ class Draw:
 
 
 def draw(
-    problem: Problem,
+    problem: Problem | str,
     *,
     noise_distance: float,
     noise_angle: float,
     rng: np.random.Generator,
 ) -> Draw:
-    """New measurements for the same truth and measured pairs (see the module docstring)."""
+    """New measurements for the same truth and measured pairs (see the module docstring);
+    ``problem``: a problem or the path of its file."""
+    problem = as_problem(problem)
     if problem.truth is None:
         raise ValueError("redrawing measurements needs a problem with truth")
     x = np.asarray(problem.truth, dtype=np.float64)
     n, q = x.shape
-    diff = x[None, :, :] - x[:, None, :]  # diff[i, k] = x_k - x_i
-    true_d = np.linalg.norm(diff, axis=2)
     i, k = np.nonzero(np.triu(problem.measured, 1))
-    noisy = true_d[i, k] + noise_distance * rng.standard_normal(len(i))
+    true_s = _squared(x, i, k)
+    true_d = np.sqrt(true_s)
+    noise = noise_distance * rng.standard_normal(len(i))
+    noisy = true_d + noise
     half = RANGE_SIGMAS * noise_distance
-    low = np.maximum(noisy - half, 0.0) ** 2
-    high = np.maximum(noisy + half, 0.0) ** 2
+    low, high = _contain(np.maximum(noisy - half, 0.0) ** 2, np.maximum(noisy + half, 0.0) ** 2,
+                         true_s, np.abs(noise) <= half)
     unknown = problem.unknown_max**2
     lower = np.zeros((n, n))
     upper = np.full((n, n), unknown)
@@ -70,7 +140,7 @@ def draw(
     directions = problem.directions
     if directions:
         pairs = np.array([d.pair for d in directions], dtype=np.intp)
-        v = diff[pairs[:, 0], pairs[:, 1]]
+        v = x[pairs[:, 1]] - x[pairs[:, 0]]
         if q == 2:
             angle = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
             directions = tuple(Direction(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
@@ -87,7 +157,7 @@ def draw(
     if bearings:
         frames = rng.uniform(-np.pi, np.pi, n)
         pairs = np.array([b.pair for b in bearings], dtype=np.intp)
-        v = diff[pairs[:, 0], pairs[:, 1]]
+        v = x[pairs[:, 1]] - x[pairs[:, 0]]
         angle = np.arctan2(v[:, 1], v[:, 0]) - frames[pairs[:, 0]]
         angle = wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
         bearings = tuple(Bearing(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
@@ -96,7 +166,8 @@ def draw(
     return Draw(new, distances)
 
 
-def redraw(problem: Problem, *, noise_distance: float, noise_angle: float, rng: np.random.Generator) -> Problem:
+def redraw(problem: Problem | str, *, noise_distance: float, noise_angle: float,
+           rng: np.random.Generator) -> Problem:
     """:func:`draw` without the raw distances."""
     return draw(problem, noise_distance=noise_distance, noise_angle=noise_angle, rng=rng).problem
 
@@ -113,7 +184,7 @@ def orientation_signs(
     n, q = truth.shape
     if fraction <= 0 or n < q + 2:
         return ()
-    total = math.comb(n, q) * math.comb(n - q, 2)
+    total = orientation_choices(n, q)
     count = min(total, round(fraction * total))
     chosen: list[tuple[tuple[int, ...], tuple[int, int]]] = []
     if count > total // 2 or total <= 5000:
@@ -145,6 +216,24 @@ def orientation_signs(
     )
 
 
+def _description(nodes: int, dim: int, *, radius, square, orient_fraction, bearings, directions,
+                 noise_distance, noise_angle) -> str:
+    """What the network is, naming only what was set (no "radius None")."""
+    shape = "square" if dim == 2 else "cube" if dim == 3 else f"{dim}-D box"
+    parts = [f"{nodes} points uniform in a {shape} of side {square:g}",
+             "every pair measured" if radius is None else f"pairs within radius {radius:g} measured"]
+    parts.append(f"distance noise {noise_distance:g}" if noise_distance else "exact distances")
+    if orient_fraction:
+        parts.append(f"orientation signs for {orient_fraction:g} of the (face, apex pair) choices")
+    if directions:
+        parts.append("directions both ways" if directions == "both" else "directions")
+    if bearings:
+        parts.append("bearings")
+    if noise_angle and (directions or bearings):
+        parts.append(f"angle noise {noise_angle:g} rad")
+    return ", ".join(parts)
+
+
 def network(
     nodes: int,
     dim: int,
@@ -171,10 +260,16 @@ def network(
         raise ValueError("bearings are planar (2-D)")
     if directions and dim not in (2, 3):
         raise ValueError("directions are 2-D or 3-D")
+    check_request(nodes, dim, square=square, orient_fraction=orient_fraction,
+                  noise_distance=noise_distance)
     rng = np.random.default_rng(seed)
     truth = rng.uniform(0.0, square, size=(nodes, dim))
-    d = np.linalg.norm(truth[:, None, :] - truth[None, :, :], axis=2)
-    measured = np.ones((nodes, nodes), dtype=bool) if radius is None else d <= radius
+    if radius is None:
+        measured = np.ones((nodes, nodes), dtype=bool)
+    else:  # row by row: (nodes, dim) at a time, not (nodes, nodes, dim)
+        rows = np.arange(nodes)
+        measured = np.array([np.sqrt(_squared(truth, np.full(nodes, j), rows)) <= radius
+                             for j in range(nodes)])
     np.fill_diagonal(measured, False)
     i, k = np.nonzero(np.triu(measured, 1))
     pairs = list(zip(i.tolist(), k.tolist()))
@@ -193,10 +288,10 @@ def network(
         measured=measured,
         unknown_max=float(square * math.sqrt(dim)),
         name=f"network-{nodes}-{dim}d-seed{seed}",
-        description=(
-            f"{nodes} points uniform in a {'square' if dim == 2 else 'cube' if dim == 3 else 'box'} of side "
-            f"{square}, radius {radius}, noise distance {noise_distance}, angle {noise_angle}"
-        ),
+        description=_description(nodes, dim, radius=radius, square=square,
+                                 orient_fraction=orient_fraction, bearings=bearings,
+                                 directions=directions, noise_distance=noise_distance,
+                                 noise_angle=noise_angle),
         orientations=orientation_signs(truth, orient_fraction, rng),
         directions=tuple(Direction(pair=p, angle=0.0, azimuth=0.0, elevation=0.0) for p in direction_pairs),
         bearings=tuple(Bearing(pair=p, angle=0.0) for p in bearing_pairs),
