@@ -11,6 +11,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable, Iterator
@@ -82,8 +83,12 @@ class Dask:
         self._cluster = None
         try:
             if address == "local":
-                self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
-                                             processes=True, dashboard_address=None)
+                with warnings.catch_warnings():
+                    # another cluster on this machine holds the default port: dask takes a
+                    # free one and says so, which is no concern of the user's
+                    warnings.filterwarnings("ignore", message=".*already in use.*")
+                    self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
+                                                 processes=True, dashboard_address=None)
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout="10s")

@@ -31,8 +31,8 @@ def _emit_json(data, json_out: str | None) -> None:
 Examples:
   locsolve solve problems/robots6.yaml                 # writes ./robots6.h5
   locsolve solve problems/octahedral.yaml -o octa.h5 --save-tree
-  locsolve solve problems/robots6.yaml --no-orientation --json robots6.json
-  locsolve solve big.yaml --time-limit 60 --max-boxes 20000
+  locsolve solve problems/robots6.yaml --no-orientation -o mirrors.h5 --json mirrors.json
+  locsolve solve net30.yaml --time-limit 60 --max-boxes 20000   # made by locsolve generate
   locsolve solve problems/octahedral.yaml --projection interval   # the ablation
   locsolve solve problems/network-12.yaml --jobs 2      # one problem over two workers
   locsolve solve problems/*.yaml -o out --jobs 2        # one result each + out/summary.json
