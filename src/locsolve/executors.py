@@ -11,7 +11,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable, Iterator
@@ -83,12 +82,10 @@ class Dask:
         self._cluster = None
         try:
             if address == "local":
-                with warnings.catch_warnings():
-                    # another cluster on this machine holds the default port: dask takes a
-                    # free one and says so, which is no concern of the user's
-                    warnings.filterwarnings("ignore", message=".*already in use.*")
-                    self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
-                                                 processes=True, dashboard_address=None)
+                # ":0": a free port for the scheduler's HTTP server, which would otherwise try
+                # 8787 and, when another cluster holds it, warn and leak a socket
+                self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
+                                             processes=True, dashboard_address=":0")
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout="10s")
