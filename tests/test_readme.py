@@ -295,8 +295,9 @@ def commands(group: click.Group = main, path: tuple[str, ...] = ()):
     """Every command of the command line, with its path of names (``()`` for ``locsolve``)."""
     yield path, group
     if isinstance(group, click.Group):
-        for name, command in group.commands.items():
-            yield from commands(command, path + (name,))
+        ctx = click.Context(group)
+        for name in group.list_commands(ctx):  # the group loads its commands lazily
+            yield from commands(group.get_command(ctx, name), path + (name,))
 
 
 def test_every_option_is_documented_in_its_commands_section() -> None:

@@ -1,22 +1,37 @@
-"""The ``locsolve`` command line: a click group with one module per command."""
+"""The ``locsolve`` command line: a click group with one module per command.
+
+Commands are imported when they are run (or listed by ``--help``), so that ``locsolve solve``
+does not load what ``compare`` needs (the methods) and a process starts fast.
+"""
 
 from __future__ import annotations
+
+from importlib import import_module
 
 import click
 
 from locsolve._version import __version__
 from locsolve.cli.common import LocsolveGroup
-from locsolve.cli.compare import compare
-from locsolve.cli.generate import generate
-from locsolve.cli.info import info
-from locsolve.cli.regress import regress
-from locsolve.cli.show import show
-from locsolve.cli.solve import solve
-from locsolve.cli.validate import validate
+
+#: command name -> module of locsolve.cli defining a click command of that name
+COMMANDS = {name: name for name in
+            ("validate", "info", "solve", "show", "regress", "compare", "generate")}
+
+
+class Commands(LocsolveGroup):
+    """The group: its commands, loaded on first use."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(super().list_commands(ctx)) | set(COMMANDS))
+
+    def get_command(self, ctx: click.Context, name: str):
+        if name in COMMANDS:
+            return getattr(import_module(f"locsolve.cli.{COMMANDS[name]}"), name)
+        return super().get_command(ctx, name)
 
 
 @click.group(
-    cls=LocsolveGroup,
+    cls=Commands,
     context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
     epilog="""\b
 Examples:
@@ -40,8 +55,5 @@ def main(ctx: click.Context, debug: bool) -> None:
     """
     ctx.ensure_object(dict)["debug"] = debug
 
-
-for command in (validate, info, solve, show, regress, compare, generate):
-    main.add_command(command)
 
 __all__ = ["main"]
