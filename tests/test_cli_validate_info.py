@@ -150,7 +150,7 @@ def test_validate_mixed_files_reports_each_and_exits_2(tmp_path: Path) -> None:
     result = run("validate", str(good), str(bad), str(tmp_path / "nope.yaml"), str(good))
     assert result.exit_code == 2
     assert result.stdout.splitlines() == [
-        f"{good}: ok (dimension 2, 3 points, 1 measured pairs, 2 unknown)"] * 2
+        f"{good}: ok (dimension 2, 3 points, 1 measured pair, 2 unknown)"] * 2
     assert result.stderr.splitlines() == [
         f"{bad}:6:16: distances[1].pair[1]: unknown point 'Z' (points are A, B, C)",
         f"{tmp_path / 'nope.yaml'}:1:1: file: no such file",

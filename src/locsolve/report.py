@@ -19,6 +19,19 @@ STATUS_STYLE = {Status.COMPLETE: "green", Status.INCOMPLETE: "yellow", Status.IN
 MAX_COORDINATE_TABLES = 8
 
 
+def plural(count: int, word: str, many: str | None = None) -> str:
+    """``"1 box"``, ``"2 boxes"``: ``count`` and ``word``, in the plural (``many``, default
+    ``word + "s"``) unless the count is one."""
+    return f"{count} {word if count == 1 else (many or word + 's')}"
+
+
+def fixed(value: float, digits: int = 4) -> str:
+    """``value`` with ``digits`` decimals; a value that rounds to zero prints ``0.0000``,
+    never ``-0.0000``."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
+
+
 def summary(result, *, output: str | None = None) -> dict[str, Any]:
     """The JSON-ready summary of a :class:`locsolve.bnp.Result`, made by a solve or read
     back from a result file (``locsolve show``): the one summary of ``solve --json``."""
@@ -59,11 +72,12 @@ def render(s: dict[str, Any], console: Console) -> None:
     title = Text(f"{s['problem']}: ", style="bold")
     title.append(s["status"], style=f"bold {STATUS_STYLE.get(s['status'], '')}")
     nsol = len(s["solutions"])
-    title.append(f" — {nsol} solution{'s' if nsol != 1 else ''}")
+    title.append(f" — {plural(nsol, 'solution')}")
     console.print(title)
     if s.get("stop_reason"):
-        console.print(Text(f"stopped: {s['stop_reason']} — {st['boxes_pending']} boxes "
-                           "still pending; the solutions below may not be all", style="yellow"))
+        pending = plural(st["boxes_pending"], "box", "boxes")
+        console.print(Text(f"stopped: {s['stop_reason']} — {pending} still pending; the "
+                           "solutions below may not be all", style="yellow"))
     if s.get("infeasible_reason"):
         console.print(Text(f"no configuration fits: {s['infeasible_reason']}", style="red"))
     if s.get("looks_continuous"):
@@ -101,7 +115,7 @@ def render(s: dict[str, Any], console: Console) -> None:
             for axis in "xyzw"[:q] if q <= 4 else [f"x{i}" for i in range(q)]:
                 c.add_column(axis, justify="right")
             for label, xyz in zip(s["points"], sol["coordinates"]):
-                c.add_row(label, *[f"{v:.4f}" for v in xyz])
+                c.add_row(label, *[fixed(v) for v in xyz])
             console.print(c)
         if nsol > MAX_COORDINATE_TABLES:
             console.print(f"... coordinates of the other {nsol - MAX_COORDINATE_TABLES} "

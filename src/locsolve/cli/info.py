@@ -12,6 +12,7 @@ from rich.text import Text
 
 from locsolve.cli.common import load
 from locsolve.describe import describe
+from locsolve.report import plural
 
 
 def _fmt(x: float) -> str:
@@ -51,19 +52,20 @@ def render(description: dict[str, Any], console: Console) -> None:
         inside = ("" if violation is None else
                   "; inside every measured range" if violation == 0 else
                   f"; leaves a measured range by {_fmt(violation)} (squared)")
-        facts.add_row("truth", Text(f"{len(s['truth'])} of {len(s['points'])} points{inside}"))
+        facts.add_row("truth", Text(f"{len(s['truth'])} of {plural(len(s['points']), 'point')}"
+                                    f"{inside}"))
     connected = _yes(g["connected"])
     if not g["connected"]:
-        connected.append(f" ({len(g['components'])} components: " + "; ".join(
+        connected.append(f" ({plural(len(g['components']), 'component')}: " + "; ".join(
             ", ".join(c) for c in g["components"]) + ")")
     facts.add_row("connected", connected)
     rigid = _yes(g["rigid"])
     rigid.append(f" in {s['dimension']}-D (rigidity rank {g['rigidity_rank']} of "
                  f"{g['required_rank']}", style="")
     if g["flexes"]:
-        rigid.append(f"; {g['flexes']} flex{'es' if g['flexes'] > 1 else ''}")
+        rigid.append(f"; {plural(g['flexes'], 'flex', 'flexes')}")
     if g["redundant_pairs"]:
-        rigid.append(f"; {g['redundant_pairs']} redundant pairs")
+        rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}")
     rigid.append(f"; generic, seed {g['seed']})")
     facts.add_row("rigid", rigid)
     for section in ("solver", "expect"):

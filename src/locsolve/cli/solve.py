@@ -16,7 +16,7 @@ from locsolve import run
 from locsolve.bnp.result import Status
 from locsolve.cli.common import solver_flags, solver_options
 from locsolve.io.atomic import check_writable, write_text
-from locsolve.report import SearchProgress, render, render_batch, summary
+from locsolve.report import SearchProgress, plural, render, render_batch, summary
 
 
 def _emit_json(data, json_out: str | None) -> None:
@@ -112,7 +112,8 @@ def _batch(ctx, problems, output, jobs, scheduler, options, json_out, quiet):
             click.echo(row["error"], err=True)
     _emit_json({"rows": rows}, json_out)
     if not quiet and json_out != "-":
-        render_batch(rows, Console(), title=f"{len(rows)} problems ({ex.name}, {ex.workers} workers)")
+        render_batch(rows, Console(), title=f"{plural(len(rows), 'problem')} ({ex.name}, "
+                                            f"{plural(ex.workers, 'worker')})")
         Console().print(f"[dim]written: {summary_path}[/]")
     if stop.exit_status is not None:
         ctx.exit(stop.exit_status)

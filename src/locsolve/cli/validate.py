@@ -7,20 +7,21 @@ import click
 from locsolve.cli.common import EXIT_OK, EXIT_USER, load
 from locsolve.errors import LocsolveError
 from locsolve.problem import Problem
+from locsolve.report import plural
 
 
 def ok_line(path: str, problem: Problem) -> str:
     n = problem.n
     pairs = n * (n - 1) // 2
     measured = len(problem.measured_pairs())
-    parts = [f"dimension {problem.dimension}", f"{n} points",
-             f"{measured} measured pairs", f"{pairs - measured} unknown"]
-    for count, word in ((len(problem.orientations), "orientations"),
-                        (len(problem.directions), "directions"),
-                        (len(problem.bearings), "bearings"),
-                        (len(problem.anchors), "anchors")):
+    parts = [f"dimension {problem.dimension}", plural(n, "point"),
+             plural(measured, "measured pair"), f"{pairs - measured} unknown"]
+    for count, word in ((len(problem.orientations), "orientation"),
+                        (len(problem.directions), "direction"),
+                        (len(problem.bearings), "bearing"),
+                        (len(problem.anchors), "anchor")):
         if count:
-            parts.append(f"{count} {word}")
+            parts.append(plural(count, word))
     if problem.truth is not None:
         parts.append("truth")
     return f"{path}: ok ({', '.join(parts)})"

@@ -1,0 +1,72 @@
+"""What the commands print: words in the singular for one, no ``-0.0000``."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from click.testing import CliRunner
+from rich.console import Console
+
+from locsolve.cli import main
+from locsolve.report import render
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+
+
+def invoke(args, cwd=None):
+    old = os.getcwd()
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+    finally:
+        os.chdir(old)
+
+
+# --- wording --------------------------------------------------------------------------------
+
+
+def test_plural_and_fixed():
+    from locsolve.report import fixed, plural
+
+    assert [plural(k, "box", "boxes") for k in (0, 1, 2)] == ["0 boxes", "1 box", "2 boxes"]
+    assert plural(1, "worker") == "1 worker" and plural(3, "worker") == "3 workers"
+    assert [fixed(v) for v in (-0.0, -0.00004, 0.0, -0.00005001, -12.5, 3.14159)] == \
+        ["0.0000", "0.0000", "0.0000", "-0.0001", "-12.5000", "3.1416"]
+
+
+def test_validate_counts_one_orientation_in_the_singular():
+    res = invoke(["validate", PROBLEMS / "line5-oriented.yaml"])
+    assert res.exit_code == 0, res.output
+    assert "1 orientation," in res.stdout and "1 orientations" not in res.stdout
+    res = invoke(["validate", PROBLEMS / "robots6.yaml"])
+    assert "3 orientations" in res.stdout
+
+
+def test_info_counts_one_redundant_pair_in_the_singular():
+    res = invoke(["info", PROBLEMS / "infeasible-planar-k4.yaml"])
+    assert res.exit_code == 0, res.output
+    assert "; 1 redundant pair;" in res.stdout
+
+
+def test_coordinates_never_print_minus_zero(tmp_path):
+    res = invoke(["solve", PROBLEMS / "robots6.yaml", "-o", tmp_path / "r.h5"])
+    assert res.exit_code == 0, res.output
+    assert "-0.0000" not in res.stdout and " 0.0000 " in res.stdout
+
+
+def test_one_pending_box_and_one_file_worker_in_the_singular(tmp_path):
+    s = {"problem": "p", "status": "incomplete", "stop_reason": "box budget reached (1 boxes)",
+         "infeasible_reason": None, "looks_continuous": False, "solutions": [],
+         "orientations": [], "output": None,
+         "stats": {"boxes_total": 1, "boxes_solution": 0, "boxes_empty": 0,
+                   "boxes_internal": 0, "boxes_pending": 1, "reductions": 1, "seconds": 0.1}}
+    console = Console(record=True, width=200)
+    render(s, console)
+    assert "— 1 box still pending" in console.export_text()
+    (tmp_path / "out").mkdir()
+    res = invoke(["solve", PROBLEMS / "robots6.yaml", "-o", tmp_path / "out", "--jobs", "1"])
+    assert res.exit_code == 0, res.output
+    assert re.search(r"\b1 problem \(serial, 1 worker\)", res.stdout), res.stdout
