@@ -1,11 +1,15 @@
-"""What the commands print: words in the singular for one, no ``-0.0000``."""
+"""What the commands print: words in the singular for one, no ``-0.0000``; a closed stdout
+ends quietly (141)."""
 
 from __future__ import annotations
 
 import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 from rich.console import Console
 
@@ -70,3 +74,53 @@ def test_one_pending_box_and_one_file_worker_in_the_singular(tmp_path):
     res = invoke(["solve", PROBLEMS / "robots6.yaml", "-o", tmp_path / "out", "--jobs", "1"])
     assert res.exit_code == 0, res.output
     assert re.search(r"\b1 problem \(serial, 1 worker\)", res.stdout), res.stdout
+
+
+# --- a closed stdout (`| head -1`) ------------------------------------------------------------
+
+
+def _closed_stdout_run(args, cwd):
+    """Run ``python -m locsolve ARGS`` with a stdout whose reader has already gone (what
+    ``| head -1`` is once head has its line): every write meets EPIPE."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        return subprocess.run([sys.executable, "-m", "locsolve", *map(str, args)], cwd=cwd,
+                              stdout=write, stderr=subprocess.PIPE, text=True, timeout=120,
+                              check=False)
+    finally:
+        os.close(write)
+
+
+@pytest.mark.parametrize("args,written", [
+    (["solve", PROBLEMS / "octahedral.yaml"], "octahedral.h5"),           # rich tables
+    (["solve", PROBLEMS / "robots6.yaml", "--json", "-"], "robots6.h5"),  # click.echo
+    (["solve", PROBLEMS / "robots6.yaml", PROBLEMS / "line5.yaml", "-o", "out", "--jobs", "1"],
+     "out/summary.json"),                                                 # the batch table
+    (["info", PROBLEMS / "octahedral.yaml"], None),
+    (["validate", *sorted(PROBLEMS.glob("*.yaml"))], None),
+])
+def test_closed_stdout_ends_quietly_with_141(tmp_path, args, written):
+    done = _closed_stdout_run(args, tmp_path)
+    assert (done.returncode, done.stderr) == (141, "")
+    if written:
+        assert (tmp_path / written).is_file()  # the solve happened and was written
+
+
+def test_closed_stdout_on_a_plain_rich_console_is_141_too(tmp_path):
+    # a command printing on rich's own Console (rich exits 1 on EPIPE) ends the same way
+    script = ("import click, rich.console\n"
+              "from locsolve.cli import main\n"
+              "@click.command()\n"
+              "def plain():\n"
+              "    rich.console.Console().print('x' * 100)\n"
+              "main.add_command(plain)\n"
+              "main(['plain'], prog_name='locsolve')\n")
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, stdout=write,
+                              stderr=subprocess.PIPE, text=True, timeout=120, check=False)
+    finally:
+        os.close(write)
+    assert (done.returncode, done.stderr) == (141, "")

@@ -3,6 +3,8 @@ and ``show``), and the table of a batch."""
 
 from __future__ import annotations
 
+import errno
+import os
 import time
 from typing import Any
 
@@ -17,6 +19,21 @@ STATUS_STYLE = {Status.COMPLETE: "green", Status.INCOMPLETE: "yellow", Status.IN
                 Status.ERROR: "red", Status.INTERRUPTED: "yellow"}
 #: at most this many solutions get a coordinate table (the rest are in the file)
 MAX_COORDINATE_TABLES = 8
+
+
+class _Console(Console):
+    """A rich console on which a closed stdout raises :class:`BrokenPipeError` (rich's own
+    ``on_broken_pipe`` exits 1, the internal-error status), for the command group to end
+    quietly with its own status."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+
+
+def console(*, stderr: bool = False, **kwargs) -> Console:
+    """The console a command prints on (stdout, or ``stderr``)."""
+    return _Console(stderr=stderr, **kwargs)
 
 
 def plural(count: int, word: str, many: str | None = None) -> str:

@@ -27,7 +27,7 @@ Examples:
 
 \b
 Exit status: 0 success, 2 invalid input (one line FILE:LINE:COL: field: what is wrong
-on stderr), 1 internal error.""",
+on stderr), 1 internal error, 141 when stdout closes early (e.g. | head -1).""",
 )
 @click.version_option(__version__, "-V", "--version", prog_name="locsolve")
 @click.option("--debug", is_flag=True, help="Show the full traceback when a command fails.")

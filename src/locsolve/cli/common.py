@@ -5,7 +5,10 @@
 * a :class:`~locsolve.errors.LocsolveError` (the user's to fix) prints ``str(err)``, i.e.
   ``FILE:LINE:COL: field: what is wrong``, as one line on stderr and exits with status 2;
 * any other exception prints ``internal error: ... (rerun with --debug)`` and exits with 1;
-* under ``locsolve --debug`` the traceback is printed first, the exit status is the same.
+* under ``locsolve --debug`` the traceback is printed first, the exit status is the same;
+* a closed stdout (``locsolve info x.yaml | head -1``) ends quietly with status 141, as a tool
+  killed by SIGPIPE does (128 + 13): nothing on stderr, the work already done (a result file)
+  kept; what is still to print goes to the null device.
 
 Commands therefore just call the library and let errors propagate.
 """
@@ -26,6 +29,8 @@ from locsolve.problem import Problem
 
 #: exit statuses
 EXIT_OK, EXIT_INTERNAL, EXIT_USER = 0, 1, 2
+#: after a closed stdout: 128 + SIGPIPE, what a shell reports for ``cat``, ``seq``, ... there
+EXIT_PIPE = 141
 
 
 def load(path: str) -> Problem:
@@ -111,19 +116,34 @@ class LocsolveGroup(click.Group):
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
-            return super().invoke(ctx)
-        except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
-            raise
+            try:
+                result = super().invoke(ctx)
+            except click.exceptions.Exit:
+                sys.stdout.flush()
+                raise
+            # what is still buffered meets a closed stdout here, inside this try, not at
+            # interpreter exit (Python's docs, signal module: "Note on SIGPIPE")
+            sys.stdout.flush()
+            return result
         except BrokenPipeError:
-            # e.g. `locsolve info x.yaml | head`: stop quietly
-            if _has_fileno(sys.stdout):
-                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            ctx.exit(EXIT_INTERNAL)
+            # e.g. `locsolve info x.yaml | head -1`: stop quietly
+            _discard_stdout()
+            ctx.exit(EXIT_PIPE)
+        except SystemExit as exc:
+            # a plain rich Console on a closed stdout sends it to the null device and exits 1
+            if exc.code == 1 and _stdout_is_devnull():
+                ctx.exit(EXIT_PIPE)
+            raise
+        except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
+            _flush_or_discard()
+            raise
         except LocsolveError as err:
             self._report(ctx, err)
+            _flush_or_discard()
             ctx.exit(EXIT_USER)
         except Exception as err:  # noqa: BLE001 - the last line of defence
             self._report(ctx, err)
+            _flush_or_discard()
             ctx.exit(EXIT_INTERNAL)
 
     @staticmethod
@@ -131,6 +151,29 @@ class LocsolveGroup(click.Group):
         if debug_enabled(ctx):
             click.echo("".join(traceback.format_exception(err)), err=True, nl=False)
         click.echo(error_line(err), err=True)
+
+
+def _discard_stdout() -> None:
+    """Send the rest of stdout (what is buffered too) to the null device."""
+    if _has_fileno(sys.stdout):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _flush_or_discard() -> None:
+    """Flush stdout; when it is closed, discard the rest (the status is the error's)."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _discard_stdout()
+
+
+def _stdout_is_devnull() -> bool:
+    try:
+        return os.path.samestat(os.fstat(sys.stdout.fileno()), os.stat(os.devnull))
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 def _has_fileno(stream: Any) -> bool:

@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from locsolve import report
 from locsolve.cli.common import load
 from locsolve.describe import describe
 from locsolve.report import plural
@@ -117,4 +118,4 @@ def info(file: str, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(description, indent=2, allow_nan=False))
         return
-    render(description, Console(highlight=False, soft_wrap=False))
+    render(description, report.console(highlight=False, soft_wrap=False))

@@ -5,10 +5,9 @@ from __future__ import annotations
 import json
 
 import click
-from rich.console import Console
 
 from locsolve.io.hdf5 import read_result
-from locsolve.report import render, summary
+from locsolve.report import console, render, summary
 
 
 @click.command(
@@ -30,4 +29,4 @@ def show(result: str, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(data, indent=2))
     else:
-        render(data, Console())
+        render(data, console())

@@ -10,13 +10,12 @@ import json
 from pathlib import Path
 
 import click
-from rich.console import Console
 
 from locsolve import run
 from locsolve.bnp.result import Status
 from locsolve.cli.common import solver_flags, solver_options
 from locsolve.io.atomic import check_writable, write_text
-from locsolve.report import SearchProgress, plural, render, render_batch, summary
+from locsolve.report import SearchProgress, console, plural, render, render_batch, summary
 
 
 def _emit_json(data, json_out: str | None) -> None:
@@ -72,7 +71,7 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, force, quiet, **flag
     if len(problems) > 1 or (output and Path(output).is_dir()):
         return _batch(ctx, problems, output, jobs, scheduler, dict(options, force=force),
                       json_out, quiet)
-    err = Console(stderr=True)
+    err = console(stderr=True)
     warn = None if quiet else (lambda text: click.echo("warning: " + text, err=True))
     with run.Interrupts() as stop:
         with SearchProgress(err, enabled=err.is_terminal and not quiet) as progress:
@@ -82,7 +81,7 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, force, quiet, **flag
     data = summary(result, output=str(out))
     _emit_json(data, json_out)
     if not quiet and json_out != "-":
-        render(data, Console())
+        render(data, console())
     if stop.exit_status is not None:
         ctx.exit(stop.exit_status)
 
@@ -94,7 +93,7 @@ def _batch(ctx, problems, output, jobs, scheduler, options, json_out, quiet):
     from locsolve.executors import executor
 
     out_dir = run.batch_folder(output)
-    err = Console(stderr=True)
+    err = console(stderr=True)
     show = err.is_terminal and not quiet
     with run.Interrupts(escalate=True) as stop, executor(jobs, scheduler) as ex:
         if show:
@@ -112,9 +111,9 @@ def _batch(ctx, problems, output, jobs, scheduler, options, json_out, quiet):
             click.echo(row["error"], err=True)
     _emit_json({"rows": rows}, json_out)
     if not quiet and json_out != "-":
-        render_batch(rows, Console(), title=f"{plural(len(rows), 'problem')} ({ex.name}, "
+        render_batch(rows, console(), title=f"{plural(len(rows), 'problem')} ({ex.name}, "
                                             f"{plural(ex.workers, 'worker')})")
-        Console().print(f"[dim]written: {summary_path}[/]")
+        console().print(f"[dim]written: {summary_path}[/]")
     if stop.exit_status is not None:
         ctx.exit(stop.exit_status)
     if any(row["status"] == Status.ERROR for row in rows):
