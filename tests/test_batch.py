@@ -59,8 +59,10 @@ def test_cli_batch_reports_bad_file_and_writes_the_others(tmp_path, files):
     out = tmp_path / "out"
     res = runner.invoke(main, ["solve", *map(str, files), "-o", str(out), "--jobs", "2"])
     assert res.exit_code == 2
-    error_lines = [x for x in res.output.splitlines() if "bad.yaml:5:" in x]
+    error_lines = [x for x in res.stderr.splitlines() if "bad.yaml:5:" in x]
     assert len(error_lines) == 1 and "distances[0].pair" in error_lines[0]
+    assert error_lines == res.stderr.splitlines()  # one line on stderr, the table on stdout
+    assert any(" bad " in x and error_lines[0] in x for x in res.stdout.splitlines())
     assert sorted(os.listdir(out)) == ["infeasible.h5", "robots6-free.h5", "robots6.h5",
                                        "summary.json"]
     rows = json.loads((out / "summary.json").read_text())["rows"]
@@ -111,3 +113,15 @@ def test_files_with_one_stem_get_distinct_results(tmp_path):
     with executor(jobs=1) as ex:
         rows = solve_files([PROBLEMS / "robots6.yaml"] * 2, tmp_path, {}, ex)
     assert [Path(r["result"]).name for r in rows] == ["robots6.h5", "robots6-2.h5"]
+
+
+def test_every_row_is_named_by_its_file_stem(tmp_path):
+    # finished and interrupted rows alike (not the problem's name for some: two copies of one
+    # problem could not be told apart)
+    for stem in ("first", "second"):
+        (tmp_path / f"{stem}.yaml").write_text((PROBLEMS / "robots6.yaml").read_text())
+    with executor(jobs=1) as ex:
+        rows = solve_files([tmp_path / "first.yaml", tmp_path / "second.yaml"], tmp_path, {}, ex,
+                           should_stop=lambda: True)
+    assert [(r["problem"], r["status"]) for r in rows] == [("first", "complete"),
+                                                          ("second", "interrupted")]

@@ -1,5 +1,5 @@
 """What the commands print: words in the singular for one, no ``-0.0000``; a closed stdout
-ends quietly (141)."""
+ends quietly (141); off a terminal, tables and lines are whole."""
 
 from __future__ import annotations
 
@@ -124,3 +124,43 @@ def test_closed_stdout_on_a_plain_rich_console_is_141_too(tmp_path):
     finally:
         os.close(write)
     assert (done.returncode, done.stderr) == (141, "")
+
+
+# --- tables off a terminal ----------------------------------------------------------------------
+
+
+def test_batch_table_off_a_terminal_is_whole(tmp_path):
+    # two names alike in their first 20 characters, results in a long folder: at 80 columns
+    # both were cut to "ranges-directions-lo…" and "…/ranges-directions-…"
+    names = ["ranges-directions-long-name-10", "ranges-directions-long-name-10b"]
+    for name in names:
+        (tmp_path / f"{name}.yaml").write_text((PROBLEMS / "robots6.yaml").read_text())
+    out = tmp_path / "a-rather-long-folder-for-the-results" / "of-this-batch"
+    res = invoke(["solve", *(f"{n}.yaml" for n in names), "-o", out, "--jobs", "1"], tmp_path)
+    assert res.exit_code == 0, res.output
+    assert "…" not in res.stdout
+    lines = res.stdout.splitlines()
+    for name in names:  # one table line each: its name, status and whole result path
+        assert sum(f" {name} " in x and "complete" in x and f"{out / name}.h5" in x
+                   for x in lines) == 1, res.stdout
+    assert f"written: {out / 'summary.json'}" in lines
+
+
+def test_single_solve_off_a_terminal_is_whole(tmp_path):
+    out = tmp_path / "a-rather-long-folder-for-the-results" / "of-this-one-solve" / "r.h5"
+    out.parent.mkdir(parents=True)
+    res = invoke(["solve", PROBLEMS / "robots6.yaml", "-o", out, "--max-boxes", "1",
+                  "--no-orientation"])
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert f"written: {out}" in lines
+    assert any(x.startswith("stopped: box budget reached (1 boxes) — ") and
+               x.endswith("still pending; the solutions below may not be all") for x in lines)
+
+
+def test_info_off_a_terminal_is_whole():
+    res = invoke(["info", PROBLEMS / "ranges-directions-10.yaml"])
+    assert res.exit_code == 0, res.output
+    assert any(x.startswith("rigid ") and x.rstrip().endswith("; generic, seed 0)")
+               for x in res.stdout.splitlines()), res.stdout
+    assert "…" not in res.stdout

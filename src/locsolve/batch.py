@@ -34,7 +34,6 @@ def solve_one(task: tuple[str, str, dict]) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         problem, _ = load_checked(path, options, force=force)
-        row["problem"] = problem.name
         r = solve(problem, **options)
         write_result(r, out)
     except LocsolveError as err:

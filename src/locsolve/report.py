@@ -31,9 +31,19 @@ class _Console(Console):
         raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
 
 
+#: the width of a console off a terminal (a pipe, a file): wider than any line we print, so
+#: no table cell is cut short ("ranges-directi…") and no line is wrapped
+UNLIMITED_WIDTH = 10_000
+
+
 def console(*, stderr: bool = False, **kwargs) -> Console:
-    """The console a command prints on (stdout, or ``stderr``)."""
-    return _Console(stderr=stderr, **kwargs)
+    """The console a command prints on (stdout, or ``stderr``): on a terminal, as wide as the
+    terminal; off one, :data:`UNLIMITED_WIDTH` (rich's default there is 80 columns, or
+    ``COLUMNS``), so what is piped or redirected is whole."""
+    out = _Console(stderr=stderr, **kwargs)
+    if "width" not in kwargs and not out.is_terminal:
+        out.width = UNLIMITED_WIDTH
+    return out
 
 
 def plural(count: int, word: str, many: str | None = None) -> str:
@@ -142,7 +152,8 @@ def render(s: dict[str, Any], console: Console) -> None:
 
 
 def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:
-    """The table of a batch solve: one row per file."""
+    """The table of a batch solve: one row per file, named by the file's stem (its
+    ``problem``, as in ``summary.json``)."""
     t = Table(title=title, header_style="bold")
     for col in ("problem", "status", "solutions", "boxes", "seconds", "result"):
         t.add_column(col, justify="right" if col in ("solutions", "boxes", "seconds") else "left")
