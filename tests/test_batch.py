@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from locsolve.batch import solve_files
+from locsolve.batch import BatchStop, solve_files
 from locsolve.cli import main
 from locsolve.executors import ExecutorError, executor
 from locsolve.io.hdf5 import read_result
@@ -125,3 +126,48 @@ def test_every_row_is_named_by_its_file_stem(tmp_path):
                            should_stop=lambda: True)
     assert [(r["problem"], r["status"]) for r in rows] == [("first", "complete"),
                                                           ("second", "interrupted")]
+
+
+# a four-bar that runs until stopped (bounded by a time limit, should stopping fail)
+ENDLESS = ("locsolve: 1\ndimension: 2\npoints: [A, B, C, D]\nunknown_max: 10\ndistances:\n"
+           "  - {pair: [A, B], value: 2}\n  - {pair: [B, C], value: 3}\n"
+           "  - {pair: [C, D], value: 2.5}\n  - {pair: [D, A], value: 3.5}\n"
+           "solver:\n  tolerance: 1.0e-12\n  max_boxes: 10000000\n  time_limit: 120\n")
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_halted_batch_writes_what_its_running_solves_found(tmp_path, jobs):
+    files = []
+    (tmp_path / "out").mkdir()
+    for name in ("a", "b", "c"):
+        (tmp_path / f"{name}.yaml").write_text(ENDLESS)
+        files.append(tmp_path / f"{name}.yaml")
+    with BatchStop() as stop, executor(jobs=jobs) as ex:
+        timer = threading.Timer(1.0 + jobs, stop.halt, args=("halted by the test",))
+        timer.start()
+        try:
+            rows = solve_files(files, tmp_path / "out", {}, ex, stop=stop)
+        finally:
+            timer.cancel()
+    running = rows[:jobs]
+    assert [r["status"] for r in rows] == ["incomplete"] * jobs + ["interrupted"] * (3 - jobs)
+    for row in running:
+        data = read_result(row["result"])
+        assert data.stop_reason == "halted by the test" and data.stats.boxes_pending > 0
+    assert all(r["error"] == "not started: the batch was halted by the test" for r in rows[jobs:])
+    assert not os.path.exists(stop.flag.path)  # its folder went with the context
+
+
+def test_executors_take_items_only_when_a_worker_is_free(tmp_path):
+    taken = []
+
+    def items():
+        for k in range(6):
+            taken.append(k)
+            yield k
+
+    with executor(jobs=2) as ex:
+        it = ex.imap(abs, items())
+        first = next(it)
+        assert len(taken) <= 3 and first[0] in (0, 1)  # two handed out, a third once one came
+        it.close()

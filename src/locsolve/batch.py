@@ -1,9 +1,17 @@
-"""Many problem files, one result each, on any executor (``locsolve solve FILES... -o DIR``)."""
+"""Many problem files, one result each, on any executor (``locsolve solve FILES... -o DIR``).
+
+A batch stops in two steps (:class:`BatchStop`): *drained*, it starts no more files and lets
+the running solves go on to their end; *halted*, the running solves also stop, within one
+reduction sweep, and write what they found, marked incomplete.  Either way every solve that
+was running is written; only the files not started are rows with status ``interrupted``.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
+import tempfile
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -16,41 +24,126 @@ def result_path(problem_path: str | os.PathLike, out_dir: str | os.PathLike) -> 
     return Path(out_dir) / (Path(problem_path).stem + ".h5")
 
 
-def solve_one(task: tuple[str, str, dict]) -> dict[str, Any]:
+class StopFlag:
+    """What a running solve polls before every reduction sweep (its ``should_stop``): None,
+    until :meth:`BatchStop.halt` writes the flag's file, then the stop reason in it.
+
+    A file reaches every worker on this machine (this process, a spawned pool, a dask
+    LocalCluster) and the flag pickles as its path; workers on other machines do not see it
+    (their solves go on to their end).
+    """
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def __call__(self) -> str | None:
+        if not os.path.exists(self.path):
+            return None
+        try:
+            reason = Path(self.path).read_text().strip()
+        except OSError:
+            reason = ""
+        return reason or "interrupted"
+
+
+class BatchStop:
+    """How a batch is stopped: :meth:`drain`, then maybe :meth:`halt` (from a signal handler
+    or another thread alike).  A context manager: it holds the temporary folder of its
+    :attr:`flag`.  Called, it returns None, or why the batch was drained."""
+
+    def __init__(self) -> None:
+        #: why the batch was drained (no more files start), or None
+        self.reason: str | None = None
+        #: whether the running solves were told to stop
+        self.halted = False
+        self._dir = tempfile.mkdtemp(prefix="locsolve-stop-")
+        #: the stop the solves poll
+        self.flag = StopFlag(os.path.join(self._dir, "halt"))
+
+    def __call__(self) -> str | None:
+        return self.reason
+
+    def drain(self, reason: str = "interrupted") -> None:
+        """Start no more files; the running solves go on to their end and are written."""
+        if self.reason is None:
+            self.reason = reason
+
+    def halt(self, reason: str = "interrupted") -> None:
+        """Drain, and have the running solves stop within one reduction sweep and write what
+        they found: status incomplete, their unfinished boxes pending, ``reason`` their stop
+        reason."""
+        self.drain(reason)
+        if self.halted:
+            return
+        self.halted = True
+        tmp = self.flag.path + ".tmp"
+        try:
+            Path(tmp).write_text(reason)
+            os.replace(tmp, self.flag.path)  # a solve reads the whole reason or nothing
+        except OSError:
+            pass  # closed: nothing runs any more
+
+    def close(self) -> None:
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+    def __enter__(self) -> "BatchStop":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _row(path: str, **values) -> dict[str, Any]:
+    row: dict[str, Any] = {"file": path, "problem": Path(path).stem, "status": None,
+                           "solutions": None, "boxes": None, "seconds": None,
+                           "result": None, "error": None}
+    row.update(values)
+    return row
+
+
+def solve_one(task: tuple) -> dict[str, Any]:
     """Load, solve and write one problem; never raises for the user's mistakes.
 
-    Runs in worker processes: module-level and picklable; SIGINT is left to the parent.
+    ``task`` is ``(path, out, options)`` or ``(path, out, options, should_stop)`` (e.g. a
+    :class:`StopFlag`, polled before every reduction sweep: when it turns true the search ends
+    and what it found is written, incomplete).  Runs in worker processes: module-level and
+    picklable; signals are left to the parent.
     """
-    path, out, options = task
+    path, out, options, *stop = task
     options = dict(options)
     force = options.pop("force", False)
     from locsolve.bnp import solve
     from locsolve.io.hdf5 import write_result
     from locsolve.run import load_checked
 
-    row: dict[str, Any] = {"file": path, "problem": Path(path).stem, "status": None,
-                           "solutions": None, "boxes": None, "seconds": None,
-                           "result": None, "error": None}
     t0 = time.perf_counter()
     try:
         problem, _ = load_checked(path, options, force=force)
-        r = solve(problem, **options)
+        r = solve(problem, should_stop=stop[0] if stop else None, **options)
         write_result(r, out)
     except LocsolveError as err:
-        row["status"], row["error"] = str(Status.ERROR), str(err)
-        return row
-    row.update(status=str(r.status), solutions=len(r.solutions), boxes=r.stats.boxes_total,
-               seconds=time.perf_counter() - t0, result=str(out))
-    return row
+        return _row(path, status=str(Status.ERROR), error=str(err))
+    return _row(path, status=str(r.status), solutions=len(r.solutions),
+                boxes=r.stats.boxes_total, seconds=time.perf_counter() - t0, result=str(out))
 
 
 def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None = None,
-                should_stop: Callable[[], bool] | None = None) -> list[dict[str, Any]]:
+                should_stop: Callable | None = None,
+                stop: BatchStop | None = None) -> list[dict[str, Any]]:
     """Solve every file on executor ``ex``; rows in the order of ``paths``.
 
-    When ``should_stop()`` turns True, finished rows are kept and the others are marked
-    ``status = interrupted``.
+    A row: ``file`` (as given), ``problem`` (the file's stem, the row's name whether it was
+    solved or not), ``status``, ``solutions``, ``boxes``, ``seconds``, ``result`` (the file
+    written), ``error``.  ``progress(row)`` hears of each row as it comes.
+
+    ``stop.drain()``, or a true ``should_stop()`` (polled as each file finishes; text names
+    the reason), starts no more files: the running solves go on to their end.  ``stop.halt()``
+    also has them stop within one sweep and write what they found (``incomplete``).  The
+    files not started are rows with status ``interrupted``.  A :class:`KeyboardInterrupt`
+    abandons the running solves: their rows are ``interrupted`` too, nothing written.
     """
+    own = stop is None
+    stop = BatchStop() if stop is None else stop
     out_dir = Path(out_dir)
     tasks, used = [], set()
     for p in paths:
@@ -60,22 +153,35 @@ def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None 
             out = out.with_name(f"{Path(p).stem}-{k}.h5")
             k += 1
         used.add(out)
-        tasks.append((str(p), str(out), options))
+        tasks.append((str(p), str(out), options, stop.flag))
     rows: list[dict[str, Any] | None] = [None] * len(tasks)
+    started = 0
+
+    def hand_out():
+        nonlocal started
+        for task in tasks:
+            if stop.reason is not None:
+                return
+            started += 1
+            yield task
+
     try:
-        for i, row in ex.imap(solve_one, tasks):
+        for i, row in ex.imap(solve_one, hand_out()):
             rows[i] = row
             if progress is not None:
                 progress(row)
-            if should_stop is not None and should_stop():
-                break
+            if should_stop is not None and (why := should_stop()):
+                stop.drain(why if isinstance(why, str) else "interrupted")
     except KeyboardInterrupt:
-        pass
-    for i, (path, _, _) in enumerate(tasks):
+        stop.drain()
+    finally:
+        if own:
+            stop.close()
+    for i, (path, *_) in enumerate(tasks):
         if rows[i] is None:
-            rows[i] = {"file": path, "problem": Path(path).stem, "status": str(Status.INTERRUPTED),
-                       "solutions": None, "boxes": None, "seconds": None, "result": None,
-                       "error": "not finished: the batch was interrupted"}
+            rows[i] = _row(path, status=str(Status.INTERRUPTED), error=(
+                "abandoned while running: no result written" if i < started else
+                f"not started: the batch was {stop.reason or 'interrupted'}"))
     return rows  # type: ignore[return-value]
 
 

@@ -4,6 +4,10 @@ Every executor offers ``imap(fn, items)``, yielding ``(index, result)`` as items
 caller can show progress and still put results back in order.  ``fn`` must be a picklable
 module-level function; results depend only on the item (seeds travel inside the items), so the
 same inputs give the same numbers on every executor.
+
+Items are taken from ``items`` only when a worker is free for them, and the next one only after
+the caller has had a result: an iterator of items that stops yielding starts nothing more (a
+batch told to stop lets its running solves end and starts no other).
 """
 
 from __future__ import annotations
@@ -30,9 +34,31 @@ class Serial:
         pass
 
 
-def _ignore_sigint() -> None:
-    # Ctrl-C goes to the whole process group: the parent decides what to keep
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+#: Ctrl-C (and a SIGTERM to the process group) reach the workers too; the parent decides what
+#: happens to their work (locsolve.run.Interrupts) and tells them (should_stop)
+_WORKER_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextmanager
+def _signals_blocked():
+    """Workers started in here are born with SIGINT and SIGTERM blocked (a mask is inherited),
+    so a Ctrl-C while they start up, before :func:`_ignore_signals`, does not kill them.  In
+    this process a signal waits, not lost, until the block ends."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _WORKER_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _ignore_signals() -> None:
+    for sig in _WORKER_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)  # a blocked one that came meanwhile is dropped
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _WORKER_SIGNALS)
 
 
 class Pool:
@@ -42,21 +68,33 @@ class Pool:
 
     def __init__(self, jobs: int):
         self.workers = jobs
-        self._pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint,
+        self._pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_signals,
                                          mp_context=multiprocessing.get_context("spawn"))
 
     def imap(self, fn, items):
-        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
-        pending = set(futures)
+        todo = enumerate(items)
+        running: dict = {}  # future -> index
+
+        def hand_out() -> None:
+            while len(running) < self.workers:
+                nxt = next(todo, None)
+                if nxt is None:
+                    return
+                with _signals_blocked():  # a submit may start a worker process
+                    running[self._pool.submit(fn, nxt[1])] = nxt[0]
+
         try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            hand_out()
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for f in done:
-                    yield futures[f], f.result()
+                    i = running.pop(f)
+                    yield i, f.result()
+                    hand_out()
         finally:
-            for f in pending:
+            for f in running:
                 f.cancel()
-            self._abandoned = bool(pending)
+            self._abandoned = bool(running)
 
     def close(self) -> None:
         if getattr(self, "_abandoned", False):
@@ -82,8 +120,10 @@ class Dask:
         self._cluster = None
         try:
             if address == "local":
+                # its workers run dask_setup below: a Ctrl-C at the terminal is the batch's
                 self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
-                                             processes=True, dashboard_address=None)
+                                             processes=True, dashboard_address=None,
+                                             preload=["locsolve.executors"])
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout="10s")
@@ -94,22 +134,52 @@ class Dask:
                                 option="--scheduler") from None
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
+    def _slots(self) -> int:
+        """Worker threads of the cluster now (workers may join after the client)."""
+        workers = self._client.scheduler_info().get("workers", {})
+        return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()), self.workers)
+
     def imap(self, fn, items):
         from distributed import as_completed
 
-        futures = self._client.map(fn, list(items), pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
+        todo = enumerate(items)
+        running: dict = {}  # key -> (index, future)
+        finished = as_completed()
+
+        def hand_out() -> None:
+            slots = self._slots()
+            while len(running) < slots:
+                nxt = next(todo, None)
+                if nxt is None:
+                    return
+                f = self._client.submit(fn, nxt[1], pure=False)
+                running[f.key] = (nxt[0], f)
+                finished.add(f)
+
         try:
-            for f in as_completed(futures):
-                yield index[f.key], f.result()
+            hand_out()
+            for f in finished:
+                i, _ = running.pop(f.key)
+                yield i, f.result()
+                hand_out()
         finally:
-            for f in futures:
+            for _, f in running.values():
                 f.cancel()
 
     def close(self) -> None:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def dask_setup(worker) -> None:
+    """The preload of a local cluster's workers (``Dask("local")``): they leave SIGINT and
+    SIGTERM to the batch, as a Pool's workers do (dask would shut them down and the batch
+    would wait for solves that no longer run)."""
+    try:
+        _ignore_signals()
+    except ValueError:  # not the worker process's main thread: leave dask's handling
+        pass
 
 
 def default_jobs() -> int:

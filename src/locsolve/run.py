@@ -1,5 +1,6 @@
 """Solving files, as ``locsolve solve`` does, without the command line: one file in this
-process or split over workers, or a batch of files; signals become a clean stop.
+process or split over workers (:func:`solve_file`), or a batch of files (:func:`solve_batch`);
+signals become a clean stop.
 
 The CLI only parses flags and prints; everything it decides (where results go, which executor,
 what a signal does) is here, so scripts get the same behaviour.
@@ -8,12 +9,13 @@ what a signal does) is here, so scripts get the same behaviour.
 from __future__ import annotations
 
 import signal
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from locsolve.bnp import solve as serial_solve
 from locsolve.bnp.limits import check_size
-from locsolve.bnp.result import Result
+from locsolve.bnp.result import Result, Status
 from locsolve.errors import OutputError
 from locsolve.io import load_problem
 from locsolve.io.atomic import check_writable
@@ -25,15 +27,26 @@ EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 class Interrupts:
-    """Turns SIGINT/SIGTERM into a stop the search polls, so it can write what it found.
+    """Turns SIGINT/SIGTERM into a stop that lets what was found be written.
 
-    Called, it returns None, or the stop reason ("interrupted by SIGINT").  With ``escalate``
-    a second signal raises :class:`KeyboardInterrupt` (a batch then abandons its running work).
+    One solve: called, it returns None, or the stop reason ("interrupted by SIGINT") the
+    search polls before every reduction sweep.
+
+    A batch (``batch``, a :class:`locsolve.batch.BatchStop`): the first SIGINT drains it (the
+    running solves go on to their end and are written; no more start); a second SIGINT halts
+    it (the running solves stop within one sweep and write what they found, incomplete); a
+    third raises :class:`KeyboardInterrupt` (the running solves are abandoned, unwritten).  A
+    SIGTERM halts at once: what sends it (``kill``, ``timeout``, a service manager, a batch
+    scheduler) sends SIGKILL soon after, which would lose solves left to run to their end.
+    ``notify(text)`` hears what each signal did, from the signal handler.
     """
 
-    def __init__(self, escalate: bool = False):
+    def __init__(self, batch=None, *, notify: Callable[[str], None] | None = None):
         self.signum: int | None = None
-        self.escalate = escalate
+        #: of a batch: 0 running, 1 drained, 2 halted, 3 abandoned
+        self.stage = 0
+        self.batch = batch
+        self.notify = notify
         self._old: dict = {}
 
     def __enter__(self) -> "Interrupts":
@@ -45,9 +58,31 @@ class Interrupts:
         return self
 
     def _handle(self, signum, frame) -> None:
-        if self.escalate and self.signum is not None:
+        if self.signum is None:
+            self.signum = signum
+        if self.batch is None:
+            return
+        stage = self.stage
+        # SIGINT: one step further; SIGTERM: at least halted, and abandoned once halted
+        self.stage = min(stage + 1 if signum == signal.SIGINT else max(stage + 1, 2), 3)
+        name = signal.Signals(signum).name
+        if self.stage == stage:
+            return  # abandoned already
+        if self.stage == 1:
+            self.batch.drain("interrupted by " + name)
+            self._say(f"{name}: the running solves go on to their end, no more start "
+                      "(Ctrl-C again: stop them now and write what they found)")
+        elif self.stage == 2:
+            self.batch.halt("interrupted by " + name)
+            self._say(f"{name}: the running solves stop and write what they found "
+                      "(Ctrl-C again: abandon them)")
+        else:
+            self._say(f"{name}: the running solves are abandoned, unwritten")
             raise KeyboardInterrupt
-        self.signum = signum
+
+    def _say(self, text: str) -> None:
+        if self.notify is not None:
+            self.notify(text)
 
     def __call__(self) -> str | None:
         if self.signum is None:
@@ -116,6 +151,54 @@ def solve_file(path: str, output: str | Path | None = None, options: dict[str, A
         result = serial_solve(problem, should_stop=should_stop, progress=progress, **options)
     write_result(result, out)
     return result, out
+
+
+@dataclass
+class BatchRun:
+    """What :func:`solve_batch` did: a row per file (:func:`locsolve.batch.solve_files`), the
+    summary file, where the work ran, and the exit status a signal asks for (or None)."""
+
+    rows: list[dict[str, Any]]
+    summary: Path
+    executor: str
+    workers: int
+    exit_status: int | None
+
+    @property
+    def title(self) -> str:
+        """``"3 problems (processes, 2 workers)"``."""
+        from locsolve.report import plural
+
+        return (f"{plural(len(self.rows), 'problem')} ({self.executor}, "
+                f"{plural(self.workers, 'worker')})")
+
+    @property
+    def errors(self) -> list[str]:
+        """The one-line errors of the files that could not be solved."""
+        return [row["error"] for row in self.rows if row["status"] == Status.ERROR]
+
+
+def solve_batch(paths, output: str | Path | None = None, options: dict[str, Any] | None = None,
+                *, jobs: int | None = None, scheduler: str | None = None,
+                progress: Callable | None = None,
+                notify: Callable[[str], None] | None = None) -> BatchRun:
+    """Solve several problem files, one result each in the folder ``output`` (made when
+    missing) plus its ``summary.json``, on ``jobs`` processes or a dask ``scheduler``.
+
+    SIGINT and SIGTERM stop the batch as :class:`Interrupts` says (once: the running solves
+    finish; twice, or SIGTERM: they stop and write what they found; three times: abandoned):
+    every solve that was running is written unless abandoned, and only the files not started
+    are rows with status ``interrupted``.  ``progress(row)`` hears of each row as it comes,
+    ``notify(text)`` of each signal.
+    """
+    from locsolve.batch import BatchStop, solve_files, write_summary
+    from locsolve.executors import executor
+
+    out_dir = batch_folder(output)
+    with BatchStop() as stop, Interrupts(stop, notify=notify) as signals, \
+            executor(jobs, scheduler) as ex:
+        rows = solve_files(paths, out_dir, dict(options or {}), ex, progress=progress, stop=stop)
+    return BatchRun(rows, write_summary(rows, out_dir), ex.name, ex.workers, signals.exit_status)
 
 
 def batch_folder(output: str | Path | None) -> Path:

@@ -93,6 +93,21 @@ def solver_options(flags: dict) -> dict:
     return out
 
 
+def say_now(text: str) -> None:
+    """One line on stderr, safe inside a signal handler: written straight to the file
+    descriptor (no buffered stream the interrupted code may be writing to); on a terminal
+    over the progress bar's line, which is drawn again below it."""
+    line = text + "\n"
+    try:
+        fd = sys.stderr.fileno()
+        os.write(fd, (("\r\x1b[2K" if os.isatty(fd) else "") + line).encode(errors="replace"))
+    except (AttributeError, OSError, ValueError):  # no descriptor (e.g. captured)
+        try:
+            sys.stderr.write(line)
+        except (OSError, RuntimeError, ValueError):
+            pass
+
+
 def debug_enabled(ctx: click.Context | None = None) -> bool:
     ctx = ctx or click.get_current_context(silent=True)
     while ctx is not None:

@@ -12,10 +12,9 @@ from pathlib import Path
 import click
 
 from locsolve import run
-from locsolve.bnp.result import Status
-from locsolve.cli.common import solver_flags, solver_options
+from locsolve.cli.common import say_now, solver_flags, solver_options
 from locsolve.io.atomic import check_writable, write_text
-from locsolve.report import SearchProgress, console, plural, render, render_batch, summary
+from locsolve.report import SearchProgress, console, render, render_batch, summary
 
 
 def _emit_json(data, json_out: str | None) -> None:
@@ -40,7 +39,9 @@ Examples:
 \b
 Options given here override the problem file's solver: section.
 Exit status: 0 for complete, incomplete and infeasible results; 2 for bad input;
-130 / 143 after Ctrl-C / SIGTERM (the partial result is written, status incomplete).""",
+130 / 143 after Ctrl-C / SIGTERM (the partial result is written, status incomplete).
+Several files: Ctrl-C once lets the running solves finish and starts no more; twice (or
+SIGTERM) stops them, each writing what it found (incomplete); three times abandons them.""",
 )
 @click.argument("problems", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=str))
 @click.option("-o", "--output", type=click.Path(path_type=str),
@@ -89,32 +90,25 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, force, quiet, **flag
 def _batch(ctx, problems, output, jobs, scheduler, options, json_out, quiet):
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-    from locsolve.batch import solve_files, write_summary
-    from locsolve.executors import executor
-
-    out_dir = run.batch_folder(output)
     err = console(stderr=True)
-    show = err.is_terminal and not quiet
-    with run.Interrupts(escalate=True) as stop, executor(jobs, scheduler) as ex:
-        if show:
-            with Progress(TextColumn("solving"), BarColumn(), MofNCompleteColumn(),
-                          TextColumn("{task.description}"), console=err, transient=True) as bar:
-                task = bar.add_task("", total=len(problems))
-                rows = solve_files(problems, out_dir, options, ex, should_stop=stop,
-                                   progress=lambda row: bar.update(
-                                       task, advance=1, description=row["problem"]))
-        else:
-            rows = solve_files(problems, out_dir, options, ex, should_stop=stop)
-    summary_path = write_summary(rows, out_dir)
-    for row in rows:
-        if row["status"] == Status.ERROR:
-            click.echo(row["error"], err=True)
-    _emit_json({"rows": rows}, json_out)
+    notify = None if quiet else say_now
+    if err.is_terminal and not quiet:
+        with Progress(TextColumn("solving"), BarColumn(), MofNCompleteColumn(),
+                      TextColumn("{task.description}"), console=err, transient=True) as bar:
+            task = bar.add_task("", total=len(problems))
+            batch = run.solve_batch(problems, output, options, jobs=jobs, scheduler=scheduler,
+                                    notify=notify, progress=lambda row: bar.update(
+                                        task, advance=1, description=row["problem"]))
+    else:
+        batch = run.solve_batch(problems, output, options, jobs=jobs, scheduler=scheduler,
+                                notify=notify)
+    for line in batch.errors:
+        click.echo(line, err=True)
+    _emit_json({"rows": batch.rows}, json_out)
     if not quiet and json_out != "-":
-        render_batch(rows, console(), title=f"{plural(len(rows), 'problem')} ({ex.name}, "
-                                            f"{plural(ex.workers, 'worker')})")
-        console().print(f"[dim]written: {summary_path}[/]")
-    if stop.exit_status is not None:
-        ctx.exit(stop.exit_status)
-    if any(row["status"] == Status.ERROR for row in rows):
+        render_batch(batch.rows, console(), title=batch.title)
+        console().print(f"[dim]written: {batch.summary}[/]")
+    if batch.exit_status is not None:
+        ctx.exit(batch.exit_status)
+    if batch.errors:
         ctx.exit(2)
