@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from locsolve.batch import solve_files
+from locsolve.batch import BatchStop, solve_files
 from locsolve.cli import main
 from locsolve.executors import ExecutorError, executor
 from locsolve.io.hdf5 import read_result
@@ -59,8 +60,10 @@ def test_cli_batch_reports_bad_file_and_writes_the_others(tmp_path, files):
     out = tmp_path / "out"
     res = runner.invoke(main, ["solve", *map(str, files), "-o", str(out), "--jobs", "2"])
     assert res.exit_code == 2
-    error_lines = [x for x in res.output.splitlines() if "bad.yaml:5:" in x]
+    error_lines = [x for x in res.stderr.splitlines() if "bad.yaml:5:" in x]
     assert len(error_lines) == 1 and "distances[0].pair" in error_lines[0]
+    assert error_lines == res.stderr.splitlines()  # one line on stderr, the table on stdout
+    assert any(" bad " in x and error_lines[0] in x for x in res.stdout.splitlines())
     assert sorted(os.listdir(out)) == ["infeasible.h5", "robots6-free.h5", "robots6.h5",
                                        "summary.json"]
     rows = json.loads((out / "summary.json").read_text())["rows"]
@@ -111,3 +114,60 @@ def test_files_with_one_stem_get_distinct_results(tmp_path):
     with executor(jobs=1) as ex:
         rows = solve_files([PROBLEMS / "robots6.yaml"] * 2, tmp_path, {}, ex)
     assert [Path(r["result"]).name for r in rows] == ["robots6.h5", "robots6-2.h5"]
+
+
+def test_every_row_is_named_by_its_file_stem(tmp_path):
+    # finished and interrupted rows alike (not the problem's name for some: two copies of one
+    # problem could not be told apart)
+    for stem in ("first", "second"):
+        (tmp_path / f"{stem}.yaml").write_text((PROBLEMS / "robots6.yaml").read_text())
+    with executor(jobs=1) as ex:
+        rows = solve_files([tmp_path / "first.yaml", tmp_path / "second.yaml"], tmp_path, {}, ex,
+                           should_stop=lambda: True)
+    assert [(r["problem"], r["status"]) for r in rows] == [("first", "complete"),
+                                                          ("second", "interrupted")]
+
+
+# a four-bar that runs until stopped (bounded by a time limit, should stopping fail)
+ENDLESS = ("locsolve: 1\ndimension: 2\npoints: [A, B, C, D]\nunknown_max: 10\ndistances:\n"
+           "  - {pair: [A, B], value: 2}\n  - {pair: [B, C], value: 3}\n"
+           "  - {pair: [C, D], value: 2.5}\n  - {pair: [D, A], value: 3.5}\n"
+           "solver:\n  tolerance: 1.0e-12\n  max_boxes: 10000000\n  time_limit: 120\n")
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_halted_batch_writes_what_its_running_solves_found(tmp_path, jobs):
+    files = []
+    (tmp_path / "out").mkdir()
+    for name in ("a", "b", "c"):
+        (tmp_path / f"{name}.yaml").write_text(ENDLESS)
+        files.append(tmp_path / f"{name}.yaml")
+    with BatchStop() as stop, executor(jobs=jobs) as ex:
+        timer = threading.Timer(1.0 + jobs, stop.halt, args=("halted by the test",))
+        timer.start()
+        try:
+            rows = solve_files(files, tmp_path / "out", {}, ex, stop=stop)
+        finally:
+            timer.cancel()
+    running = rows[:jobs]
+    assert [r["status"] for r in rows] == ["incomplete"] * jobs + ["interrupted"] * (3 - jobs)
+    for row in running:
+        data = read_result(row["result"])
+        assert data.stop_reason == "halted by the test" and data.stats.boxes_pending > 0
+    assert all(r["error"] == "not started: the batch was halted by the test" for r in rows[jobs:])
+    assert not os.path.exists(stop.flag.path)  # its folder went with the context
+
+
+def test_executors_take_items_only_when_a_worker_is_free(tmp_path):
+    taken = []
+
+    def items():
+        for k in range(6):
+            taken.append(k)
+            yield k
+
+    with executor(jobs=2) as ex:
+        it = ex.imap(abs, items())
+        first = next(it)
+        assert len(taken) <= 3 and first[0] in (0, 1)  # two handed out, a third once one came
+        it.close()

@@ -3,6 +3,8 @@ and ``show``), and the table of a batch."""
 
 from __future__ import annotations
 
+import errno
+import os
 import time
 from typing import Any
 
@@ -17,6 +19,44 @@ STATUS_STYLE = {Status.COMPLETE: "green", Status.INCOMPLETE: "yellow", Status.IN
                 Status.ERROR: "red", Status.INTERRUPTED: "yellow"}
 #: at most this many solutions get a coordinate table (the rest are in the file)
 MAX_COORDINATE_TABLES = 8
+
+
+class _Console(Console):
+    """A rich console on which a closed stdout raises :class:`BrokenPipeError` (rich's own
+    ``on_broken_pipe`` exits 1, the internal-error status), for the command group to end
+    quietly with its own status."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+
+
+#: the width of a console off a terminal (a pipe, a file): wider than any line we print, so
+#: no table cell is cut short ("ranges-directi…") and no line is wrapped
+UNLIMITED_WIDTH = 10_000
+
+
+def console(*, stderr: bool = False, **kwargs) -> Console:
+    """The console a command prints on (stdout, or ``stderr``): on a terminal, as wide as the
+    terminal; off one, :data:`UNLIMITED_WIDTH` (rich's default there is 80 columns, or
+    ``COLUMNS``), so what is piped or redirected is whole."""
+    out = _Console(stderr=stderr, **kwargs)
+    if "width" not in kwargs and not out.is_terminal:
+        out.width = UNLIMITED_WIDTH
+    return out
+
+
+def plural(count: int, word: str, many: str | None = None) -> str:
+    """``"1 box"``, ``"2 boxes"``: ``count`` and ``word``, in the plural (``many``, default
+    ``word + "s"``) unless the count is one."""
+    return f"{count} {word if count == 1 else (many or word + 's')}"
+
+
+def fixed(value: float, digits: int = 4) -> str:
+    """``value`` with ``digits`` decimals; a value that rounds to zero prints ``0.0000``,
+    never ``-0.0000``."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
 
 
 def summary(result, *, output: str | None = None) -> dict[str, Any]:
@@ -60,11 +100,12 @@ def render(s: dict[str, Any], console: Console) -> None:
     title = Text(f"{s['problem']}: ", style="bold")
     title.append(s["status"], style=f"bold {STATUS_STYLE.get(s['status'], '')}")
     nsol = len(s["solutions"])
-    title.append(f" — {nsol} solution{'s' if nsol != 1 else ''}")
+    title.append(f" — {plural(nsol, 'solution')}")
     console.print(title)
     if s.get("stop_reason"):
-        console.print(Text(f"stopped: {s['stop_reason']} — {st['boxes_pending']} boxes "
-                           "still pending; the solutions below may not be all", style="yellow"))
+        pending = plural(st["boxes_pending"], "box", "boxes")
+        console.print(Text(f"stopped: {s['stop_reason']} — {pending} still pending; the "
+                           "solutions below may not be all", style="yellow"))
     if s.get("infeasible_reason"):
         console.print(Text(f"no configuration fits: {s['infeasible_reason']}", style="red"))
     if s.get("looks_continuous"):
@@ -102,7 +143,7 @@ def render(s: dict[str, Any], console: Console) -> None:
             for axis in "xyzw"[:q] if q <= 4 else [f"x{i}" for i in range(q)]:
                 c.add_column(axis, justify="right")
             for label, xyz in zip(s["points"], sol["coordinates"]):
-                c.add_row(label, *[f"{v:.4f}" for v in xyz])
+                c.add_row(label, *[fixed(v) for v in xyz])
             console.print(c)
         if nsol > MAX_COORDINATE_TABLES:
             console.print(f"... coordinates of the other {nsol - MAX_COORDINATE_TABLES} "
@@ -112,7 +153,8 @@ def render(s: dict[str, Any], console: Console) -> None:
 
 
 def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:
-    """The table of a batch solve: one row per file."""
+    """The table of a batch solve: one row per file, named by the file's stem (its
+    ``problem``, as in ``summary.json``)."""
     t = Table(title=title, header_style="bold")
     for col in ("problem", "status", "solutions", "boxes", "seconds", "result"):
         t.add_column(col, justify="right" if col in ("solutions", "boxes", "seconds") else "left")

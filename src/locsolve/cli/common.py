@@ -6,7 +6,10 @@
   ``FILE:LINE:COL: field: what is wrong``, as one line on stderr and exits with status 2;
 * any other exception prints ``internal error: ... (rerun with --debug)`` and exits with 1;
 * under ``locsolve --debug`` the traceback is printed first (and the line asks for no rerun),
-  the exit status is the same.
+  the exit status is the same;
+* a closed stdout (``locsolve info x.yaml | head -1``) ends quietly with status 141, as a tool
+  killed by SIGPIPE does (128 + 13): nothing on stderr, the work already done (a result file)
+  kept; what is still to print goes to the null device.
 
 Commands therefore just call the library and let errors propagate.
 """
@@ -27,6 +30,8 @@ from locsolve.problem import Problem
 
 #: exit statuses
 EXIT_OK, EXIT_INTERNAL, EXIT_USER = 0, 1, 2
+#: after a closed stdout: 128 + SIGPIPE, what a shell reports for ``cat``, ``seq``, ... there
+EXIT_PIPE = 141
 
 
 def load(path: str) -> Problem:
@@ -89,6 +94,21 @@ def solver_options(flags: dict) -> dict:
     return out
 
 
+def say_now(text: str) -> None:
+    """One line on stderr, safe inside a signal handler: written straight to the file
+    descriptor (no buffered stream the interrupted code may be writing to); on a terminal
+    over the progress bar's line, which is drawn again below it."""
+    line = text + "\n"
+    try:
+        fd = sys.stderr.fileno()
+        os.write(fd, (("\r\x1b[2K" if os.isatty(fd) else "") + line).encode(errors="replace"))
+    except (AttributeError, OSError, ValueError):  # no descriptor (e.g. captured)
+        try:
+            sys.stderr.write(line)
+        except (OSError, RuntimeError, ValueError):
+            pass
+
+
 def debug_enabled(ctx: click.Context | None = None) -> bool:
     ctx = ctx or click.get_current_context(silent=True)
     while ctx is not None:
@@ -112,19 +132,34 @@ class LocsolveGroup(click.Group):
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
-            return super().invoke(ctx)
-        except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
-            raise
+            try:
+                result = super().invoke(ctx)
+            except click.exceptions.Exit:
+                sys.stdout.flush()
+                raise
+            # what is still buffered meets a closed stdout here, inside this try, not at
+            # interpreter exit (Python's docs, signal module: "Note on SIGPIPE")
+            sys.stdout.flush()
+            return result
         except BrokenPipeError:
-            # e.g. `locsolve info x.yaml | head`: stop quietly
-            if _has_fileno(sys.stdout):
-                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            ctx.exit(EXIT_INTERNAL)
+            # e.g. `locsolve info x.yaml | head -1`: stop quietly
+            _discard_stdout()
+            ctx.exit(EXIT_PIPE)
+        except SystemExit as exc:
+            # a plain rich Console on a closed stdout sends it to the null device and exits 1
+            if exc.code == 1 and _stdout_is_devnull():
+                ctx.exit(EXIT_PIPE)
+            raise
+        except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
+            _flush_or_discard()
+            raise
         except LocsolveError as err:
             self._report(ctx, err)
+            _flush_or_discard()
             ctx.exit(EXIT_USER)
         except Exception as err:  # noqa: BLE001 - the last line of defence
             self._report(ctx, err)
+            _flush_or_discard()
             ctx.exit(EXIT_INTERNAL)
 
     @staticmethod
@@ -133,6 +168,29 @@ class LocsolveGroup(click.Group):
         if debug:
             click.echo("".join(traceback.format_exception(err)), err=True, nl=False)
         click.echo(error_line(err, debug), err=True)
+
+
+def _discard_stdout() -> None:
+    """Send the rest of stdout (what is buffered too) to the null device."""
+    if _has_fileno(sys.stdout):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _flush_or_discard() -> None:
+    """Flush stdout; when it is closed, discard the rest (the status is the error's)."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _discard_stdout()
+
+
+def _stdout_is_devnull() -> bool:
+    try:
+        return os.path.samestat(os.fstat(sys.stdout.fileno()), os.stat(os.devnull))
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 def _has_fileno(stream: Any) -> bool:
