@@ -42,6 +42,9 @@ class Setup:
     deadline: float | None
     #: ``time.perf_counter()`` when the solve began
     started: float
+    #: the Krawczyk threshold of contract() (None: no Newton steps: switched off, too many
+    #: points, or measured pairs that are not rigid, whose Jacobian is singular everywhere)
+    newton_slow: float | None = None
 
     @property
     def tol(self) -> float:
@@ -99,8 +102,15 @@ def prepare(problem: Problem, options: Options) -> Setup:
             f"(triangle {lab[i]}, {lab[conflict.via]}, {lab[k]}): squared distance would need "
             f"to be >= {conflict.lower * scale:.6g} and <= {conflict.upper * scale:.6g}")
     deadline = None if options.time_limit is None else time.time() + options.time_limit
+    newton_slow = None
+    if options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3):
+        from locsolve.graph import rigidity
+
+        if rigidity(problem.measured, problem.dimension).rigid:
+            newton_slow = options.newton_slow
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),
                  smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
-                 orientations_used=len(orientations), deadline=deadline, started=started)
+                 orientations_used=len(orientations), deadline=deadline, started=started,
+                 newton_slow=newton_slow)

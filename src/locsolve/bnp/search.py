@@ -111,8 +111,6 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
     st = rec.stats
     pending = list(reversed(boxes))  # a stack: the first box is processed first
     stop = budget.stop_reason
-    newton_slow = (opts.newton_slow if opts.newton and len(setup.labels) <= opts.newton_points
-                   else None)
 
     while pending:
         if st.boxes_total >= budget.max_boxes:
@@ -125,7 +123,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         box = pending.pop()
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
-                     newton_slow=newton_slow)
+                     newton_slow=setup.newton_slow)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again
