@@ -3,7 +3,8 @@
 A q-dimensional box is projected q - 1 times (every axis at every level: C(n,2) combinations
 in 2-D, C(n,2) * C(n-1,2) in 3-D), reduced on the line, and back-projected; all combinations of
 one sweep run as one numpy batch and their results are intersected (each one alone is a
-necessary condition, so their intersection is too).
+necessary condition, so their intersection is too).  The compiled kernel
+(``locsolve.bounds.kernel``) computes the same sweep bitwise, box by box and axis by axis.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from locsolve.bounds import kernel
 from locsolve.bounds.line import reduce_line
 from locsolve.bounds.projection import axes_of, backproject, project
 from locsolve.bounds.smoothing import Conflict, smooth
@@ -46,6 +48,36 @@ class Plan:
     @property
     def levels(self) -> int:
         return self.dimension - 1
+
+    def axes(self, part: int = 0) -> np.ndarray | None:
+        """The first-level axes that sweep ``part`` uses, sorted (None: all of them)."""
+        if self.axes_per_sweep is None or self.levels == 0:
+            return None
+        k = self.axes_per_sweep
+        start = (part % self.parts()) * k
+        return np.sort(self.order[start:start + k])
+
+    def sign_table(self) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
+        """The signs as the compiled kernel reads them: ``(ptr, entries)``, the entries of leaf
+        ``c`` being rows ``ptr[c]:ptr[c+1]`` of ``entries`` (int32, columns pivot j, apexes i
+        and k, 0 = excludes |d_ij - d_jk| / 1 = excludes d_ij + d_jk); (None, None) without
+        signs."""
+        if not self.signs:
+            return None, None
+        cached = self.__dict__.get("_sign_table")
+        if cached is None:
+            rows = []
+            for j, masks in sorted(self.signs.items()):
+                for which, mask in enumerate(masks):
+                    leaf, i, k = np.nonzero(mask)
+                    rows.append(np.stack([leaf, np.full_like(leaf, j), i, k,
+                                          np.full_like(leaf, which)], axis=1))
+            rows = np.concatenate(rows)
+            rows = rows[np.argsort(rows[:, 0], kind="stable")]
+            ptr = np.searchsorted(rows[:, 0], np.arange(self.leaves + 1)).astype(np.int64)
+            cached = (ptr, np.ascontiguousarray(rows[:, 1:], dtype=np.int32))
+            self.__dict__["_sign_table"] = cached
+        return cached
 
 
 def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone",
@@ -104,9 +136,17 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
     """One pass of every projection combination (or of part ``part`` of them when the plan
     takes ``axes_per_sweep`` first-level axes per sweep); returns ``(lower, upper, empty)``.
 
-    All combinations of the pass run as one batch on the same box and their back-projected
-    results are intersected (Jacobi order).
+    All combinations of the pass reduce the same box and their back-projected results are
+    intersected (Jacobi order).  Runs the compiled kernel where it is built, else
+    :func:`sweep_numpy`; both give bitwise the same result.
     """
+    if kernel.compiled is not None:
+        return kernel.sweep(plan, lower, upper, plan.axes(part))
+    return sweep_numpy(plan, lower, upper, part)
+
+
+def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
+    """:func:`sweep` as one numpy batch of all the pass's combinations."""
     lo, hi = lower[None], upper[None]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         if plan.levels == 0:
@@ -114,11 +154,9 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
             return lo[0], hi[0], bool(empty[0])
         A = len(axes_of(plan.n)[0])
         per = plan.leaves // A
-        axes = np.arange(A)
-        if plan.axes_per_sweep is not None:
-            k = plan.axes_per_sweep
-            start = (part % plan.parts()) * k
-            axes = np.sort(plan.order[start:start + k])
+        axes = plan.axes(part)
+        if axes is None:
+            axes = np.arange(A)
         clo, chi, info = project(lo, hi, mode=plan.mode, sel=axes)
         signs = None
         if plan.signs:

@@ -1,0 +1,1086 @@
+/* One reduction sweep of a box, compiled (locsolve.bounds.kernel).
+ *
+ * This is the numpy pipeline of locsolve.bounds.contract.sweep -- projection.project,
+ * line.reduce_line, projection.backproject and the intersection over the combinations --
+ * written as loops over one box, one axis and one point or pair at a time, depth first over
+ * the projection levels.  Every bound is computed with the very IEEE double operations of the
+ * numpy code, in the same order (no reassociation, no fused multiply-add: see setup.py), and
+ * min/max propagate NaN as np.minimum/np.maximum do, so the results are bitwise those of the
+ * numpy path (tests/test_sweep_kernel.py checks it).  Read the numpy code for the mathematics;
+ * the comments here only say which numpy line a loop mirrors.
+ *
+ * The combinations of one sweep are independent (each one alone is a necessary condition and
+ * their results are intersected), so the depth-first order changes nothing.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+    double rel, atol, operand_rel, slack, min_axis;
+    int monotone;
+} Consts;
+
+#define INLINE static inline __attribute__((always_inline))
+
+/* np.maximum / np.minimum: a NaN operand wins */
+INLINE double mx(double a, double b) { return (a > b || a != a) ? a : b; }
+INLINE double mn(double a, double b) { return (a < b || a != a) ? a : b; }
+
+/* The same where no operand can be NaN (fast: one maxsd/minsd).  ``safe`` is a constant at
+ * every call site (the functions below are instantiated twice), see reduce_box on when the
+ * fast ones give the same results. */
+INLINE double MX(int safe, double a, double b) { return safe ? mx(a, b) : (a > b ? a : b); }
+INLINE double MN(int safe, double a, double b) { return safe ? mn(a, b) : (a < b ? a : b); }
+
+/* interval.widen */
+INLINE void widen_r(double rel, double *lo, double *hi, double atol)
+{
+    *lo = *lo - (rel * fabs(*lo) + atol);
+    *hi = *hi + (rel * fabs(*hi) + atol);
+}
+
+#define widen(C, lo, hi, atol) widen_r((C)->rel, lo, hi, atol)
+
+/* interval.square_iv */
+INLINE void square_iv(int safe, double lo, double hi, double *slo, double *shi)
+{
+    double a = lo * lo, b = hi * hi;
+    *shi = MX(safe, a, b);
+    *slo = (lo <= 0.0 && hi >= 0.0) ? 0.0 : MN(safe, a, b);
+}
+
+/* projection._div_pos */
+INLINE void div_pos(double nlo, double nhi, double dlo, double dhi, double *qlo, double *qhi)
+{
+    *qlo = nlo >= 0 ? nlo / dhi : nlo / dlo;
+    *qhi = nhi >= 0 ? nhi / dlo : nhi / dhi;
+}
+
+/* interval.hull_of_intersections; returns e1 & e2 */
+INLINE int hoi(int safe, double lo, double hi, double alo, double ahi, double blo, double bhi,
+                      double *olo, double *ohi)
+{
+    double l1 = MX(safe, lo, alo), h1 = MN(safe, hi, ahi);
+    double l2 = MX(safe, lo, blo), h2 = MN(safe, hi, bhi);
+    int e1 = l1 > h1, e2 = l2 > h2;
+    *olo = e1 ? l2 : (e2 ? l1 : MN(safe, l1, l2));
+    *ohi = e1 ? h2 : (e2 ? h1 : MX(safe, h1, h2));
+    return e1 & e2;
+}
+
+/* interval.fallback_hull with exact (a, b) and loose (c, d) candidates */
+INLINE int fallback(int safe, double lo, double hi,
+                           double alo, double ahi, double blo, double bhi,
+                           double clo, double chi, double dlo, double dhi,
+                           double *olo, double *ohi)
+{
+    double nl, nh, sl, sh;
+    int e0 = hoi(safe, lo, hi, alo, ahi, blo, bhi, &nl, &nh);
+    if (!safe && !e0) {
+        /* the loose candidates hold the exact ones: they miss only where those do (e => e0),
+         * and are used only there */
+        *olo = nl;
+        *ohi = nh;
+        return 0;
+    }
+    int e = hoi(safe, lo, hi, clo, chi, dlo, dhi, &sl, &sh);
+    int use = e0 & !e;
+    *olo = use ? sl : nl;
+    *ohi = use ? sh : nh;
+    return e;
+}
+
+/* interval.slack_sqrt_hull: [lo, hi] in place */
+INLINE int slack_sqrt_hull(int safe, double *lo, double *hi, double rlo, double rhi, double slack)
+{
+    double wlo = sqrt(MX(safe, rlo, 0.0)), whi = sqrt(MX(safe, rhi, 0.0));
+    if (rhi < 0.0)
+        whi = -INFINITY;
+    if (!safe) {
+        /* fallback()'s shortcut, before the loose candidates' square roots */
+        double nl, nh;
+        if (!hoi(0, *lo, *hi, wlo, whi, -whi, -wlo, &nl, &nh)) {
+            *lo = nl;
+            *hi = nh;
+            return rhi < -slack;
+        }
+    }
+    double wlo_s = sqrt(MX(safe, rlo - slack, 0.0)) - slack;
+    double whi_s = sqrt(MX(safe, rhi + slack, 0.0)) + slack;
+    int e = fallback(safe, *lo, *hi, wlo, whi, -whi, -wlo, wlo_s, whi_s, -whi_s, -wlo_s, lo, hi);
+    return e | (rhi < -slack);
+}
+
+/* projection._t_h_monotone for one point */
+INLINE void t_h_monotone(int safe, double xl, double xh, double yl, double yh, double Dl, double Dh,
+                                double *tlo, double *thi, double *hlo, double *hhi)
+{
+    const double Ds[2] = {Dl, Dh}, xs[2] = {xl, xh}, ys[2] = {yl, yh};
+    double t_lo = 0, t_hi = 0, h_lo = 0, h_hi = 0;
+    int first = 1;
+    for (int d = 0; d < 2; d++) {
+        double D = Ds[d];
+        for (int x = 0; x < 2; x++) {
+            for (int y = 0; y < 2; y++) {
+                double t = (xs[x] + D * D - ys[y]) / (2.0 * D);
+                double h = xs[x] - t * t;
+                if (first) {
+                    t_lo = t_hi = t;
+                    h_lo = h_hi = h;
+                    first = 0;
+                } else {
+                    t_lo = MN(safe, t_lo, t);
+                    t_hi = MX(safe, t_hi, t);
+                    h_lo = MN(safe, h_lo, h);
+                    h_hi = MX(safe, h_hi, h);
+                }
+            }
+        }
+    }
+    double c_lo = MX(safe, xl - yh, Dl * Dl), c_hi = MN(safe, xh - yl, Dh * Dh);
+    if (c_lo <= c_hi) {
+        t_lo = MN(safe, t_lo, sqrt(MX(safe, c_lo, 0.0)));
+        t_hi = MX(safe, t_hi, sqrt(MX(safe, c_hi, 0.0)));
+    }
+    double e_lo = MX(safe, yl, xl - Dh * Dh), e_hi = MN(safe, yh, xh - Dl * Dl);
+    if (e_lo <= e_hi) {
+        h_lo = MN(safe, h_lo, e_lo);
+        h_hi = MX(safe, h_hi, e_hi);
+    }
+    double f_lo = MX(safe, xl, yl - Dh * Dh), f_hi = MN(safe, xh, yh - Dl * Dl);
+    if (f_lo <= f_hi) {
+        h_lo = MN(safe, h_lo, f_lo);
+        h_hi = MX(safe, h_hi, f_hi);
+    }
+    *tlo = t_lo;
+    *thi = t_hi;
+    *hlo = h_lo;
+    *hhi = h_hi;
+}
+
+/* projection._t_h_interval for one point */
+INLINE void t_h_interval(int safe, double xl, double xh, double yl, double yh, double Dl, double Dh,
+                                double *tlo, double *thi, double *hlo, double *hhi)
+{
+    double num_lo = xl + Dl * Dl - yh, num_hi = xh + Dh * Dh - yl;
+    double t_lo, t_hi, t2_lo, t2_hi;
+    div_pos(num_lo, num_hi, 2.0 * Dl, 2.0 * Dh, &t_lo, &t_hi);
+    square_iv(safe, t_lo, t_hi, &t2_lo, &t2_hi);
+    *tlo = t_lo;
+    *thi = t_hi;
+    *hlo = xl - t2_hi;
+    *hhi = xh - t2_lo;
+}
+
+/* What back-projection needs of one projection (projection.Projected, one axis). */
+typedef struct {
+    int valid, empty;
+    double Dl, Dh;
+    double *tlo, *thi; /* k = m - 2 */
+    double *dlo, *dhi; /* k x k */
+    double *mag;       /* k, scratch */
+} Info;
+
+/* projection.project for the axis (a, b) of one box; the child is (m-1) x (m-1). */
+INLINE void project_axis(int safe, const Consts *C, const double *lo, const double *hi, int m, int a, int b,
+                         const int *o, double *clo, double *chi, Info *I)
+{
+    const int k = m - 2, mc = m - 1;
+    const double slack = C->slack, atol = C->atol, orel = C->operand_rel;
+    double Dl = sqrt(MX(safe, lo[a * m + b], 0.0));
+    double Dh = sqrt(MX(safe, hi[a * m + b], 0.0));
+    int valid = Dl > C->min_axis;
+    Dl = MX(safe, Dl, C->min_axis);
+    Dh = MX(safe, Dh, Dl);
+    int empty = 0;
+    for (int p = 0; p < k; p++) {
+        int i = o[p];
+        double xl = lo[a * m + i], xh = hi[a * m + i], yl = lo[b * m + i], yh = hi[b * m + i];
+        double t_lo, t_hi, h_lo, h_hi;
+        if (C->monotone)
+            t_h_monotone(safe, xl, xh, yl, yh, Dl, Dh, &t_lo, &t_hi, &h_lo, &h_hi);
+        else
+            t_h_interval(safe, xl, xh, yl, yh, Dl, Dh, &t_lo, &t_hi, &h_lo, &h_hi);
+        double mag = MX(safe, MX(safe, xh, yh), Dh * Dh);
+        double t_abs = MX(safe, fabs(t_lo), fabs(t_hi));
+        widen(C, &t_lo, &t_hi, atol + orel * mag / Dl);
+        widen(C, &h_lo, &h_hi, atol + orel * mag * (1.0 + 4.0 * t_abs / Dl));
+        double xs = sqrt(MX(safe, xh, 0.0)), ys = sqrt(MX(safe, yh, 0.0));
+        t_lo = MX(safe, t_lo, MX(safe, -xs, Dl - ys));
+        t_hi = MN(safe, t_hi, MN(safe, xs, Dh + ys));
+        h_lo = MX(safe, h_lo, 0.0);
+        h_hi = MN(safe, h_hi, MN(safe, xh, yh));
+        empty |= (t_lo > t_hi + slack) | (h_lo > h_hi + slack);
+        h_hi = MX(safe, h_hi, h_lo);
+        t_hi = MX(safe, t_hi, t_lo);
+        I->tlo[p] = t_lo;
+        I->thi[p] = t_hi;
+        I->mag[p] = mag;
+        clo[p + 1] = clo[(p + 1) * mc] = h_lo;
+        chi[p + 1] = chi[(p + 1) * mc] = h_hi;
+    }
+    clo[0] = chi[0] = 0.0;
+    for (int p = 0; p < k; p++) {
+        int i = o[p];
+        double sai_l = lo[a * m + i], sai_h = hi[a * m + i];
+        double sbi_l = lo[b * m + i], sbi_h = hi[b * m + i];
+        for (int r = 0; r < k; r++) {
+            int j = o[r];
+            double d_lo = I->tlo[p] - I->thi[r], d_hi = I->thi[p] - I->tlo[r];
+            if (C->monotone) {
+                double n_lo = sai_l - sbi_h - hi[a * m + j] + lo[b * m + j];
+                double n_hi = sai_h - sbi_l - lo[a * m + j] + hi[b * m + j];
+                double q_lo, q_hi;
+                div_pos(n_lo, n_hi, 2.0 * Dl, 2.0 * Dh, &q_lo, &q_hi);
+                double pair_mag = MX(safe, I->mag[p], I->mag[r]);
+                widen(C, &q_lo, &q_hi, atol + 4.0 * orel * pair_mag / Dl);
+                d_lo = MX(safe, d_lo, q_lo);
+                d_hi = MN(safe, d_hi, q_hi);
+            }
+            double d2_lo, d2_hi;
+            square_iv(safe, d_lo, d_hi, &d2_lo, &d2_hi);
+            double sij_h = hi[i * m + j];
+            double s_lo = lo[i * m + j] - d2_hi, s_hi = sij_h - d2_lo;
+            widen(C, &s_lo, &s_hi, atol + orel * MX(safe, sij_h, d2_hi));
+            empty |= (d_lo > d_hi + slack) | (0.0 > s_hi + slack);
+            s_lo = MX(safe, s_lo, 0.0);
+            s_hi = MX(safe, s_hi, s_lo);
+            I->dlo[p * k + r] = d_lo;
+            I->dhi[p * k + r] = d_hi;
+            int c = (p + 1) * mc + r + 1;
+            clo[c] = p == r ? 0.0 : s_lo;
+            chi[c] = p == r ? 0.0 : s_hi;
+        }
+    }
+    I->valid = valid;
+    I->empty = empty & valid;
+    I->Dl = Dl;
+    I->Dh = Dh;
+}
+
+/* projection._eq22 for one point */
+INLINE void eq22(int safe, const Consts *C, double yl, double yh, double xl, double xh, double tl,
+                        double th, double Dl, double Dh, double *r)
+{
+    double x_lo, x_hi, y_lo, y_hi;
+    if (!C->monotone) {
+        double p_lo = 2.0 * MN(safe, Dl * tl, Dh * tl);
+        double p_hi = 2.0 * MX(safe, Dl * th, Dh * th);
+        double D2l = Dl * Dl, D2h = Dh * Dh;
+        x_lo = yl + p_lo - D2h;
+        x_hi = yh + p_hi - D2l;
+        y_lo = xl - p_hi + D2l;
+        y_hi = xh - p_lo + D2h;
+    } else {
+        double Dc = MN(safe, MX(safe, th, Dl), Dh); /* np.clip */
+        x_lo = yl + MN(safe, 2.0 * Dl * tl - Dl * Dl, 2.0 * Dh * tl - Dh * Dh);
+        x_hi = yh + (2.0 * Dc * th - Dc * Dc);
+        y_lo = xl + (Dc * Dc - 2.0 * Dc * th);
+        y_hi = xh + MX(safe, Dl * Dl - 2.0 * Dl * tl, Dh * Dh - 2.0 * Dh * tl);
+    }
+    double mag = C->rel * (fabs(xl) + fabs(xh) + fabs(yl) + fabs(yh)
+                           + 3.0 * Dh * (Dh + fabs(tl) + fabs(th))) + C->atol;
+    r[0] = x_lo - mag;
+    r[1] = x_hi + mag;
+    r[2] = y_lo - mag;
+    r[3] = y_hi + mag;
+}
+
+/* Scratch of back-projection, k = m - 2 entries each. */
+typedef struct {
+    double *t1lo, *t1hi, *wbl, *wbh, *wbsl, *wbsh, *t2lo, *t2hi;
+    double *dlo, *dhi; /* k x k */
+} BackScratch;
+
+/* projection.backproject for one (valid) axis of one box: writes the parent's new bounds from
+ * this axis to out (m x m) and returns the axis's emptiness (child's included).  I is left
+ * as it is (an axis can be back-projected again). */
+INLINE int backproject_axis(int safe, const Consts *C, const double *lo, const double *hi, int m, int a,
+                            int b, const int *o, Info *I, const double *clo, const double *chi,
+                            int child_empty, double *olo, double *ohi, BackScratch *W)
+{
+    const int k = m - 2, mc = m - 1;
+    const double slack = C->slack, atol = C->atol;
+    double Dl = I->Dl, Dh = I->Dh;
+    int empty = child_empty;
+    /* eq. 20 */
+    for (int p = 0; p < k; p++) {
+        int i = o[p];
+        double Hl = clo[p + 1], Hh = chi[p + 1];
+        double sai_l = lo[a * m + i], sai_h = hi[a * m + i];
+        double sbi_l = lo[b * m + i], sbi_h = hi[b * m + i];
+        double tl = I->tlo[p], th = I->thi[p];
+        empty |= slack_sqrt_hull(safe, &tl, &th, sai_l - Hh, sai_h - Hl, slack);
+        double wbl = sqrt(MX(safe, sbi_l - Hh, 0.0)), wbh = sqrt(MX(safe, sbi_h - Hl, 0.0));
+        double wbsl = sqrt(MX(safe, sbi_l - Hh - slack, 0.0)) - slack;
+        double wbsh = sqrt(MX(safe, sbi_h - Hl + slack, 0.0)) + slack;
+        empty |= Hl > sbi_h + slack;
+        empty |= fallback(safe, tl, th, Dl + wbl, Dh + wbh, Dl - wbh, Dh - wbl,
+                          Dl + wbsl, Dh + wbsh, Dl - wbsh, Dh - wbsl, &tl, &th);
+        widen(C, &tl, &th, atol);
+        W->t1lo[p] = tl;
+        W->t1hi[p] = th;
+        W->wbl[p] = wbl;
+        W->wbh[p] = wbh;
+        W->wbsl[p] = wbsl;
+        W->wbsh[p] = wbsh;
+    }
+    /* |t_i - t_j| = sqrt(s_ij - s'_ij) */
+    for (int p = 0; p < k; p++) {
+        int i = o[p];
+        for (int r = 0; r < k; r++) {
+            int j = o[r], c = (p + 1) * mc + r + 1;
+            double d_lo = MX(safe, I->dlo[p * k + r], W->t1lo[p] - W->t1hi[r]);
+            double d_hi = MN(safe, I->dhi[p * k + r], W->t1hi[p] - W->t1lo[r]);
+            empty |= slack_sqrt_hull(safe, &d_lo, &d_hi, lo[i * m + j] - chi[c], hi[i * m + j] - clo[c],
+                                     slack);
+            widen(C, &d_lo, &d_hi, atol);
+            W->dlo[p * k + r] = d_lo;
+            W->dhi[p * k + r] = d_hi;
+        }
+    }
+    /* along the axis: t_i = t_j + (t_i - t_j) */
+    for (int p = 0; p < k; p++) {
+        double ml = W->t1lo[0] + W->dlo[p * k], mh = W->t1hi[0] + W->dhi[p * k];
+        for (int r = 1; r < k; r++) {
+            ml = MX(safe, ml, W->t1lo[r] + W->dlo[p * k + r]);
+            mh = MN(safe, mh, W->t1hi[r] + W->dhi[p * k + r]);
+        }
+        double tl = MX(safe, W->t1lo[p], ml), th = MN(safe, W->t1hi[p], mh);
+        widen(C, &tl, &th, atol);
+        empty |= tl > th + slack;
+        W->t2lo[p] = tl;
+        W->t2hi[p] = MX(safe, th, tl);
+    }
+    /* the axis itself */
+    double nDl = Dl, nDh = Dh;
+    if (m > 2) {
+        double ml = 0, mh = 0;
+        for (int p = 0; p < k; p++) {
+            double tl = W->t2lo[p], th = W->t2hi[p], d_lo, d_hi;
+            double wbl = W->wbl[p], wbh = W->wbh[p], wbsl = W->wbsl[p], wbsh = W->wbsh[p];
+            empty |= fallback(safe, Dl, Dh, tl + wbl, th + wbh, tl - wbh, th - wbl,
+                              tl + wbsl, th + wbsh, tl - wbsh, th - wbsl, &d_lo, &d_hi);
+            ml = p == 0 ? d_lo : MX(safe, ml, d_lo);
+            mh = p == 0 ? d_hi : MN(safe, mh, d_hi);
+        }
+        nDl = MX(safe, Dl, ml);
+        nDh = MN(safe, Dh, mh);
+    }
+    Dl = nDl;
+    Dh = nDh;
+    empty |= Dl > Dh + slack;
+
+    /* back to squared distances (eqs. 21, 22), scattered into a copy of the parent */
+    memcpy(olo, lo, sizeof(double) * m * m);
+    memcpy(ohi, hi, sizeof(double) * m * m);
+    {
+        double ab_lo = Dl * Dl, ab_hi = Dh * Dh;
+        widen(C, &ab_lo, &ab_hi, atol);
+        int x = a * m + b, y = b * m + a;
+        olo[x] = MX(safe, lo[x], ab_lo);
+        ohi[x] = MN(safe, hi[x], ab_hi);
+        olo[y] = olo[x];
+        ohi[y] = ohi[x];
+    }
+    for (int p = 0; p < k; p++) {
+        int i = o[p];
+        double tl = W->t2lo[p], th = W->t2hi[p];
+        double Hl = clo[p + 1], Hh = chi[p + 1];
+        double t2l, t2h, u2l, u2h;
+        square_iv(safe, tl, th, &t2l, &t2h);
+        square_iv(safe, tl - Dh, th - Dl, &u2l, &u2h);
+        double ai_lo = t2l + Hl, ai_hi = t2h + Hh, bi_lo = u2l + Hl, bi_hi = u2h + Hh;
+        widen(C, &ai_lo, &ai_hi, atol);
+        widen(C, &bi_lo, &bi_hi, atol);
+        int xa = a * m + i, xb = b * m + i;
+        ai_lo = MX(safe, ai_lo, lo[xa]);
+        ai_hi = MN(safe, ai_hi, hi[xa]);
+        bi_lo = MX(safe, bi_lo, lo[xb]);
+        bi_hi = MN(safe, bi_hi, hi[xb]);
+        for (int it = 0; it < 2; it++) {
+            double r4[4];
+            eq22(safe, C, bi_lo, bi_hi, ai_lo, ai_hi, tl, th, Dl, Dh, r4);
+            ai_lo = MX(safe, ai_lo, r4[0]);
+            ai_hi = MN(safe, ai_hi, r4[1]);
+            bi_lo = MX(safe, bi_lo, r4[2]);
+            bi_hi = MN(safe, bi_hi, r4[3]);
+        }
+        olo[xa] = MX(safe, lo[xa], ai_lo);
+        ohi[xa] = MN(safe, hi[xa], ai_hi);
+        olo[i * m + a] = olo[xa];
+        ohi[i * m + a] = ohi[xa];
+        olo[xb] = MX(safe, lo[xb], bi_lo);
+        ohi[xb] = MN(safe, hi[xb], bi_hi);
+        olo[i * m + b] = olo[xb];
+        ohi[i * m + b] = ohi[xb];
+    }
+    /* s_ij = s'_ij + (t_i - t_j)^2: numpy's scatter then mirror leaves at (j, i) the value
+     * computed for (i, j) */
+    for (int p = 0; p < k; p++) {
+        int i = o[p];
+        for (int r = 0; r < k; r++) {
+            int j = o[r], c = (p + 1) * mc + r + 1;
+            double d2l, d2h;
+            square_iv(safe, W->dlo[p * k + r], W->dhi[p * k + r], &d2l, &d2h);
+            double s_lo = clo[c] + d2l, s_hi = chi[c] + d2h;
+            widen(C, &s_lo, &s_hi, atol);
+            olo[j * m + i] = MX(safe, lo[i * m + j], s_lo);
+            ohi[j * m + i] = MN(safe, hi[i * m + j], s_hi);
+        }
+    }
+    for (int x = 0; x < m * m; x++)
+        empty |= olo[x] > ohi[x] + slack;
+    return empty;
+}
+
+/* One row i of Algorithm 1 at pivot j (line.reduce_line): d_ik for every k, from the row j
+ * (rl, rh) and column j (lij, hij) of before this pivot; ``mi``: the row's sign mask (bit 1
+ * excludes |d_ij - d_jk|, bit 2 d_ij + d_jk), NULL for none.  Returns the row's emptiness. */
+INLINE int line_row(int safe, const Consts *C, int m, double lij, double hij,
+                    const double *restrict rl, const double *restrict rh, double *restrict dli,
+                    double *restrict dhi, const unsigned char *restrict mi)
+{
+    const double atol = C->atol, S = C->slack, rel = C->rel;
+    int empty = 0;
+    for (int kk = 0; kk < m; kk++) {
+        double ljk = rl[kk], hjk = rh[kk];
+        double m_lo = MX(safe, MX(safe, lij - hjk, ljk - hij), 0.0);
+        double m_hi = MX(safe, hij - ljk, hjk - lij);
+        double p_lo = lij + ljk, p_hi = hij + hjk;
+        widen_r(rel, &m_lo, &m_hi, atol);
+        widen_r(rel, &p_lo, &p_hi, atol);
+        if (mi) {
+            /* an excluded candidate becomes the empty interval [inf, -inf] */
+            if (mi[kk] & 1) {
+                m_lo = INFINITY;
+                m_hi = -INFINITY;
+            }
+            if (mi[kk] & 2) {
+                p_lo = INFINITY;
+                p_hi = -INFINITY;
+            }
+        }
+        double cur_l = dli[kk], cur_h = dhi[kk], nl, nh;
+        int e = fallback(safe, cur_l, cur_h, m_lo, m_hi, p_lo, p_hi,
+                         m_lo - S, m_hi + S, p_lo - S, p_hi + S, &nl, &nh);
+        empty |= e;
+        double l2 = MX(safe, cur_l, e ? cur_l : nl);
+        double h2 = MN(safe, cur_h, e ? cur_h : nh);
+        dli[kk] = l2;
+        dhi[kk] = MX(safe, h2, l2);
+    }
+    return empty;
+}
+
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(LOCSOLVE_NO_AVX2)
+#include <immintrin.h>
+#define HAVE_AVX2_ROW 1
+/* line_row(0, ...) without signs, four k at a time with AVX2 (chosen at run time).  Every lane
+ * does the scalar code's IEEE operations: vmaxpd(a, b) is a > b ? a : b and vminpd(a, b) is
+ * a < b ? a : b (MX(0), MN(0)), blendv a select; no FMA is contracted (-ffp-contract=off) and
+ * no NaN can occur here (see reduce_box), so the results are the same bits. */
+#define AVX2 __attribute__((target("avx2"), always_inline)) static inline
+#define VSEL(m, a, b) _mm256_blendv_pd((b), (a), (m)) /* m ? a : b */
+AVX2 __m256d vwiden_lo(__m256d x, __m256d rel, __m256d atol, __m256d absmask)
+{
+    return _mm256_sub_pd(x, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(x, absmask)), atol));
+}
+AVX2 __m256d vwiden_hi(__m256d x, __m256d rel, __m256d atol, __m256d absmask)
+{
+    return _mm256_add_pd(x, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(x, absmask)), atol));
+}
+
+/* one block of four k: the new (cur_l, cur_h) and the lanes' emptiness mask */
+AVX2 __m256d row_block(__m256d lij, __m256d hij, __m256d ljk, __m256d hjk, __m256d *cur_l_,
+                       __m256d *cur_h_, __m256d rel, __m256d atol, __m256d S, __m256d absmask)
+{
+    const __m256d zero = _mm256_setzero_pd();
+    __m256d m_lo = _mm256_max_pd(_mm256_max_pd(_mm256_sub_pd(lij, hjk), _mm256_sub_pd(ljk, hij)), zero);
+    __m256d m_hi = _mm256_max_pd(_mm256_sub_pd(hij, ljk), _mm256_sub_pd(hjk, lij));
+    __m256d p_lo = _mm256_add_pd(lij, ljk), p_hi = _mm256_add_pd(hij, hjk);
+    m_lo = vwiden_lo(m_lo, rel, atol, absmask);
+    m_hi = vwiden_hi(m_hi, rel, atol, absmask);
+    p_lo = vwiden_lo(p_lo, rel, atol, absmask);
+    p_hi = vwiden_hi(p_hi, rel, atol, absmask);
+    __m256d cur_l = *cur_l_, cur_h = *cur_h_;
+    /* fallback(): the exact candidates, then the loose ones */
+    __m256d l1 = _mm256_max_pd(cur_l, m_lo), h1 = _mm256_min_pd(cur_h, m_hi);
+    __m256d l2 = _mm256_max_pd(cur_l, p_lo), h2 = _mm256_min_pd(cur_h, p_hi);
+    __m256d e1 = _mm256_cmp_pd(l1, h1, _CMP_GT_OQ), e2 = _mm256_cmp_pd(l2, h2, _CMP_GT_OQ);
+    __m256d nl = VSEL(e1, l2, VSEL(e2, l1, _mm256_min_pd(l1, l2)));
+    __m256d nh = VSEL(e1, h2, VSEL(e2, h1, _mm256_max_pd(h1, h2)));
+    __m256d e0 = _mm256_and_pd(e1, e2);
+    if (_mm256_movemask_pd(e0) == 0) {
+        /* fallback()'s shortcut: no lane needs the loose candidates */
+        __m256d l2n = _mm256_max_pd(cur_l, nl), h2n = _mm256_min_pd(cur_h, nh);
+        *cur_l_ = l2n;
+        *cur_h_ = _mm256_max_pd(h2n, l2n);
+        return _mm256_setzero_pd();
+    }
+    __m256d a1 = _mm256_max_pd(cur_l, _mm256_sub_pd(m_lo, S));
+    __m256d b1 = _mm256_min_pd(cur_h, _mm256_add_pd(m_hi, S));
+    __m256d a2 = _mm256_max_pd(cur_l, _mm256_sub_pd(p_lo, S));
+    __m256d b2 = _mm256_min_pd(cur_h, _mm256_add_pd(p_hi, S));
+    __m256d f1 = _mm256_cmp_pd(a1, b1, _CMP_GT_OQ), f2 = _mm256_cmp_pd(a2, b2, _CMP_GT_OQ);
+    __m256d sl = VSEL(f1, a2, VSEL(f2, a1, _mm256_min_pd(a1, a2)));
+    __m256d sh = VSEL(f1, b2, VSEL(f2, b1, _mm256_max_pd(b1, b2)));
+    __m256d e = _mm256_and_pd(f1, f2);
+    __m256d use = _mm256_andnot_pd(e, e0);
+    nl = VSEL(use, sl, nl);
+    nh = VSEL(use, sh, nh);
+    __m256d l2n = _mm256_max_pd(cur_l, VSEL(e, cur_l, nl));
+    __m256d h2n = _mm256_min_pd(cur_h, VSEL(e, cur_h, nh));
+    *cur_l_ = l2n;
+    *cur_h_ = _mm256_max_pd(h2n, l2n);
+    return e;
+}
+
+__attribute__((target("avx2"))) static int
+line_row_avx2(const Consts *C, int m, double lij_, double hij_, const double *restrict rl,
+              const double *restrict rh, double *restrict dli, double *restrict dhi)
+{
+    const __m256d lij = _mm256_set1_pd(lij_), hij = _mm256_set1_pd(hij_);
+    const __m256d atol = _mm256_set1_pd(C->atol), S = _mm256_set1_pd(C->slack);
+    const __m256d rel = _mm256_set1_pd(C->rel);
+    const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    __m256d emask = _mm256_setzero_pd();
+    int kk = 0;
+    for (; kk + 4 <= m; kk += 4) {
+        __m256d ljk = _mm256_loadu_pd(rl + kk), hjk = _mm256_loadu_pd(rh + kk);
+        __m256d cl = _mm256_loadu_pd(dli + kk), ch = _mm256_loadu_pd(dhi + kk);
+        emask = _mm256_or_pd(emask, row_block(lij, hij, ljk, hjk, &cl, &ch, rel, atol, S, absmask));
+        _mm256_storeu_pd(dli + kk, cl);
+        _mm256_storeu_pd(dhi + kk, ch);
+    }
+    if (kk < m) {
+        /* the last 1-3 k: masked lanes (loaded as 0, never stored, their emptiness ignored) */
+        const int r = m - kk;
+        const __m256i lanes = _mm256_set_epi64x(r > 3 ? -1 : 0, r > 2 ? -1 : 0, r > 1 ? -1 : 0, -1);
+        __m256d ljk = _mm256_maskload_pd(rl + kk, lanes), hjk = _mm256_maskload_pd(rh + kk, lanes);
+        __m256d cl = _mm256_maskload_pd(dli + kk, lanes), ch = _mm256_maskload_pd(dhi + kk, lanes);
+        __m256d e = row_block(lij, hij, ljk, hjk, &cl, &ch, rel, atol, S, absmask);
+        emask = _mm256_or_pd(emask, _mm256_and_pd(e, _mm256_castsi256_pd(lanes)));
+        _mm256_maskstore_pd(dli + kk, lanes, cl);
+        _mm256_maskstore_pd(dhi + kk, lanes, ch);
+    }
+    return _mm256_movemask_pd(emask) != 0;
+}
+
+static int use_avx2 = -1; /* set at import */
+#define LINE_ROW_FAST(C, m, lij, hij, rl, rh, dli, dhi)                                         \
+    (use_avx2 ? line_row_avx2(C, m, lij, hij, rl, rh, dli, dhi)                                 \
+              : line_row(0, C, m, lij, hij, rl, rh, dli, dhi, NULL))
+#else
+#define LINE_ROW_FAST(C, m, lij, hij, rl, rh, dli, dhi) line_row(0, C, m, lij, hij, rl, rh, dli, dhi, NULL)
+#endif
+
+/* line.reduce_line for one box; signs: (j, i, k, which) rows, which 0 excludes |d_ij - d_jk|
+ * (no_minus) and 1 excludes d_ij + d_jk (no_plus).  col: 4 m doubles of scratch; mask: m*m
+ * bytes of zeros (left zero). */
+INLINE int reduce_line(int safe, const Consts *C, const double *lo, const double *hi, int m,
+                       const int32_t *signs, Py_ssize_t nsigns, double *olo, double *ohi,
+                       double *col, unsigned char *mask)
+{
+    double *dl = olo, *dh = ohi;
+    double *cl = col, *ch = col + m, *rl = col + 2 * m, *rh = col + 3 * m;
+    int empty = 0;
+    for (int x = 0; x < m * m; x++) {
+        dl[x] = sqrt(MX(safe, lo[x], 0.0));
+        dh[x] = sqrt(MX(safe, hi[x], 0.0));
+    }
+    for (int j = 0; j < m; j++) {
+        /* every d_ik of this pivot comes from the d_ij, d_jk of before it */
+        for (int i = 0; i < m; i++) {
+            cl[i] = dl[i * m + j];
+            ch[i] = dh[i * m + j];
+        }
+        memcpy(rl, dl + j * m, sizeof(double) * m);
+        memcpy(rh, dh + j * m, sizeof(double) * m);
+        int any_sign = 0;
+        for (Py_ssize_t s = 0; s < nsigns; s++) {
+            const int32_t *e = signs + 4 * s;
+            if (e[0] == j) {
+                mask[e[1] * m + e[2]] |= (unsigned char)(1 + e[3]);
+                any_sign = 1;
+            }
+        }
+        if (any_sign) {
+            for (int i = 0; i < m; i++)
+                empty |= line_row(safe, C, m, cl[i], ch[i], rl, rh, dl + i * m, dh + i * m,
+                                  mask + i * m);
+            memset(mask, 0, (size_t)m * m);
+        } else if (!safe) {
+            for (int i = 0; i < m; i++)
+                empty |= LINE_ROW_FAST(C, m, cl[i], ch[i], rl, rh, dl + i * m, dh + i * m);
+        } else {
+            for (int i = 0; i < m; i++)
+                empty |= line_row(1, C, m, cl[i], ch[i], rl, rh, dl + i * m, dh + i * m, NULL);
+        }
+    }
+    for (int x = 0; x < m * m; x++) {
+        double l = dl[x] * dl[x], h = dh[x] * dh[x];
+        widen(C, &l, &h, C->atol);
+        dl[x] = MX(safe, MX(safe, l, 0.0), lo[x]);
+        dh[x] = MN(safe, h, hi[x]);
+    }
+    return empty;
+}
+
+/* The axes of m points in projection.axes_of order: a < b lexicographic, others ascending. */
+typedef struct {
+    int A;
+    int *a, *b, *o; /* A, A, A x (m - 2) */
+} Axes;
+
+static int axes_init(Axes *X, int m)
+{
+    X->A = m * (m - 1) / 2;
+    X->a = malloc(sizeof(int) * (X->A > 0 ? X->A : 1));
+    X->b = malloc(sizeof(int) * (X->A > 0 ? X->A : 1));
+    X->o = malloc(sizeof(int) * ((size_t)X->A * (m > 2 ? m - 2 : 0) + 1));
+    if (!X->a || !X->b || !X->o)
+        return -1;
+    int r = 0;
+    for (int a = 0; a < m; a++)
+        for (int b = a + 1; b < m; b++, r++) {
+            X->a[r] = a;
+            X->b[r] = b;
+            int q = 0;
+            for (int i = 0; i < m; i++)
+                if (i != a && i != b)
+                    X->o[(size_t)r * (m - 2) + q++] = i;
+        }
+    return 0;
+}
+
+static void axes_free(Axes *X)
+{
+    free(X->a);
+    free(X->b);
+    free(X->o);
+}
+
+/* Buffers of one projection level (its boxes have m points). */
+typedef struct {
+    int m;
+    Axes X;
+    double *clo, *chi;   /* the child, (m-1)^2 */
+    double *rlo, *rhi;   /* the reduced child, (m-1)^2 */
+    double *olo, *ohi;   /* this axis's back-projection, m^2 */
+    double *tlo, *thi, *mag, *dlo, *dhi;
+    BackScratch W;
+    double *block;
+} Level;
+
+typedef struct {
+    const Consts *C;
+    int levels;
+    int safe; /* the box is not finite and bounded: NaN-exact kernels only (see reduce_box) */
+    Level L[8];
+    const int64_t *sign_ptr; /* leaves + 1, or NULL */
+    const int32_t *sign_ent;
+    double *col;
+    unsigned char *mask;
+} Sweep;
+
+static int level_init(Level *L, int m)
+{
+    memset(L, 0, sizeof(*L));
+    L->m = m;
+    if (axes_init(&L->X, m) < 0)
+        return -1;
+    size_t k = m > 2 ? (size_t)m - 2 : 0, mc = m > 1 ? (size_t)m - 1 : 0;
+    size_t total = 4 * mc * mc + 2 * (size_t)m * m + 3 * k + 4 * k * k + 8 * k;
+    L->block = malloc(sizeof(double) * (total + 1));
+    if (!L->block)
+        return -1;
+    double *p = L->block;
+    L->clo = p, p += mc * mc;
+    L->chi = p, p += mc * mc;
+    L->rlo = p, p += mc * mc;
+    L->rhi = p, p += mc * mc;
+    L->olo = p, p += (size_t)m * m;
+    L->ohi = p, p += (size_t)m * m;
+    L->tlo = p, p += k;
+    L->thi = p, p += k;
+    L->mag = p, p += k;
+    L->dlo = p, p += k * k;
+    L->dhi = p, p += k * k;
+    double **w[8] = {&L->W.t1lo, &L->W.t1hi, &L->W.wbl, &L->W.wbh,
+                     &L->W.wbsl, &L->W.wbsh, &L->W.t2lo, &L->W.t2hi};
+    for (int q = 0; q < 8; q++)
+        *w[q] = p, p += k;
+    L->W.dlo = p, p += k * k;
+    L->W.dhi = p, p += k * k;
+    return 0;
+}
+
+static void level_free(Level *L)
+{
+    axes_free(&L->X);
+    free(L->block);
+}
+
+/* Each kernel twice: NaN-exact (safe) and fast.  They agree bitwise wherever no NaN occurs. */
+static void project_safe(const Consts *C, const double *lo, const double *hi, int m, int a,
+                         int b, const int *o, double *clo, double *chi, Info *I)
+{
+    project_axis(1, C, lo, hi, m, a, b, o, clo, chi, I);
+}
+
+static void project_fast(const Consts *C, const double *lo, const double *hi, int m, int a,
+                         int b, const int *o, double *clo, double *chi, Info *I)
+{
+    project_axis(0, C, lo, hi, m, a, b, o, clo, chi, I);
+}
+
+static int backproject_safe(const Consts *C, const double *lo, const double *hi, int m, int a,
+                            int b, const int *o, Info *I, const double *clo, const double *chi,
+                            int child_empty, double *olo, double *ohi, BackScratch *W)
+{
+    return backproject_axis(1, C, lo, hi, m, a, b, o, I, clo, chi, child_empty, olo, ohi, W);
+}
+
+static int backproject_fast(const Consts *C, const double *lo, const double *hi, int m, int a,
+                            int b, const int *o, Info *I, const double *clo, const double *chi,
+                            int child_empty, double *olo, double *ohi, BackScratch *W)
+{
+    return backproject_axis(0, C, lo, hi, m, a, b, o, I, clo, chi, child_empty, olo, ohi, W);
+}
+
+static int reduce_line_safe(const Consts *C, const double *lo, const double *hi, int m,
+                            const int32_t *signs, Py_ssize_t nsigns, double *olo, double *ohi,
+                            double *col, unsigned char *mask)
+{
+    return reduce_line(1, C, lo, hi, m, signs, nsigns, olo, ohi, col, mask);
+}
+
+static int reduce_line_fast(const Consts *C, const double *lo, const double *hi, int m,
+                            const int32_t *signs, Py_ssize_t nsigns, double *olo, double *ohi,
+                            double *col, unsigned char *mask)
+{
+    return reduce_line(0, C, lo, hi, m, signs, nsigns, olo, ohi, col, mask);
+}
+
+static int reduce_leaf(Sweep *S, const double *lo, const double *hi, int m, Py_ssize_t leaf,
+                       double *olo, double *ohi)
+{
+    const int32_t *ent = NULL;
+    Py_ssize_t nent = 0;
+    if (S->sign_ptr) {
+        ent = S->sign_ent + 4 * S->sign_ptr[leaf];
+        nent = (Py_ssize_t)(S->sign_ptr[leaf + 1] - S->sign_ptr[leaf]);
+    }
+    return (S->safe ? reduce_line_safe : reduce_line_fast)(S->C, lo, hi, m, ent, nent, olo, ohi,
+                                                           S->col, S->mask);
+}
+
+/* (olo, ohi) := (max(olo, lo), min(ohi, hi)) entrywise, NaN-exact or fast */
+static void merge(int exact, int mm, double *restrict olo, double *restrict ohi,
+                  const double *restrict lo, const double *restrict hi)
+{
+    if (exact)
+        for (int x = 0; x < mm; x++) {
+            olo[x] = mx(olo[x], lo[x]);
+            ohi[x] = mn(ohi[x], hi[x]);
+        }
+    else
+        for (int x = 0; x < mm; x++) {
+            olo[x] = MX(0, olo[x], lo[x]);
+            ohi[x] = MN(0, ohi[x], hi[x]);
+        }
+}
+
+/* The box (m points) at projection level ``lev``: reduce it to (olo, ohi), return emptiness.
+ * sel/nsel: the axes to use (NULL: all); leaf: this box's index among the boxes of its level
+ * (its leaves are leaf * (leaves below it) + ...).
+ *
+ * When the sweep's box is finite and bounded (S->safe = 0), projection and the line reduction
+ * cannot make a NaN or an infinity, and back-projection makes one (an empty candidate, +-inf)
+ * only where it declares the axis empty: so the fast kernels run, an axis found empty (or
+ * whose child is empty, whose bounds may hold NaN) is back-projected again NaN-exact, and from
+ * the first empty axis on the intersection is NaN-exact too.  The result is bitwise that of
+ * the NaN-exact kernels, empty boxes included. */
+static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_ssize_t leaf,
+                      const int64_t *sel, Py_ssize_t nsel, double *olo, double *ohi)
+{
+    Level *L = &S->L[lev];
+    const int m = L->m, mm = m * m;
+    if (lev == S->levels)
+        return reduce_leaf(S, lo, hi, m, leaf, olo, ohi);
+    const Consts *C = S->C;
+    Py_ssize_t n = sel ? nsel : L->X.A;
+    /* the intersection over the axes (backproject's max/min over axis 1): an axis too short to
+     * project along contributes the parent, a usable one its back-projection (which need not
+     * hold the parent: numpy's scatter leaves at (j, i) what it computed for (i, j), and the
+     * parent need not be symmetric) */
+    int empty = 0, exact = S->safe, have = 0, unusable = 0;
+    Info I = {0, 0, 0.0, 0.0, L->tlo, L->thi, L->dlo, L->dhi, L->mag};
+    for (Py_ssize_t q = 0; q < n; q++) {
+        Py_ssize_t ax = sel ? (Py_ssize_t)sel[q] : q;
+        int a = L->X.a[ax], b = L->X.b[ax];
+        const int *o = L->X.o + (size_t)ax * (m - 2);
+        (S->safe ? project_safe : project_fast)(C, lo, hi, m, a, b, o, L->clo, L->chi, &I);
+        if (!I.valid) {
+            unusable = 1; /* an axis too short to project along tells nothing */
+            continue;
+        }
+        int ce = reduce_box(S, lev + 1, L->clo, L->chi, leaf * L->X.A + ax, NULL, 0,
+                            L->rlo, L->rhi);
+        int e = 1;
+        if (!S->safe && !ce)
+            e = backproject_fast(C, lo, hi, m, a, b, o, &I, L->rlo, L->rhi, ce, L->olo, L->ohi,
+                                 &L->W);
+        if (e)
+            e = backproject_safe(C, lo, hi, m, a, b, o, &I, L->rlo, L->rhi, ce, L->olo, L->ohi,
+                                 &L->W);
+        e |= I.empty;
+        empty |= e;
+        exact |= e;
+        if (!have) {
+            memcpy(olo, L->olo, sizeof(double) * mm);
+            memcpy(ohi, L->ohi, sizeof(double) * mm);
+            have = 1;
+        } else {
+            merge(exact, mm, olo, ohi, L->olo, L->ohi);
+        }
+    }
+    if (!have) {
+        memcpy(olo, lo, sizeof(double) * mm);
+        memcpy(ohi, hi, sizeof(double) * mm);
+    } else if (unusable) {
+        merge(exact, mm, olo, ohi, lo, hi);
+    }
+    for (int x = 0; x < mm; x++) {
+        empty |= olo[x] > ohi[x] + C->slack;
+        ohi[x] = exact ? mx(ohi[x], olo[x]) : MX(0, ohi[x], olo[x]);
+    }
+    return empty;
+}
+
+static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_t itemsize,
+                      const char *what)
+{
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+        return -1;
+    const char *f = view->format ? view->format : "B";
+    if (*f == '<' || *f == '=' || *f == '@')
+        f++;
+    if (view->itemsize != itemsize || strchr(fmt, *f) == NULL) {
+        PyErr_Format(PyExc_TypeError, "%s: wrong dtype (format %s)", what, view->format);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+PyDoc_STRVAR(sweep_doc,
+"sweep(lo, hi, out_lo, out_hi, levels, monotone, sel, sign_ptr, sign_ent, consts) -> bool\n\n"
+"One sweep of the n x n box (lo, hi), float64 C-contiguous; writes the reduced box to\n"
+"out_lo/out_hi and returns its emptiness. levels: projections down to the line; monotone:\n"
+"bool; sel: int64 first-level axes (or None: all); sign_ptr (int64, leaves + 1) and sign_ent\n"
+"(int32, (E, 4) rows j, i, k, which) or None; consts: (REL, ATOL, OPERAND_REL, SLACK,\n"
+"MIN_AXIS).");
+
+static PyObject *py_sweep(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *o_lo, *o_hi, *o_olo, *o_ohi, *o_sel, *o_ptr, *o_ent;
+    int levels, monotone;
+    Consts C;
+    if (!PyArg_ParseTuple(args, "OOOOipOOO(ddddd)", &o_lo, &o_hi, &o_olo, &o_ohi, &levels,
+                          &monotone, &o_sel, &o_ptr, &o_ent, &C.rel, &C.atol, &C.operand_rel,
+                          &C.slack, &C.min_axis))
+        return NULL;
+    C.monotone = monotone;
+    Py_buffer b_lo = {0}, b_hi = {0}, b_olo = {0}, b_ohi = {0}, b_sel = {0}, b_ptr = {0},
+              b_ent = {0};
+    int have_sel = 0, have_signs = 0, ok = 0, empty = 0, started = 0;
+    Sweep S;
+    memset(&S, 0, sizeof(S));
+    if (get_buffer(o_lo, &b_lo, "d", 8, "lo") < 0)
+        goto done;
+    if (get_buffer(o_hi, &b_hi, "d", 8, "hi") < 0)
+        goto done;
+    if (get_buffer(o_olo, &b_olo, "d", 8, "out_lo") < 0)
+        goto done;
+    if (get_buffer(o_ohi, &b_ohi, "d", 8, "out_hi") < 0)
+        goto done;
+    Py_ssize_t nn = b_lo.len / 8;
+    int n = (int)llround(sqrt((double)nn));
+    if ((Py_ssize_t)n * n != nn || b_hi.len != b_lo.len || b_olo.len != b_lo.len
+        || b_ohi.len != b_lo.len || b_olo.readonly || b_ohi.readonly) {
+        PyErr_SetString(PyExc_ValueError, "sweep: lo, hi, out_lo, out_hi must be n x n, outs writable");
+        goto done;
+    }
+    if (levels < 0 || levels > 7 || n - levels < 1) {
+        PyErr_SetString(PyExc_ValueError, "sweep: bad number of levels");
+        goto done;
+    }
+    if (o_sel != Py_None) {
+        if (get_buffer(o_sel, &b_sel, "qlLQ", 8, "sel") < 0)
+            goto done;
+        have_sel = 1;
+        Py_ssize_t A = (Py_ssize_t)n * (n - 1) / 2;
+        for (Py_ssize_t q = 0; q < b_sel.len / 8; q++) {
+            int64_t v = ((const int64_t *)b_sel.buf)[q];
+            if (v < 0 || v >= A) {
+                PyErr_SetString(PyExc_ValueError, "sweep: axis index out of range");
+                goto done;
+            }
+        }
+    }
+    if (o_ptr != Py_None) {
+        if (get_buffer(o_ptr, &b_ptr, "qlLQ", 8, "sign_ptr") < 0)
+            goto done;
+        if (get_buffer(o_ent, &b_ent, "iI", 4, "sign_ent") < 0)
+            goto done;
+        have_signs = 1;
+        S.sign_ptr = (const int64_t *)b_ptr.buf;
+        S.sign_ent = (const int32_t *)b_ent.buf;
+    }
+    S.C = &C;
+    S.levels = levels;
+    /* finite and at most BOUND in size: no step can overflow (see reduce_box) */
+    {
+        const double BOUND = 1e30, *l = (const double *)b_lo.buf, *h = (const double *)b_hi.buf;
+        for (Py_ssize_t x = 0; x < nn; x++)
+            if (!(fabs(l[x]) <= BOUND && fabs(h[x]) <= BOUND))
+                S.safe = 1;
+    }
+    started = 1;
+    for (int lev = 0; lev <= levels; lev++)
+        if (level_init(&S.L[lev], n - lev) < 0) {
+            PyErr_NoMemory();
+            goto done;
+        }
+    int mleaf = n - levels;
+    S.col = malloc(sizeof(double) * 4 * mleaf);
+    S.mask = calloc((size_t)mleaf * mleaf, 1);
+    if (!S.col || !S.mask) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (have_signs) {
+        /* leaves and entries in range */
+        Py_ssize_t leaves = 1;
+        for (int lev = 0; lev < levels; lev++)
+            leaves *= S.L[lev].X.A;
+        Py_ssize_t E = b_ent.len / 16;
+        if (b_ptr.len / 8 != leaves + 1 || S.sign_ptr[0] != 0 || S.sign_ptr[leaves] != E) {
+            PyErr_SetString(PyExc_ValueError, "sweep: sign_ptr does not fit the plan");
+            goto done;
+        }
+        for (Py_ssize_t q = 0; q < 4 * E; q++)
+            if (S.sign_ent[q] < 0 || S.sign_ent[q] >= mleaf || (q % 4 == 3 && S.sign_ent[q] > 1)) {
+                PyErr_SetString(PyExc_ValueError, "sweep: sign entry out of range");
+                goto done;
+            }
+        for (Py_ssize_t q = 0; q < leaves; q++)
+            if (S.sign_ptr[q] > S.sign_ptr[q + 1]) {
+                PyErr_SetString(PyExc_ValueError, "sweep: sign_ptr not sorted");
+                goto done;
+            }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    empty = reduce_box(&S, 0, (const double *)b_lo.buf, (const double *)b_hi.buf, 0,
+                       have_sel ? (const int64_t *)b_sel.buf : NULL, have_sel ? b_sel.len / 8 : 0,
+                       (double *)b_olo.buf, (double *)b_ohi.buf);
+    Py_END_ALLOW_THREADS
+    ok = 1;
+done:
+    if (started)
+        for (int lev = 0; lev <= levels; lev++)
+            level_free(&S.L[lev]);
+    free(S.col);
+    free(S.mask);
+    PyBuffer_Release(&b_lo);
+    PyBuffer_Release(&b_hi);
+    PyBuffer_Release(&b_olo);
+    PyBuffer_Release(&b_ohi);
+    if (have_sel)
+        PyBuffer_Release(&b_sel);
+    if (b_ptr.obj)
+        PyBuffer_Release(&b_ptr);
+    if (b_ent.obj)
+        PyBuffer_Release(&b_ent);
+    if (!ok)
+        return NULL;
+    return PyBool_FromLong(empty);
+}
+
+PyDoc_STRVAR(set_isa_doc,
+"set_isa(name) -> str\n\n"
+"Which row kernel of Algorithm 1 runs: \"avx2\" (where the processor has it) or \"scalar\";\n"
+"returns the previous one. For the tests: both give the same bits.");
+
+static PyObject *py_set_isa(PyObject *self, PyObject *arg)
+{
+    (void)self;
+    const char *name = PyUnicode_AsUTF8(arg);
+    if (name == NULL)
+        return NULL;
+#ifdef HAVE_AVX2_ROW
+    const char *prev = use_avx2 ? "avx2" : "scalar";
+    if (strcmp(name, "avx2") == 0) {
+        __builtin_cpu_init();
+        if (!__builtin_cpu_supports("avx2")) {
+            PyErr_SetString(PyExc_ValueError, "set_isa: this processor has no AVX2");
+            return NULL;
+        }
+        use_avx2 = 1;
+    } else if (strcmp(name, "scalar") == 0) {
+        use_avx2 = 0;
+    } else {
+        PyErr_SetString(PyExc_ValueError, "set_isa: 'avx2' or 'scalar'");
+        return NULL;
+    }
+#else
+    const char *prev = "scalar";
+    if (strcmp(name, "scalar") != 0) {
+        PyErr_SetString(PyExc_ValueError, "set_isa: built without AVX2");
+        return NULL;
+    }
+#endif
+    return PyUnicode_FromString(prev);
+}
+
+static PyObject *py_isa(PyObject *self, PyObject *unused)
+{
+    (void)self;
+    (void)unused;
+#ifdef HAVE_AVX2_ROW
+    return PyUnicode_FromString(use_avx2 ? "avx2" : "scalar");
+#else
+    return PyUnicode_FromString("scalar");
+#endif
+}
+
+static PyMethodDef methods[] = {
+    {"sweep", py_sweep, METH_VARARGS, sweep_doc},
+    {"set_isa", py_set_isa, METH_O, set_isa_doc},
+    {"isa", py_isa, METH_NOARGS, "isa() -> str: the row kernel in use, \"avx2\" or \"scalar\"."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_sweep",
+    "Compiled reduction sweep of locsolve.bounds (see locsolve.bounds.kernel).", -1, methods,
+};
+
+PyMODINIT_FUNC PyInit__sweep(void)
+{
+    PyObject *mod = PyModule_Create(&module);
+    if (mod == NULL)
+        return NULL;
+#ifdef HAVE_AVX2_ROW
+    __builtin_cpu_init();
+    use_avx2 = __builtin_cpu_supports("avx2") && getenv("LOCSOLVE_NO_AVX2") == NULL;
+#endif
+    return mod;
+}

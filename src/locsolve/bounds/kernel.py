@@ -1,0 +1,59 @@
+"""The compiled reduction sweep (``_sweep.c``) and when it is used.
+
+``_sweep.c`` runs the numpy pipeline of :func:`locsolve.bounds.contract.sweep_numpy`
+(projection, Algorithm 1 on the line, back-projection, intersection over the combinations) as
+loops over one box, one axis and one point or pair at a time, with the same floating-point
+operations in the same order, so that its results are bitwise those of numpy
+(``tests/test_sweep_kernel.py``).  What it saves is numpy's per-call overhead on tiny arrays
+(small problems: ~150 calls per level on 4 x 4 boxes) and its temporaries on large ones.
+
+It is built by ``pip install`` (``setup.py``) where a C compiler is found; without one, or with
+``LOCSOLVE_KERNEL=numpy`` in the environment, :data:`compiled` is None and the numpy pipeline
+runs.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from locsolve.numerics import ATOL, MIN_AXIS, OPERAND_REL, REL, SLACK
+
+#: the rounding constants, in the order ``_sweep.sweep`` takes them
+CONSTANTS = (REL, ATOL, OPERAND_REL, SLACK, MIN_AXIS)
+
+
+def _load():
+    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
+        return None
+    try:
+        from locsolve.bounds import _sweep
+    except ImportError:
+        return None
+    return _sweep
+
+
+#: the compiled module, or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
+compiled = _load()
+
+
+def name() -> str:
+    """Which sweep runs: ``"compiled"`` or ``"numpy"``."""
+    return "compiled" if compiled is not None else "numpy"
+
+
+def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None):
+    """One sweep of the box with the compiled kernel: ``(lower, upper, empty)``.
+
+    ``axes``: the sorted first-level axes to use (None: all).
+    """
+    lo = np.ascontiguousarray(lower, dtype=np.float64)
+    hi = np.ascontiguousarray(upper, dtype=np.float64)
+    out_lo, out_hi = np.empty_like(lo), np.empty_like(hi)
+    if axes is not None:
+        axes = np.ascontiguousarray(axes, dtype=np.int64)
+    ptr, ent = plan.sign_table()
+    empty = compiled.sweep(lo, hi, out_lo, out_hi, plan.levels, plan.mode == "monotone", axes,
+                           ptr, ent, CONSTANTS)
+    return out_lo, out_hi, empty
