@@ -151,11 +151,15 @@ def embed_box(lower, upper, q, *, input_lower, input_upper, anchors=None):
     scale = max(float(np.max(upper)), np.finfo(float).tiny)  # all-zero boxes: no division by 0
     weight = np.ones_like(mid) / scale
     X = refine(X, mid, weight)
-    # then pull every pair into the box itself (a point inside it usually exists)
+    # then pull every pair into the box itself (a point inside it usually exists), while that
+    # gains: a box narrower than rounding (exact data) is never entered exactly
+    best = np.inf
     for _ in range(40):
         s = squared_distances(X)
-        if np.all((s >= lower) & (s <= upper)):
+        miss = float(np.max(np.maximum(np.maximum(lower - s, s - upper), 0.0)))
+        if miss == 0.0 or miss >= 0.5 * best:
             break
+        best = miss
         X = refine(X, np.clip(s, lower, upper), weight, iterations=3)
     if anchors:
         X = align_to_anchors(X, anchors)

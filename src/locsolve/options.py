@@ -58,6 +58,9 @@ class Options:
     newton_slow: float = _opt(
         0.8, "fraction", "A Krawczyk step follows a sweep that shrinks no range by more than "
         "this fraction of its width.")
+    newton_width: float = _opt(
+        0.1, "positive", "...and when no range of the box is wider than this (internal units, "
+        "the largest measured squared distance being 1): wider boxes rarely let it contract.")
     newton_points: int = _opt(
         60, "count", "Krawczyk steps only up to this many points (their linear algebra grows as "
         "the cube of the coordinates).")

@@ -123,7 +123,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         box = pending.pop()
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
-                     newton_slow=setup.newton_slow)
+                     newton_slow=setup.newton_slow, newton_width=opts.newton_width)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again

@@ -199,19 +199,20 @@ def _shrink(w_old, w_new, floor) -> float | None:
 
 
 def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: float,
-             stop: Callable[[], bool] | None = None, newton_slow: float | None = None
-             ) -> Contraction:
+             stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
+             newton_width: float = 0.1) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width.
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
     rounding floor).  ``stop()`` is polled before every sweep, so that a time limit or a signal
     takes effect within one sweep even when a box needs hundreds of them.  ``newton_slow``:
-    when a sweep shrinks no range by more than this fraction (projection converging linearly),
-    a Krawczyk step follows (None: never); after a step that gains nothing, the next waits for
-    four sweeps.
+    when a sweep shrinks no range by more than this fraction (projection converging linearly)
+    and no range is wider than ``newton_width``, a Krawczyk step follows (None: never); after a
+    step that gains nothing, the next waits until the box is half as wide.
     """
     lo, hi = lower.copy(), upper.copy()
-    sweeps = quiet = newton_steps = wait = 0
+    sweeps = quiet = newton_steps = 0
+    retry = newton_width  # Newton is tried on boxes no wider than this
     while True:
         lo, hi, conflict = smooth(lo, hi)
         if conflict is not None:
@@ -228,9 +229,11 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
         lo, hi = nlo, nhi
         if shrink is None:
             return Contraction(lo, hi, False, sweeps, newton=newton_steps)
-        wait -= 1
-        if newton_slow is not None and shrink < newton_slow and wait <= 0 and plan.levels > 0:
+        width = float((hi - lo).max())
+        if (newton_slow is not None and shrink < newton_slow and width <= retry
+                and plan.levels > 0):
             step = krawczyk(lo, hi, plan.dimension)
+            gain = None
             if step is not None:
                 newton_steps += step.steps
                 if step.empty:
@@ -240,9 +243,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
                 if gain is None:
                     return Contraction(lo, hi, False, sweeps, newton=newton_steps)
                 shrink = max(shrink, gain)
-                wait = 0 if gain >= stall else 4
-            else:
-                wait = 4
+            if gain is None or gain < stall:
+                retry = 0.5 * width
         quiet = quiet + 1 if shrink < stall else 0
         # with a subset of the axes per sweep, stall only after a quiet full cycle
         if quiet >= plan.parts():
