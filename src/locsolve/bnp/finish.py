@@ -26,39 +26,34 @@ def touching_groups(boxes: list[Box], slack: float) -> np.ndarray:
     share a label; labels are numbered in order of first appearance.
 
     A sweep line over the pair with the widest spread of positions keeps it near-linear in the
-    number of boxes: only boxes whose ranges overlap on that pair are compared.
+    number of boxes: only boxes whose ranges overlap on that pair are compared, and only those
+    not yet in the same group (a search that went deep in one spot leaves thousands of boxes
+    within the slack of each other: one group, found without comparing every pair).
     """
     k = len(boxes)
     if k == 0:
         return np.zeros(0, dtype=np.intp)
     L = np.array([b.lower for b in boxes])
     H = np.array([b.upper for b in boxes])
-    parent = np.arange(k)
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    comp = np.arange(k)
     spread = L.max(axis=0) - L.min(axis=0)
     i, j = np.unravel_index(int(np.argmax(spread)), spread.shape)
     order = np.argsort(L[:, i, j], kind="stable")
-    keys = L[order, i, j]
+    stops = np.searchsorted(L[order, i, j], H[order, i, j] + slack, side="right")
     for pos, a in enumerate(order):
-        stop = int(np.searchsorted(keys, H[a, i, j] + slack, side="right"))
-        cand = order[pos + 1:stop]
+        cand = order[pos + 1:stops[pos]]
+        if cand.size == 0:
+            continue
+        cand = cand[comp[cand] != comp[a]]
         if cand.size == 0:
             continue
         touch = (np.all(L[a] <= H[cand] + slack, axis=(1, 2))
                  & np.all(L[cand] <= H[a] + slack, axis=(1, 2)))
-        for b in cand[touch]:
-            ra, rb = find(a), find(b)
-            if ra != rb:
-                parent[ra] = rb
-    roots = [find(a) for a in range(k)]
+        if touch.any():
+            merged = np.unique(np.append(comp[cand[touch]], comp[a]))
+            comp[np.isin(comp, merged)] = merged[0]
     first: dict[int, int] = {}
-    return np.array([first.setdefault(r, len(first)) for r in roots], dtype=np.intp)
+    return np.array([first.setdefault(int(r), len(first)) for r in comp], dtype=np.intp)
 
 
 def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Result:
@@ -133,8 +128,11 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
     counts = np.bincount(labels)
     lo = np.array([b.lower for b in sol])
     hi = np.array([b.upper for b in sol])
-    extent = np.array([float((hi[labels == g].max(axis=0) - lo[labels == g].min(axis=0)).max())
-                       for g in range(len(counts))]) / setup.tol
+    g_lo = np.full((len(counts),) + lo.shape[1:], np.inf)
+    g_hi = np.full((len(counts),) + hi.shape[1:], -np.inf)
+    np.minimum.at(g_lo, labels, lo)
+    np.maximum.at(g_hi, labels, hi)
+    extent = (g_hi - g_lo).reshape(len(counts), -1).max(axis=1) / setup.tol
     from locsolve.graph import rigidity  # only when touching boxes ask for it
 
     many = counts >= opts.continuum_boxes
