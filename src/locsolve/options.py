@@ -54,6 +54,9 @@ class Options:
     newton: bool = _opt(True, "flag", "Krawczyk (interval Newton) steps where projection "
                         "converges slowly: the quadratic endgame near isolated solutions.",
                         cli=True)
+    certify: bool = _opt(True, "flag", "Prove each solution (bnp/certify.py): unique for exact "
+                         "data, feasible (a configuration meeting every range) otherwise.",
+                         cli=True)
     # --- the search policy ------------------------------------------------------------------
     newton_slow: float = _opt(
         0.8, "fraction", "A Krawczyk step follows a sweep that shrinks no range by more than "
@@ -78,6 +81,9 @@ class Options:
     member_embeddings: int = _opt(
         32, "count", "Members of a merged solution tried for an embedding that fits the input "
         "ranges when the hull's own embedding does not.")
+    certify_boxes: int = _opt(
+        16, "count", "Sub-boxes of a local bisection of a solution box tried for a feasible "
+        "configuration when its embedding and its members give none.")
     flex_boxes: int = _opt(
         3, "count", "A group of this many touching solution boxes is a continuum when it also "
         "spans flex_extent tolerances, or when the measured pairs are not rigid.")

@@ -15,8 +15,10 @@ import numpy as np
 
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Result, Solution, Stats, Status, TreeNode
-from locsolve.bnp.search import PENDING, Box, SearchRecord
-from locsolve.embed import embed_box, orientation_sign
+from locsolve.bnp.certify import NO, Certificate, certify
+from locsolve.bnp.search import PENDING, Box, SearchRecord, split
+from locsolve.bounds.contract import contract
+from locsolve.embed import embed_box, orientation_sign, residual
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
@@ -92,7 +94,8 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         labels = touching_groups(sol + pending, slack)[:len(sol)]
         _, labels = np.unique(labels, return_inverse=True)
 
-    solutions = [_solution(problem, setup, [b for b, g in zip(sol, labels) if g == group])
+    solutions = [_solution(problem, setup, [b for b, g in zip(sol, labels) if g == group],
+                           continuum=continuum)
                  for group in range(int(labels.max()) + 1 if len(sol) else 0)]
 
     infeasible_reason = None
@@ -156,9 +159,12 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
     return None
 
 
-def _solution(problem: Problem, setup: Setup, members: list[Box]) -> Solution:
+def _solution(problem: Problem, setup: Setup, members: list[Box], *,
+              continuum: str | None = None) -> Solution:
     """The hull of ``members``, embedded; when the hull's embedding misses an input range, the
-    best embedding of its first members (the hull is larger than the solution set)."""
+    best embedding of its first members (the hull is larger than the solution set).  Then its
+    certificate (:mod:`locsolve.bnp.certify`): a certified solution reports the configuration
+    the certificate is about."""
     scale = setup.scale
     lo = np.min([b.lower for b in members], axis=0) * scale
     hi = np.max([b.upper for b in members], axis=0) * scale
@@ -175,8 +181,44 @@ def _solution(problem: Problem, setup: Setup, members: list[Box]) -> Solution:
                 X, res = Y, r2
             if res == 0:
                 break
+    cert = _certificate(problem, setup, members, lo, hi, X, continuum)
+    if cert.coordinates is not None:
+        X = cert.coordinates
+        res = residual(X, problem.lower, problem.upper)
     signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
-    return Solution(lo, hi, X, res, signs, len(members))
+    return Solution(lo, hi, X, res, signs, len(members), certified=cert.kind,
+                    certified_reason=cert.reason, certified_radius=cert.radius)
+
+
+def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
+                 continuum: str | None) -> Certificate:
+    opts = setup.options
+    if continuum is not None:
+        return Certificate(NO, f"not an isolated solution: {continuum}")
+    if not opts.certify:
+        return Certificate(NO, "not attempted (certify: false)")
+    scale = setup.scale
+    orientations = problem.orientations if opts.orientation else ()
+    first = members[:opts.member_embeddings] if len(members) > 1 else []
+    hull = Box(lo / scale, hi / scale)
+
+    def subboxes(budget: int):
+        """A local bisection of the hull, each half contracted (empty ones dropped)."""
+        queue, made = [hull], 0
+        newton_slow = opts.newton_slow if opts.newton else None
+        while queue and made < budget:
+            for half in split(queue.pop(0)):
+                made += 1
+                c = contract(setup.plan, half.lower, half.upper, stall=opts.stall,
+                             max_sweeps=opts.max_sweeps, floor=setup.floor,
+                             newton_slow=newton_slow)
+                if not c.empty:
+                    yield c.lower * scale, c.upper * scale
+                    queue.append(Box(c.lower, c.upper))
+
+    return certify(problem, lo, hi, X, orientations=orientations,
+                   members=[(b.lower * scale, b.upper * scale) for b in first],
+                   subboxes=subboxes, budget=opts.certify_boxes)
 
 
 def _tree(records: list[SearchRecord], pending: list[Box], scale: float) -> list[TreeNode]:

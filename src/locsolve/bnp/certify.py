@@ -1,0 +1,697 @@
+"""Certificates: what is proved about each solution box (called by ``finish``).
+
+A solution box of branch and prune is an enclosure: every configuration of the problem lies in
+some solution box, but a box that the contractor could not refute need not hold one.  This
+module proves, for one box, one of
+
+``unique``
+    Exact data (zero-width measured ranges).  The box holds **exactly one** configuration up to
+    congruence (rotations, translations, reflections) that meets every measured distance, lies
+    in the box's range of every other pair and realizes the orientation signs in use.
+
+    Argument.  Gauge-fixed coordinates ``z`` (k = n q - q (q + 1) / 2 of them, the box of
+    :func:`locsolve.bounds.newton.coordinate_box`) represent each configuration of the box
+    exactly once, inside the coordinate box ``X``.  Choose ``k`` exact pairs ``E`` whose
+    Jacobian at the approximate solution ``z~`` is well conditioned (all of them when the
+    system is square, ``#measured = k``), ``F(z) = s_E(z) - S_E``.  (i) Existence: the Krawczyk
+    operator on a small box ``Y`` around ``z~`` (epsilon-inflation) lies in the interior of
+    ``Y``, so ``F`` has a zero ``z*`` in ``Y`` (Krawczyk 1969; Rump 1983).  (ii) Uniqueness:
+    on ``D = hull(X, Y)`` contracted by ``D <- K(D) & D`` (which keeps every zero of ``F``),
+    ``|| I - M J(D) ||_inf < 1`` holds, so every slope matrix of ``F`` over ``D`` is regular
+    and ``F`` has at most one zero in ``D`` (for a quadratic ``F`` the slope of two points is
+    the Jacobian at their midpoint).  (iii) ``s(Y)`` lies in the box's range of every pair
+    outside ``E`` and the orientation determinants over ``Y`` have the required signs.  So
+    ``z*`` is a configuration of the problem in the box, and any configuration of the box is a
+    zero of ``F`` in ``X`` ⊂ ``D``, hence ``z*``.
+
+    Over-determined exact data (more exact pairs than ``k``): (i)-(ii) prove only that the box
+    holds **at most one** configuration.  That the other exact equations hold exactly at
+    ``z*`` cannot be shown in floating point, and for stored data that are not exactly
+    consistent it is false (no configuration at all).  Such a box is ``unique`` only when an
+    exact witness is found: a floating-point configuration (the enclosure's midpoint on a
+    dyadic grid) whose squared distances, in exact rational arithmetic, equal every exact
+    value and lie in every other range, with the signs exact too (data such as integer
+    distances on a line).  Otherwise it is ``no``, with the reason "at most one".
+
+``feasible``
+    Data with ranges of positive width.  The reported coordinates are a configuration whose
+    squared distances, evaluated in outward-rounded interval arithmetic (exact rational
+    arithmetic where that is inconclusive), lie in every range of the problem and of the box,
+    and whose orientation determinants have the required signs (exactly evaluated): the box is
+    not empty.  No claim of uniqueness (the solutions of interval data form a region).  Mixed
+    data (some exact pairs, fewer than ``k``): the square system of the exact pairs plus
+    pairs fixed at values inside their ranges has a zero in ``Y`` (Krawczyk), and (iii) holds
+    over ``Y``.
+
+``no``
+    Nothing proved, and why: not an isolated solution (a flex or region), a singular or
+    ill-conditioned Jacobian, more than one configuration possible in the box, "at most
+    one" (over-determined exact data), or no configuration found within the budget.
+
+The coordinates of a ``unique`` or mixed ``feasible`` solution are the midpoint of the
+Krawczyk enclosure; ``radius`` bounds the distance of every coordinate from the proved
+configuration in the gauge frame (0 when the coordinates are the witness themselves).
+
+Rounding: interval operations round outward with ``nextafter`` after each correctly rounded
+operation; matrix products use a midpoint-radius form with the dot-product error bound
+``gamma_L |M| |c|`` (Higham 2002, Sec. 3.1) and a factor for the rounding of the bound itself.
+Squared distances are worked in units of a power of four near the problem's scale, so the
+problem's values and the coordinates convert exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Sequence
+
+import numpy as np
+
+from locsolve.bounds.interval import widen
+from locsolve.bounds.newton import _side, _signed, coordinate_box
+from locsolve.embed import embed_box, orientation_sign, refine, squared_distances
+from locsolve.numerics import ATOL, MIN_AXIS
+
+UNIQUE, FEASIBLE, NO = "unique", "feasible", "no"
+#: the values of ``Solution.certified``
+KINDS = (UNIQUE, FEASIBLE, NO)
+
+U = np.finfo(float).eps / 2
+TINY = np.finfo(float).tiny
+#: a selected square subsystem whose Jacobian is worse conditioned than this is "singular"
+MAX_CONDITION = 1e12
+#: fractions of a range's width kept clear of its ends when a witness is pulled into it
+MARGINS = (0.25, 0.05, 0.005)
+
+
+@dataclass
+class Certificate:
+    kind: str
+    #: why nothing (or only "at most one") is proved; "" for unique and feasible
+    reason: str = ""
+    #: the configuration the certificate is about (problem units), None for ``no``
+    coordinates: np.ndarray | None = None
+    #: bound on |coordinates - proved configuration| per coordinate (problem length units);
+    #: 0 when the coordinates themselves are the witness, NaN for ``no``
+    radius: float = math.nan
+
+
+def _no(reason: str) -> Certificate:
+    return Certificate(NO, reason)
+
+
+# --- outward-rounded interval arithmetic on (lo, hi) arrays ---------------------------------
+
+def _dn(x):
+    return np.nextafter(x, -np.inf)
+
+
+def _up(x):
+    return np.nextafter(x, np.inf)
+
+
+def iv_add(a, b):
+    return _dn(a[0] + b[0]), _up(a[1] + b[1])
+
+
+def iv_sub(a, b):
+    return _dn(a[0] - b[1]), _up(a[1] - b[0])
+
+
+def iv_mul(a, b):
+    p = np.stack([a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]])
+    return _dn(p.min(axis=0)), _up(p.max(axis=0))
+
+
+def iv_sqr(a):
+    lo2, hi2 = a[0] * a[0], a[1] * a[1]
+    hi = _up(np.maximum(lo2, hi2))
+    lo = np.where((a[0] <= 0.0) & (a[1] >= 0.0), 0.0,
+                  np.maximum(_dn(np.minimum(lo2, hi2)), 0.0))
+    return lo, hi
+
+
+def iv_sqdist(Xlo, Xhi, iu, ju):
+    """Enclosure of the squared distances of pairs (iu, ju) over the coordinate box."""
+    s = None
+    for k in range(Xlo.shape[1]):
+        d = iv_sub((Xlo[iu, k], Xhi[iu, k]), (Xlo[ju, k], Xhi[ju, k]))
+        t = iv_sqr(d)
+        s = t if s is None else iv_add(s, t)
+    return s
+
+
+def iv_det(cols):
+    """Enclosure of det [c_1 ... c_q] for a list of q columns, each a list of q (lo, hi)
+    entries (Laplace expansion along the first column; q <= 3)."""
+    q = len(cols)
+    if q == 1:
+        return cols[0][0]
+    total = None
+    for r in range(q):
+        minor = [[col[i] for i in range(q) if i != r] for col in cols[1:]]
+        term = iv_mul(cols[0][r], iv_det(minor))
+        if r % 2:
+            term = (-term[1], -term[0])
+        total = term if total is None else iv_add(total, term)
+    return total
+
+
+def _midrad(lo, hi):
+    c = 0.5 * (lo + hi)
+    return c, _up(np.maximum(_up(hi - c), _up(c - lo)))
+
+
+def _mv(M, c, r):
+    """Real ``M`` times the midpoint-radius interval ``c ± r`` (vector or matrix): a midpoint
+    and a radius that covers the exact product and the rounding of both."""
+    L = M.shape[1]
+    g = 2.0 * (L + 3) * U
+    A = np.abs(M)
+    return M @ c, (A @ r + g * (A @ np.abs(c))) * (1.0 + g) + (L + 1) * TINY
+
+
+def _abs_mv(A, b):
+    """An upper bound of ``A @ b`` for non-negative ``A`` and ``b``."""
+    g = 2.0 * (A.shape[1] + 3) * U
+    return (A @ b) * (1.0 + g) + (A.shape[1] + 1) * TINY
+
+
+# --- the square system -----------------------------------------------------------------------
+
+class _System:
+    """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q))."""
+
+    def __init__(self, free: np.ndarray, pairs: np.ndarray, rhs: np.ndarray):
+        self.free = free
+        self.n, self.q = free.shape
+        self.k = int(free.sum())
+        self.pairs = pairs
+        self.rhs = rhs
+        self.col = np.full(free.shape, -1)
+        self.col[free] = np.arange(self.k)
+
+    def full(self, z):
+        X = np.zeros((self.n, self.q))
+        X[self.free] = z
+        return X
+
+    def jacobian(self, z, pairs=None):
+        pairs = self.pairs if pairs is None else pairs
+        X = self.full(z)
+        J = np.zeros((len(pairs), self.k))
+        rows = np.arange(len(pairs))
+        d = X[pairs[:, 0]] - X[pairs[:, 1]]
+        for axis in range(self.q):
+            ci, cj = self.col[pairs[:, 0], axis], self.col[pairs[:, 1], axis]
+            m = ci >= 0
+            J[rows[m], ci[m]] = 2.0 * d[m, axis]
+            m = cj >= 0
+            J[rows[m], cj[m]] = -2.0 * d[m, axis]
+        return J
+
+    def residual(self, z):
+        X = self.full(z)
+        d = X[self.pairs[:, 0]] - X[self.pairs[:, 1]]
+        return np.einsum("pk,pk->p", d, d) - self.rhs
+
+    def newton(self, z, iterations: int = 12):
+        for _ in range(iterations):
+            try:
+                step = np.linalg.solve(self.jacobian(z), -self.residual(z))
+            except np.linalg.LinAlgError:
+                return z
+            if not np.isfinite(step).all():
+                return z
+            z = z + step
+            if np.abs(step).max() <= 4 * U * (1.0 + np.abs(z).max()):
+                break
+        return z
+
+    def _interval_jacobian(self, lo, hi):
+        """Midpoint-radius enclosure of J over the box [lo, hi] of z."""
+        Xlo, Xhi = self.full(lo), self.full(hi)
+        p = self.pairs
+        Jlo = np.zeros((len(p), self.k))
+        Jhi = np.zeros((len(p), self.k))
+        rows = np.arange(len(p))
+        for axis in range(self.q):
+            dlo, dhi = iv_sub((Xlo[p[:, 0], axis], Xhi[p[:, 0], axis]),
+                              (Xlo[p[:, 1], axis], Xhi[p[:, 1], axis]))
+            ci, cj = self.col[p[:, 0], axis], self.col[p[:, 1], axis]
+            m = ci >= 0
+            Jlo[rows[m], ci[m]], Jhi[rows[m], ci[m]] = 2.0 * dlo[m], 2.0 * dhi[m]
+            m = cj >= 0
+            Jlo[rows[m], cj[m]], Jhi[rows[m], cj[m]] = -2.0 * dhi[m], -2.0 * dlo[m]
+        return _midrad(Jlo, Jhi)
+
+    def krawczyk(self, z, M, lo, hi):
+        """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
+        and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi]."""
+        k = self.k
+        Xz = self.full(z)
+        s_lo, s_hi = iv_sqdist(Xz, Xz, self.pairs[:, 0], self.pairs[:, 1])
+        fc, fr = _midrad(_dn(s_lo - self.rhs), _up(s_hi - self.rhs))
+        Jc, Jr = self._interval_jacobian(lo, hi)
+        MJc, MJr = _mv(M, Jc, Jr)
+        Rc = np.eye(k) - MJc
+        Rr = (MJr + U * np.abs(Rc)) * (1.0 + 4 * U) + TINY
+        vc, vr = _midrad(_dn(lo - z), _up(hi - z))
+        Rv_c, Rv_r = _mv(Rc, vc, np.zeros(k))
+        Rv_r = Rv_r + _abs_mv(np.abs(Rc), vr) + _abs_mv(Rr, _up(np.abs(vc) + vr))
+        mc, mr = _mv(M, fc, fr)
+        Kc = (z - mc) + Rv_c
+        Kr = ((mr + Rv_r) * (1.0 + 8 * U)
+              + 4 * U * (np.abs(z) + np.abs(mc) + np.abs(Rv_c)) + TINY)
+        norm = float(np.max(_abs_mv(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
+        return (_dn(Kc - Kr), _up(Kc + Kr)), _up(norm * (1.0 + 4 * U))
+
+
+def _existence(system: _System, z, M, rounds: int = 8):
+    """A box ``Y`` around ``z`` with ``K(Y)`` inside its interior (epsilon-inflation), and that
+    ``K(Y)``; None when none was found."""
+    rho = 16 * np.abs(M @ system.residual(z)) + 64 * U * (1.0 + np.abs(z))
+    lo, hi = _dn(z - rho), _up(z + rho)
+    for _ in range(rounds):
+        (klo, khi), _ = system.krawczyk(z, M, lo, hi)
+        if (klo > lo).all() and (khi < hi).all():
+            return (lo, hi), (klo, khi)
+        # inflate around the image (Rump's epsilon-inflation)
+        c, r = _midrad(np.minimum(klo, lo), np.maximum(khi, hi))
+        r = _up(r * 1.5 + 16 * U * (1.0 + np.abs(c)))
+        lo, hi = _dn(c - r), _up(c + r)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+            return None
+    return None
+
+
+def _uniqueness(system: _System, z, M, lo, hi, rounds: int = 8) -> bool:
+    """At most one zero of the system in [lo, hi] (which holds ``z``): contract by
+    ``K & box`` (every zero stays) until ``|| I - M J || < 1`` over what is left."""
+    for _ in range(rounds):
+        (klo, khi), norm = system.krawczyk(z, M, lo, hi)
+        if norm < 1.0:
+            return True
+        nlo, nhi = np.maximum(lo, klo), np.minimum(hi, khi)
+        if (nlo > nhi).any():
+            return False  # no zero at all: cannot happen next to an existence proof
+        if np.array_equal(nlo, lo) and np.array_equal(nhi, hi):
+            return False
+        lo, hi = nlo, nhi
+        z = np.clip(z, lo, hi)
+    return False
+
+
+def _select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
+    """``k`` rows of ``J`` chosen by Gram-Schmidt with pivoting on the row norms (the first
+    ``forced`` rows first, in that way too); None when fewer than k are independent."""
+    R = J / np.maximum(np.linalg.norm(J, axis=1, keepdims=True), TINY)
+    chosen: list[int] = []
+    avail = np.ones(len(J), dtype=bool)
+    for group in (np.arange(forced), np.arange(forced, len(J))):
+        while len(chosen) < k:
+            cand = group[avail[group]]
+            if cand.size == 0:
+                break
+            norms = np.linalg.norm(R[cand], axis=1)
+            j = int(cand[np.argmax(norms)])
+            if norms.max() < 1e-10:
+                break
+            v = R[j] / np.linalg.norm(R[j])
+            R = R - np.outer(R @ v, v)
+            chosen.append(j)
+            avail[j] = False
+    return np.array(chosen) if len(chosen) == k else None
+
+
+# --- gauge -----------------------------------------------------------------------------------
+
+def _coordinate_box_1d(lo, hi):
+    n = lo.shape[0]
+    a, b = np.unravel_index(int(np.argmax(np.triu(lo, 1))), lo.shape)
+    if math.sqrt(max(lo[a, b], 0.0)) <= MIN_AXIS:
+        return None
+    Xlo, Xhi = np.zeros((n, 1)), np.zeros((n, 1))
+    free = np.zeros((n, 1), dtype=bool)
+    blo, bhi = widen(math.sqrt(lo[a, b]), math.sqrt(hi[a, b]), ATOL)
+    Xlo[b, 0], Xhi[b, 0], free[b, 0] = blo, bhi, True
+    others = np.array([i for i in range(n) if i not in (a, b)], dtype=np.intp)
+    if others.size:
+        a_lo, a_hi = np.sqrt(np.maximum(lo[a, others], 0.0)), np.sqrt(np.maximum(hi[a, others], 0.0))
+        same, opposite = _side(a_lo, a_hi, blo, bhi, lo[b, others], hi[b, others])
+        y_lo, y_hi = _signed(a_lo, a_hi, same, opposite)
+        Xlo[others, 0], Xhi[others, 0] = widen(y_lo, y_hi, ATOL)
+        free[others, 0] = True
+    return Xlo, Xhi, free, (int(a), int(b))
+
+
+def _gauge_box(lo, hi, q):
+    """(Xlo, Xhi, free, gauge) for the box in scaled units, None when no full gauge."""
+    box = _coordinate_box_1d(lo, hi) if q == 1 else coordinate_box(lo, hi, q)
+    if box is None or any(g is None for g in box[3]):
+        return None
+    return box
+
+
+def _to_gauge(X: np.ndarray, gauge) -> np.ndarray:
+    """X moved into the gauge: a at 0, b on +x, c with y > 0 (3-D: in the xy-plane), d at
+    z > 0; the fixed coordinates are exactly 0."""
+    q = X.shape[1]
+    Y = X - X[gauge[0]]
+    basis: list[np.ndarray] = []
+    for g in gauge[1:q + 1]:
+        v = Y[g].copy()
+        for e in basis:
+            v = v - (v @ e) * e
+        basis.append(v / np.linalg.norm(v))
+    Z = Y @ np.array(basis).T
+    Z[gauge[0]] = 0.0
+    for j in range(1, q + 1):  # point gauge[j] has zero coordinates beyond axis j - 1
+        Z[gauge[j], j:] = 0.0
+    return Z
+
+
+def _own_gauge(X: np.ndarray):
+    """A gauge read off a configuration: the farthest pair, then the points farthest from
+    the line (and plane) of the chosen ones."""
+    n, q = X.shape
+    s = squared_distances(X)
+    a, b = np.unravel_index(int(np.argmax(s)), s.shape)
+    gauge = [int(a), int(b)]
+    Y = X - X[a]
+    basis = [Y[b] / max(np.linalg.norm(Y[b]), TINY)]
+    for _ in range(q - 1):
+        R = Y - (Y @ np.array(basis).T) @ np.array(basis)
+        c = int(np.argmax(np.linalg.norm(R, axis=1)))
+        if np.linalg.norm(R[c]) <= 1e-9 * max(np.sqrt(s.max()), TINY):
+            return None
+        gauge.append(c)
+        basis.append(R[c] / np.linalg.norm(R[c]))
+    free = np.zeros((n, q), dtype=bool)
+    for i in range(n):
+        if i == gauge[0]:
+            continue
+        j = gauge.index(i) if i in gauge else q + 1
+        free[i, :min(j, q)] = True
+    return tuple(gauge), free
+
+
+# --- rigorous checks of a configuration or a coordinate box ---------------------------------
+
+@dataclass
+class _Checks:
+    """What a configuration must satisfy, in some unit: every pair (iu, ju) in [lo, hi]
+    (exact pairs with lo == hi), and the orientation determinants' signs."""
+
+    iu: np.ndarray
+    ju: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    #: (face, (apex_1, apex_2), sign) with sign in (-1, +1)
+    signs: tuple
+
+
+def _det_iv(Xlo, Xhi, face, apex):
+    q = Xlo.shape[1]
+    o = face[0]
+    cols = []
+    for p in list(face[1:]) + [apex]:
+        cols.append([iv_sub((Xlo[p, r], Xhi[p, r]), (Xlo[o, r], Xhi[o, r])) for r in range(q)])
+    lo, hi = iv_det(cols)
+    return float(lo), float(hi)
+
+
+def _box_meets(Xlo, Xhi, checks: _Checks, skip=None) -> str | None:
+    """None when every configuration with coordinates in the box meets ``checks`` (pairs in
+    ``skip`` excepted), else what fails."""
+    s_lo, s_hi = iv_sqdist(Xlo, Xhi, checks.iu, checks.ju)
+    ok = (s_lo >= checks.lo) & (s_hi <= checks.hi)
+    if skip is not None:
+        ok |= skip
+    if not ok.all():
+        return f"pair {int(np.flatnonzero(~ok)[0])}"
+    return _signs_meet(lambda f, a: _det_iv(Xlo, Xhi, f, a), checks.signs)
+
+
+def _signs_meet(det, signs) -> str | None:
+    for face, apexes, sign in signs:
+        d1, d2 = det(face, apexes[0]), det(face, apexes[1])
+        side1 = 1 if d1[0] > 0 else -1 if d1[1] < 0 else 0
+        side2 = 1 if d2[0] > 0 else -1 if d2[1] < 0 else 0
+        if side1 == 0 or side2 == 0 or (-1 if side1 == side2 else 1) != sign:
+            return f"orientation of face {face}"
+    return None
+
+
+def _exact_det(X, face, apex) -> Fraction:
+    o = [Fraction(float(v)) for v in X[face[0]]]
+    rows = [[Fraction(float(v)) - w for v, w in zip(X[p], o)] for p in list(face[1:]) + [apex]]
+    q = len(rows)
+    if q == 1:
+        return rows[0][0]
+    if q == 2:
+        return rows[0][0] * rows[1][1] - rows[0][1] * rows[1][0]
+    a, b, c = rows
+    return (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+
+
+def _point_meets(X: np.ndarray, checks: _Checks) -> bool:
+    """Every pair's squared distance of the configuration X in its range and every sign as
+    required, proved: outward-rounded intervals, exact rationals where they are
+    inconclusive."""
+    if not np.isfinite(X).all():
+        return False
+    s_lo, s_hi = iv_sqdist(X, X, checks.iu, checks.ju)
+    ok = (s_lo >= checks.lo) & (s_hi <= checks.hi)
+    for p in np.flatnonzero(~ok):
+        i, j = int(checks.iu[p]), int(checks.ju[p])
+        s = sum((Fraction(float(x)) - Fraction(float(y))) ** 2 for x, y in zip(X[i], X[j]))
+        if not Fraction(float(checks.lo[p])) <= s <= Fraction(float(checks.hi[p])):
+            return False
+    for face, apexes, sign in checks.signs:
+        d1, d2 = _exact_det(X, face, apexes[0]), _exact_det(X, face, apexes[1])
+        if d1 == 0 or d2 == 0 or (-1 if (d1 > 0) == (d2 > 0) else 1) != sign:
+            return False
+        # and the one degeneracy rule of the reported signs agrees
+        if orientation_sign(X, face, apexes) != sign:
+            return False
+    return True
+
+
+# --- the witness search of interval data ----------------------------------------------------
+
+def _pull(X, lo, hi, *, margin, iterations=40):
+    """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths: the
+    squared distances are projected onto the ranges, the configuration re-fitted to them."""
+    w = hi - lo
+    tlo, thi = lo + margin * w, hi - margin * w
+    floor = 1e-12 * max(float(np.max(hi)), TINY)
+    weight = 1.0 / np.maximum(w, floor) ** 2
+    np.fill_diagonal(weight, 0.0)
+    for _ in range(iterations):
+        s = squared_distances(X)
+        if ((s >= tlo) & (s <= thi)).all():
+            break
+        X = refine(X, np.clip(s, tlo, thi), weight, iterations=3)
+        if not np.isfinite(X).all():
+            break
+    return X
+
+
+def _witness(candidates, lo, hi, checks: _Checks, finish):
+    """The first configuration pulled from ``candidates`` into [lo, hi] that provably meets
+    ``checks`` (after ``finish``, the alignment to anchors), or None."""
+    for X0 in candidates:
+        if X0 is None or not np.isfinite(X0).all():
+            continue
+        for margin in MARGINS:
+            X = finish(_pull(X0, lo, hi, margin=margin))
+            if _point_meets(X, checks):
+                return X
+    return None
+
+
+# --- the entry point -----------------------------------------------------------------------
+
+def certify(problem, lower, upper, coordinates, *, orientations: Sequence = (),
+            members: Sequence = (), subboxes=None, budget: int = 16) -> Certificate:
+    """What can be proved about the solution box ``lower, upper`` (problem units) of
+    ``problem``: a :class:`Certificate` (see the module docstring).
+
+    ``coordinates``: its embedding; ``orientations``: the signs the solve used;
+    ``members``: (lower, upper) of the boxes merged into it (problem units), tried as
+    starting points; ``subboxes(k)``: an iterator of up to ``k`` non-empty sub-boxes (a local
+    bisection, contracted), tried last.
+    """
+    n, q = problem.n, problem.dimension
+    iu, ju = np.triu_indices(n, 1)
+    measured = problem.measured[iu, ju]
+    p_lo, p_hi = problem.lower[iu, ju], problem.upper[iu, ju]
+    exact = measured & (p_lo == p_hi)
+    # the ranges a configuration of the box must meet: the problem's, and the box's except on
+    # exact pairs (the box holds the exact value up to the rounding of the solver's unit)
+    t_lo = np.where(exact, p_lo, np.maximum(p_lo, lower[iu, ju]))
+    t_hi = np.where(exact, p_hi, np.minimum(p_hi, upper[iu, ju]))
+    if (t_lo > t_hi).any():
+        return _no("the box misses a range of the problem (rounding of the solver's unit)")
+    signs = tuple((tuple(o.face), tuple(o.apexes), int(o.sign)) for o in orientations
+                  if o.sign != 0)
+    checks = _Checks(iu, ju, t_lo, t_hi, signs)
+    if n < q + 1:
+        return _no(f"fewer than {q + 1} points: the gauge of {q}-D cannot be fixed")
+    k = n * q - q * (q + 1) // 2
+    anchors = problem.anchors
+
+    def finish(X):
+        from locsolve.embed import align_to_anchors
+
+        return align_to_anchors(X, anchors) if anchors else X
+
+    if not exact.any():
+        T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
+        T_lo[iu, ju] = T_lo[ju, iu] = t_lo
+        T_hi[iu, ju] = T_hi[ju, iu] = t_hi
+
+        def candidates():
+            yield np.asarray(coordinates, dtype=float)
+            for mlo, mhi in members:
+                yield embed_box(mlo, mhi, q, input_lower=problem.lower,
+                                input_upper=problem.upper)[0]
+            if subboxes is not None:
+                for slo, shi in subboxes(budget):
+                    yield embed_box(slo, shi, q, input_lower=problem.lower,
+                                    input_upper=problem.upper)[0]
+
+        X = _witness(candidates(), T_lo, T_hi, checks, finish)
+        if X is None:
+            tried = f"{len(members)} member boxes" + (
+                f", up to {budget} sub-boxes" if subboxes is not None else "")
+            return _no("no configuration found in the box within the budget (the embedding, "
+                       f"{tried})")
+        return Certificate(FEASIBLE, "", X, 0.0)
+    return _certify_exact(problem, lower, upper, coordinates, checks, exact, k, finish)
+
+
+def _certify_exact(problem, lower, upper, coordinates, checks, exact, k, finish):
+    n, q = problem.n, problem.dimension
+    iu, ju = checks.iu, checks.ju
+    # units: a power of 4 near the scale, so that values and coordinates convert exactly
+    top = float(np.max(checks.hi[exact])) if exact.any() else float(np.max(checks.hi))
+    m = int(round(math.log(max(top, TINY), 4)))
+    unit, length = 4.0 ** m, 2.0 ** m
+    lo_s, hi_s = checks.lo / unit, checks.hi / unit
+    scaled = _Checks(iu, ju, lo_s, hi_s, checks.signs)
+    B_lo, B_hi = np.zeros((n, n)), np.zeros((n, n))
+    B_lo[iu, ju] = B_lo[ju, iu] = np.minimum(lower[iu, ju], checks.lo) / unit
+    B_hi[iu, ju] = B_hi[ju, iu] = np.maximum(upper[iu, ju], checks.hi) / unit
+    n_exact = int(exact.sum())
+    square = n_exact >= k
+    if square:
+        box = _gauge_box(B_lo, B_hi, q)
+        if box is None:
+            return _no("the box does not fix a gauge (no two points surely apart, or every "
+                       "point possibly on their line or plane): a degenerate pose")
+        Xlo, Xhi, free, gauge = box
+    else:
+        got = _own_gauge(np.asarray(coordinates, dtype=float))
+        if got is None:
+            return _no("a degenerate pose: the embedding is flat")
+        gauge, free = got
+    Z = _to_gauge(np.asarray(coordinates, dtype=float) / length, gauge)
+    if not square:  # mixed data: first the other pairs strictly inside their ranges
+        T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
+        T_lo[iu, ju] = T_lo[ju, iu] = lo_s
+        T_hi[iu, ju] = T_hi[ju, iu] = hi_s
+        Z = _pull(Z, T_lo, T_hi, margin=MARGINS[0])
+    # then every exact pair fitted (the others held where they are, loosely)
+    ex_i, ex_j = iu[exact], ju[exact]
+    target = squared_distances(Z)
+    target[ex_i, ex_j] = target[ex_j, ex_i] = lo_s[exact]
+    weight = np.full((n, n), 0.0 if square else 1e-6)
+    weight[ex_i, ex_j] = weight[ex_j, ex_i] = 1.0
+    Z = _to_gauge(refine(Z, target, weight, iterations=20), gauge)
+    z = Z[free]
+    pairs_all = np.stack([iu, ju], axis=1)
+    sys_all = _System(free, pairs_all, lo_s)
+    J = sys_all.jacobian(z)
+    order = np.concatenate([np.flatnonzero(exact), np.flatnonzero(~exact)])
+    rows = _select_rows(J[order], n_exact, k)
+    if rows is None:
+        return _no("singular Jacobian: the exact distances do not fix the configuration to "
+                   "first order (a singular pose, or a flex)")
+    chosen = order[rows]
+    if not square and exact[chosen].sum() < n_exact:
+        return _no("singular Jacobian: the exact pairs are dependent at this pose")
+    rhs = lo_s[chosen].copy()
+    extra = ~exact[chosen]
+    if extra.any():  # mixed data: the other chosen pairs fixed at their current values
+        s_now = squared_distances(Z)[iu[chosen[extra]], ju[chosen[extra]]]
+        inside = (s_now > lo_s[chosen[extra]]) & (s_now < hi_s[chosen[extra]])
+        if not inside.all():
+            return _no("no configuration found in the box: the exact pairs could not be met "
+                       "with the other pairs inside their ranges")
+        rhs[extra] = s_now
+    system = _System(free, pairs_all[chosen], rhs)
+    z = system.newton(z)
+    Jz = system.jacobian(z)
+    cond = np.linalg.cond(Jz)
+    if not np.isfinite(cond) or cond > MAX_CONDITION:
+        return _no(f"singular Jacobian: condition number {cond:.3g} at the solution (a "
+                   "singular pose, or a flex)")
+    M = np.linalg.inv(Jz)
+    found = _existence(system, z, M)
+    if found is None:
+        return _no("the Krawczyk test failed around the embedding (an ill-conditioned "
+                   f"Jacobian, condition number {cond:.3g}, or no solution near it)")
+    (ylo, yhi), (klo, khi) = found
+    kind = UNIQUE if square else FEASIBLE
+    if square:
+        dlo, dhi = np.minimum(Xlo[free], ylo), np.maximum(Xhi[free], yhi)
+        if not _uniqueness(system, z, M, dlo, dhi):
+            return _no("more than one configuration may lie in the box: the Jacobian is not "
+                       "provably regular over it (a near-singular pose, or nearby solutions)")
+    skip = exact.copy()  # the exact pairs: the chosen hold at z*, the rest are judged below
+    skip[chosen] = True
+    Ylo, Yhi = system.full(klo), system.full(khi)
+    fails = _box_meets(Ylo, Yhi, scaled, skip=skip)
+    if fails is not None:
+        return _no(f"the proved configuration is not shown inside the box ({fails}: its "
+                   "enclosure reaches past the box's range or an orientation)")
+    c, r = _midrad(klo, khi)
+    rest = exact.copy()
+    rest[chosen] = False
+    Zc = system.full(c)
+    if rest.any():
+        W = _exact_witness(Zc * length, checks)
+        if W is None:
+            return _no(f"at most one configuration: {k} of the {n_exact} exact pairs have "
+                       "exactly one solution in the box, but floating point cannot prove that "
+                       f"the other {int(rest.sum())} hold exactly (data that are not exactly "
+                       "consistent have no configuration at all)")
+        return Certificate(kind, "", finish(W), 0.0)
+    W = _exact_witness(Zc * length, checks)
+    if W is not None:
+        return Certificate(kind, "", finish(W), 0.0)
+    radius = float(_up(np.max(r) * length)) if r.size else 0.0
+    return Certificate(kind, "", finish(Zc * length), radius)
+
+
+def _exact_witness(X: np.ndarray, checks: _Checks) -> np.ndarray | None:
+    """``X`` rounded to dyadic grids, coarsest first: the first one that meets every range
+    and sign exactly (exact rational arithmetic), or None."""
+    top = float(np.abs(X).max())
+    if top == 0 or not np.isfinite(top):
+        return None
+    e_top = math.frexp(top)[1]
+    exact = checks.lo == checks.hi
+    for e in range(e_top, e_top - 54, -1):
+        h = math.ldexp(1.0, e)
+        W = np.round(X / h) * h
+        s = squared_distances(W)[checks.iu, checks.ju]
+        if (s != checks.lo)[exact].any():  # a filter only: the proof is _point_meets
+            continue
+        if _point_meets(W, checks):
+            return W
+    return None
