@@ -10,6 +10,8 @@ per (problem, check):
   prune solve with the file's ``solver:`` options;
 * ``truth_in_solution``: whether the truth's squared distances lie in some solution box, within
   :data:`TRUTH_SLACK` times the problem's scale (pairs among points with truth only);
+* ``certified``: ``all`` (every solution ``unique`` or ``feasible``), ``unique`` or ``feasible``
+  (every solution that), from the certificates of the same solve (:mod:`locsolve.bnp.certify`);
 * ``rmse``: ``{method: bound}``, the method's RMSE against the truth (:mod:`locsolve.evaluate`)
   must be strictly below the bound;
 * ``methods``: each listed method not already in ``rmse`` must run (status ``ok``).
@@ -36,7 +38,8 @@ from locsolve.bnp.prepare import problem_scale
 PASS, FAIL, SKIP = "pass", "fail", "skip"
 
 #: checks answered by one branch-and-prune solve, in the order of the table
-SOLVER_CHECKS = ("status", "solutions", "max_empty_boxes", "max_boxes", "truth_in_solution")
+SOLVER_CHECKS = ("status", "solutions", "max_empty_boxes", "max_boxes", "truth_in_solution",
+                 "certified")
 #: slack of the truth-in-box test, relative to the largest measured squared distance
 TRUTH_SLACK = 1e-9
 #: suffixes of the problem files a folder stands for
@@ -153,6 +156,24 @@ def truth_location(problem: Problem, solutions) -> tuple[int | None, str]:
                   f"off by {worst:.3g})")
 
 
+def _certified(solutions, want: str) -> tuple[str, bool, str]:
+    """(what the certificates are, whether they are what ``want`` asks, the first failure)."""
+    kinds = [s.certified for s in solutions]
+    counts = ", ".join(f"{kinds.count(k)} {k}" for k in ("unique", "feasible", "no")
+                       if kinds.count(k))
+    accept = ("unique", "feasible") if want == "all" else (want,)
+    bad = [j for j, k in enumerate(kinds, 1) if k not in accept]
+    ok = bool(solutions) and not bad
+    note = ""
+    if bad:
+        s = solutions[bad[0] - 1]
+        note = f"solution {bad[0]}: {s.certified}" + (
+            f" ({s.certified_reason})" if s.certified_reason else "")
+    elif not solutions:
+        note = "no solution to certify"
+    return counts or "no solutions", ok, note
+
+
 def _solver_rows(problem: Problem, base: dict[str, str]) -> list[Row]:
     from locsolve.bnp import solve
 
@@ -183,6 +204,8 @@ def _solver_rows(problem: Problem, base: dict[str, str]) -> list[Row]:
             got, ok, note = st.boxes_empty, st.boxes_empty <= want, ""
         elif key == "max_boxes":
             got, ok, note = st.boxes_total, st.boxes_total <= want, ""
+        elif key == "certified":
+            got, ok, note = _certified(result.solutions, want)
         else:  # truth_in_solution
             where, note = truth_location(problem, result.solutions)
             got = where is not None

@@ -44,6 +44,10 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                 "signs_ok": all(o.sign == 0 or o.sign == g
                                 for o, g in zip(p.orientations, s.signs)),
                 "max_width": float(np.max(s.upper - s.lower)),
+                "certified": s.certified,
+                "certified_reason": s.certified_reason or None,
+                "certified_radius": (float(s.certified_radius)
+                                     if np.isfinite(s.certified_radius) else None),
             }
             for s in result.solutions
         ],
@@ -85,16 +89,27 @@ def render(s: dict[str, Any], console: Console) -> None:
         t.add_column("residual", justify="right")
         t.add_column("width", justify="right")
         t.add_column("boxes", justify="right")
+        t.add_column("certified")
         if s["orientations"]:
             t.add_column("signs")
         for j, sol in enumerate(s["solutions"], 1):
-            row = [str(j), f"{sol['residual']:.3g}", f"{sol['max_width']:.3g}", str(sol["boxes"])]
+            row = [str(j), f"{sol['residual']:.3g}", f"{sol['max_width']:.3g}", str(sol["boxes"]),
+                   Text(sol.get("certified", "no"),
+                        style="green" if sol.get("certified", "no") != "no" else "yellow")]
             if s["orientations"]:
                 sig = " ".join({1: "+", -1: "-", 0: "0"}[x] for x in sol["signs"])
                 row.append(Text(sig + (" ok" if sol["signs_ok"] else " (differs)"),
                                 style="green" if sol["signs_ok"] else "yellow"))
             t.add_row(*row)
         console.print(t)
+        unproved: dict[str, list[int]] = {}
+        for j, sol in enumerate(s["solutions"], 1):
+            if sol.get("certified", "no") == "no":
+                unproved.setdefault(sol.get("certified_reason") or "", []).append(j)
+        for why, which in unproved.items():
+            some = ", ".join(map(str, which[:8])) + (" ..." if len(which) > 8 else "")
+            console.print(Text(f"not certified ({some}): {why or 'no reason recorded'}",
+                               style="yellow"))
         q = s["dimension"]
         for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
             c = Table(title=f"solution {j}: coordinates", header_style="bold")

@@ -139,7 +139,7 @@ def iv_sqdist(Xlo, Xhi, iu, ju):
         d = iv_sub((Xlo[iu, k], Xhi[iu, k]), (Xlo[ju, k], Xhi[ju, k]))
         t = iv_sqr(d)
         s = t if s is None else iv_add(s, t)
-    return s
+    return np.maximum(s[0], 0.0), s[1]  # a sum of squares: never below 0
 
 
 def iv_det(cols):

@@ -90,6 +90,14 @@ def _fill(f: h5py.File, result) -> None:
     g.create_dataset("boxes", data=np.array([s.boxes for s in sols], dtype=np.int64))
     nsig = len(p.orientations)
     g.create_dataset("signs", data=np.array([s.signs for s in sols], dtype=np.int8).reshape(k, nsig))
+    # certificates (bnp/certify.py): an addition within format_version 1
+    g.create_dataset("certified", data=np.array([s.certified for s in sols], dtype=object),
+                     shape=(k,), dtype=_STR)
+    g.create_dataset("certified_reason",
+                     data=np.array([s.certified_reason for s in sols], dtype=object),
+                     shape=(k,), dtype=_STR)
+    g.create_dataset("certified_radius",
+                     data=np.array([s.certified_radius for s in sols], dtype=float))
 
     st = result.stats
     g = f.create_group("stats")
@@ -183,10 +191,18 @@ def _problem(f) -> Problem:
 def _result(f) -> Result:
     problem = _problem(f)
     s = f["solutions"]
+    k = s["coordinates"].shape[0]
+    # files written before certificates: nothing recorded, so nothing proved
+    certified = ([_text(x) for x in s["certified"][()]] if "certified" in s else ["no"] * k)
+    reasons = ([_text(x) for x in s["certified_reason"][()]] if "certified_reason" in s
+               else ["not recorded (a file written before certificates)"] * k)
+    radii = (s["certified_radius"][()] if "certified_radius" in s else np.full(k, np.nan))
     solutions = [
         Solution(s["lower"][j], s["upper"][j], s["coordinates"][j], float(s["residual"][j]),
-                 tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]))
-        for j in range(s["coordinates"].shape[0])
+                 tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]),
+                 certified=certified[j], certified_reason=reasons[j],
+                 certified_radius=float(radii[j]))
+        for j in range(k)
     ]
     stats = Stats(**{k: int(f["stats"].attrs.get(k, 0)) for k in Stats.COUNTS},
                   seconds=float(f["stats"].attrs["seconds"]))

@@ -418,6 +418,8 @@ EXPECT_OPTIONS = {
     "max_empty_boxes": _nonnegative_int,
     "max_boxes": _positive_int,
     "truth_in_solution": Reader.boolean,
+    # every solution certified: all (unique or feasible), unique, or feasible (bnp/certify.py)
+    "certified": _choice("all", "unique", "feasible"),
     "rmse": _rmse,
     "methods": _methods,
 }

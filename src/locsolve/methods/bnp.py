@@ -11,8 +11,9 @@ options take precedence, in that order.  Other options (``tolerance``, ``project
 
 ``info``: ``status`` (the solver's ``complete``, ``incomplete`` or ``infeasible``),
 ``boxes`` (boxes processed), ``solutions``, ``stop_reason`` / ``infeasible_reason``,
-``tolerance`` and ``largest_residual`` (largest violation of an input range by a solution's
-coordinates, squared units).  An infeasible problem is an ``ok`` estimate without
+``tolerance``, ``largest_residual`` (largest violation of an input range by a solution's
+coordinates, squared units) and ``certified`` (how many solutions are ``unique``,
+``feasible`` and ``no``: bnp/certify.py).  An infeasible problem is an ``ok`` estimate without
 coordinates: "no configuration" is the solver's answer, not a breakdown.
 
 Not applicable: a measurement graph that is not generically rigid in the problem's
@@ -78,6 +79,8 @@ def estimate(
         "tolerance": float(result.tolerance),
         "largest_residual": max((float(s.residual) for s in result.solutions), default=None),
         "looks_continuous": bool(result.looks_continuous),
+        "certified": {kind: sum(s.certified == kind for s in result.solutions)
+                      for kind in ("unique", "feasible", "no")},
     }
     if result.stop_reason:
         info["stop_reason"] = result.stop_reason
