@@ -19,7 +19,10 @@ truth: {A: [0], B: [2], C: [5], D: [9], E: [10]}
 
 # Established independently of the solver (tests/test_corpus_expectations.py): the 4
 # enumerated configurations of line5, filtered by the sign of (x_B - x_C)(x_D - x_C), leave 2.
+# certified: every configuration is regular and the integer data are exactly consistent
+# (tests/test_corpus_expectations.py), so each box proves unique.
 expect:
   status: complete
   solutions: 2
   truth_in_solution: true
+  certified: all

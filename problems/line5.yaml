@@ -20,7 +20,10 @@ truth: {A: [0], B: [2], C: [5], D: [9], E: [10]}
 # Established independently of the solver (tests/test_corpus_expectations.py): brute-force
 # enumeration of the 2^4 signs of the chain links (x_k - x_j = +-d), filtered by the chord and
 # counted up to reflection, gives 4 distinct distance matrices; the truth is one of them.
+# certified: every configuration is regular and the integer data are exactly consistent
+# (tests/test_corpus_expectations.py), so each box proves unique.
 expect:
   status: complete
   solutions: 4
   truth_in_solution: true
+  certified: all

@@ -42,6 +42,9 @@ orientations:   # sigma_{a,b,c,i,k} = -1: apexes Pi, Pk on the same side of plan
 # Established independently of the solver: of the six Cartesian poses (multi-start
 # Gauss-Newton) exactly two realize all six signs as printed (tests/test_bnp_paper.py).
 # The paper reports one; see the closing note of issue 3.
+# certified: every solution is regular (the Jacobian of the measured pairs has full rank at
+# each configuration, tests/test_corpus_expectations.py), so each box proves unique.
 expect:
   status: complete
   solutions: 2
+  certified: all

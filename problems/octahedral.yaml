@@ -32,8 +32,11 @@ distances:
 # Established independently of the solver: multi-start Gauss-Newton on the Cartesian
 # equations finds six distinct distance matrices (tests/test_bnp_paper.py, octahedral_poses).
 # The box bounds are the paper's own counts (Sec. 5.2: 23 boxes, 6 of them empty).
+# certified: every solution is regular (the Jacobian of the measured pairs has full rank at
+# each configuration, tests/test_corpus_expectations.py), so each box proves unique.
 expect:
   status: complete
   solutions: 6
   max_boxes: 23
   max_empty_boxes: 6
+  certified: all

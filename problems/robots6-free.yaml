@@ -25,7 +25,10 @@ distances:            # D1 of Fig. 9, squared distances (m^2)
 # Established independently of the solver: the three hinges R2R3, R2R4, R2R6 each flip
 # freely, 2^3 = 8 realizations (tests/test_bnp_paper.py checks 8 distinct sign patterns;
 # paper 000 Sec. 5.1: eight solutions and no empty box).
+# certified: each midpoint trilateration meets every range strictly and is regular
+# (tests/test_corpus_expectations.py), so each box proves feasible.
 expect:
   status: complete
   solutions: 8
   max_empty_boxes: 0
+  certified: all

@@ -28,8 +28,11 @@ orientations:         # sigma_{F,i,k} = +1: apexes on opposite sides of the line
 
 # Established independently of the solver: the minimally rigid graph with the three hinge signs
 # fixed admits one realization (tests/test_bnp_paper.py; paper 000 Sec. 5.1 reports one box).
+# certified: each midpoint trilateration meets every range strictly and is regular
+# (tests/test_corpus_expectations.py), so each box proves feasible.
 expect:
   status: complete
   solutions: 1
   max_empty_boxes: 0
   max_boxes: 1
+  certified: all

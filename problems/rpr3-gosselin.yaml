@@ -36,6 +36,9 @@ distances:
 # Newton on the Cartesian equations of B1, B2, B3 with the base fixed finds 8 distinct
 # distance matrices; multi-start Newton on the pose (x, y, phi) of the platform as built
 # finds the 6 assembly modes of the literature, and of its mirror image 2.
+# certified: every solution is regular (the Jacobian of the measured pairs has full rank at
+# each configuration, tests/test_corpus_expectations.py), so each box proves unique.
 expect:
   status: complete
   solutions: 8
+  certified: all

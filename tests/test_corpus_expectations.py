@@ -62,6 +62,33 @@ def load(name: str):
     return load_problem(PROBLEMS / f"{name}.yaml")
 
 
+def assert_certifiable(p, configs) -> None:
+    """What ``expect: certified: all`` states, established without the solver: every
+    configuration is regular (the rigidity matrix of the measured pairs has rank
+    k = n q - q (q + 1) / 2, so each is isolated and a square subsystem has a regular Jacobian)
+    and, for exact data, the system is square (as many measured pairs as k) or the data are
+    met exactly (in rational arithmetic) by the configuration; for interval data, the
+    configuration meets every measured range strictly (the box around it is not empty)."""
+    from fractions import Fraction
+
+    assert p.expect["certified"] == "all"
+    n, q = p.n, p.dimension
+    k = n * q - q * (q + 1) // 2
+    iu, ju = np.nonzero(np.triu(p.measured, 1))
+    exact = (p.lower == p.upper)[iu, ju]
+    for x in configs:
+        assert rigidity_rank(x, p.measured) == k
+        s = squared(x)[iu, ju]
+        if exact.all():
+            exactly = all(sum((Fraction(float(a)) - Fraction(float(b))) ** 2
+                              for a, b in zip(x[i], x[j])) == Fraction(float(p.lower[i, j]))
+                          for i, j in zip(iu, ju))
+            assert len(iu) == k or exactly
+        else:
+            assert not exact.any()
+            assert ((p.lower[iu, ju] < s) & (s < p.upper[iu, ju])).all()
+
+
 # --- the corpus as a whole -------------------------------------------------------------------
 
 
@@ -95,6 +122,8 @@ def test_robots6_by_trilateration():
     # and no empty box without them)
     assert oriented.expect["max_boxes"] == 1 and oriented.expect["max_empty_boxes"] == 0
     assert free.expect["max_empty_boxes"] == 0
+    assert_certifiable(free, configs)
+    assert_certifiable(oriented, trilaterate_all(oriented, midpoints=True))
 
 
 @establishes("octahedral", "octahedral-oriented")
@@ -105,6 +134,8 @@ def test_octahedral_by_newton():
     kept = [x for x in configs if signs_hold(x, oriented.orientations)]
     assert len(kept) == oriented.expect["solutions"] == 2
     assert plain.expect["status"] == oriented.expect["status"] == "complete"
+    assert_certifiable(plain, configs)
+    assert_certifiable(oriented, kept)
 
 
 # --- hand-written files --------------------------------------------------------------------------
@@ -119,6 +150,7 @@ def test_line_by_sign_enumeration():
         assert len(trilaterate_all(p)) == count  # a second, different enumeration
         assert truth_is_one_of(p, configs) and p.expect["truth_in_solution"] is True
         assert p.expect["status"] == "complete"
+        assert_certifiable(p, configs)
     # without the chord A-C the three links flip freely: 2^3 (the chord is what cuts 8 to 4)
     p = load("line5")
     a, c = p.index("A"), p.index("C")
@@ -133,6 +165,7 @@ def test_rpr3_by_newton():
     p = load("rpr3-gosselin")
     configs, _ = newton_realizations(p, [0, 1, 2], starts=300, seed=1)
     assert len(configs) == p.expect["solutions"] == 8
+    assert_certifiable(p, configs)
     # the literature's count: 6 assembly modes for the platform as built, 2 for its mirror
     mid = 0.5 * (p.lower + p.upper)
     base = classical_mds(mid[:3, :3], 2)

@@ -545,9 +545,7 @@ def certify(problem, lower, upper, coordinates, *, orientations: Sequence = (),
     anchors = problem.anchors
 
     def finish(X):
-        from locsolve.embed import align_to_anchors
-
-        return align_to_anchors(X, anchors) if anchors else X
+        return _align(X, anchors)[0]
 
     if not exact.any():
         T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
@@ -571,10 +569,43 @@ def certify(problem, lower, upper, coordinates, *, orientations: Sequence = (),
             return _no("no configuration found in the box within the budget (the embedding, "
                        f"{tried})")
         return Certificate(FEASIBLE, "", X, 0.0)
-    return _certify_exact(problem, lower, upper, coordinates, checks, exact, k, finish)
+    cert = _certify_exact(problem, lower, upper, coordinates, checks, exact, k)
+    if cert.coordinates is None:
+        return cert
+    X, err = _align(cert.coordinates, anchors)
+    cert.coordinates, cert.radius = X, float(_up(cert.radius + err)) if err else cert.radius
+    # the reported signs follow the one degeneracy rule: it must read the proved ones
+    for face, apexes, sign in signs:
+        if orientation_sign(X, face, apexes) != sign:
+            return _no(f"an orientation determinant of face {face} is below the degeneracy "
+                       "rule of the reported signs (a point almost on the face)")
+    return cert
 
 
-def _certify_exact(problem, lower, upper, coordinates, checks, exact, k, finish):
+def _align(X: np.ndarray, anchors) -> tuple[np.ndarray, float]:
+    """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and a bound of the
+    distance of each aligned coordinate from an exact rigid motion of X (the rounding of the
+    transform and the departure of the computed rotation from an orthogonal one)."""
+    if not anchors:
+        return X, 0.0
+    from locsolve.embed import kabsch
+
+    idx = sorted(anchors)
+    Y = np.array([anchors[i] for i in idx], dtype=float)
+    q = X.shape[1]
+    if len(idx) == 1:
+        out = X - X[idx[0]] + Y[0]
+        bound = 4 * U * (np.abs(X).max() + np.abs(X[idx[0]]).max() + np.abs(Y).max())
+        return out, float(bound * 2)
+    R, t = kabsch(X[idx], Y)
+    out = X @ R + t
+    orth = float(np.abs(R.T @ R - np.eye(q)).max())
+    size = float(np.abs(X).max()) * q
+    bound = size * (q * orth + 8 * (q + 2) * U) + 8 * U * (size + float(np.abs(t).max()))
+    return out, float(bound * 2)
+
+
+def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     n, q = problem.n, problem.dimension
     iu, ju = checks.iu, checks.ju
     # units: a power of 4 near the scale, so that values and coordinates convert exactly
@@ -582,6 +613,8 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k, finish)
     m = int(round(math.log(max(top, TINY), 4)))
     unit, length = 4.0 ** m, 2.0 ** m
     lo_s, hi_s = checks.lo / unit, checks.hi / unit
+    if not (np.array_equal(lo_s * unit, checks.lo) and np.array_equal(hi_s * unit, checks.hi)):
+        return _no("squared distances too small to be scaled exactly (subnormal numbers)")
     scaled = _Checks(iu, ju, lo_s, hi_s, checks.signs)
     B_lo, B_hi = np.zeros((n, n)), np.zeros((n, n))
     B_lo[iu, ju] = B_lo[ju, iu] = np.minimum(lower[iu, ju], checks.lo) / unit
@@ -670,12 +703,12 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k, finish)
                        "exactly one solution in the box, but floating point cannot prove that "
                        f"the other {int(rest.sum())} hold exactly (data that are not exactly "
                        "consistent have no configuration at all)")
-        return Certificate(kind, "", finish(W), 0.0)
+        return Certificate(kind, "", W, 0.0)
     W = _exact_witness(Zc * length, checks)
     if W is not None:
-        return Certificate(kind, "", finish(W), 0.0)
+        return Certificate(kind, "", W, 0.0)
     radius = float(_up(np.max(r) * length)) if r.size else 0.0
-    return Certificate(kind, "", finish(Zc * length), radius)
+    return Certificate(kind, "", Zc * length, radius)
 
 
 def _exact_witness(X: np.ndarray, checks: _Checks) -> np.ndarray | None:
