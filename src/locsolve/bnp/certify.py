@@ -281,7 +281,9 @@ def _existence(system: _System, z, M, rounds: int = 8):
         c, r = _midrad(np.minimum(klo, lo), np.maximum(khi, hi))
         r = _up(r * 1.5 + 16 * U * (1.0 + np.abs(c)))
         lo, hi = _dn(c - r), _up(c + r)
-        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        # diverging (no zero near z, or too ill-conditioned): a NaN or an overflow fails
+        # every comparison above, and a large box is no longer "around z"
+        if not (r <= 1e-3 * (1.0 + np.abs(z))).all():
             return None
     return None
 
@@ -525,6 +527,13 @@ def certify(problem, lower, upper, coordinates, *, orientations: Sequence = (),
     starting points; ``subboxes(k)``: an iterator of up to ``k`` non-empty sub-boxes (a local
     bisection, contracted), tried last.
     """
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        return _certify(problem, lower, upper, coordinates, orientations=orientations,
+                        members=members, subboxes=subboxes, budget=budget)
+
+
+def _certify(problem, lower, upper, coordinates, *, orientations, members, subboxes,
+             budget) -> Certificate:
     n, q = problem.n, problem.dimension
     iu, ju = np.triu_indices(n, 1)
     measured = problem.measured[iu, ju]
@@ -649,7 +658,9 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     pairs_all = np.stack([iu, ju], axis=1)
     sys_all = _System(free, pairs_all, lo_s)
     J = sys_all.jacobian(z)
-    order = np.concatenate([np.flatnonzero(exact), np.flatnonzero(~exact)])
+    # square or over-determined: k exact pairs; mixed: every exact pair, then others
+    order = (np.flatnonzero(exact) if square
+             else np.concatenate([np.flatnonzero(exact), np.flatnonzero(~exact)]))
     rows = _select_rows(J[order], n_exact, k)
     if rows is None:
         return _no("singular Jacobian: the exact distances do not fix the configuration to "
