@@ -71,8 +71,25 @@ def check_unique(problem, X, radius, orientations) -> None:
     assert signs_hold(X, orientations)
 
 
+def check_mixed(problem, lower, upper, X, radius, orientations) -> None:
+    """Mixed data: the exact distances within the radius, every other range (of the problem
+    and of the box) met by the coordinates themselves."""
+    q = problem.dimension
+    s = sq(X)
+    exact = problem.measured & (problem.lower == problem.upper)
+    slack = 2 * math.sqrt(q) * radius + 1e-12 * max(1.0, float(np.sqrt(s).max()))
+    assert (np.abs(np.sqrt(s) - np.sqrt(problem.lower))[exact] <= slack).all()
+    rest = ~exact & ~np.eye(problem.n, dtype=bool)
+    assert ((problem.lower <= s) & (s <= problem.upper) & (lower <= s) & (s <= upper))[rest].all()
+    assert signs_hold(X, orientations)
+
+
 def check_solution(problem, sol, orientations) -> None:
-    if sol.certified == FEASIBLE:
+    exact = problem.measured & (problem.lower == problem.upper)
+    if sol.certified == FEASIBLE and exact.any():
+        check_mixed(problem, sol.lower, sol.upper, sol.coordinates, sol.certified_radius,
+                    orientations)
+    elif sol.certified == FEASIBLE:
         check_feasible(problem, sol.lower, sol.upper, sol.coordinates, orientations)
         assert sol.residual == 0.0 and sol.certified_radius == 0.0
     elif sol.certified == UNIQUE:
@@ -247,6 +264,31 @@ def test_random_interval_boxes(q):
         else:
             assert c.kind == NO and c.reason, trial
     assert feasible >= 0.95 * trials
+
+
+@pytest.mark.parametrize("q", [1, 2, 3])
+def test_random_mixed_boxes(q):
+    """A third of a minimally rigid graph's pairs exact, the rest ranges: feasible by the
+    Krawczyk test on the exact pairs plus pairs held at values inside their ranges."""
+    rng = np.random.default_rng(30 + q)
+    feasible = 0
+    trials = 30
+    for trial in range(trials):
+        n = int(rng.integers(q + 2, 9))
+        X = rng.random((n, q))
+        orientations = _signs(rng, X, 2) if n >= q + 2 else []
+        pairs = _henneberg(rng, n, q)
+        p = _problem(rng, X, pairs, width=1e-3, orientations=orientations)
+        S = sq(X)
+        for i, j in pairs[:max(1, len(pairs) // 3)]:
+            p.lower[i, j] = p.lower[j, i] = p.upper[i, j] = p.upper[j, i] = S[i, j]
+        lo, hi = _box(rng, p, X, 1e-4)
+        c = certify(p, lo, hi, X + rng.normal(size=X.shape) * 1e-6, orientations=orientations)
+        assert c.kind in (FEASIBLE, NO), c  # never unique: the ranges allow a region
+        if c.kind == FEASIBLE:
+            feasible += 1
+            check_mixed(p, lo, hi, c.coordinates, c.radius, orientations)
+    assert feasible >= 0.9 * trials
 
 
 def test_over_determined_exact_data_say_at_most_one_unless_exactly_consistent():
