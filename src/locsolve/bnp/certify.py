@@ -70,7 +70,7 @@ import numpy as np
 
 from locsolve.bounds.interval import widen
 from locsolve.bounds.newton import _side, _signed, coordinate_box
-from locsolve.embed import embed_box, orientation_sign, refine, squared_distances
+from locsolve.embed import embed_box, orientation_sign, squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS
 
 UNIQUE, FEASIBLE, NO = "unique", "feasible", "no"
@@ -484,19 +484,58 @@ def _point_meets(X: np.ndarray, checks: _Checks) -> bool:
 
 # --- the witness search of interval data ----------------------------------------------------
 
-def _pull(X, lo, hi, *, margin, iterations=40):
-    """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths: the
-    squared distances are projected onto the ranges, the configuration re-fitted to them."""
-    w = hi - lo
-    tlo, thi = lo + margin * w, hi - margin * w
-    floor = 1e-12 * max(float(np.max(hi)), TINY)
-    weight = 1.0 / np.maximum(w, floor) ** 2
-    np.fill_diagonal(weight, 0.0)
+def _gauss_newton_step(X, iu, ju, r_of_s, sw):
+    """One damped Gauss-Newton step on the residuals ``sw * r_of_s(s)`` of the pairs (the
+    damping takes care of the rigid motions, a null space of the Jacobian)."""
+    n, q = X.shape
+    d = X[iu] - X[ju]
+    s = np.einsum("pk,pk->p", d, d)
+    r = sw * r_of_s(s)
+    rows = np.arange(len(iu))
+    J = np.zeros((len(iu), n, q))
+    J[rows, iu] = 2.0 * d * sw[:, None]
+    J[rows, ju] = -2.0 * d * sw[:, None]
+    J = J.reshape(len(iu), n * q)
+    N = J.T @ J
+    lam = 1e-9 * float(np.trace(N)) / (n * q) + TINY
+    try:
+        step = np.linalg.solve(N + lam * np.eye(n * q), -(J.T @ r))
+    except np.linalg.LinAlgError:
+        return X, 0.0
+    return X + step.reshape(n, q), float(np.abs(step).max())
+
+
+def _fit(X, target, weight, *, iterations=20):
+    """Gauss-Newton on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over the pairs of weight > 0."""
+    n = X.shape[0]
+    iu, ju = np.triu_indices(n, 1)
+    keep = weight[iu, ju] > 0
+    iu, ju = iu[keep], ju[keep]
+    sw, t = np.sqrt(weight[iu, ju]), target[iu, ju]
     for _ in range(iterations):
-        s = squared_distances(X)
-        if ((s >= tlo) & (s <= thi)).all():
+        X, size = _gauss_newton_step(X, iu, ju, lambda s: s - t, sw)
+        if not np.isfinite(X).all() or size <= 4 * U * (1.0 + np.abs(X).max()):
             break
-        X = refine(X, np.clip(s, tlo, thi), weight, iterations=3)
+    return X
+
+
+def _pull(X, lo, hi, *, margin, iterations=60):
+    """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths (the
+    squared distances projected onto them, the configuration re-fitted), until the
+    configuration is safely inside the ranges themselves (a millionth of a width clear)."""
+    n = X.shape[0]
+    iu, ju = np.triu_indices(n, 1)
+    L, H = lo[iu, ju], hi[iu, ju]
+    w = H - L
+    tlo, thi = L + margin * w, H - margin * w
+    safe_lo, safe_hi = L + 1e-6 * w, H - 1e-6 * w
+    sw = 1.0 / np.maximum(w, 1e-12 * max(float(H.max()), TINY))
+    for _ in range(iterations):
+        d = X[iu] - X[ju]
+        s = np.einsum("pk,pk->p", d, d)
+        if ((s > safe_lo) & (s < safe_hi)).all():
+            break
+        X, _ = _gauss_newton_step(X, iu, ju, lambda s: s - np.clip(s, tlo, thi), sw)
         if not np.isfinite(X).all():
             break
     return X
@@ -653,7 +692,7 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     target[ex_i, ex_j] = target[ex_j, ex_i] = lo_s[exact]
     weight = np.full((n, n), 0.0 if square else 1e-6)
     weight[ex_i, ex_j] = weight[ex_j, ex_i] = 1.0
-    Z = _to_gauge(refine(Z, target, weight, iterations=20), gauge)
+    Z = _to_gauge(_fit(Z, target, weight, iterations=20), gauge)
     z = Z[free]
     pairs_all = np.stack([iu, ju], axis=1)
     sys_all = _System(free, pairs_all, lo_s)
