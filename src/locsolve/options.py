@@ -84,6 +84,9 @@ class Options:
     certify_boxes: int = _opt(
         16, "count", "Sub-boxes of a local bisection of a solution box tried for a feasible "
         "configuration when its embedding and its members give none.")
+    certify_time: float = _opt(
+        10.0, "positive", "Seconds the search for a feasible configuration of one solution box "
+        "may take before it tries no further starting point.")
     flex_boxes: int = _opt(
         3, "count", "A group of this many touching solution boxes is a continuum when it also "
         "spans flex_extent tolerances, or when the measured pairs are not rigid.")

@@ -62,6 +62,7 @@ problem's values and the coordinates convert exactly.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Sequence
@@ -519,60 +520,204 @@ def _fit(X, target, weight, *, iterations=20):
     return X
 
 
-def _pull(X, lo, hi, *, margin, iterations=60):
+def _cofactors(A: np.ndarray) -> np.ndarray:
+    """C (..., q, q) with C[i, j] = d det(A) / d A[i, j] for a stack A (..., q, q), q <= 3."""
+    q = A.shape[-1]
+    if q == 1:
+        return np.ones_like(A)
+    if q == 2:
+        return np.stack([np.stack([A[..., 1, 1], -A[..., 1, 0]], -1),
+                         np.stack([-A[..., 0, 1], A[..., 0, 0]], -1)], -2)
+    c = [A[..., :, j] for j in range(3)]
+    return np.stack([np.cross(c[1], c[2]), np.cross(c[2], c[0]), np.cross(c[0], c[1])], -1)
+
+
+def _sign_terms(X, signs):
+    """For each required sign: ``g = -sigma det_1 det_2`` (positive when the sign holds) and
+    its gradient (m, n, q) with respect to the coordinates."""
+    n, q = X.shape
+    m = len(signs)
+    face = np.array([f for f, _, _ in signs], dtype=np.intp).reshape(m, q)
+    apex = np.array([a for _, a, _ in signs], dtype=np.intp).reshape(m, 2)
+    sigma = np.array([sg for _, _, sg in signs], dtype=float)
+    rows = np.arange(m)
+    dets, grads = [], []
+    for t in range(2):
+        pts = np.concatenate([face[:, 1:], apex[:, t:t + 1]], axis=1)  # (m, q): the columns
+        A = np.swapaxes(X[pts] - X[face[:, :1]], 1, 2)  # (m, q, q), column j = pts[j] - f1
+        C = _cofactors(A)
+        grad = np.zeros((m, n, q))
+        for j in range(q):
+            np.add.at(grad, (rows, pts[:, j]), C[:, :, j])
+        np.add.at(grad, (rows, face[:, 0]), -C.sum(axis=2))
+        dets.append(np.einsum("mi,mi->m", A[:, :, 0], C[:, :, 0]))
+        grads.append(grad)
+    g = -sigma * dets[0] * dets[1]
+    G = -sigma[:, None, None] * (dets[1][:, None, None] * grads[0]
+                                 + dets[0][:, None, None] * grads[1])
+    return g, G
+
+
+def _pull(X, lo, hi, *, margin, signs=(), iterations=200):
     """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths (the
-    squared distances projected onto them, the configuration re-fitted), until the
-    configuration is safely inside the ranges themselves (a millionth of a width clear)."""
-    n = X.shape[0]
+    squared distances projected onto them, the configuration re-fitted) and of the required
+    orientation signs (``-sigma det_1 det_2`` pushed above a small positive value), until the
+    configuration is safely inside the ranges themselves (a millionth of a width clear) with
+    every sign held."""
+    n, q = X.shape
     iu, ju = np.triu_indices(n, 1)
     L, H = lo[iu, ju], hi[iu, ju]
     w = H - L
     tlo, thi = L + margin * w, H - margin * w
     safe_lo, safe_hi = L + 1e-6 * w, H - 1e-6 * w
     sw = 1.0 / np.maximum(w, 1e-12 * max(float(H.max()), TINY))
+    size = 2.0 * float(np.abs(X - X.mean(axis=0)).max()) + TINY
+    # a sign row is the distance (in coordinates) to the sign's boundary, g / |grad g|, in
+    # units comparable to the range rows (a move of d changes s by about 2 size d)
+    kappa = 20.0 * size / max(float(np.median(w)), TINY)
+    want, safe = 1e-4 * size, 1e-8 * size
+    rows = np.arange(len(iu))
     for _ in range(iterations):
         d = X[iu] - X[ju]
         s = np.einsum("pk,pk->p", d, d)
-        if ((s > safe_lo) & (s < safe_hi)).all():
+        if signs:
+            g, G = _sign_terms(X, signs)
+            gn = np.maximum(np.linalg.norm(G.reshape(len(g), -1), axis=1), TINY)
+            dist = g / gn
+        else:
+            dist = np.zeros(0)
+        if ((s > safe_lo) & (s < safe_hi)).all() and (dist > safe).all():
             break
-        X, _ = _gauss_newton_step(X, iu, ju, lambda s: s - np.clip(s, tlo, thi), sw)
+        r = sw * (s - np.clip(s, tlo, thi))
+        J = np.zeros((len(iu), n, q))
+        J[rows, iu] = 2.0 * d * sw[:, None]
+        J[rows, ju] = -2.0 * d * sw[:, None]
+        J = J.reshape(len(iu), n * q)
+        bad = dist < want
+        if bad.any():
+            r = np.concatenate([r, kappa * (dist[bad] - want)])
+            J = np.concatenate([J, kappa * (G[bad].reshape(int(bad.sum()), n * q)
+                                            / gn[bad, None])])
+        N = J.T @ J
+        lam = 1e-9 * float(np.trace(N)) / (n * q) + TINY
+        try:
+            step = np.linalg.solve(N + lam * np.eye(n * q), -(J.T @ r))
+        except np.linalg.LinAlgError:
+            break
+        X = X + step.reshape(n, q)
         if not np.isfinite(X).all():
             break
     return X
 
 
-def _witness(candidates, lo, hi, checks: _Checks, finish):
-    """The first configuration pulled from ``candidates`` into [lo, hi] that provably meets
-    ``checks`` (after ``finish``, the alignment to anchors), or None."""
+def _reflect(X, face, points):
+    """X with ``points`` reflected through the hyperplane of ``face`` (a point in 1-D, a line
+    in 2-D, a plane in 3-D)."""
+    f1 = X[face[0]]
+    edges = np.array([X[f] - f1 for f in face[1:]]).reshape(len(face) - 1, X.shape[1])
+    if edges.shape[0] == 0:
+        normal = np.ones(1)
+    else:
+        normal = np.linalg.svd(edges)[2][-1]
+    Y = X.copy()
+    Y[points] = X[points] - 2.0 * ((X[points] - f1) @ normal)[..., None] * normal
+    return Y
+
+
+def _flap(X, face, apex, near):
+    """The apex and the points joined to it (``near``) on its side of the face's hyperplane:
+    what a flip through a hinge moves together."""
+    f1 = X[face[0]]
+    edges = np.array([X[f] - f1 for f in face[1:]]).reshape(len(face) - 1, X.shape[1])
+    normal = np.ones(1) if edges.shape[0] == 0 else np.linalg.svd(edges)[2][-1]
+    side = (X - f1) @ normal
+    same = np.flatnonzero((np.sign(side) == np.sign(side[apex])) & near[apex])
+    return sorted(set(same.tolist()) - set(face) | {int(apex)})
+
+
+def _standing(X, lo, hi, signs):
+    """(violated signs, largest range violation relative to the widths): smaller is better."""
+    n = X.shape[0]
+    iu, ju = np.triu_indices(n, 1)
+    s = squared_distances(X)[iu, ju]
+    w = np.maximum(hi[iu, ju] - lo[iu, ju], TINY)
+    over = float(np.max(np.maximum(lo[iu, ju] - s, s - hi[iu, ju]) / w))
+    bad = int((_sign_terms(X, signs)[0] <= 0).sum()) if signs else 0
+    return bad, over
+
+
+def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8):
+    """Greedy local search over the discrete flips that continuous steps cannot make: an apex
+    of a violated sign (alone, or with the points joined to it by narrow ranges on its side:
+    a flap) reflected through its face, then pulled back into the ranges; the best of the
+    moves of up to ``tries`` violated signs per round, while the standing improves."""
+    iu, ju = np.triu_indices(X.shape[0], 1)
+    narrow = np.zeros((X.shape[0],) * 2, dtype=bool)
+    w = (hi - lo)[iu, ju]
+    tight = w <= 4 * np.median(w)
+    narrow[iu[tight], ju[tight]] = narrow[ju[tight], iu[tight]] = True
+    best = _standing(X, lo, hi, signs)
+    for _ in range(rounds):
+        if best[0] == 0 or late():
+            break
+        g, _ = _sign_terms(X, signs)
+        found = None
+        for r in np.flatnonzero(g <= 0)[:tries]:
+            face, apexes, _ = signs[r]
+            for apex in apexes:
+                for moved in ([apex], _flap(X, face, apex, narrow)):
+                    Y = _pull(_reflect(X, face, moved), lo, hi, margin=margin, signs=signs,
+                              iterations=50)
+                    st = _standing(Y, lo, hi, signs)
+                    if st < (found[0] if found else best):
+                        found = (st, Y)
+        if found is None:
+            break
+        best, X = found
+    return _pull(X, lo, hi, margin=margin, signs=signs)
+
+
+def _witness(candidates, lo, hi, checks: _Checks, finish, late=lambda: False):
+    """The first configuration pulled from ``candidates`` into [lo, hi] (with flips for the
+    orientation signs) that provably meets ``checks`` (after ``finish``, the alignment to
+    anchors), or None."""
     for X0 in candidates:
         if X0 is None or not np.isfinite(X0).all():
             continue
         for margin in MARGINS:
-            X = finish(_pull(X0, lo, hi, margin=margin))
-            if _point_meets(X, checks):
-                return X
+            X = _pull(X0, lo, hi, margin=margin, signs=checks.signs)
+            if _point_meets(finish(X), checks):
+                return finish(X)
+            if checks.signs and not late():
+                X = _flips(X, lo, hi, checks.signs, margin=margin, late=late)
+                if _point_meets(finish(X), checks):
+                    return finish(X)
+            if late():
+                return None
     return None
 
 
 # --- the entry point -----------------------------------------------------------------------
 
 def certify(problem, lower, upper, coordinates, *, orientations: Sequence = (),
-            members: Sequence = (), subboxes=None, budget: int = 16) -> Certificate:
+            members: Sequence = (), subboxes=None, budget: int = 16,
+            seconds: float | None = None) -> Certificate:
     """What can be proved about the solution box ``lower, upper`` (problem units) of
     ``problem``: a :class:`Certificate` (see the module docstring).
 
     ``coordinates``: its embedding; ``orientations``: the signs the solve used;
     ``members``: (lower, upper) of the boxes merged into it (problem units), tried as
     starting points; ``subboxes(k)``: an iterator of up to ``k`` non-empty sub-boxes (a local
-    bisection, contracted), tried last.
+    bisection, contracted), tried last; ``seconds``: no new starting point after this long.
     """
+    deadline = None if seconds is None else time.perf_counter() + seconds
     with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
         return _certify(problem, lower, upper, coordinates, orientations=orientations,
-                        members=members, subboxes=subboxes, budget=budget)
+                        members=members, subboxes=subboxes, budget=budget, deadline=deadline)
 
 
 def _certify(problem, lower, upper, coordinates, *, orientations, members, subboxes,
-             budget) -> Certificate:
+             budget, deadline) -> Certificate:
     n, q = problem.n, problem.dimension
     iu, ju = np.triu_indices(n, 1)
     measured = problem.measured[iu, ju]
@@ -600,20 +745,29 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
         T_lo[iu, ju] = T_lo[ju, iu] = t_lo
         T_hi[iu, ju] = T_hi[ju, iu] = t_hi
 
+        def late():
+            return deadline is not None and time.perf_counter() > deadline
+
         def candidates():
             yield np.asarray(coordinates, dtype=float)
             for mlo, mhi in members:
+                if late():
+                    return
                 yield embed_box(mlo, mhi, q, input_lower=problem.lower,
                                 input_upper=problem.upper)[0]
             if subboxes is not None:
                 for slo, shi in subboxes(budget):
+                    if late():
+                        return
                     yield embed_box(slo, shi, q, input_lower=problem.lower,
                                     input_upper=problem.upper)[0]
 
-        X = _witness(candidates(), T_lo, T_hi, checks, finish)
+        X = _witness(candidates(), T_lo, T_hi, checks, finish, late)
         if X is None:
             tried = f"{len(members)} member boxes" + (
                 f", up to {budget} sub-boxes" if subboxes is not None else "")
+            if late():
+                tried += ", until the time budget ran out"
             return _no("no configuration found in the box within the budget (the embedding, "
                        f"{tried})")
         return Certificate(FEASIBLE, "", X, 0.0)
@@ -685,7 +839,7 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
         T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
         T_lo[iu, ju] = T_lo[ju, iu] = lo_s
         T_hi[iu, ju] = T_hi[ju, iu] = hi_s
-        Z = _pull(Z, T_lo, T_hi, margin=MARGINS[0])
+        Z = _pull(Z, T_lo, T_hi, margin=MARGINS[0], signs=checks.signs)
     # then every exact pair fitted (the others held where they are, loosely)
     ex_i, ex_j = iu[exact], ju[exact]
     target = squared_distances(Z)

@@ -218,7 +218,7 @@ def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
 
     return certify(problem, lo, hi, X, orientations=orientations,
                    members=[(b.lower * scale, b.upper * scale) for b in first],
-                   subboxes=subboxes, budget=opts.certify_boxes)
+                   subboxes=subboxes, budget=opts.certify_boxes, seconds=opts.certify_time)
 
 
 def _tree(records: list[SearchRecord], pending: list[Box], scale: float) -> list[TreeNode]:
