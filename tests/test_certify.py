@@ -452,3 +452,20 @@ def test_existence_needs_a_zero_and_encloses_it():
     bad = _System(free, pairs, np.array([1.0, 1.0, 9.0]))
     z = truth.copy()
     assert _existence(bad, z, np.linalg.inv(bad.jacobian(z))) is None
+
+
+def test_many_orientation_signs_still_give_a_witness():
+    """Random sign choices by the hundred (generate's orient_fraction): the solution box
+    holds configurations with other signs, and the witness must hold every required one."""
+    certified = total = 0
+    for seed in range(3):
+        p = generate.network(12, 2, radius=0.6, noise_distance=0.01, orient_fraction=0.02,
+                             seed=seed)
+        assert len(p.orientations) > 50
+        r = solve(p, max_boxes=2000, time_limit=20)
+        for s in r.solutions:
+            check_solution(p, s, p.orientations)
+            if not r.looks_continuous:
+                total += 1
+                certified += s.certified == FEASIBLE
+    assert total >= 2 and certified == total
