@@ -38,7 +38,13 @@ module proves, for one box, one of
     squared distances, evaluated in outward-rounded interval arithmetic (exact rational
     arithmetic where that is inconclusive), lie in every range of the problem and of the box,
     and whose orientation determinants have the required signs (exactly evaluated): the box is
-    not empty.  No claim of uniqueness (the solutions of interval data form a region).  Mixed
+    not empty.  No claim of uniqueness (the solutions of interval data form a region).  The
+    witness is searched from the embedding, then the merged member boxes, then a local
+    bisection (halves contracted): damped Gauss-Newton on the violations (squared distances
+    projected onto the ranges shrunk by a margin; each violated sign a row, its distance to
+    the sign's boundary), with discrete flips (an apex, or its flap, reflected through its
+    face) for the signs continuous steps cannot reach; within ``certify_boxes`` sub-boxes
+    and ``certify_time`` seconds.  Mixed
     data (some exact pairs, fewer than ``k``): the square system of the exact pairs plus
     pairs fixed at values inside their ranges has a zero in ``Y`` (Krawczyk), and (iii) holds
     over ``Y``.
