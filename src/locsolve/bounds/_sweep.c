@@ -540,44 +540,58 @@ AVX2 __m256d row_block(__m256d lij, __m256d hij, __m256d ljk, __m256d hjk, __m25
     return e;
 }
 
+/* Algorithm 1 at one pivot for every row i (line_row(0, ..., NULL) for each), from the column
+ * (cl, ch) and row (rl, rh) of before it. */
 __attribute__((target("avx2"))) static int
-line_row_avx2(const Consts *C, int m, double lij_, double hij_, const double *restrict rl,
-              const double *restrict rh, double *restrict dli, double *restrict dhi)
+line_pivot_avx2(const Consts *C, int m, const double *restrict cl, const double *restrict ch,
+                const double *restrict rl, const double *restrict rh, double *restrict dl,
+                double *restrict dh)
 {
-    const __m256d lij = _mm256_set1_pd(lij_), hij = _mm256_set1_pd(hij_);
     const __m256d atol = _mm256_set1_pd(C->atol), S = _mm256_set1_pd(C->slack);
     const __m256d rel = _mm256_set1_pd(C->rel);
     const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    const int full = m & ~3, r = m - full;
+    /* the last 1-3 k of a row: masked lanes (loaded as 0, never stored, emptiness ignored) */
+    const __m256i lanes = _mm256_set_epi64x(r > 3 ? -1 : 0, r > 2 ? -1 : 0, r > 1 ? -1 : 0, -1);
     __m256d emask = _mm256_setzero_pd();
-    int kk = 0;
-    for (; kk + 4 <= m; kk += 4) {
-        __m256d ljk = _mm256_loadu_pd(rl + kk), hjk = _mm256_loadu_pd(rh + kk);
-        __m256d cl = _mm256_loadu_pd(dli + kk), ch = _mm256_loadu_pd(dhi + kk);
-        emask = _mm256_or_pd(emask, row_block(lij, hij, ljk, hjk, &cl, &ch, rel, atol, S, absmask));
-        _mm256_storeu_pd(dli + kk, cl);
-        _mm256_storeu_pd(dhi + kk, ch);
-    }
-    if (kk < m) {
-        /* the last 1-3 k: masked lanes (loaded as 0, never stored, their emptiness ignored) */
-        const int r = m - kk;
-        const __m256i lanes = _mm256_set_epi64x(r > 3 ? -1 : 0, r > 2 ? -1 : 0, r > 1 ? -1 : 0, -1);
-        __m256d ljk = _mm256_maskload_pd(rl + kk, lanes), hjk = _mm256_maskload_pd(rh + kk, lanes);
-        __m256d cl = _mm256_maskload_pd(dli + kk, lanes), ch = _mm256_maskload_pd(dhi + kk, lanes);
-        __m256d e = row_block(lij, hij, ljk, hjk, &cl, &ch, rel, atol, S, absmask);
-        emask = _mm256_or_pd(emask, _mm256_and_pd(e, _mm256_castsi256_pd(lanes)));
-        _mm256_maskstore_pd(dli + kk, lanes, cl);
-        _mm256_maskstore_pd(dhi + kk, lanes, ch);
+    for (int i = 0; i < m; i++) {
+        const __m256d lij = _mm256_set1_pd(cl[i]), hij = _mm256_set1_pd(ch[i]);
+        double *dli = dl + (size_t)i * m, *dhi = dh + (size_t)i * m;
+        for (int kk = 0; kk < full; kk += 4) {
+            __m256d ljk = _mm256_loadu_pd(rl + kk), hjk = _mm256_loadu_pd(rh + kk);
+            __m256d lo = _mm256_loadu_pd(dli + kk), hi = _mm256_loadu_pd(dhi + kk);
+            emask = _mm256_or_pd(emask, row_block(lij, hij, ljk, hjk, &lo, &hi, rel, atol, S, absmask));
+            _mm256_storeu_pd(dli + kk, lo);
+            _mm256_storeu_pd(dhi + kk, hi);
+        }
+        if (r) {
+            __m256d ljk = _mm256_maskload_pd(rl + full, lanes), hjk = _mm256_maskload_pd(rh + full, lanes);
+            __m256d lo = _mm256_maskload_pd(dli + full, lanes), hi = _mm256_maskload_pd(dhi + full, lanes);
+            __m256d e = row_block(lij, hij, ljk, hjk, &lo, &hi, rel, atol, S, absmask);
+            emask = _mm256_or_pd(emask, _mm256_and_pd(e, _mm256_castsi256_pd(lanes)));
+            _mm256_maskstore_pd(dli + full, lanes, lo);
+            _mm256_maskstore_pd(dhi + full, lanes, hi);
+        }
     }
     return _mm256_movemask_pd(emask) != 0;
 }
 
 static int use_avx2 = -1; /* set at import */
-#define LINE_ROW_FAST(C, m, lij, hij, rl, rh, dli, dhi)                                         \
-    (use_avx2 ? line_row_avx2(C, m, lij, hij, rl, rh, dli, dhi)                                 \
-              : line_row(0, C, m, lij, hij, rl, rh, dli, dhi, NULL))
-#else
-#define LINE_ROW_FAST(C, m, lij, hij, rl, rh, dli, dhi) line_row(0, C, m, lij, hij, rl, rh, dli, dhi, NULL)
 #endif
+
+/* Algorithm 1 at one pivot, every row, fast (no signs at this pivot) */
+static int line_pivot_fast(const Consts *C, int m, const double *cl, const double *ch,
+                           const double *rl, const double *rh, double *dl, double *dh)
+{
+#ifdef HAVE_AVX2_ROW
+    if (use_avx2)
+        return line_pivot_avx2(C, m, cl, ch, rl, rh, dl, dh);
+#endif
+    int empty = 0;
+    for (int i = 0; i < m; i++)
+        empty |= line_row(0, C, m, cl[i], ch[i], rl, rh, dl + (size_t)i * m, dh + (size_t)i * m, NULL);
+    return empty;
+}
 
 /* line.reduce_line for one box; signs: (j, i, k, which) rows, which 0 excludes |d_ij - d_jk|
  * (no_minus) and 1 excludes d_ij + d_jk (no_plus).  col: 4 m doubles of scratch; mask: m*m
@@ -615,8 +629,7 @@ INLINE int reduce_line(int safe, const Consts *C, const double *lo, const double
                                   mask + i * m);
             memset(mask, 0, (size_t)m * m);
         } else if (!safe) {
-            for (int i = 0; i < m; i++)
-                empty |= LINE_ROW_FAST(C, m, cl[i], ch[i], rl, rh, dl + i * m, dh + i * m);
+            empty |= line_pivot_fast(C, m, cl, ch, rl, rh, dl, dh);
         } else {
             for (int i = 0; i < m; i++)
                 empty |= line_row(1, C, m, cl[i], ch[i], rl, rh, dl + i * m, dh + i * m, NULL);
