@@ -6,15 +6,17 @@
 
 Per problem and mode: status, solutions, boxes (total / solution / empty / internal), sweeps
 (``stats.reductions``: contraction sweeps), interval-Newton steps (``stats.newton`` where the
-solver counts them, else 0), solve seconds (median of --repeat in-process solves), microseconds
-per sweep (those seconds over the sweeps: smoothing and the search's own work included), and
-the seconds of a whole process ``locsolve solve FILE --quiet -o TMP --projection MODE
---max-boxes N`` (median of --runs; interpreter start, imports, reading the problem and writing
-the result included).  Writes the rows as JSON (with which sweep ran: the compiled kernel or
-numpy, see locsolve.bounds.kernel) and prints them as a table whose cells are never cut, also
-when the output is piped.
+solver counts them, else 0), solve seconds (median of --repeat in-process solves, wall clock
+and CPU time), microseconds per sweep (the CPU seconds over the sweeps: smoothing and the
+search's own work included), and the seconds of a whole process ``locsolve solve FILE --quiet
+-o TMP --projection MODE --max-boxes N`` (median of --runs after one warm-up run, wall clock and
+CPU time; interpreter start, imports, reading the problem and writing the result included).
+Writes the rows as JSON (with which sweep ran: the compiled kernel or numpy, see
+locsolve.bounds.kernel) and prints them as a table whose cells are never cut, also when the
+output is piped.
 
-Timings on a shared machine are noisy: compare medians, and runs made in turn.
+Timings on a shared machine are noisy, wall clock most (a process that waits for a core is
+charged the wait): compare CPU times, medians, and runs made in turn.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import shutil
 import statistics
 import subprocess
@@ -57,8 +60,10 @@ COLUMNS = [
     ("sweeps", "sweeps", str),
     ("newton", "newton", str),
     ("solve s", "seconds", "{:.3f}".format),
-    ("us/sweep", "us_per_sweep", "{:.0f}".format),
+    ("solve cpu s", "cpu_seconds", "{:.3f}".format),
+    ("cpu us/sweep", "us_per_sweep", "{:.0f}".format),
     ("process s", "process_seconds", "{:.3f}".format),
+    ("process cpu s", "process_cpu_seconds", "{:.3f}".format),
 ]
 
 
@@ -71,40 +76,50 @@ def locsolve_command() -> list[str]:
     return [found] if found else [sys.executable, "-m", "locsolve"]
 
 
-def process_seconds(path: Path, mode: str, max_boxes: int, runs: int) -> float:
-    """Median wall seconds of ``locsolve solve PATH --quiet -o TMP`` (one warm-up run first)."""
-    times = []
+def children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def process_seconds(path: Path, mode: str, max_boxes: int, runs: int) -> tuple[float, float]:
+    """Median (wall, CPU) seconds of ``locsolve solve PATH --quiet -o TMP`` (one warm-up
+    run first)."""
+    times, cpus = [], []
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "result.h5")
         cmd = locsolve_command() + ["solve", str(path), "--quiet", "-o", out,
                                     "--projection", mode, "--max-boxes", str(max_boxes)]
         for k in range(runs + 1):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), children_cpu()
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             if k:
                 times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+                cpus.append(children_cpu() - c0)
+    return statistics.median(times), statistics.median(cpus)
 
 
 def bench(path: Path, mode: str, args) -> dict:
     p = load_problem(path)
-    times, r = [], None
+    times, cpus, r = [], [], None
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = solve(p, projection=mode, max_boxes=args.max_boxes)
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     s = r.stats
-    dt = statistics.median(times)
+    dt, cpu = statistics.median(times), statistics.median(cpus)
     row = {"problem": p.name, "projection": mode, "status": r.status,
            "solutions": len(r.solutions), "boxes": s.boxes_total,
            "solution": s.boxes_solution, "empty": s.boxes_empty,
            "internal": s.boxes_internal, "reductions": s.reductions,
            "sweeps": s.reductions, "newton": int(getattr(s, "newton", 0) or 0),
-           "seconds": dt, "seconds_all": times,
+           "seconds": dt, "cpu_seconds": cpu, "seconds_all": times, "cpu_seconds_all": cpus,
            "seconds_per_box": dt / max(s.boxes_total, 1),
-           "us_per_sweep": 1e6 * dt / max(s.reductions, 1)}
+           "us_per_sweep": 1e6 * cpu / max(s.reductions, 1),
+           "wall_us_per_sweep": 1e6 * dt / max(s.reductions, 1)}
     if args.runs > 0:
-        row["process_seconds"] = process_seconds(path, mode, args.max_boxes, args.runs)
+        row["process_seconds"], row["process_cpu_seconds"] = process_seconds(
+            path, mode, args.max_boxes, args.runs)
     return row
 
 
