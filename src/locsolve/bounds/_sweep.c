@@ -183,7 +183,90 @@ typedef struct {
     double *tlo, *thi; /* k = m - 2 */
     double *dlo, *dhi; /* k x k */
     double *mag;       /* k, scratch */
+    double *xl, *xh, *yl, *yh, *wq; /* k, scratch of the vectorized pair loop */
 } Info;
+
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(LOCSOLVE_NO_AVX2)
+#include <immintrin.h>
+#define HAVE_AVX2_ROW 1
+static int use_avx2 = 0; /* set at import: the processor has AVX2 */
+#define AVX2 __attribute__((target("avx2"), always_inline)) static inline
+#define VSEL(m, a, b) _mm256_blendv_pd((b), (a), (m)) /* m ? a : b */
+#endif
+
+#ifdef HAVE_AVX2_ROW
+/* The pair loop of project_axis(0, ...) for one row p, four r at a time (AVX2; the same IEEE
+ * operations per lane as the scalar loop, see line_pivot_avx2).  One identity: the rounding
+ * allowance atol + 4 orel max(mag_p, mag_r) / D is the max of the points' own, wq (every
+ * rounded step of it is monotone).  lrow, hrow: row i of the box, read at o[r].  Returns the
+ * row's emptiness. */
+__attribute__((target("avx2"))) static int
+project_row_avx2(const Consts *C, int k, int monotone, double Dl, double Dh, double tlo_p,
+                 double thi_p, double nlo_p, double nhi_p, double wq_p, const Info *I,
+                 const double *lrow, const double *hrow, const int *o, double *dlo, double *dhi,
+                 double *crow_lo, double *crow_hi)
+{
+    const __m256d rel = _mm256_set1_pd(C->rel), atol = _mm256_set1_pd(C->atol);
+    const __m256d orel = _mm256_set1_pd(C->operand_rel), slack = _mm256_set1_pd(C->slack);
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+    const __m256d tl = _mm256_set1_pd(tlo_p), th = _mm256_set1_pd(thi_p);
+    const __m256d nl = _mm256_set1_pd(nlo_p), nh = _mm256_set1_pd(nhi_p);
+    const __m256d Dl2 = _mm256_set1_pd(2.0 * Dl), Dh2 = _mm256_set1_pd(2.0 * Dh);
+    const __m256d wp = _mm256_set1_pd(wq_p);
+    __m256d emask = zero;
+    for (int r = 0; r < k; r += 4) {
+        const int left = k - r;
+        const __m256i lanes = _mm256_set_epi64x(left > 3 ? -1 : 0, left > 2 ? -1 : 0,
+                                                left > 1 ? -1 : 0, -1);
+        const __m256d lm = _mm256_castsi256_pd(lanes);
+        /* indices of the lanes, 0 where masked (never read: the gathers are masked too) */
+        const __m128i idx = _mm_and_si128(_mm_loadu_si128((const __m128i *)(o + r)),
+                                          _mm_set_epi32(left > 3 ? -1 : 0, left > 2 ? -1 : 0,
+                                                        left > 1 ? -1 : 0, -1));
+        __m256d Tl = _mm256_maskload_pd(I->tlo + r, lanes), Th = _mm256_maskload_pd(I->thi + r, lanes);
+        __m256d d_lo = _mm256_sub_pd(tl, Th), d_hi = _mm256_sub_pd(th, Tl);
+        if (monotone) {
+            __m256d XL = _mm256_maskload_pd(I->xl + r, lanes), XH = _mm256_maskload_pd(I->xh + r, lanes);
+            __m256d YL = _mm256_maskload_pd(I->yl + r, lanes), YH = _mm256_maskload_pd(I->yh + r, lanes);
+            __m256d n_lo = _mm256_add_pd(_mm256_sub_pd(nl, XH), YL);
+            __m256d n_hi = _mm256_add_pd(_mm256_sub_pd(nh, XL), YH);
+            /* div_pos */
+            __m256d q_lo = VSEL(_mm256_cmp_pd(n_lo, zero, _CMP_GE_OQ), _mm256_div_pd(n_lo, Dh2),
+                                _mm256_div_pd(n_lo, Dl2));
+            __m256d q_hi = VSEL(_mm256_cmp_pd(n_hi, zero, _CMP_GE_OQ), _mm256_div_pd(n_hi, Dl2),
+                                _mm256_div_pd(n_hi, Dh2));
+            __m256d w = _mm256_max_pd(wp, _mm256_maskload_pd(I->wq + r, lanes));
+            q_lo = _mm256_sub_pd(q_lo, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(q_lo, absmask)), w));
+            q_hi = _mm256_add_pd(q_hi, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(q_hi, absmask)), w));
+            d_lo = _mm256_max_pd(d_lo, q_lo);
+            d_hi = _mm256_min_pd(d_hi, q_hi);
+        }
+        /* square_iv */
+        __m256d sa = _mm256_mul_pd(d_lo, d_lo), sb = _mm256_mul_pd(d_hi, d_hi);
+        __m256d d2_hi = _mm256_max_pd(sa, sb);
+        __m256d straddle = _mm256_and_pd(_mm256_cmp_pd(d_lo, zero, _CMP_LE_OQ),
+                                         _mm256_cmp_pd(d_hi, zero, _CMP_GE_OQ));
+        __m256d d2_lo = VSEL(straddle, zero, _mm256_min_pd(sa, sb));
+        __m256d SL = _mm256_mask_i32gather_pd(zero, lrow, idx, lm, 8);
+        __m256d SH = _mm256_mask_i32gather_pd(zero, hrow, idx, lm, 8);
+        __m256d s_lo = _mm256_sub_pd(SL, d2_hi), s_hi = _mm256_sub_pd(SH, d2_lo);
+        __m256d w2 = _mm256_add_pd(atol, _mm256_mul_pd(orel, _mm256_max_pd(SH, d2_hi)));
+        s_lo = _mm256_sub_pd(s_lo, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(s_lo, absmask)), w2));
+        s_hi = _mm256_add_pd(s_hi, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(s_hi, absmask)), w2));
+        __m256d e = _mm256_or_pd(_mm256_cmp_pd(d_lo, _mm256_add_pd(d_hi, slack), _CMP_GT_OQ),
+                                 _mm256_cmp_pd(zero, _mm256_add_pd(s_hi, slack), _CMP_GT_OQ));
+        emask = _mm256_or_pd(emask, _mm256_and_pd(e, lm));
+        s_lo = _mm256_max_pd(s_lo, zero);
+        s_hi = _mm256_max_pd(s_hi, s_lo);
+        _mm256_maskstore_pd(dlo + r, lanes, d_lo);
+        _mm256_maskstore_pd(dhi + r, lanes, d_hi);
+        _mm256_maskstore_pd(crow_lo + r, lanes, s_lo);
+        _mm256_maskstore_pd(crow_hi + r, lanes, s_hi);
+    }
+    return _mm256_movemask_pd(emask) != 0;
+}
+#endif
 
 /* projection.project for the axis (a, b) of one box; the child is (m-1) x (m-1). */
 INLINE void project_axis(int safe, const Consts *C, const double *lo, const double *hi, int m, int a, int b,
@@ -197,6 +280,11 @@ INLINE void project_axis(int safe, const Consts *C, const double *lo, const doub
     Dl = MX(safe, Dl, C->min_axis);
     Dh = MX(safe, Dh, Dl);
     int empty = 0;
+#ifdef HAVE_AVX2_ROW
+    const int vec = !safe && use_avx2 && k >= 6; /* below 6 the setup costs more than it saves */
+#else
+    const int vec = 0;
+#endif
     for (int p = 0; p < k; p++) {
         int i = o[p];
         double xl = lo[a * m + i], xh = hi[a * m + i], yl = lo[b * m + i], yh = hi[b * m + i];
@@ -222,8 +310,29 @@ INLINE void project_axis(int safe, const Consts *C, const double *lo, const doub
         I->mag[p] = mag;
         clo[p + 1] = clo[(p + 1) * mc] = h_lo;
         chi[p + 1] = chi[(p + 1) * mc] = h_hi;
+        if (vec) {
+            I->xl[p] = xl;
+            I->xh[p] = xh;
+            I->yl[p] = yl;
+            I->yh[p] = yh;
+            I->wq[p] = atol + 4.0 * orel * mag / Dl;
+        }
     }
     clo[0] = chi[0] = 0.0;
+#ifdef HAVE_AVX2_ROW
+    if (vec) {
+        for (int p = 0; p < k; p++) {
+            int i = o[p];
+            empty |= project_row_avx2(C, k, C->monotone, Dl, Dh, I->tlo[p], I->thi[p],
+                                      I->xl[p] - I->yh[p], I->xh[p] - I->yl[p], I->wq[p], I,
+                                      lo + (size_t)i * m, hi + (size_t)i * m, o,
+                                      I->dlo + (size_t)p * k, I->dhi + (size_t)p * k,
+                                      clo + (size_t)(p + 1) * mc + 1, chi + (size_t)(p + 1) * mc + 1);
+            clo[(p + 1) * mc + p + 1] = chi[(p + 1) * mc + p + 1] = 0.0;
+        }
+        goto done;
+    }
+#endif
     for (int p = 0; p < k; p++) {
         int i = o[p];
         double sai_l = lo[a * m + i], sai_h = hi[a * m + i];
@@ -256,6 +365,9 @@ INLINE void project_axis(int safe, const Consts *C, const double *lo, const doub
             chi[c] = p == r ? 0.0 : s_hi;
         }
     }
+#ifdef HAVE_AVX2_ROW
+done:
+#endif
     I->valid = valid;
     I->empty = empty & valid;
     I->Dl = Dl;
@@ -477,15 +589,11 @@ INLINE int line_row(int safe, const Consts *C, int m, double lij, double hij,
     return empty;
 }
 
-#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(LOCSOLVE_NO_AVX2)
-#include <immintrin.h>
-#define HAVE_AVX2_ROW 1
+#ifdef HAVE_AVX2_ROW
 /* line_row(0, ...) without signs, four k at a time with AVX2 (chosen at run time).  Every lane
  * does the scalar code's IEEE operations: vmaxpd(a, b) is a > b ? a : b and vminpd(a, b) is
  * a < b ? a : b (MX(0), MN(0)), blendv a select; no FMA is contracted (-ffp-contract=off) and
  * no NaN can occur here (see reduce_box), so the results are the same bits. */
-#define AVX2 __attribute__((target("avx2"), always_inline)) static inline
-#define VSEL(m, a, b) _mm256_blendv_pd((b), (a), (m)) /* m ? a : b */
 AVX2 __m256d vwiden_lo(__m256d x, __m256d rel, __m256d atol, __m256d absmask)
 {
     return _mm256_sub_pd(x, _mm256_add_pd(_mm256_mul_pd(rel, _mm256_and_pd(x, absmask)), atol));
@@ -576,7 +684,6 @@ line_pivot_avx2(const Consts *C, int m, const double *restrict cl, const double 
     return _mm256_movemask_pd(emask) != 0;
 }
 
-static int use_avx2 = -1; /* set at import */
 #endif
 
 /* Algorithm 1 at one pivot, every row, fast (no signs at this pivot) */
@@ -655,7 +762,7 @@ static int axes_init(Axes *X, int m)
     X->A = m * (m - 1) / 2;
     X->a = malloc(sizeof(int) * (X->A > 0 ? X->A : 1));
     X->b = malloc(sizeof(int) * (X->A > 0 ? X->A : 1));
-    X->o = malloc(sizeof(int) * ((size_t)X->A * (m > 2 ? m - 2 : 0) + 1));
+    X->o = calloc((size_t)X->A * (m > 2 ? m - 2 : 0) + 4, sizeof(int)); /* + 4: read by fours */
     if (!X->a || !X->b || !X->o)
         return -1;
     int r = 0;
@@ -685,7 +792,7 @@ typedef struct {
     double *clo, *chi;   /* the child, (m-1)^2 */
     double *rlo, *rhi;   /* the reduced child, (m-1)^2 */
     double *olo, *ohi;   /* this axis's back-projection, m^2 */
-    double *tlo, *thi, *mag, *dlo, *dhi;
+    double *tlo, *thi, *mag, *dlo, *dhi, *xl, *xh, *yl, *yh, *wq;
     BackScratch W;
     double *block;
 } Level;
@@ -708,7 +815,7 @@ static int level_init(Level *L, int m)
     if (axes_init(&L->X, m) < 0)
         return -1;
     size_t k = m > 2 ? (size_t)m - 2 : 0, mc = m > 1 ? (size_t)m - 1 : 0;
-    size_t total = 4 * mc * mc + 2 * (size_t)m * m + 3 * k + 4 * k * k + 8 * k;
+    size_t total = 4 * mc * mc + 2 * (size_t)m * m + 3 * k + 4 * k * k + 8 * k + 5 * k;
     L->block = malloc(sizeof(double) * (total + 1));
     if (!L->block)
         return -1;
@@ -730,6 +837,11 @@ static int level_init(Level *L, int m)
         *w[q] = p, p += k;
     L->W.dlo = p, p += k * k;
     L->W.dhi = p, p += k * k;
+    L->xl = p, p += k;
+    L->xh = p, p += k;
+    L->yl = p, p += k;
+    L->yh = p, p += k;
+    L->wq = p, p += k;
     return 0;
 }
 
@@ -833,7 +945,8 @@ static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_
      * hold the parent: numpy's scatter leaves at (j, i) what it computed for (i, j), and the
      * parent need not be symmetric) */
     int empty = 0, exact = S->safe, have = 0, unusable = 0;
-    Info I = {0, 0, 0.0, 0.0, L->tlo, L->thi, L->dlo, L->dhi, L->mag};
+    Info I = {0, 0, 0.0, 0.0, L->tlo, L->thi, L->dlo, L->dhi, L->mag,
+              L->xl, L->xh, L->yl, L->yh, L->wq};
     for (Py_ssize_t q = 0; q < n; q++) {
         Py_ssize_t ax = sel ? (Py_ssize_t)sel[q] : q;
         int a = L->X.a[ax], b = L->X.b[ax];
