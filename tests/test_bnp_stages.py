@@ -177,3 +177,18 @@ def test_solver_seed_takes_effect():
     a = prepare(p, Options.from_problem(p, seed=0)).plan.order
     b = prepare(p, Options.from_problem(p, seed=1)).plan.order
     assert a is not None and not np.array_equal(a, b)
+
+
+def test_the_time_limit_bites_inside_the_root_reduction_of_a_large_network():
+    """The issue's 100-point network (not even connected): the root's reduction never ended and
+    the time limit was looked at only between boxes (17 minutes).  Now it is polled before every
+    sweep: the solve stops soon after its limit (the bound is generous: a loaded machine)."""
+    import time
+
+    p = generate.network(100, 2, radius=0.22, noise_distance=0.001, seed=3)
+    t0 = time.perf_counter()
+    r = solve(p, time_limit=1.0)
+    elapsed = time.perf_counter() - t0
+    assert r.status == Status.INCOMPLETE and r.stop_reason == "time limit reached (1 s)"
+    assert r.stats.boxes_pending >= 1
+    assert elapsed < 15.0, elapsed
