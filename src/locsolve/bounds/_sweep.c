@@ -1,6 +1,6 @@
 /* One reduction sweep of a box, compiled (locsolve.bounds.kernel).
  *
- * This is the numpy pipeline of locsolve.bounds.contract.sweep -- projection.project,
+ * This is the numpy pipeline of locsolve.bounds.contract.sweep_numpy -- projection.project,
  * line.reduce_line, projection.backproject and the intersection over the combinations --
  * written as loops over one box, one axis and one point or pair at a time, depth first over
  * the projection levels.  Every bound is computed with the very IEEE double operations of the
@@ -11,6 +11,13 @@
  *
  * The combinations of one sweep are independent (each one alone is a necessary condition and
  * their results are intersected), so the depth-first order changes nothing.
+ *
+ * Speed, without changing a bit: plain min/max where no NaN can occur (reduce_box says when),
+ * AVX2 for the rows of Algorithm 1 and projection's pair loop where the processor has it
+ * (chosen at import; lanes do the scalar operations), and three exact shortcuts, each said
+ * where it is used: the loose candidates of fallback() are needed only where the exact ones
+ * miss, an allowance max(f(a), f(b)) = f(max(a, b)) for a monotone rounded f, and an axis found
+ * empty is back-projected again NaN-exact.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
