@@ -109,8 +109,13 @@ class Batch:
         return code, "".join(self.out), "".join(self.err)
 
 
-needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
-                                reason="finds the pool's workers in /proc")
+@pytest.fixture
+def proc():
+    """These tests find the pool's workers in /proc (Linux, as on CI): elsewhere they fail."""
+    assert Path("/proc/self/stat").exists(), "no /proc: these tests find the workers there"
+
+
+needs_proc = pytest.mark.usefixtures("proc")
 
 
 def _rows(folder):

@@ -31,7 +31,16 @@ try:
 except ImportError:  # reported by test_kernel_is_built
     _sweep = None
 
-needs_kernel = pytest.mark.skipif(_sweep is None, reason="compiled kernel not built")
+BUILT = "locsolve.bounds._sweep was not built: is a C compiler installed? (see test_kernel_is_built)"
+
+
+@pytest.fixture
+def built():
+    """The kernel's tests fail, not skip, where pip could not build it."""
+    assert _sweep is not None, BUILT
+
+
+needs_kernel = pytest.mark.usefixtures("built")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -60,8 +69,7 @@ def isas():
 
 @pytest.fixture(params=isas() or ["none"])
 def isa(request):
-    if _sweep is None:
-        pytest.skip("compiled kernel not built")
+    assert _sweep is not None, BUILT
     prev = _sweep.set_isa(request.param)
     yield request.param
     _sweep.set_isa(prev)

@@ -136,14 +136,12 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
     np.minimum.at(g_lo, labels, lo)
     np.maximum.at(g_hi, labels, hi)
     extent = (g_hi - g_lo).reshape(len(counts), -1).max(axis=1) / setup.tol
-    from locsolve.graph import rigidity  # only when touching boxes ask for it
-
     many = counts >= opts.continuum_boxes
     wide = (counts >= opts.flex_boxes) & (extent >= opts.flex_extent)
     if not (many.any() or wide.any() or (counts >= opts.flex_boxes).any()
             or (incomplete and len(sol) >= opts.continuum_boxes)):
         return None
-    r = rigidity(problem.measured, problem.dimension)
+    r = setup.rigidity
     if not r.rigid:
         if (counts >= opts.flex_boxes).any() or (incomplete and len(sol) >= opts.continuum_boxes):
             return (f"a flex: the measured pairs are not rigid in {problem.dimension}-D "

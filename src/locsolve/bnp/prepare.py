@@ -15,6 +15,7 @@ import numpy as np
 
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.smoothing import smooth
+from locsolve.graph import Rigidity, rigidity
 from locsolve.options import Options
 from locsolve.problem import Problem
 
@@ -45,6 +46,8 @@ class Setup:
     #: the Krawczyk threshold of contract() (None: no Newton steps: switched off, too many
     #: points, or measured pairs that are not rigid, whose Jacobian is singular everywhere)
     newton_slow: float | None = None
+    #: the generic rigidity of the measured pairs (Newton and the flex verdict ask it)
+    rigidity: Rigidity | None = None
 
     @property
     def tol(self) -> float:
@@ -102,15 +105,14 @@ def prepare(problem: Problem, options: Options) -> Setup:
             f"(triangle {lab[i]}, {lab[conflict.via]}, {lab[k]}): squared distance would need "
             f"to be >= {conflict.lower * scale:.6g} and <= {conflict.upper * scale:.6g}")
     deadline = None if options.time_limit is None else time.time() + options.time_limit
+    rig = rigidity(problem.measured, problem.dimension)
     newton_slow = None
-    if options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3):
-        from locsolve.graph import rigidity
-
-        if rigidity(problem.measured, problem.dimension).rigid:
-            newton_slow = options.newton_slow
+    if (options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3)
+            and rig.rigid):
+        newton_slow = options.newton_slow
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),
                  smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
                  orientations_used=len(orientations), deadline=deadline, started=started,
-                 newton_slow=newton_slow)
+                 newton_slow=newton_slow, rigidity=rig)
