@@ -19,6 +19,7 @@ from locsolve.bnp.certify import NO, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.embed import embed_box, orientation_sign, residual
+from locsolve.gauge import gauge_solution
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
@@ -180,7 +181,10 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     cert = _certificate(problem, setup, members, lo, hi, X, continuum)
     if cert.coordinates is not None:
         X = cert.coordinates
-        res = residual(X, problem.lower, problem.upper)
+    # one frame for every solution (locsolve/gauge.py), the certificate carried along
+    X, cert = gauge_solution(problem, lo, hi, X, cert, orientations=(
+        problem.orientations if setup.options.orientation else ()))
+    res = residual(X, problem.lower, problem.upper)
     signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
     return Solution(lo, hi, X, res, signs, len(members), certified=cert.kind,
                     certified_reason=cert.reason, certified_radius=cert.radius)

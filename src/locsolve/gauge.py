@@ -1,0 +1,185 @@
+"""The common frame ("gauge") of every reported solution, so solutions can be compared.
+
+Distances and orientation signs fix a configuration only up to a rigid motion (and, without
+anchors, a reflection: every sign sigma compares two apexes, so a reflection keeps it).  The
+embedding leaves each solution in a frame of its own; :func:`to_gauge` puts it in one frame
+that depends on the configuration alone:
+
+* the first point at the origin;
+* the next point not at the origin (the *second role*) on the +x axis;
+* 2-D: the next point off that line (the *third role*) in the upper half-plane, y > 0 (by a
+  reflection when needed: 2-D has no proper rotation that keeps the first two in place and
+  moves the third across the axis, and the embedding's handedness carries no information);
+* 3-D: the next point off that line in the xy-plane with y > 0, by a proper rotation only;
+  nothing fixes the sign of z, so the embedding's handedness is kept and a mirror image
+  shows with the opposite z;
+* 1-D: the second role on +x (a reflection of the line when needed).
+
+A point closer than :data:`DEGENERATE` (relative to the configuration's size) to the origin,
+or to the line of the earlier roles, is skipped and the next point takes the role.  With
+anchors the anchors' frame is the frame (:func:`locsolve.embed.align_to_anchors`) and nothing
+here applies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: a point within this fraction of the configuration's size of the origin (or of the line of
+#: the earlier roles) does not take a role
+DEGENERATE = 1e-9
+
+_U = np.finfo(float).eps / 2
+
+
+def roles(X: np.ndarray) -> tuple[int, ...]:
+    """The points that take the roles (first, second, third), as far as they exist."""
+    X = np.asarray(X, dtype=np.float64)
+    n, q = X.shape
+    if n == 0:
+        return ()
+    Y = X - X[0]
+    size = float(np.abs(Y).max()) if Y.size else 0.0
+    chosen = [0]
+    basis: list[np.ndarray] = []
+    for i in range(1, n):
+        if len(chosen) == min(q, 2) + 1:
+            break
+        v = Y[i].copy()
+        for e in basis:
+            v = v - (v @ e) * e
+        norm = float(np.linalg.norm(v))
+        if norm > DEGENERATE * size:
+            chosen.append(i)
+            basis.append(v / norm)
+    return tuple(chosen)
+
+
+def frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(origin, B)``: the gauge maps a point x to ``(x - origin) @ B`` (B orthogonal, its
+    columns the gauge's axes in the embedding's frame)."""
+    X = np.asarray(X, dtype=np.float64)
+    n, q = X.shape
+    chosen = roles(X)
+    origin = X[chosen[0]].copy() if chosen else np.zeros(q)
+    axes: list[np.ndarray] = []
+    for i in chosen[1:]:
+        v = X[i] - origin
+        for e in axes:
+            v = v - (v @ e) * e
+        axes.append(v / np.linalg.norm(v))
+    # complete to a basis: the remaining axes from the identity, orthogonalized
+    for k in range(q):
+        if len(axes) == q:
+            break
+        v = np.eye(q)[k]
+        for e in axes:
+            v = v - (v @ e) * e
+        if np.linalg.norm(v) > 0.5:
+            axes.append(v / np.linalg.norm(v))
+    B = np.array(axes).T if axes else np.eye(q)
+    if q == 3 and np.linalg.det(B) < 0:
+        B[:, 2] = -B[:, 2]  # 3-D: a proper rotation (x and y fixed by the roles, z = x × y)
+    elif q == 2 and len(chosen) < 3 and np.linalg.det(B) < 0:
+        B[:, 1] = -B[:, 1]  # no third role: nothing calls for a reflection
+    return origin, B
+
+
+def to_gauge(X: np.ndarray) -> np.ndarray:
+    """``X`` (n, q) in the gauge frame (see the module docstring)."""
+    X = np.asarray(X, dtype=np.float64)
+    if X.size == 0:
+        return X.copy()
+    origin, B = frame(X)
+    Y = (X - origin) @ B
+    chosen = roles(X)
+    # the coordinates the roles fix are zero exactly, not rounding noise
+    if chosen:
+        Y[chosen[0]] = 0.0
+    for j, i in enumerate(chosen[1:], start=1):
+        Y[i, j:] = 0.0
+    return Y
+
+
+def carried_radius(X: np.ndarray, Y: np.ndarray, radius: float) -> float:
+    """A certificate's radius for ``Y = to_gauge(X)``, given ``radius`` for X: each
+    coordinate of X within ``radius`` of a proved configuration Z puts each coordinate of Y
+    within the returned bound of the same rigid motion of Z.
+
+    A rotation mixes coordinates: a per-coordinate radius r becomes at most r times the
+    largest column sum of |B| (<= sqrt(q)).  Added: the rounding of the translation and of the
+    product, the departure of the computed B from an orthogonal matrix, and the coordinates
+    set to zero (each within that much of its exact value)."""
+    X = np.asarray(X, dtype=np.float64)
+    n, q = X.shape
+    if n == 0 or not np.isfinite(radius):
+        return float(radius)
+    origin, B = frame(X)
+    D = float(np.abs(X - origin).max())
+    orth = float(np.abs(B.T @ B - np.eye(q)).sum())  # >= the spectral norm of B^T B - I
+    mix = float(np.abs(B).sum(axis=0).max()) + orth
+    # |fl((x - o) B) - (x - o) Q| <= q D (|B - Q| + (q + 2) u max|B|), |B - Q| <= |B^T B - I|
+    rounding = q * D * (orth + 4 * (q + 2) * _U * float(np.abs(B).max())) + 4 * _U * D
+    zeroed = float(np.abs((X - origin) @ B - Y).max())
+    bound = (radius * mix + 2.0 * rounding + zeroed) * (1 + 8 * _U)
+    return float(np.nextafter(bound, np.inf))
+
+
+def _signed_permutation(B: np.ndarray) -> bool:
+    return bool(np.isin(B, (-1.0, 0.0, 1.0)).all())
+
+
+def _same_distances_exactly(X: np.ndarray, Y: np.ndarray) -> bool:
+    """Every squared distance of Y equal to X's in exact rational arithmetic (so Y is
+    congruent to X)."""
+    from fractions import Fraction
+
+    n = X.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            sx = sum((Fraction(float(a)) - Fraction(float(b))) ** 2 for a, b in zip(X[i], X[j]))
+            sy = sum((Fraction(float(a)) - Fraction(float(b))) ** 2 for a, b in zip(Y[i], Y[j]))
+            if sx != sy:
+                return False
+    return True
+
+
+def gauge_solution(problem, lower, upper, X, cert, *, orientations=()):
+    """``(X, cert)`` of one solution moved into the gauge, its certificate carried along
+    (``cert`` a :class:`locsolve.bnp.certify.Certificate`; its ``coordinates`` are not used):
+
+    * nothing proved: just moved;
+    * an enclosure (radius > 0): the radius grows by :func:`carried_radius`;
+    * a witness (radius 0, "the coordinates are it"): kept as a witness when the motion is
+      exact (a signed permutation with the same squared distances in rational arithmetic),
+      else proved again where it now is (interval data: :func:`locsolve.bnp.certify.certify`
+      of the moved coordinates, which are returned as proved or pulled a rounding's width),
+      else (exact data) an enclosure of radius :func:`carried_radius`.
+
+    With anchors, or when the moved coordinates cannot keep the proof (a sign the degeneracy
+    rule reads otherwise, a witness that no longer proves), ``(X, cert)`` unchanged.
+    """
+    from dataclasses import replace
+
+    from locsolve.bnp.certify import FEASIBLE, NO, certify
+    from locsolve.embed import orientation_sign
+
+    X = np.asarray(X, dtype=np.float64)
+    if problem.anchors or X.size == 0:
+        return X, cert
+    Y, original = to_gauge(X), cert
+    if cert.kind != NO:
+        _, B = frame(X)
+        if cert.radius == 0 and _signed_permutation(B) and _same_distances_exactly(X, Y):
+            pass
+        elif cert.radius == 0 and cert.kind == FEASIBLE:
+            again = certify(problem, lower, upper, Y, orientations=orientations, budget=0)
+            if again.kind != FEASIBLE or again.radius != 0:
+                return X, cert
+            Y = again.coordinates
+        else:
+            cert = replace(cert, radius=carried_radius(X, Y, cert.radius))
+    for o in problem.orientations:
+        if orientation_sign(Y, o.face, o.apexes) != orientation_sign(X, o.face, o.apexes):
+            return X, original
+    return Y, cert
