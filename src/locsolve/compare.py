@@ -250,111 +250,102 @@ def aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 # ---- the figure -----------------------------------------------------------------------
 
-#: the figure formats of ``--plot``, by file suffix: those matplotlib writes with no package
-#: beyond itself (its Agg, SVG and PDF backends)
+#: the figure formats of ``--plot``, by file suffix (those of :mod:`locsolve.plot`)
 PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+#: the spread drawn around a mean: these percentiles of the trials' RMSEs (about one
+#: standard deviation each side for a normal law, and never below zero: a log axis holds them)
+SPREAD = (16, 84)
 
 
 def plot_format(path: str | os.PathLike) -> str:
     """The format a figure file's suffix names (``.png``, ``.svg``, ``.pdf``, any case);
     another suffix, or none, raises :class:`OutputError` (``PATH: --plot: ...``)."""
-    suffix = os.path.splitext(os.fspath(path))[1]
-    try:
-        return PLOT_FORMATS[suffix.lower()]
-    except KeyError:
-        what = f"suffix {suffix!r}" if suffix else "no suffix"
-        raise OutputError(f"{what}: name the figure file .png, .svg or .pdf (its format)",
-                          path=os.fspath(path), field="--plot") from None
+    from locsolve.plot import figure_format
+
+    return figure_format(path, "--plot")
 
 
 def require_matplotlib() -> None:
     """Raise :class:`CompareError` (one line) when matplotlib cannot be imported."""
-    try:
-        import matplotlib  # noqa: F401
-        from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
-    except ImportError as error:
-        raise CompareError(
-            f"needs matplotlib ({error}); install the plot extra: pip install -e '.[plot]'",
-            option="--plot",
-        ) from None
+    from locsolve.plot import require_matplotlib as require
+
+    require("--plot", CompareError)
 
 
-def _mean_rmse(rows: Sequence[Mapping[str, Any]], method: str, **where: Any) -> tuple[float, float, int]:
+def _rmse_stats(rows: Sequence[Mapping[str, Any]], method: str, **where: Any):
+    """(mean, low, high, count) of the RMSEs of ``method``'s rows matching ``where``: low and
+    high the :data:`SPREAD` percentiles (NaN without any RMSE)."""
     values = [r["rmse"] for r in rows if r["method"] == method and r["rmse"] is not None
               and all(r.get(k) == v for k, v in where.items())]
     if not values:
-        return math.nan, math.nan, 0
-    a = np.asarray(values)
-    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0, len(a)
+        return math.nan, math.nan, math.nan, 0
+    a = np.asarray(values, dtype=np.float64)
+    low, high = np.percentile(a, SPREAD)
+    return float(a.mean()), float(low), float(high), len(a)
+
+
+def _levels(rows, key: str) -> list[float]:
+    return sorted({r[key] for r in rows if r.get(key) is not None})
+
+
+def _trials(rows) -> int | None:
+    trials = {r["trial"] for r in rows if r.get("trial") is not None}
+    return len(trials) if trials else None
 
 
 def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = None) -> str:
-    """Write a figure (atomically) of mean RMSE (over every problem and trial) and return its
-    kind.  The format is the one ``path``'s suffix names (:func:`plot_format`: PNG, SVG or
-    PDF); another suffix raises :class:`OutputError` before anything is drawn.
+    """Write a figure (atomically) of the RMSE of each method and return its kind; one panel
+    per file compared (files may differ in units: their RMSEs are never averaged together).
+    The format is the one ``path``'s suffix names (:func:`plot_format`: PNG, SVG or PDF);
+    another suffix raises :class:`OutputError` before anything is drawn.
 
-    ``"bars"``: one bar per method with the standard deviation as error bar, when there is
-    one noise level (or no trials); ``"lines"``: RMSE against distance noise, one line per
-    method (and angle level, unless the method's curve is the same at every angle level),
-    when several distance levels were run, like Fig. 2 of Baechler et al. (2018)
-    (against angle noise when only the angle varies).  Methods without any RMSE (no
-    truth, not applicable) are left out and named in the title.  Uses matplotlib's Agg
-    canvas directly, so no global backend is changed.
+    ``"bars"``: one bar per method (the mean over trials), its error bar from the 16th to the
+    84th percentile of the trials (never below zero), when there is one noise level (or no
+    trials); ``"lines"``: mean RMSE against distance noise, one line per method (and angle
+    level, unless the method's curve is the same at every angle level) with the same
+    percentiles as a band, when several distance levels were run, like Fig. 2 of Baechler et
+    al. (2018) (against angle noise when only the angle varies).  A log axis when the values
+    span more than a factor 20.  The title names the file(s), the noise levels held fixed and
+    the number of trials; methods without any RMSE (no truth, not applicable) are named in
+    their panel's title.  Uses matplotlib's Agg canvas directly, so no global backend is
+    changed.
     """
     fmt = plot_format(path)
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    methods = list(dict.fromkeys(r["method"] for r in rows))
-    sigmas_d = sorted({r["noise_distance"] for r in rows if r.get("noise_distance") is not None})
-    sigmas_a = sorted({r["noise_angle"] for r in rows if r.get("noise_angle") is not None})
-    figure = Figure(figsize=(6.4, 4.4), dpi=100)
+    files = list(dict.fromkeys(r["problem"] for r in rows)) or ["(no rows)"]
+    sigmas_d, sigmas_a = _levels(rows, "noise_distance"), _levels(rows, "noise_angle")
+    kind = "lines" if len(sigmas_d) > 1 or len(sigmas_a) > 1 else "bars"
+    cols = min(len(files), 3)
+    nrows = math.ceil(len(files) / cols)
+    figure = Figure(figsize=(6.4 if cols == 1 else 4.6 * cols, 4.4 * nrows + 0.3), dpi=100)
     FigureCanvasAgg(figure)
-    axes = figure.add_subplot()
-    missing = [m for m in methods if _mean_rmse(rows, m)[2] == 0]
-    shown = [m for m in methods if m not in missing]
-    if len(sigmas_d) > 1 or len(sigmas_a) > 1:
-        kind = "lines"
-        along, x, other, others = (
-            ("noise_distance", sigmas_d, "noise_angle", sigmas_a) if len(sigmas_d) > 1
-            else ("noise_angle", sigmas_a, "noise_distance", sigmas_d))
-        symbol = {"noise_distance": "σ_d", "noise_angle": "σ_α"}
-        styles = ["-", "--", ":", "-."]
-        for m_index, method in enumerate(shown):
-            curves = [[_mean_rmse(rows, method, **{along: v, other: level})[0] for v in x] for level in others]
-            if all(np.allclose(c, curves[0], rtol=1e-12, atol=0, equal_nan=True) for c in curves):
-                # the method ignores the other noise (e.g. mds and bnp the angle noise): one line
-                curves, levels = curves[:1], [None]
-            else:
-                levels = list(others)
-            for o_index, (y, level) in enumerate(zip(curves, levels)):
-                name = method if level is None else f"{method}, {symbol[other]} = {level:g}"
-                axes.plot(x, y, marker="o", linestyle=styles[o_index % len(styles)],
-                          color=f"C{m_index}", label=name)
-        axes.set_xlabel(f"{symbol[along]} ({'distance units' if along == 'noise_distance' else 'rad'})")
-        axes.set_ylabel("mean RMSE")
-        positive = [v for line in axes.get_lines() for v in line.get_ydata() if np.isfinite(v) and v > 0]
-        if positive and max(positive) / min(positive) > 20:
-            axes.set_yscale("log")
-        axes.grid(True, alpha=0.3)
-        if shown:
-            axes.legend()
-    else:
-        kind = "bars"
-        stats = [_mean_rmse(rows, m) for m in shown]
-        axes.bar(range(len(shown)), [s[0] for s in stats], yerr=[s[1] for s in stats],
-                 color=[f"C{i}" for i in range(len(shown))], capsize=4)
-        axes.set_xticks(range(len(shown)), shown)
-        axes.set_ylabel("mean RMSE")
-        axes.grid(True, axis="y", alpha=0.3)
+    for k, name in enumerate(files):
+        axes = figure.add_subplot(nrows, cols, k + 1)
+        mine = [r for r in rows if r["problem"] == name]
+        _panel(axes, mine, kind, sigmas_d, sigmas_a)
+        missing = [m for m in dict.fromkeys(r["method"] for r in mine)
+                   if _rmse_stats(mine, m)[3] == 0]
+        label = os.path.basename(name) if len(files) > 1 else name
+        axes.set_title(label + (f"\nno RMSE: {', '.join(missing)}" if missing else ""),
+                       fontsize=9)
     parts = [title] if title else []
-    if len(sigmas_d) == 1 and len(sigmas_a) <= 1 and kind == "bars":
-        parts.append(f"σ_d = {sigmas_d[0]:g}" + (f", σ_α = {sigmas_a[0]:g}" if sigmas_a else ""))
-    if missing:
-        parts.append("no RMSE: " + ", ".join(missing))
-    if parts:
-        axes.set_title("; ".join(parts), fontsize=10)
+    parts.append(", ".join(files) if len(files) <= 3 else f"{len(files)} files")
+    fixed = []
+    if kind == "bars" or len(sigmas_d) == 1:
+        fixed += [f"σ_d = {sigmas_d[0]:g}"] if len(sigmas_d) == 1 else []
+    if kind == "bars" or len(sigmas_a) == 1:
+        fixed += [f"σ_α = {sigmas_a[0]:g}"] if len(sigmas_a) == 1 else []
+    trials = _trials(rows)
+    fixed.append(f"{trials} trial{'s' if trials != 1 else ''}" if trials else "the files' "
+                 "measurements (no trials)")
+    if trials and trials > 1:
+        fixed.append(f"{'bars' if kind == 'bars' else 'bands'}: {SPREAD[0]}th-{SPREAD[1]}th "
+                     "percentile of the trials")
+    parts.append(", ".join(fixed))
+    figure.suptitle("\n".join(parts), fontsize=10)
     figure.tight_layout()
     with atomic_path(path, "--plot") as tmp:
         with open(tmp, "wb") as handle:
@@ -362,3 +353,56 @@ def plot(rows: Sequence[Mapping[str, Any]], path: str, *, title: str | None = No
             handle.flush()
             os.fsync(handle.fileno())
     return kind
+
+
+def _log_if_wide(axes, values) -> None:
+    positive = [v for v in values if np.isfinite(v) and v > 0]
+    if positive and max(positive) / min(positive) > 20:
+        axes.set_yscale("log")
+
+
+def _panel(axes, rows, kind: str, sigmas_d, sigmas_a) -> None:
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    shown = [m for m in methods if _rmse_stats(rows, m)[3] > 0]
+    if kind == "lines":
+        along, x, other, others = (
+            ("noise_distance", sigmas_d, "noise_angle", sigmas_a) if len(sigmas_d) > 1
+            else ("noise_angle", sigmas_a, "noise_distance", sigmas_d))
+        others = others or [None]
+        symbol = {"noise_distance": "σ_d", "noise_angle": "σ_α"}
+        styles = ["-", "--", ":", "-."]
+        values = []
+        for m_index, method in enumerate(shown):
+            curves = [[_rmse_stats(rows, method, **{along: v, **({other: level} if level is not None else {})})
+                       for v in x] for level in others]
+            means = [[c[0] for c in curve] for curve in curves]
+            if all(np.allclose(c, means[0], rtol=1e-12, atol=0, equal_nan=True) for c in means):
+                # the method ignores the other noise (e.g. mds and bnp the angle noise): one line
+                curves, levels = curves[:1], [None]
+            else:
+                levels = list(others)
+            for o_index, (curve, level) in enumerate(zip(curves, levels)):
+                name = method if level is None else f"{method}, {symbol[other]} = {level:g}"
+                mean, low, high = (np.array([c[i] for c in curve]) for i in range(3))
+                axes.plot(x, mean, marker="o", linestyle=styles[o_index % len(styles)],
+                          color=f"C{m_index}", label=name)
+                axes.fill_between(x, low, high, color=f"C{m_index}", alpha=0.15, linewidth=0)
+                values += list(mean) + list(low) + list(high)
+        axes.set_xlabel(f"{symbol[along]} ({'distance units' if along == 'noise_distance' else 'rad'})")
+        axes.set_ylabel("mean RMSE")
+        _log_if_wide(axes, values)
+        axes.grid(True, alpha=0.3)
+        if shown:
+            axes.legend(fontsize=8)
+        return
+    stats = [_rmse_stats(rows, m) for m in shown]
+    means = np.array([s[0] for s in stats])
+    # asymmetric bars from the percentiles: a spread that never reaches below zero
+    below = np.maximum(means - np.array([s[1] for s in stats]), 0.0)
+    above = np.maximum(np.array([s[2] for s in stats]) - means, 0.0)
+    axes.bar(range(len(shown)), means, yerr=[below, above],
+             color=[f"C{i}" for i in range(len(shown))], capsize=4)
+    axes.set_xticks(range(len(shown)), shown)
+    axes.set_ylabel("mean RMSE")
+    _log_if_wide(axes, list(means - below) + list(means + above))
+    axes.grid(True, axis="y", alpha=0.3)

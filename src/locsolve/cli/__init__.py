@@ -15,7 +15,7 @@ from locsolve.cli.common import LocsolveGroup
 
 #: command name -> module of locsolve.cli defining a click command of that name
 COMMANDS = {name: name for name in
-            ("validate", "info", "solve", "show", "regress", "compare", "generate")}
+            ("validate", "info", "solve", "show", "plot", "regress", "compare", "generate")}
 
 
 class Commands(LocsolveGroup):

@@ -35,6 +35,7 @@ Examples:
   locsolve solve problems/network-12.yaml --jobs 2      # one problem over two workers
   locsolve solve problems/*.yaml -o out --jobs 2        # one result each + out/summary.json
   locsolve solve problems/*.yaml -o out --scheduler local   # on a dask LocalCluster
+  locsolve solve problems/octahedral.yaml --plot octa.png   # and a picture of the 6 modes
 
 \b
 Options given here override the problem file's solver: section.
@@ -57,10 +58,13 @@ SIGTERM) stops them, each writing what it found (incomplete); three times abando
 @solver_flags
 @click.option("--json", "json_out", type=click.Path(dir_okay=False, path_type=str),
               help="Also write the JSON summary to this file ('-' for stdout).")
+@click.option("--plot", "plot_out", type=click.Path(dir_okay=False, path_type=str),
+              help="Also draw the solutions to this figure, as locsolve plot does (one "
+                   "problem; needs matplotlib): .png, .svg or .pdf.")
 @click.option("--force", is_flag=True, help="Solve problems above the size limit too.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.pass_context
-def solve(ctx, problems, output, jobs, scheduler, json_out, force, quiet, **flags):
+def solve(ctx, problems, output, jobs, scheduler, json_out, plot_out, force, quiet, **flags):
     """Find every configuration allowed by each PROBLEM's ranges and orientation signs.
 
     Runs the branch-and-prune solver of Porta, Rull & Thomas (2016): bound smoothing,
@@ -69,6 +73,8 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, force, quiet, **flag
     """
     options = solver_options(flags)
     check_writable(json_out, "--json")
+    if plot_out:
+        _check_plot(plot_out, len(problems) > 1 or bool(output and Path(output).is_dir()))
     if len(problems) > 1 or (output and Path(output).is_dir()):
         return _batch(ctx, problems, output, jobs, scheduler, dict(options, force=force),
                       json_out, quiet)
@@ -83,8 +89,28 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, force, quiet, **flag
     _emit_json(data, json_out)
     if not quiet and json_out != "-":
         render(data, console())
+    if plot_out:
+        from locsolve import plot
+
+        plot.write(result, plot_out, option="--plot")
+        if not quiet and json_out != "-":
+            console().print(f"[dim]plotted: {plot_out}[/]")
     if stop.exit_status is not None:
         ctx.exit(stop.exit_status)
+
+
+def _check_plot(path: str, several: bool) -> None:
+    """--plot is refused before any work: several problems, a suffix matplotlib cannot
+    write, an unwritable path, no matplotlib."""
+    from locsolve import plot
+    from locsolve.errors import OptionError
+
+    if several:
+        raise OptionError("draws one problem's result; for several, run locsolve plot on each "
+                          "result file", option="--plot")
+    plot.figure_format(path, "--plot")
+    check_writable(path, "--plot")
+    plot.require_matplotlib("--plot")
 
 
 def _batch(ctx, problems, output, jobs, scheduler, options, json_out, quiet):
