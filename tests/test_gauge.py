@@ -39,22 +39,30 @@ def test_gauge_fixes_the_first_points_and_keeps_distances(q):
         assert Y[1, 0] > 0 and (q == 1 or np.all(Y[1, 1:] == 0))
         if q >= 2:
             assert Y[2, 1] > 0 and np.all(Y[2, 2:] == 0)
+        if q == 3:
+            assert Y[3, 2] > 0
         assert np.allclose(squared_distances(Y), squared_distances(X), rtol=1e-12, atol=1e-12)
         # moved rigidly anywhere first: the same picture
         Z = X @ rotation(rng, q) + rng.normal(size=q) * 10
         assert np.allclose(to_gauge(Z), Y, atol=1e-9)
 
 
-def test_mirror_images_in_2d_coincide_and_in_3d_show_the_opposite_z():
-    """2-D: the third point's side is fixed (a mirror image is the same picture); 3-D: a
-    proper rotation only, so a mirror image shows mirrored in z."""
+def test_mirror_images_of_one_configuration_are_one_picture():
+    """2-D: the third point's side is fixed; 3-D: the fourth point's (z > 0); so a mirror
+    image (the same solution in distance space) is the same picture."""
     rng = np.random.default_rng(7)
     X = rng.normal(size=(5, 2))
     assert np.allclose(to_gauge(X * [1, -1]), to_gauge(X), atol=1e-12)
-    X = rng.normal(size=(5, 3))
-    mirrored = to_gauge(X * [1, 1, -1])
-    assert np.allclose(mirrored, to_gauge(X) * [1, 1, -1], atol=1e-12)
-    assert not np.allclose(mirrored, to_gauge(X), atol=1e-3)  # and they differ
+    for _ in range(20):
+        X = rng.normal(size=(6, 3))
+        Y = to_gauge(X)
+        assert Y[3, 2] > 0
+        assert np.allclose(to_gauge(X * [1, 1, -1]), Y, atol=1e-12)
+        assert np.allclose(to_gauge(X @ rotation(rng, 3) * [-1, 1, 1]), Y, atol=1e-9)
+    # the fourth point in the plane of the first three: the next one takes its role
+    X = rng.normal(size=(6, 3))
+    X[3] = X[0] + 0.3 * (X[1] - X[0]) + 0.5 * (X[2] - X[0])
+    assert to_gauge(X)[3, 2] == pytest.approx(0.0, abs=1e-12) and to_gauge(X)[4, 2] > 0
 
 
 def test_degenerate_points_are_skipped():

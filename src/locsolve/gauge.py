@@ -10,9 +10,11 @@ that depends on the configuration alone:
 * 2-D: the next point off that line (the *third role*) in the upper half-plane, y > 0 (by a
   reflection when needed: 2-D has no proper rotation that keeps the first two in place and
   moves the third across the axis, and the embedding's handedness carries no information);
-* 3-D: the next point off that line in the xy-plane with y > 0, by a proper rotation only;
-  nothing fixes the sign of z, so the embedding's handedness is kept and a mirror image
-  shows with the opposite z;
+* 3-D: the next point off that line in the xy-plane with y > 0, and the next point off that
+  plane (the *fourth role*) at z > 0 (by a reflection when needed, as in 2-D: the
+  handedness of an embedding without anchors carries no information, so mirror images of
+  one configuration show as the same picture and a manipulator's platform sits above its
+  base in every mode);
 * 1-D: the second role on +x (a reflection of the line when needed).
 
 A point closer than :data:`DEGENERATE` (relative to the configuration's size) to the origin,
@@ -78,11 +80,27 @@ def frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if np.linalg.norm(v) > 0.5:
             axes.append(v / np.linalg.norm(v))
     B = np.array(axes).T if axes else np.eye(q)
-    if q == 3 and np.linalg.det(B) < 0:
-        B[:, 2] = -B[:, 2]  # 3-D: a proper rotation (x and y fixed by the roles, z = x × y)
+    if q == 3:
+        if np.linalg.det(B) < 0:
+            B[:, 2] = -B[:, 2]  # z = x × y, unless the fourth role says otherwise
+        fourth = _fourth_role(X - origin, B, chosen)
+        if fourth is not None and (X[fourth] - origin) @ B[:, 2] < 0:
+            B[:, 2] = -B[:, 2]
     elif q == 2 and len(chosen) < 3 and np.linalg.det(B) < 0:
         B[:, 1] = -B[:, 1]  # no third role: nothing calls for a reflection
     return origin, B
+
+
+def _fourth_role(Y: np.ndarray, B: np.ndarray, chosen) -> int | None:
+    """3-D: the first point (after the three roles) off the plane of the roles."""
+    if len(chosen) < 3:
+        return None
+    size = float(np.abs(Y).max())
+    z = Y @ B[:, 2]
+    for i in range(chosen[-1] + 1, len(Y)):
+        if abs(float(z[i])) > DEGENERATE * size:
+            return i
+    return None
 
 
 def to_gauge(X: np.ndarray) -> np.ndarray:
