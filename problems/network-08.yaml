@@ -2,45 +2,46 @@
 # than this file. The expectations come from tests/test_corpus_expectations.py.
 locsolve: 1
 name: network-08
-description: 'A random rigid planar network of 8 sensors in a 10 m square (seed 4, truth rounded to mm),
-  grown by Henneberg steps: a triangle, then each node exact to two of its four nearest earlier nodes,
-  plus 2 extra pair(s); 4 orientation signs taken from the truth for random (face, apexes) choices (locsolve.generate.orientation_signs).
-  Trilateration delivers all valid solutions and orientation constraints remove flip ambiguities (paper
-  000: Porta, Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every
-  branch filtered by the extra pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
+description: 'A random rigid planar network of 8 sensors in a 10 m square (seed 4, truth rounded to 1/1024
+  m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact
+  to two of its four nearest earlier nodes, plus 2 extra pair(s); 4 orientation signs taken from the truth
+  for random (face, apexes) choices (locsolve.generate.orientation_signs). Trilateration delivers all
+  valid solutions and orientation constraints remove flip ambiguities (paper 000: Porta, Rull, Thomas,
+  Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every branch filtered by the extra
+  pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
 dimension: 2
 points: [P1, P2, P3, P4, P5, P6, P7, P8]
 unknown_max: 51.0
 distances:
-- {pair: [P1, P2], squared: [18.642586000000005, 18.642586000000005]}
-- {pair: [P1, P3], squared: [13.086552999999997, 13.086552999999997]}
-- {pair: [P1, P4], squared: [13.337168, 13.337168]}
-- {pair: [P1, P7], squared: [33.982051999999996, 33.982051999999996]}
-- {pair: [P1, P8], squared: [2.173977000000002, 2.173977000000002]}
-- {pair: [P2, P3], squared: [22.345193000000002, 22.345193000000002]}
-- {pair: [P2, P4], squared: [3.9160180000000016, 3.9160180000000016]}
-- {pair: [P3, P4], squared: [7.863425000000001, 7.863425000000001]}
-- {pair: [P3, P5], squared: [9.782439999999998, 9.782439999999998]}
-- {pair: [P3, P6], squared: [9.704753000000002, 9.704753000000002]}
-- {pair: [P4, P5], squared: [14.131445, 14.131445]}
-- {pair: [P4, P6], squared: [10.168738000000001, 10.168738000000001]}
-- {pair: [P4, P8], squared: [7.1336330000000014, 7.1336330000000014]}
-- {pair: [P5, P6], squared: [0.5385250000000004, 0.5385250000000004]}
-- {pair: [P5, P7], squared: [25.459421, 25.459421]}
+- {pair: [P1, P2], squared: [18.640579223632812, 18.640579223632812]}
+- {pair: [P1, P3], squared: [13.091092109680176, 13.091092109680176]}
+- {pair: [P1, P4], squared: [13.338582038879395, 13.338582038879395]}
+- {pair: [P1, P7], squared: [33.98385047912598, 33.98385047912598]}
+- {pair: [P1, P8], squared: [2.174130439758301, 2.174130439758301]}
+- {pair: [P2, P3], squared: [22.35032367706299, 22.35032367706299]}
+- {pair: [P2, P4], squared: [3.919102668762207, 3.919102668762207]}
+- {pair: [P3, P4], squared: [7.8627471923828125, 7.8627471923828125]}
+- {pair: [P3, P5], squared: [9.793352127075195, 9.793352127075195]}
+- {pair: [P3, P6], squared: [9.711609840393066, 9.711609840393066]}
+- {pair: [P4, P5], squared: [14.135660171508789, 14.135660171508789]}
+- {pair: [P4, P6], squared: [10.166726112365723, 10.166726112365723]}
+- {pair: [P4, P8], squared: [7.135095596313477, 7.135095596313477]}
+- {pair: [P5, P6], squared: [0.5396127700805664, 0.5396127700805664]}
+- {pair: [P5, P7], squared: [25.470166206359863, 25.470166206359863]}
 orientations:
 - {face: [P1, P6], apexes: [P4, P5], sign: opposite}
 - {face: [P1, P7], apexes: [P3, P8], sign: same}
 - {face: [P1, P8], apexes: [P2, P6], sign: same}
 - {face: [P3, P5], apexes: [P4, P6], sign: same}
 truth:
-  P1: [9.431, 5.113]
-  P2: [9.762, 0.808]
-  P3: [6.074, 3.765]
-  P4: [8.019, 1.745]
-  P5: [8.716, 5.439]
-  P6: [9.022, 4.772]
-  P7: [4.305, 7.889]
-  P8: [9.842, 3.697]
+  P1: [9.4306640625, 5.11328125]
+  P2: [9.7626953125, 0.80859375]
+  P3: [6.0732421875, 3.7646484375]
+  P4: [8.0185546875, 1.7451171875]
+  P5: [8.716796875, 5.439453125]
+  P6: [9.0224609375, 4.771484375]
+  P7: [4.3046875, 7.8896484375]
+  P8: [9.841796875, 3.697265625]
 expect:
   status: complete
   solutions: 7

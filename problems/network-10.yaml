@@ -2,34 +2,35 @@
 # than this file. The expectations come from tests/test_corpus_expectations.py.
 locsolve: 1
 name: network-10
-description: 'A random rigid planar network of 10 sensors in a 10 m square (seed 5, truth rounded to mm),
-  grown by Henneberg steps: a triangle, then each node exact to two of its four nearest earlier nodes,
-  plus 1 extra pair(s); 6 orientation signs taken from the truth for random (face, apexes) choices (locsolve.generate.orientation_signs).
-  Trilateration delivers all valid solutions and orientation constraints remove flip ambiguities (paper
-  000: Porta, Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every
-  branch filtered by the extra pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
+description: 'A random rigid planar network of 10 sensors in a 10 m square (seed 5, truth rounded to 1/1024
+  m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact
+  to two of its four nearest earlier nodes, plus 1 extra pair(s); 6 orientation signs taken from the truth
+  for random (face, apexes) choices (locsolve.generate.orientation_signs). Trilateration delivers all
+  valid solutions and orientation constraints remove flip ambiguities (paper 000: Porta, Rull, Thomas,
+  Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every branch filtered by the extra
+  pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
 dimension: 2
 points: [P1, P2, P3, P4, P5, P6, P7, P8, P9, P10]
 unknown_max: 101.0
 distances:
-- {pair: [P1, P2], squared: [35.65145000000001, 35.65145000000001]}
-- {pair: [P1, P3], squared: [74.43514600000002, 74.43514600000002]}
-- {pair: [P1, P4], squared: [73.87710100000001, 73.87710100000001]}
-- {pair: [P2, P3], squared: [22.241571999999998, 22.241571999999998]}
-- {pair: [P2, P6], squared: [2.142810000000001, 2.142810000000001]}
-- {pair: [P2, P7], squared: [48.035872000000005, 48.035872000000005]}
-- {pair: [P2, P8], squared: [45.804032, 45.804032]}
-- {pair: [P3, P4], squared: [24.005277, 24.005277]}
-- {pair: [P3, P5], squared: [37.92356500000001, 37.92356500000001]}
-- {pair: [P3, P6], squared: [38.037346, 38.037346]}
-- {pair: [P3, P7], squared: [49.42056400000001, 49.42056400000001]}
-- {pair: [P3, P9], squared: [12.659440999999998, 12.659440999999998]}
-- {pair: [P4, P5], squared: [103.93093000000002, 103.93093000000002]}
-- {pair: [P4, P9], squared: [20.069449999999996, 20.069449999999996]}
-- {pair: [P4, P10], squared: [7.217149000000002, 7.217149000000002]}
-- {pair: [P5, P7], squared: [14.969821000000001, 14.969821000000001]}
-- {pair: [P6, P8], squared: [43.19061799999999, 43.19061799999999]}
-- {pair: [P6, P10], squared: [3.076218000000001, 3.076218000000001]}
+- {pair: [P1, P2], squared: [35.645362854003906, 35.645362854003906]}
+- {pair: [P1, P3], squared: [74.4322681427002, 74.4322681427002]}
+- {pair: [P1, P4], squared: [73.87550449371338, 73.87550449371338]}
+- {pair: [P2, P3], squared: [22.24314308166504, 22.24314308166504]}
+- {pair: [P2, P6], squared: [2.141079902648926, 2.141079902648926]}
+- {pair: [P2, P7], squared: [48.03250312805176, 48.03250312805176]}
+- {pair: [P2, P8], squared: [45.798062324523926, 45.798062324523926]}
+- {pair: [P3, P4], squared: [24.003605842590332, 24.003605842590332]}
+- {pair: [P3, P5], squared: [37.92614459991455, 37.92614459991455]}
+- {pair: [P3, P6], squared: [38.030632972717285, 38.030632972717285]}
+- {pair: [P3, P7], squared: [49.42713165283203, 49.42713165283203]}
+- {pair: [P3, P9], squared: [12.659344673156738, 12.659344673156738]}
+- {pair: [P4, P5], squared: [103.93684387207031, 103.93684387207031]}
+- {pair: [P4, P9], squared: [20.07431983947754, 20.07431983947754]}
+- {pair: [P4, P10], squared: [7.215306282043457, 7.215306282043457]}
+- {pair: [P5, P7], squared: [14.979897499084473, 14.979897499084473]}
+- {pair: [P6, P8], squared: [43.19923400878906, 43.19923400878906]}
+- {pair: [P6, P10], squared: [3.0739641189575195, 3.0739641189575195]}
 orientations:
 - {face: [P1, P7], apexes: [P3, P6], sign: same}
 - {face: [P1, P8], apexes: [P5, P7], sign: same}
@@ -38,16 +39,16 @@ orientations:
 - {face: [P4, P7], apexes: [P1, P3], sign: opposite}
 - {face: [P5, P7], apexes: [P2, P8], sign: same}
 truth:
-  P1: [8.05, 8.079]
-  P2: [5.153, 2.858]
-  P3: [0.539, 3.834]
-  P4: [4.085, 0.453]
-  P5: [0.488, 9.992]
-  P6: [6.524, 2.345]
-  P7: [4.349, 9.742]
-  P8: [8.977, 8.442]
-  P9: [3.924, 4.93]
-  P10: [6.767, 0.608]
+  P1: [8.0498046875, 8.0791015625]
+  P2: [5.1533203125, 2.8583984375]
+  P3: [0.5390625, 3.833984375]
+  P4: [4.0849609375, 0.453125]
+  P5: [0.4873046875, 9.9921875]
+  P6: [6.5234375, 2.3447265625]
+  P7: [4.349609375, 9.7421875]
+  P8: [8.9765625, 8.4423828125]
+  P9: [3.923828125, 4.9306640625]
+  P10: [6.7666015625, 0.6083984375]
 expect:
   status: complete
   solutions: 8

@@ -2,33 +2,34 @@
 # than this file. The expectations come from tests/test_corpus_expectations.py.
 locsolve: 1
 name: network-10b
-description: 'A random rigid planar network of 10 sensors in a 10 m square (seed 4, truth rounded to mm),
-  grown by Henneberg steps: a triangle, then each node exact to two of its four nearest earlier nodes,
-  plus 0 extra pair(s); 6 orientation signs taken from the truth for random (face, apexes) choices (locsolve.generate.orientation_signs).
-  Trilateration delivers all valid solutions and orientation constraints remove flip ambiguities (paper
-  000: Porta, Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every
-  branch filtered by the extra pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
+description: 'A random rigid planar network of 10 sensors in a 10 m square (seed 4, truth rounded to 1/1024
+  m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact
+  to two of its four nearest earlier nodes, plus 0 extra pair(s); 6 orientation signs taken from the truth
+  for random (face, apexes) choices (locsolve.generate.orientation_signs). Trilateration delivers all
+  valid solutions and orientation constraints remove flip ambiguities (paper 000: Porta, Rull, Thomas,
+  Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every branch filtered by the extra
+  pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
 dimension: 2
 points: [P1, P2, P3, P4, P5, P6, P7, P8, P9, P10]
 unknown_max: 65.0
 distances:
-- {pair: [P1, P2], squared: [18.642586000000005, 18.642586000000005]}
-- {pair: [P1, P3], squared: [13.086552999999997, 13.086552999999997]}
-- {pair: [P1, P4], squared: [13.337168, 13.337168]}
-- {pair: [P1, P5], squared: [0.6175009999999996, 0.6175009999999996]}
-- {pair: [P1, P7], squared: [33.982051999999996, 33.982051999999996]}
-- {pair: [P1, P9], squared: [17.51389299999999, 17.51389299999999]}
-- {pair: [P2, P3], squared: [22.345193000000002, 22.345193000000002]}
-- {pair: [P2, P4], squared: [3.9160180000000016, 3.9160180000000016]}
-- {pair: [P4, P5], squared: [14.131445, 14.131445]}
-- {pair: [P4, P6], squared: [10.168738000000001, 10.168738000000001]}
-- {pair: [P5, P6], squared: [0.5385250000000004, 0.5385250000000004]}
-- {pair: [P5, P7], squared: [25.459421, 25.459421]}
-- {pair: [P5, P8], squared: [4.3024400000000025, 4.3024400000000025]}
-- {pair: [P5, P10], squared: [48.572220999999985, 48.572220999999985]}
-- {pair: [P6, P8], squared: [1.8280250000000007, 1.8280250000000007]}
-- {pair: [P6, P9], squared: [20.85721299999999, 20.85721299999999]}
-- {pair: [P6, P10], squared: [54.224514000000006, 54.224514000000006]}
+- {pair: [P1, P2], squared: [18.640579223632812, 18.640579223632812]}
+- {pair: [P1, P3], squared: [13.091092109680176, 13.091092109680176]}
+- {pair: [P1, P4], squared: [13.338582038879395, 13.338582038879395]}
+- {pair: [P1, P5], squared: [0.6159944534301758, 0.6159944534301758]}
+- {pair: [P1, P7], squared: [33.98385047912598, 33.98385047912598]}
+- {pair: [P1, P9], squared: [17.512277603149414, 17.512277603149414]}
+- {pair: [P2, P3], squared: [22.35032367706299, 22.35032367706299]}
+- {pair: [P2, P4], squared: [3.919102668762207, 3.919102668762207]}
+- {pair: [P4, P5], squared: [14.135660171508789, 14.135660171508789]}
+- {pair: [P4, P6], squared: [10.166726112365723, 10.166726112365723]}
+- {pair: [P5, P6], squared: [0.5396127700805664, 0.5396127700805664]}
+- {pair: [P5, P7], squared: [25.470166206359863, 25.470166206359863]}
+- {pair: [P5, P8], squared: [4.30084228515625, 4.30084228515625]}
+- {pair: [P5, P10], squared: [48.57774829864502, 48.57774829864502]}
+- {pair: [P6, P8], squared: [1.8252573013305664, 1.8252573013305664]}
+- {pair: [P6, P9], squared: [20.862215042114258, 20.862215042114258]}
+- {pair: [P6, P10], squared: [54.22722053527832, 54.22722053527832]}
 orientations:
 - {face: [P1, P7], apexes: [P2, P8], sign: same}
 - {face: [P2, P3], apexes: [P6, P10], sign: opposite}
@@ -37,16 +38,16 @@ orientations:
 - {face: [P3, P9], apexes: [P1, P4], sign: same}
 - {face: [P6, P8], apexes: [P2, P10], sign: same}
 truth:
-  P1: [9.431, 5.113]
-  P2: [9.762, 0.808]
-  P3: [6.074, 3.765]
-  P4: [8.019, 1.745]
-  P5: [8.716, 5.439]
-  P6: [9.022, 4.772]
-  P7: [4.305, 7.889]
-  P8: [9.842, 3.697]
-  P9: [9.689, 9.29]
-  P10: [1.777, 6.089]
+  P1: [9.4306640625, 5.11328125]
+  P2: [9.7626953125, 0.80859375]
+  P3: [6.0732421875, 3.7646484375]
+  P4: [8.0185546875, 1.7451171875]
+  P5: [8.716796875, 5.439453125]
+  P6: [9.0224609375, 4.771484375]
+  P7: [4.3046875, 7.8896484375]
+  P8: [9.841796875, 3.697265625]
+  P9: [9.689453125, 9.2900390625]
+  P10: [1.77734375, 6.0888671875]
 expect:
   status: complete
   solutions: 4

@@ -2,38 +2,39 @@
 # than this file. The expectations come from tests/test_corpus_expectations.py.
 locsolve: 1
 name: network-12
-description: 'A random rigid planar network of 12 sensors in a 10 m square (seed 2, truth rounded to mm),
-  grown by Henneberg steps: a triangle, then each node exact to two of its four nearest earlier nodes,
-  plus 1 extra pair(s); 15 orientation signs taken from the truth for random (face, apexes) choices (locsolve.generate.orientation_signs).
-  Trilateration delivers all valid solutions and orientation constraints remove flip ambiguities (paper
-  000: Porta, Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every
-  branch filtered by the extra pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
+description: 'A random rigid planar network of 12 sensors in a 10 m square (seed 2, truth rounded to 1/1024
+  m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact
+  to two of its four nearest earlier nodes, plus 1 extra pair(s); 15 orientation signs taken from the
+  truth for random (face, apexes) choices (locsolve.generate.orientation_signs). Trilateration delivers
+  all valid solutions and orientation constraints remove flip ambiguities (paper 000: Porta, Rull, Thomas,
+  Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every branch filtered by the extra
+  pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
 dimension: 2
 points: [P1, P2, P3, P4, P5, P6, P7, P8, P9, P10, P11, P12]
 unknown_max: 90.0
 distances:
-- {pair: [P1, P2], squared: [34.805032, 34.805032]}
-- {pair: [P1, P3], squared: [29.956826000000003, 29.956826000000003]}
-- {pair: [P1, P4], squared: [6.467524999999998, 6.467524999999998]}
-- {pair: [P1, P7], squared: [16.673363999999996, 16.673363999999996]}
-- {pair: [P1, P11], squared: [5.232211999999999, 5.232211999999999]}
-- {pair: [P2, P3], squared: [45.12256999999999, 45.12256999999999]}
-- {pair: [P2, P4], squared: [39.360593, 39.360593]}
-- {pair: [P2, P5], squared: [61.05268899999999, 61.05268899999999]}
-- {pair: [P2, P6], squared: [6.684084999999996, 6.684084999999996]}
-- {pair: [P2, P9], squared: [37.29876800000001, 37.29876800000001]}
-- {pair: [P3, P5], squared: [11.075945, 11.075945]}
-- {pair: [P3, P6], squared: [33.609109000000004, 33.609109000000004]}
-- {pair: [P3, P7], squared: [3.1572740000000024, 3.1572740000000024]}
-- {pair: [P3, P8], squared: [4.053645000000001, 4.053645000000001]}
-- {pair: [P3, P12], squared: [8.694821000000003, 8.694821000000003]}
-- {pair: [P4, P5], squared: [37.035169999999994, 37.035169999999994]}
-- {pair: [P4, P10], squared: [5.8970530000000005, 5.8970530000000005]}
-- {pair: [P5, P8], squared: [2.2430479999999995, 2.2430479999999995]}
-- {pair: [P6, P10], squared: [3.052233000000001, 3.052233000000001]}
-- {pair: [P7, P12], squared: [22.161365000000014, 22.161365000000014]}
-- {pair: [P8, P9], squared: [29.907916999999998, 29.907916999999998]}
-- {pair: [P8, P11], squared: [2.0806649999999998, 2.0806649999999998]}
+- {pair: [P1, P2], squared: [34.81076908111572, 34.81076908111572]}
+- {pair: [P1, P3], squared: [29.944958686828613, 29.944958686828613]}
+- {pair: [P1, P4], squared: [6.465996742248535, 6.465996742248535]}
+- {pair: [P1, P7], squared: [16.673288345336914, 16.673288345336914]}
+- {pair: [P1, P11], squared: [5.2275390625, 5.2275390625]}
+- {pair: [P2, P3], squared: [45.11509895324707, 45.11509895324707]}
+- {pair: [P2, P4], squared: [39.368412017822266, 39.368412017822266]}
+- {pair: [P2, P5], squared: [61.06201648712158, 61.06201648712158]}
+- {pair: [P2, P6], squared: [6.686798095703125, 6.686798095703125]}
+- {pair: [P2, P9], squared: [37.30075550079346, 37.30075550079346]}
+- {pair: [P3, P5], squared: [11.074280738830566, 11.074280738830566]}
+- {pair: [P3, P6], squared: [33.599565505981445, 33.599565505981445]}
+- {pair: [P3, P7], squared: [3.1551942825317383, 3.1551942825317383]}
+- {pair: [P3, P8], squared: [4.05352783203125, 4.05352783203125]}
+- {pair: [P3, P12], squared: [8.696255683898926, 8.696255683898926]}
+- {pair: [P4, P5], squared: [37.02884006500244, 37.02884006500244]}
+- {pair: [P4, P10], squared: [5.893039703369141, 5.893039703369141]}
+- {pair: [P5, P8], squared: [2.241776466369629, 2.241776466369629]}
+- {pair: [P6, P10], squared: [3.051666259765625, 3.051666259765625]}
+- {pair: [P7, P12], squared: [22.15972900390625, 22.15972900390625]}
+- {pair: [P8, P9], squared: [29.921727180480957, 29.921727180480957]}
+- {pair: [P8, P11], squared: [2.0816774368286133, 2.0816774368286133]}
 orientations:
 - {face: [P1, P4], apexes: [P6, P7], sign: same}
 - {face: [P1, P5], apexes: [P7, P11], sign: same}
@@ -51,18 +52,18 @@ orientations:
 - {face: [P7, P12], apexes: [P1, P6], sign: same}
 - {face: [P8, P12], apexes: [P1, P11], sign: same}
 truth:
-  P1: [2.616, 2.985]
-  P2: [8.142, 0.919]
-  P3: [6.001, 7.286]
-  P4: [1.879, 0.551]
-  P5: [2.75, 6.574]
-  P6: [5.623, 1.501]
-  P7: [4.326, 6.693]
-  P8: [4.228, 6.332]
-  P9: [9.674, 6.831]
-  P10: [3.916, 1.873]
-  P11: [3.46, 5.111]
-  P12: [8.912, 7.756]
+  P1: [2.6162109375, 2.9853515625]
+  P2: [8.142578125, 0.9189453125]
+  P3: [6.0009765625, 7.28515625]
+  P4: [1.87890625, 0.5517578125]
+  P5: [2.75, 6.57421875]
+  P6: [5.623046875, 1.5009765625]
+  P7: [4.326171875, 6.693359375]
+  P8: [4.2275390625, 6.33203125]
+  P9: [9.6748046875, 6.8310546875]
+  P10: [3.916015625, 1.8720703125]
+  P11: [3.4599609375, 5.1103515625]
+  P12: [8.912109375, 7.755859375]
 expect:
   status: complete
   solutions: 4

@@ -2,38 +2,39 @@
 # than this file. The expectations come from tests/test_corpus_expectations.py.
 locsolve: 1
 name: network-12b
-description: 'A random rigid planar network of 12 sensors in a 10 m square (seed 5, truth rounded to mm),
-  grown by Henneberg steps: a triangle, then each node exact to two of its four nearest earlier nodes,
-  plus 1 extra pair(s); 15 orientation signs taken from the truth for random (face, apexes) choices (locsolve.generate.orientation_signs).
-  Trilateration delivers all valid solutions and orientation constraints remove flip ambiguities (paper
-  000: Porta, Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every
-  branch filtered by the extra pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
+description: 'A random rigid planar network of 12 sensors in a 10 m square (seed 5, truth rounded to 1/1024
+  m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact
+  to two of its four nearest earlier nodes, plus 1 extra pair(s); 15 orientation signs taken from the
+  truth for random (face, apexes) choices (locsolve.generate.orientation_signs). Trilateration delivers
+  all valid solutions and orientation constraints remove flip ambiguities (paper 000: Porta, Rull, Thomas,
+  Sensors 16(7):1096, 2016, Sec. 2). Established by trilateration over every branch filtered by the extra
+  pairs and the signs (tests/test_corpus_expectations.py), not by the solver.'
 dimension: 2
 points: [P1, P2, P3, P4, P5, P6, P7, P8, P9, P10, P11, P12]
 unknown_max: 105.0
 distances:
-- {pair: [P1, P2], squared: [35.65145000000001, 35.65145000000001]}
-- {pair: [P1, P3], squared: [74.43514600000002, 74.43514600000002]}
-- {pair: [P1, P4], squared: [73.87710100000001, 73.87710100000001]}
-- {pair: [P1, P6], squared: [35.207432000000004, 35.207432000000004]}
-- {pair: [P2, P3], squared: [22.241571999999998, 22.241571999999998]}
-- {pair: [P2, P4], squared: [6.9246490000000005, 6.9246490000000005]}
-- {pair: [P2, P5], squared: [72.656181, 72.656181]}
-- {pair: [P2, P6], squared: [2.142810000000001, 2.142810000000001]}
-- {pair: [P2, P7], squared: [48.035872000000005, 48.035872000000005]}
-- {pair: [P2, P9], squared: [5.803624999999998, 5.803624999999998]}
-- {pair: [P2, P10], squared: [7.6674960000000025, 7.6674960000000025]}
-- {pair: [P2, P11], squared: [0.18285800000000046, 0.18285800000000046]}
-- {pair: [P3, P6], squared: [38.037346, 38.037346]}
-- {pair: [P3, P9], squared: [12.659440999999998, 12.659440999999998]}
-- {pair: [P4, P5], squared: [103.93093000000002, 103.93093000000002]}
-- {pair: [P5, P7], squared: [14.969821000000001, 14.969821000000001]}
-- {pair: [P6, P8], squared: [43.19061799999999, 43.19061799999999]}
-- {pair: [P6, P10], squared: [3.076218000000001, 3.076218000000001]}
-- {pair: [P7, P8], squared: [23.108384, 23.108384]}
-- {pair: [P10, P11], squared: [5.90597, 5.90597]}
-- {pair: [P10, P12], squared: [4.122056000000001, 4.122056000000001]}
-- {pair: [P11, P12], squared: [14.801410000000002, 14.801410000000002]}
+- {pair: [P1, P2], squared: [35.645362854003906, 35.645362854003906]}
+- {pair: [P1, P3], squared: [74.4322681427002, 74.4322681427002]}
+- {pair: [P1, P4], squared: [73.87550449371338, 73.87550449371338]}
+- {pair: [P1, P6], squared: [35.21285343170166, 35.21285343170166]}
+- {pair: [P2, P3], squared: [22.24314308166504, 22.24314308166504]}
+- {pair: [P2, P4], squared: [6.926732063293457, 6.926732063293457]}
+- {pair: [P2, P5], squared: [72.66264820098877, 72.66264820098877]}
+- {pair: [P2, P6], squared: [2.141079902648926, 2.141079902648926]}
+- {pair: [P2, P7], squared: [48.03250312805176, 48.03250312805176]}
+- {pair: [P2, P9], squared: [5.805935859680176, 5.805935859680176]}
+- {pair: [P2, P10], squared: [7.6651763916015625, 7.6651763916015625]}
+- {pair: [P2, P11], squared: [0.18248844146728516, 0.18248844146728516]}
+- {pair: [P3, P6], squared: [38.030632972717285, 38.030632972717285]}
+- {pair: [P3, P9], squared: [12.659344673156738, 12.659344673156738]}
+- {pair: [P4, P5], squared: [103.93684387207031, 103.93684387207031]}
+- {pair: [P5, P7], squared: [14.979897499084473, 14.979897499084473]}
+- {pair: [P6, P8], squared: [43.19923400878906, 43.19923400878906]}
+- {pair: [P6, P10], squared: [3.0739641189575195, 3.0739641189575195]}
+- {pair: [P7, P8], squared: [23.09818744659424, 23.09818744659424]}
+- {pair: [P10, P11], squared: [5.903481483459473, 5.903481483459473]}
+- {pair: [P10, P12], squared: [4.123178482055664, 4.123178482055664]}
+- {pair: [P11, P12], squared: [14.79973316192627, 14.79973316192627]}
 orientations:
 - {face: [P1, P2], apexes: [P10, P12], sign: same}
 - {face: [P1, P7], apexes: [P5, P12], sign: same}
@@ -51,18 +52,18 @@ orientations:
 - {face: [P10, P11], apexes: [P4, P5], sign: same}
 - {face: [P10, P12], apexes: [P4, P11], sign: opposite}
 truth:
-  P1: [8.05, 8.079]
-  P2: [5.153, 2.858]
-  P3: [0.539, 3.834]
-  P4: [4.085, 0.453]
-  P5: [0.488, 9.992]
-  P6: [6.524, 2.345]
-  P7: [4.349, 9.742]
-  P8: [8.977, 8.442]
-  P9: [3.924, 4.93]
-  P10: [6.767, 0.608]
-  P11: [5.556, 2.715]
-  P12: [8.797, 0.642]
+  P1: [8.0498046875, 8.0791015625]
+  P2: [5.1533203125, 2.8583984375]
+  P3: [0.5390625, 3.833984375]
+  P4: [4.0849609375, 0.453125]
+  P5: [0.4873046875, 9.9921875]
+  P6: [6.5234375, 2.3447265625]
+  P7: [4.349609375, 9.7421875]
+  P8: [8.9765625, 8.4423828125]
+  P9: [3.923828125, 4.9306640625]
+  P10: [6.7666015625, 0.6083984375]
+  P11: [5.5556640625, 2.71484375]
+  P12: [8.796875, 0.642578125]
 expect:
   status: complete
   solutions: 1

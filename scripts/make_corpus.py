@@ -124,12 +124,16 @@ NETWORKS = {
     "network-12b": (12, 5, 0.2, 0.005),
 }
 SQUARE = 10.0
+#: the truth's grid, per metre (a power of 2)
+GRID = 1024
 
 
 def network(name: str) -> Problem:
     n, seed, p_extra, fraction = NETWORKS[name]
     rng = np.random.default_rng(seed)
-    truth = np.round(rng.uniform(0.0, SQUARE, size=(n, 2)), 3)
+    # on a grid of 1/1024 m (about a mm): every squared distance is then a float exactly, so
+    # these over-determined exact data are consistent and the solver can prove them
+    truth = np.round(rng.uniform(0.0, SQUARE, size=(n, 2)) * GRID) / GRID
     pairs = {(0, 1), (0, 2), (1, 2)}
     extra = 0
     for j in range(3, n):
@@ -143,7 +147,7 @@ def network(name: str) -> Problem:
     signs = generate.orientation_signs(truth, fraction, rng)
     description = (
         f"A random rigid planar network of {n} sensors in a {SQUARE:g} m square (seed {seed}, "
-        f"truth rounded to mm), grown by Henneberg steps: a triangle, then each node exact to "
+        f"truth rounded to 1/{GRID} m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact to "
         f"two of its four nearest earlier nodes, plus {extra} extra pair(s); {len(signs)} "
         f"orientation signs taken from the truth for random (face, apexes) choices "
         f"(locsolve.generate.orientation_signs). Trilateration delivers all valid solutions and "

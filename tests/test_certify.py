@@ -20,6 +20,7 @@ from locsolve import generate
 from locsolve.bnp import solve
 from locsolve.bnp.certify import FEASIBLE, NO, UNIQUE, certify
 from locsolve.io import load_problem
+from locsolve.embed import squared_distances
 from locsolve.problem import Orientation, Problem
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
@@ -126,9 +127,11 @@ def test_robots_are_feasible_with_residual_zero(name, count):
 
 EXACT = [f for f in sorted(PROBLEMS.glob("*.yaml"))
          if (lambda p: p.measured.any() and (p.lower == p.upper)[p.measured].all())(load_problem(f))]
-#: over-determined exact data whose stored squared distances (truth rounded to mm, squared in
-#: floating point) are not exactly consistent: at most one configuration is all that is true
-AT_MOST_ONE = {"network-08", "network-10", "network-12", "network-12b"}
+#: over-determined exact data (the truth on a grid of 1/1024 m: every stored squared distance
+#: exact): a solution with rational coordinates is proved by an exact rational witness, one
+#: whose coordinates need square roots (a point placed from two others at an irrational
+#: height) only to "at most one" configuration
+OVERDETERMINED = {"network-08", "network-10", "network-10b", "network-12", "network-12b"}
 
 
 @pytest.mark.parametrize("path", EXACT, ids=[f.stem for f in EXACT])
@@ -142,9 +145,15 @@ def test_corpus_exact_data(path):
         assert all("not an isolated solution" in s.certified_reason for s in r.solutions)
         return
     kinds = {s.certified for s in r.solutions}
-    if p.name in AT_MOST_ONE:
-        assert kinds == {NO}
-        assert all(s.certified_reason.startswith("at most one") for s in r.solutions)
+    if p.name in OVERDETERMINED:
+        assert kinds <= {UNIQUE, NO}
+        assert all(s.certified_reason.startswith("at most one") for s in r.solutions
+                   if s.certified == NO)
+        # the truth is rational: the solution that holds it is proved
+        truth = squared_distances(p.truth)
+        holds = [s for s in r.solutions
+                 if np.all(s.lower <= truth + 1e-9) and np.all(truth <= s.upper + 1e-9)]
+        assert [s.certified for s in holds] == [UNIQUE]
     else:
         assert kinds == {UNIQUE}, [s.certified_reason for s in r.solutions]
 

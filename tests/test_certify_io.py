@@ -31,7 +31,8 @@ def invoke(*args):
 @pytest.fixture(scope="module")
 def results():
     """Solves with every kind of certificate: unique with an exact witness (line5-oriented),
-    feasible (robots6), no with a reason (network-08: over-determined exact data)."""
+    feasible (robots6), no with a reason and unique (network-08: over-determined exact data, some
+    solutions irrational)."""
     return {name: solve(load_problem(PROBLEMS / f"{name}.yaml"))
             for name in ("line5-oriented", "robots6", "network-08")}
 
@@ -39,7 +40,7 @@ def results():
 def test_kinds_of_the_fixture(results):
     assert [s.certified for s in results["line5-oriented"].solutions] == ["unique"] * 2
     assert [s.certified for s in results["robots6"].solutions] == ["feasible"]
-    assert {s.certified for s in results["network-08"].solutions} == {"no"}
+    assert {s.certified for s in results["network-08"].solutions} == {"no", "unique"}
 
 
 def test_result_file_round_trip_and_layout(results, tmp_path):
@@ -91,7 +92,7 @@ def test_summary_and_render(results):
     console = Console(record=True, width=200)
     render(s, console)
     text = console.export_text()
-    assert "certified" in text and "not certified (1, 2, 3, 4, 5, 6, 7): at most one" in text
+    assert "certified" in text and "not certified (1, 6, 7): at most one" in text
     console = Console(record=True, width=200)
     render(summary(results["robots6"]), console)
     text = console.export_text()
@@ -138,7 +139,7 @@ def test_regress_certified_passes_and_fails(tmp_path):
         (row,) = run_regress([path])
         assert (row.check, row.result) == ("certified", result), row
         if name == "network-08":
-            assert row.got == "7 no" and "at most one" in row.detail
+            assert row.got == "4 unique, 3 no" and "at most one" in row.detail
 
 
 def test_regress_rejects_a_bad_certified_value(tmp_path):

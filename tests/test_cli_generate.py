@@ -190,8 +190,8 @@ def test_exact_generated_file_read_back_has_its_truth_inside_every_range(tmp_pat
     i, k = np.nonzero(np.triu(loaded.measured, 1))
     for s in squared_both_ways(loaded.truth, i, k):
         assert np.all(loaded.lower[i, k] <= s) and np.all(s <= loaded.upper[i, k])
-    # still exact for every purpose: a range is the squared distance to a few ulps
-    np.testing.assert_allclose(loaded.upper[i, k], loaded.lower[i, k], rtol=1e-15, atol=0)
+    # exact data: zero-width ranges, and the truth (on its grid) exactly on them both ways
+    assert np.array_equal(loaded.upper[i, k], loaded.lower[i, k])
     info = cli("info", str(path))
     assert "inside every measured range" in info.stdout, info.stdout
 

@@ -7,9 +7,12 @@ orientation signs for a fraction of random (face, apex pair) choices, bearings i
 frames (2-D, both ends of each measured pair) and common-frame directions.  Unmeasured pairs
 get ``[0, unknown_max^2]`` with ``unknown_max`` the diagonal of the square.  Each measured
 range is rounded outward by one unit in the last place, and a range that contains the truth
-in exact arithmetic (the noise is within 3 sigma; always for exact data) is stretched to the
-truth's squared distance as computed from the coordinates, so that the written file, read
-back, has its truth inside its ranges (``locsolve info`` says so).
+in exact arithmetic (the noise is within 3 sigma) is stretched to the truth's squared distance
+as computed from the coordinates, so that the written file, read back, has its truth inside
+its ranges (``locsolve info`` says so).  Without distance noise the truth is put on a
+power-of-2 grid (:func:`on_grid`, a move of at most 2^-21 of the square) and the ranges have
+zero width: every squared distance of the truth exactly, however it is computed (consistent
+exact data, which the solver can certify).
 
 Requests above :func:`check_request`'s limits are refused (:class:`OptionError`) before
 anything is allocated.
@@ -79,6 +82,19 @@ def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction:
                           "overflow)", option="--noise-distance")
 
 
+#: bits of a coordinate on the grid of exact data (squares and Gram products stay exact)
+GRID_BITS = 20
+
+
+def on_grid(x: np.ndarray, span: float) -> np.ndarray:
+    """``x`` rounded to a power-of-2 grid of about ``span * 2**-GRID_BITS``: coordinates of at
+    most 21 bits, so every squared distance, computed from differences or from Gram products,
+    is a float exactly and exact data (zero-width ranges) hold the truth whichever way it is
+    evaluated."""
+    grid = 2.0 ** (math.floor(math.log2(span)) - GRID_BITS)
+    return np.round(x / grid) * grid
+
+
 def _squared(x: np.ndarray, i: np.ndarray, k: np.ndarray) -> np.ndarray:
     """Squared distances of pairs (i, k) of the rows of ``x``, as ``locsolve info`` computes
     them (differences, squares, sum over the coordinates)."""
@@ -125,8 +141,11 @@ def draw(
     noise = noise_distance * rng.standard_normal(len(i))
     noisy = true_d + noise
     half = RANGE_SIGMAS * noise_distance
-    low, high = _contain(np.maximum(noisy - half, 0.0) ** 2, np.maximum(noisy + half, 0.0) ** 2,
-                         true_s, np.abs(noise) <= half)
+    if noise_distance == 0:  # exact data: zero-width ranges, the truth's squared distances
+        low = high = true_s
+    else:
+        low, high = _contain(np.maximum(noisy - half, 0.0) ** 2,
+                             np.maximum(noisy + half, 0.0) ** 2, true_s, np.abs(noise) <= half)
     unknown = problem.unknown_max**2
     lower = np.zeros((n, n))
     upper = np.full((n, n), unknown)
@@ -264,6 +283,8 @@ def network(
                   noise_distance=noise_distance)
     rng = np.random.default_rng(seed)
     truth = rng.uniform(0.0, square, size=(nodes, dim))
+    if noise_distance == 0:
+        truth = on_grid(truth, square)
     if radius is None:
         measured = np.ones((nodes, nodes), dtype=bool)
     else:  # row by row: (nodes, dim) at a time, not (nodes, nodes, dim)
@@ -298,3 +319,53 @@ def network(
         truth=truth,
     )
     return redraw(template, noise_distance=noise_distance, noise_angle=noise_angle, rng=rng)
+
+
+def henneberg(nodes: int, dim: int, rng: np.random.Generator, *, splits: float) -> list[tuple[int, int]]:
+    """The pairs of a random minimally rigid graph (generically: ``dim * nodes - C(dim+1, 2)``
+    pairs) grown by Henneberg steps from a ``dim``-clique: each new node either joins ``dim``
+    earlier ones (type I) or, with probability ``splits`` once there are ``dim + 1`` earlier
+    nodes, replaces a pair (a, b) by joins to a, b and ``dim - 1`` others (type II, an edge
+    split: what makes frameworks that trilateration cannot build)."""
+    pairs = {(i, k) for i, k in combinations(range(min(dim, nodes)), 2)}
+    for v in range(dim, nodes):
+        if v > dim and pairs and rng.random() < splits:
+            a, b = sorted(pairs)[int(rng.integers(len(pairs)))]
+            pairs.discard((a, b))
+            others = [u for u in range(v) if u not in (a, b)]
+            chosen = [a, b, *rng.choice(others, dim - 1, replace=False).tolist()]
+        else:
+            chosen = rng.choice(v, min(dim, v), replace=False).tolist()
+        pairs.update((int(u), v) for u in chosen)
+    return sorted(pairs)
+
+
+def framework(nodes: int, dim: int, *, splits: float = 0.8, seed: int = 0) -> Problem:
+    """A random minimally rigid framework with exact distances: ``nodes`` points uniform in the
+    unit square or cube (:func:`on_grid`), the pairs of :func:`henneberg`; the truth included.  Its solutions
+    (up to congruence) are the real assembly modes of the framework: typically several, and
+    more with more type-II steps."""
+    if nodes < dim + 1:
+        raise ValueError(f"a rigid framework in {dim}-D needs at least {dim + 1} nodes")
+    check_request(nodes, dim)
+    rng = np.random.default_rng(seed)
+    pairs = henneberg(nodes, dim, rng, splits=splits)
+    truth = on_grid(rng.uniform(0.0, 1.0, size=(nodes, dim)), 1.0)
+    measured = np.zeros((nodes, nodes), dtype=bool)
+    for i, k in pairs:
+        measured[i, k] = measured[k, i] = True
+    template = Problem(
+        labels=tuple(f"P{j + 1}" for j in range(nodes)),
+        dimension=dim,
+        lower=np.zeros((nodes, nodes)),
+        upper=np.zeros((nodes, nodes)),
+        measured=measured,
+        unknown_max=float(math.sqrt(dim)),
+        name=f"framework-{nodes}-{dim}d-seed{seed}",
+        description=(f"{nodes} points uniform in the unit {'square' if dim == 2 else 'cube'} "
+                     f"(on a grid of 2^-{GRID_BITS}), a "
+                     f"minimally rigid graph of {len(pairs)} pairs by Henneberg steps "
+                     f"(edge splits with probability {splits:g}), exact distances"),
+        truth=truth,
+    )
+    return redraw(template, noise_distance=0.0, noise_angle=0.0, rng=rng)

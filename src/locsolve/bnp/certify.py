@@ -67,6 +67,7 @@ problem's values and the coordinates convert exactly.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -908,17 +909,157 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     Zc = system.full(c)
     if rest.any():
         W = _exact_witness(Zc * length, checks)
+        radius = 0.0
+        if W is None and q == 2:
+            W, radius = _planar_rational_witness(Zc * length, checks)
         if W is None:
             return _no(f"at most one configuration: {k} of the {n_exact} exact pairs have "
                        "exactly one solution in the box, but floating point cannot prove that "
-                       f"the other {int(rest.sum())} hold exactly (data that are not exactly "
-                       "consistent have no configuration at all)")
-        return Certificate(kind, "", W, 0.0)
+                       f"the other {int(rest.sum())} hold exactly (no rational configuration "
+                       "meets them: its coordinates are irrational, or the data are not "
+                       "exactly consistent and have no configuration at all)")
+        return Certificate(kind, "", W, radius)
     W = _exact_witness(Zc * length, checks)
     if W is not None:
         return Certificate(kind, "", W, 0.0)
     radius = float(_up(np.max(r) * length)) if r.size else 0.0
     return Certificate(kind, "", Zc * length, radius)
+
+
+#: the largest integer N of a squared length N * 4**t whose sums of two squares are listed
+MAX_SUM_OF_SQUARES = 1 << 40
+
+
+def _two_squares(N: int) -> list[tuple[int, int]]:
+    """Every (a, b) with a >= 0, b > 0 and a^2 + b^2 = N (N <= MAX_SUM_OF_SQUARES)."""
+    a = np.arange(math.isqrt(N) + 1, dtype=np.int64)
+    rest = N - a * a
+    b = np.sqrt(rest.astype(np.float64)).astype(np.int64)
+    for shift in (-1, 0, 1):  # the float root may be one off
+        hit = (b + shift) ** 2 == rest
+        b = np.where(hit, b + shift, b)
+    ok = (b * b == rest) & (b > 0)
+    return [(int(x), int(y)) for x, y in zip(a[ok], b[ok])]
+
+
+def _planar_rational_witness(X: np.ndarray, checks: _Checks):
+    """2-D over-determined exact data: ``(W, radius)``, a configuration in exact rationals whose
+    squared distances equal every exact value and meet every other range and sign, reported
+    as its floats ``W`` and a ``radius`` that covers their rounding; ``(None, 0.0)`` when none
+    is found.
+
+    Rounding the embedding (:func:`_exact_witness`) works only in a frame where the
+    configuration has short dyadic coordinates, which neither the embedding's frame nor (for a
+    mirror image of part of it) any frame need be.  Data from a rational configuration (such
+    as every squared distance a float exactly, from a truth on a grid) have rational frames:
+    put a point at the origin and a neighbour at (a, b) 2^t for a way of writing their squared
+    distance N 4^t as a^2 + b^2 (any two such frames differ by a rational rotation), then
+    place each next point from two placed ones by exact trilateration, on the side the
+    embedding ``X`` says.  The first frame in which every point can be placed (rational
+    heights) and every range and sign holds exactly is the witness."""
+    exact = checks.lo == checks.hi
+    value = {}
+    for p in np.flatnonzero(exact):
+        i, j = int(checks.iu[p]), int(checks.ju[p])
+        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
+    starts = []
+    for (i, j), s in value.items():
+        if i < j and s > 0:
+            t = 0  # s = N 4^t, N an integer
+            while s.denominator != 1:
+                s, t = s * 4, t - 1
+            while s.numerator % 4 == 0:  # a^2 + b^2 = 4M: a and b even
+                s, t = s / 4, t + 1
+            if s.numerator <= MAX_SUM_OF_SQUARES:
+                starts.append((s.numerator, t, i, j))
+    n = X.shape[0]
+    # the smallest N from which trilateration over the exact pairs reaches every point
+    best = next((c for c in sorted(starts) if _reaches(n, value, c[2], c[3])), None)
+    if best is None:
+        return None, 0.0
+    N, t, a0, b0 = best
+    unit = Fraction(2) ** t
+    for a, b in _two_squares(N)[:MAX_FRAMES]:
+        P = _rebuild(X, value, a0, b0, (a * unit, b * unit))
+        if P is None or not _rational_meets(P, checks):
+            continue
+        W = np.array([[float(c) for c in P[p]] for p in range(len(P))])
+        err = max(abs(Fraction(float(c)) - c) for point in P for c in point)
+        radius = float(_up(float(err))) if err else 0.0
+        if all(orientation_sign(W, face, apexes) == sign for face, apexes, sign in checks.signs):
+            return W, radius
+    return None, 0.0
+
+
+def _reaches(n: int, value, a0: int, b0: int) -> bool:
+    """Whether placing each next point from two placed ones it has exact pairs to, starting
+    from a0 and b0, places every point."""
+    placed = {a0, b0}
+    grew = True
+    while grew and len(placed) < n:
+        grew = False
+        for p in range(n):
+            if p not in placed and sum((u, p) in value for u in placed) >= 2:
+                placed.add(p)
+                grew = True
+    return len(placed) == n
+
+
+#: frames tried by the rational witness (each way of writing N as a sum of two squares)
+MAX_FRAMES = 64
+
+
+def _rebuild(X, value, a0, b0, d) -> list | None:
+    """Exact rational points: a0 at 0, b0 at d, the others by exact trilateration (see
+    :func:`_planar_rational_witness`); None when a point cannot be placed rationally."""
+    n = X.shape[0]
+    P = {a0: (Fraction(0), Fraction(0)), b0: d}
+    while len(P) < n:
+        for p in range(n):
+            if p in P:
+                continue
+            parents = [u for u in P if (u, p) in value]
+            placed = False
+            for u, w in itertools.combinations(parents, 2):
+                (ux, uy), (wx, wy) = P[u], P[w]
+                ex, ey = wx - ux, wy - uy
+                L = ex * ex + ey * ey
+                if L == 0:
+                    continue
+                lam = (value[u, p] - value[w, p] + L) / (2 * L)
+                h2 = (value[u, p] - lam * lam * L) / L  # (height / |e|)^2
+                if h2 < 0:
+                    return None
+                num, den = math.isqrt(h2.numerator), math.isqrt(h2.denominator)
+                if num * num != h2.numerator or den * den != h2.denominator:
+                    continue
+                h = Fraction(num, den)
+                side = ((X[w, 0] - X[u, 0]) * (X[p, 1] - X[u, 1])
+                        - (X[w, 1] - X[u, 1]) * (X[p, 0] - X[u, 0]))
+                h = h if side >= 0 else -h
+                P[p] = (ux + lam * ex - h * ey, uy + lam * ey + h * ex)
+                placed = True
+                break
+            if placed:
+                break
+        else:
+            return None
+    return [P[p] for p in range(n)]
+
+
+def _rational_meets(P, checks: _Checks) -> bool:
+    """Every range and sign in exact rational arithmetic for the rational points ``P``."""
+    for p in range(len(checks.iu)):
+        (xi, yi), (xj, yj) = P[int(checks.iu[p])], P[int(checks.ju[p])]
+        s = (xi - xj) ** 2 + (yi - yj) ** 2
+        if not Fraction(float(checks.lo[p])) <= s <= Fraction(float(checks.hi[p])):
+            return False
+    for face, apexes, sign in checks.signs:
+        (ax, ay), (bx, by) = P[face[0]], P[face[1]]
+        d = [(bx - ax) * (P[c][1] - ay) - (by - ay) * (P[c][0] - ax) for c in apexes]
+        if d[0] == 0 or d[1] == 0 or (-1 if (d[0] > 0) == (d[1] > 0) else 1) != sign:
+            return False
+    return True
 
 
 def _exact_witness(X: np.ndarray, checks: _Checks) -> np.ndarray | None:
