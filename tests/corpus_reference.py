@@ -320,3 +320,45 @@ def truth_is_one_of(problem, configs) -> bool:
     s = squared(np.asarray(problem.truth))
     tol = 1e-6 * scale_of(problem)
     return any(np.abs(s - squared(x)).max() <= tol for x in configs)
+
+
+def free_realizations(problem, *, starts: int, seed: int, iterations: int = 200) -> list[np.ndarray]:
+    """Multi-start Levenberg-Marquardt on |x_i - x_k|^2 = s_ik (range midpoints) over the
+    measured pairs, every point free (the damping handles the rigid motions), all starts at
+    once; returns one converged realization per distinct squared-distance matrix (up to
+    congruence) that satisfies every range and sign."""
+    n, q = problem.n, problem.dimension
+    scale = scale_of(problem)
+    i, k = np.nonzero(np.triu(problem.measured, 1))
+    target = 0.5 * (problem.lower + problem.upper)[i, k]
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-1.0, 1.0, (starts, n, q)) * math.sqrt(scale)
+    lam = np.full(starts, 1e-3)
+    rows = np.arange(len(i))
+    eye = np.eye(n * q)
+
+    def residual(x):
+        d = x[:, i] - x[:, k]
+        return np.einsum("spj,spj->sp", d, d) - target, d
+
+    r, d = residual(x)
+    for _ in range(iterations):
+        J = np.zeros((starts, len(i), n, q))
+        J[:, rows, i] = 2.0 * d
+        J[:, rows, k] = -2.0 * d
+        J = J.reshape(starts, len(i), n * q)
+        A = np.einsum("spa,spb->sab", J, J)
+        g = np.einsum("spa,sp->sa", J, r)
+        damp = lam * (np.trace(A, axis1=1, axis2=2) / (n * q)) + 1e-12 * scale
+        step = -np.linalg.solve(A + damp[:, None, None] * eye, g[..., None])[..., 0]
+        y = x + step.reshape(starts, n, q)
+        ry, dy = residual(y)
+        better = (ry * ry).sum(-1) < (r * r).sum(-1)
+        x = np.where(better[:, None, None], y, x)
+        r = np.where(better[:, None], ry, r)
+        d = np.where(better[:, None, None], dy, d)
+        lam = np.clip(np.where(better, lam * 0.3, lam * 10.0), 1e-12, 1e8)
+    tol = REL_TOL * scale
+    good = [xs for xs, rs in zip(x, r) if np.abs(rs).max() <= 1e-10 * scale
+            and within_ranges(xs, problem, tol) and signs_hold(xs, problem.orientations)]
+    return distinct(good, 1e-6 * scale)
