@@ -197,6 +197,25 @@ class CoordinateLengthError(ProblemError):
     """Anchor or truth coordinates whose length is not ``dimension``."""
 
 
+# --- measurement tables (locsolve convert) -----------------------------------------------
+
+
+class TableError(ProblemError):
+    """A measurements or anchors table (CSV, TSV) that cannot be converted."""
+
+
+class TableHeaderError(TableError):
+    """A header row without the columns a table needs, or with unknown or repeated ones."""
+
+
+class TableRowError(TableError):
+    """A row with another number of cells than the header, or not a table row at all."""
+
+
+class DisjointRangesError(TableError):
+    """A pair measured twice with ranges that do not meet."""
+
+
 # --- options, outputs, results and the run itself ---------------------------------------
 
 

@@ -165,6 +165,9 @@ def render(s: dict[str, Any], console: Console) -> None:
                           "solutions are in the result file")
     if s.get("output"):
         console.print(Text(f"written: {s['output']}", style="dim"))
+    if s["status"] == Status.INFEASIBLE:
+        console.print(Text("which measurements cannot all be true: locsolve diagnose "
+                           + (s.get("file") or "PROBLEM.yaml"), style="bold"))
 
 
 def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:

@@ -15,7 +15,8 @@ from locsolve.cli.common import LocsolveGroup
 
 #: command name -> module of locsolve.cli defining a click command of that name
 COMMANDS = {name: name for name in
-            ("validate", "info", "solve", "show", "regress", "compare", "generate")}
+            ("validate", "info", "solve", "show", "regress", "compare", "generate",
+              "convert", "diagnose")}
 
 
 class Commands(LocsolveGroup):
