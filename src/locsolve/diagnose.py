@@ -45,6 +45,8 @@ from locsolve.problem import SIGN_WORDS, Problem
 SUB_BOXES, SUB_SECONDS = 2000, 10.0
 #: seconds a witness configuration is searched for before the sub-solve searches boxes
 WITNESS_SECONDS = 2.0
+#: random starting points tried after the smoothed box's midpoint
+WITNESS_RESTARTS = 6
 FEASIBLE, INFEASIBLE, UNKNOWN = "feasible", "infeasible", "unknown"
 
 
@@ -199,13 +201,26 @@ def witness(problem: Problem, seconds: float) -> Verdict | None:
     lo, hi, c = smooth(problem.lower / scale, problem.upper / scale)
     if c is not None:
         return None
-    with np.errstate(all="ignore"):
-        X, _ = embed_box(lo * scale, hi * scale, q, input_lower=problem.lower,
-                         input_upper=problem.upper)
-    cert = certify(problem, problem.lower, problem.upper, X, orientations=problem.orientations,
-                   seconds=seconds)
-    if cert.kind in (CERT_FEASIBLE, UNIQUE):
-        return Verdict(FEASIBLE, "witness", f"a configuration, certified {cert.kind}")
+    # the midpoint of the smoothed box first, then seeded random points of it: a starting
+    # point near some configuration is all the certificate needs
+    rng = np.random.default_rng(0)
+    deadline = time.perf_counter() + seconds
+    for attempt in range(1 + WITNESS_RESTARTS):
+        if attempt == 0:
+            S = 0.5 * (lo + hi)
+        else:
+            u = np.triu(rng.uniform(size=lo.shape), 1)
+            S = lo + (u + u.T) * (hi - lo)
+        with np.errstate(all="ignore"):
+            X, _ = embed_box(S * scale, S * scale, q, input_lower=problem.lower,
+                             input_upper=problem.upper)
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            break
+        cert = certify(problem, problem.lower, problem.upper, X,
+                       orientations=problem.orientations, seconds=left)
+        if cert.kind in (CERT_FEASIBLE, UNIQUE):
+            return Verdict(FEASIBLE, "witness", f"a configuration, certified {cert.kind}")
     return None
 
 
