@@ -36,7 +36,8 @@ README = (ROOT / "README.md").read_text(encoding="utf-8")
 BUDGET = ["--time-limit", "0.1", "--max-boxes", "20"]
 #: the arguments of these commands name their input files
 INPUTS = {"validate": "files", "info": "file", "solve": "problems", "show": "result",
-          "compare": "files", "regress": "paths"}
+          "compare": "files", "regress": "paths", "convert": "measurements",
+          "diagnose": "problem"}
 #: ``# exit status N`` after a command: the status the README says it ends with (else 0)
 STATUS = re.compile(r"#\s*exit status (\d+)")
 #: ``$ cat > FILE <<'EOF'``: the README writes FILE from the lines up to EOF

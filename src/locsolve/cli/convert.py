@@ -14,7 +14,7 @@ from locsolve.io.table import table_problem
 
 @click.command(epilog="""\b
 Examples:
-  locsolve convert docs/examples/uwb-ranges.csv --anchors docs/examples/uwb-anchors.csv \\
+  locsolve convert problems/uwb-ranges.csv --anchors problems/uwb-anchors.csv \\
       --dimension 2 --sigma 3 -o uwb.yaml
   locsolve convert ranges.tsv --dimension 3 -o room.yaml    # a, b, lower, upper columns
 
