@@ -116,3 +116,17 @@ def test_sigma_needs_a_sigma_column(tmp_path, monkeypatch):
     res = CliRunner().invoke(main, ["convert", "m.csv", "--dimension", "2", "--sigma", "2",
                                     "-o", "p.yaml"])
     assert res.exit_code == 2 and res.stderr == "--sigma: the table has no sigma column\n"
+
+
+def test_every_table_error_class_has_a_case(tmp_path):
+    from locsolve import errors
+
+    raised = set()
+    for table, _ in BAD:
+        try:
+            table_problem(write(tmp_path / "m.csv", table), dimension=2)
+        except errors.LocsolveError as err:
+            raised.add(type(err))
+    tables = {c for c in vars(errors).values() if isinstance(c, type)
+              and issubclass(c, errors.TableError) and c is not errors.TableError}
+    assert tables - raised == set()

@@ -200,8 +200,9 @@ class CoordinateLengthError(ProblemError):
 # --- measurement tables (locsolve convert) -----------------------------------------------
 
 
-class TableError(ProblemError):
-    """A measurements or anchors table (CSV, TSV) that cannot be converted."""
+class TableError(LocsolveError):
+    """A measurements or anchors table (CSV, TSV) that cannot be converted (not a problem
+    file: its own rules, covered by tests/test_convert.py)."""
 
 
 class TableHeaderError(TableError):
