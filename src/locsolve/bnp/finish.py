@@ -197,6 +197,12 @@ def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
         return Certificate(NO, f"not an isolated solution: {continuum}")
     if not opts.certify:
         return Certificate(NO, "not attempted (certify: false)")
+    seconds = opts.certify_time
+    if setup.deadline is not None:  # the solve's time limit covers its certificates too
+        seconds = min(seconds, setup.deadline - time.time())
+        if seconds <= 0:
+            return Certificate(NO, "not attempted: the time limit ran out")
+    stop_at = time.perf_counter() + seconds
     scale = setup.scale
     orientations = problem.orientations if opts.orientation else ()
     first = members[:opts.member_embeddings] if len(members) > 1 else []
@@ -211,14 +217,17 @@ def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
                 made += 1
                 c = contract(setup.plan, half.lower, half.upper, stall=opts.stall,
                              max_sweeps=opts.max_sweeps, floor=setup.floor,
-                             newton_slow=newton_slow)
+                             newton_slow=newton_slow,
+                             stop=lambda: time.perf_counter() > stop_at)
+                if c.stopped:
+                    return
                 if not c.empty:
                     yield c.lower * scale, c.upper * scale
                     queue.append(Box(c.lower, c.upper))
 
     return certify(problem, lo, hi, X, orientations=orientations,
                    members=[(b.lower * scale, b.upper * scale) for b in first],
-                   subboxes=subboxes, budget=opts.certify_boxes, seconds=opts.certify_time)
+                   subboxes=subboxes, budget=opts.certify_boxes, seconds=seconds)
 
 
 def _tree(records: list[SearchRecord], pending: list[Box], scale: float) -> list[TreeNode]:
