@@ -19,6 +19,9 @@ of :mod:`locsolve.evaluate` and the time of the method call alone:
 
 Row ``status``: the estimate's ``ok``, ``not_applicable`` or ``failed``; for bnp also
 ``incomplete`` (budget reached) or ``infeasible`` (no configuration satisfies the ranges).
+Row ``certified`` (bnp; None for the baselines): how many of its solutions are ``unique``,
+``feasible`` and ``no`` (:mod:`locsolve.bnp.certify`), e.g. ``{"unique": 6, "feasible": 0,
+"no": 0}``.
 
 :func:`aggregate` groups rows by (problem, noise level, method) with the mean and standard
 deviation over trials; :func:`plot` draws the figure of ``--plot``.
@@ -140,7 +143,10 @@ def _row(problem: Problem, method: str, estimate, **where: Any) -> dict[str, Any
         "status": status,
         "reason": estimate.reason,
     }
-    return {k: _clean(v) for k, v in row.items()}
+    row = {k: _clean(v) for k, v in row.items()}
+    certified = estimate.info.get("certified")
+    row["certified"] = None if certified is None else {k: int(v) for k, v in certified.items()}
+    return row
 
 
 def compare(
@@ -222,7 +228,8 @@ def aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     Each metric has ``{"mean", "std", "count"}`` over the rows where it is defined and the
     method was applicable (std is the sample standard deviation, None for fewer than two
     values); ``statuses`` counts the
-    rows' statuses; ``reasons`` lists the distinct reasons given.
+    rows' statuses; ``reasons`` lists the distinct reasons given; ``certified`` sums the rows'
+    certificate counts (None where no row has them).
     """
     groups: dict[tuple, list[Mapping[str, Any]]] = {}
     for row in rows:
@@ -238,6 +245,10 @@ def aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "rows": len(members),
             "statuses": dict(Counter(m["status"] for m in members)),
             "reasons": list(dict.fromkeys(m["reason"] for m in members if m.get("reason"))),
+            # bnp: solutions of each certificate kind, summed over the rows
+            "certified": (None if all(m.get("certified") is None for m in members) else
+                          dict(sum((Counter(m.get("certified") or {}) for m in members),
+                                   Counter()))),
         }
         ran = [m for m in members if m["status"] != NOT_APPLICABLE]
         for metric in METRICS:

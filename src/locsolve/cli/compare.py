@@ -36,6 +36,14 @@ def _status(counts: dict[str, int]) -> Text:
     return Text(", ".join(f"{s} {c}" for s, c in counts.items()), style="yellow")
 
 
+def _certified(counts: dict[str, int] | None) -> str:
+    """bnp's certificates, e.g. "6 unique" or "4 unique, 3 no" ("" for the baselines)."""
+    if counts is None:
+        return ""
+    parts = [f"{counts[k]} {k}" for k in ("unique", "feasible", "no") if counts.get(k)]
+    return ", ".join(parts) or "-"
+
+
 def render(groups: list[dict[str, Any]], console: Console, *, trials: int | None, seed: int) -> None:
     """One table per (problem, noise level): methods down, metrics across."""
     tables: dict[tuple, list[dict[str, Any]]] = {}
@@ -53,9 +61,15 @@ def render(groups: list[dict[str, Any]], console: Console, *, trials: int | None
         for metric in lib.METRICS:
             table.add_column(metric, justify="right")
         table.add_column("status")
+        certified = any(entry.get("certified") is not None for entry in entries)
+        if certified:
+            table.add_column("certified")
         notes = []
         for entry in entries:
-            table.add_row(entry["method"], *(_cell(entry[m]) for m in lib.METRICS), _status(entry["statuses"]))
+            cells = [entry["method"], *(_cell(entry[m]) for m in lib.METRICS), _status(entry["statuses"])]
+            if certified:
+                cells.append(_certified(entry.get("certified")))
+            table.add_row(*cells)
             notes += [f"{entry['method']}: {reason}" for reason in entry["reasons"][:3]]
         console.print(table)
         for note in notes:
