@@ -49,6 +49,15 @@ class Options:
     axes_per_sweep: int | str = _opt(
         "auto", "axes", "First-level projection axes per sweep: all, a number, or auto (all up "
         "to auto_axes_above points, then auto_axes_factor x n).", cli=True)
+    pivots: int | str = _opt(
+        "auto", "axes", "Pivots of Algorithm 1 per projection combination: all, a number, or auto "
+        "(all up to auto_axes_above points, then auto_pivots).  With a number, each sweep chooses "
+        "its axes, their pivots and (3-D) their second-level axes by what they can contribute.",
+        cli=True)
+    components: str = _opt(
+        "auto", "choice", "Solve a network that is not rigid (or not connected) as its rigid "
+        "components, each on its own, and report which points they determine: on, off, or "
+        "auto (on above auto_axes_above points).", cli=True, choices=("auto", "on", "off"))
     seed: int = _opt(0, "nonnegative", "Seed of the order in which sweeps take the first-level "
                      "axes when axes_per_sweep limits them.", cli=True)
     newton: bool = _opt(True, "flag", "Krawczyk (interval Newton) steps where projection "
@@ -102,9 +111,26 @@ class Options:
         "solution boxes.")
     auto_axes_above: int = _opt(
         12, "count", "axes_per_sweep auto: above this many points take a subset of the axes.")
+    auto_pivots: int = _opt(
+        6, "count", "pivots auto: this many pivots per combination above auto_axes_above points "
+        "(a sweep then costs about n^3 in 2-D and 3-D instead of n^4 and n^5).")
     auto_axes_factor: int = _opt(
         2, "count", "axes_per_sweep auto: that subset is this many times n axes per sweep "
         "(the cost of a sweep then grows as n^3 rather than n^5 in 2-D).")
+
+    def split_components(self, n: int) -> bool:
+        """Whether a network of ``n`` points that is not rigid is solved by components."""
+        return self.components == "on" or (self.components == "auto"
+                                            and n > self.auto_axes_above)
+
+    def pivot_count(self, n: int) -> int | None:
+        """Pivots of Algorithm 1 per combination for ``n`` points (None: all of them)."""
+        value = self.pivots
+        if value == "all":
+            return None
+        if value == "auto":
+            return None if n <= self.auto_axes_above else self.auto_pivots
+        return int(value)
 
     @classmethod
     def from_problem(cls, problem, **overrides) -> "Options":

@@ -94,7 +94,8 @@ def prepare(problem: Problem, options: Options) -> Setup:
         problem, options)
     orientations = problem.orientations if options.orientation else ()
     plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
-                     axes_per_sweep=options.axes(problem.n), seed=options.seed)
+                     axes_per_sweep=options.axes(problem.n), seed=options.seed,
+                     pivots=options.pivot_count(problem.n))
     lo, hi, conflict = smooth(problem.lower / scale, problem.upper / scale)
     reason = None
     if conflict is not None:

@@ -712,7 +712,7 @@ static int line_pivot_fast(const Consts *C, int m, const double *cl, const doubl
  * bytes of zeros (left zero). */
 INLINE int reduce_line(int safe, const Consts *C, const double *lo, const double *hi, int m,
                        const int32_t *signs, Py_ssize_t nsigns, double *olo, double *ohi,
-                       double *col, unsigned char *mask)
+                       double *col, unsigned char *mask, const unsigned char *piv)
 {
     double *dl = olo, *dh = ohi;
     double *cl = col, *ch = col + m, *rl = col + 2 * m, *rh = col + 3 * m;
@@ -737,6 +737,8 @@ INLINE int reduce_line(int safe, const Consts *C, const double *lo, const double
                 any_sign = 1;
             }
         }
+        if (piv && !piv[j] && !any_sign)
+            continue; /* line.reduce_line's pivots: not a pivot of this leaf */
         if (any_sign) {
             for (int i = 0; i < m; i++)
                 empty |= line_row(safe, C, m, cl[i], ch[i], rl, rh, dl + i * m, dh + i * m,
@@ -813,6 +815,12 @@ typedef struct {
     const int32_t *sign_ent;
     double *col;
     unsigned char *mask;
+    /* chosen combinations (contract.choose): per first-level axis of sel, npiv child points
+     * (-1 padded), or NULL; pmask: a leaf's pivots; sel2: the second-level axes */
+    const int32_t *piv;
+    int npiv;
+    unsigned char *pmask;
+    int64_t *sel2;
 } Sweep;
 
 static int level_init(Level *L, int m)
@@ -887,20 +895,39 @@ static int backproject_fast(const Consts *C, const double *lo, const double *hi,
 
 static int reduce_line_safe(const Consts *C, const double *lo, const double *hi, int m,
                             const int32_t *signs, Py_ssize_t nsigns, double *olo, double *ohi,
-                            double *col, unsigned char *mask)
+                            double *col, unsigned char *mask, const unsigned char *piv)
 {
-    return reduce_line(1, C, lo, hi, m, signs, nsigns, olo, ohi, col, mask);
+    return reduce_line(1, C, lo, hi, m, signs, nsigns, olo, ohi, col, mask, piv);
 }
 
 static int reduce_line_fast(const Consts *C, const double *lo, const double *hi, int m,
                             const int32_t *signs, Py_ssize_t nsigns, double *olo, double *ohi,
-                            double *col, unsigned char *mask)
+                            double *col, unsigned char *mask, const unsigned char *piv)
 {
-    return reduce_line(0, C, lo, hi, m, signs, nsigns, olo, ohi, col, mask);
+    return reduce_line(0, C, lo, hi, m, signs, nsigns, olo, ohi, col, mask, piv);
+}
+
+/* The leaf's pivots (contract._leaf_pivots): point 0 and the pivot row's points, mapped
+ * through the second-level axis (0, c) when c > 0. */
+static const unsigned char *leaf_pivots(Sweep *S, int m, const int32_t *prow, int c)
+{
+    if (!prow)
+        return NULL;
+    memset(S->pmask, 0, (size_t)m);
+    S->pmask[0] = 1;
+    for (int q = 0; q < S->npiv; q++) {
+        int x = prow[q];
+        if (x < 0)
+            continue;
+        if (c > 0)
+            x = x == c ? 0 : x - (x > c);
+        S->pmask[x] = 1;
+    }
+    return S->pmask;
 }
 
 static int reduce_leaf(Sweep *S, const double *lo, const double *hi, int m, Py_ssize_t leaf,
-                       double *olo, double *ohi)
+                       double *olo, double *ohi, const int32_t *prow, int c)
 {
     const int32_t *ent = NULL;
     Py_ssize_t nent = 0;
@@ -908,8 +935,9 @@ static int reduce_leaf(Sweep *S, const double *lo, const double *hi, int m, Py_s
         ent = S->sign_ent + 4 * S->sign_ptr[leaf];
         nent = (Py_ssize_t)(S->sign_ptr[leaf + 1] - S->sign_ptr[leaf]);
     }
+    const unsigned char *piv = leaf_pivots(S, m, prow, c);
     return (S->safe ? reduce_line_safe : reduce_line_fast)(S->C, lo, hi, m, ent, nent, olo, ohi,
-                                                           S->col, S->mask);
+                                                           S->col, S->mask, piv);
 }
 
 /* (olo, ohi) := (max(olo, lo), min(ohi, hi)) entrywise, NaN-exact or fast */
@@ -939,12 +967,13 @@ static void merge(int exact, int mm, double *restrict olo, double *restrict ohi,
  * the first empty axis on the intersection is NaN-exact too.  The result is bitwise that of
  * the NaN-exact kernels, empty boxes included. */
 static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_ssize_t leaf,
-                      const int64_t *sel, Py_ssize_t nsel, double *olo, double *ohi)
+                      const int64_t *sel, Py_ssize_t nsel, double *olo, double *ohi,
+                      const int32_t *prow, int c)
 {
     Level *L = &S->L[lev];
     const int m = L->m, mm = m * m;
     if (lev == S->levels)
-        return reduce_leaf(S, lo, hi, m, leaf, olo, ohi);
+        return reduce_leaf(S, lo, hi, m, leaf, olo, ohi, prow, c);
     const Consts *C = S->C;
     Py_ssize_t n = sel ? nsel : L->X.A;
     /* the intersection over the axes (backproject's max/min over axis 1): an axis too short to
@@ -963,8 +992,24 @@ static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_
             unusable = 1; /* an axis too short to project along tells nothing */
             continue;
         }
-        int ce = reduce_box(S, lev + 1, L->clo, L->chi, leaf * L->X.A + ax, NULL, 0,
-                            L->rlo, L->rhi);
+        /* chosen combinations: the first level gives each axis its pivot row; below it (3-D)
+         * the axes are (0, c) for the row's c (axis number c - 1), each leaf mapping the row */
+        const int32_t *crow = prow;
+        const int64_t *csel = NULL;
+        Py_ssize_t ncsel = 0;
+        int cc = -1;
+        if (S->piv && lev == 0)
+            crow = S->piv + (size_t)q * S->npiv;
+        if (S->piv && lev > 0)
+            cc = a == 0 ? b : -1;
+        if (crow && lev + 1 < S->levels) {
+            for (int r = 0; r < S->npiv; r++)
+                if (crow[r] >= 0)
+                    S->sel2[ncsel++] = crow[r] - 1;
+            csel = S->sel2;
+        }
+        int ce = reduce_box(S, lev + 1, L->clo, L->chi, leaf * L->X.A + ax, csel, ncsel,
+                            L->rlo, L->rhi, crow, cc);
         int e = 1;
         if (!S->safe && !ce)
             e = backproject_fast(C, lo, hi, m, a, b, o, &I, L->rlo, L->rhi, ce, L->olo, L->ohi,
@@ -1013,26 +1058,26 @@ static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_
 }
 
 PyDoc_STRVAR(sweep_doc,
-"sweep(lo, hi, out_lo, out_hi, levels, monotone, sel, sign_ptr, sign_ent, consts) -> bool\n\n"
+"sweep(lo, hi, out_lo, out_hi, levels, monotone, sel, sign_ptr, sign_ent, consts[, pivots]) -> bool\n\n"
 "One sweep of the n x n box (lo, hi), float64 C-contiguous; writes the reduced box to\n"
 "out_lo/out_hi and returns its emptiness. levels: projections down to the line; monotone:\n"
 "bool; sel: int64 first-level axes (or None: all); sign_ptr (int64, leaves + 1) and sign_ent\n"
 "(int32, (E, 4) rows j, i, k, which) or None; consts: (REL, ATOL, OPERAND_REL, SLACK,\n"
-"MIN_AXIS).");
+"MIN_AXIS); pivots: int32 (len(sel), P - 1) chosen combinations (contract.choose) or None.");
 
 static PyObject *py_sweep(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *o_lo, *o_hi, *o_olo, *o_ohi, *o_sel, *o_ptr, *o_ent;
+    PyObject *o_lo, *o_hi, *o_olo, *o_ohi, *o_sel, *o_ptr, *o_ent, *o_piv = Py_None;
     int levels, monotone;
     Consts C;
-    if (!PyArg_ParseTuple(args, "OOOOipOOO(ddddd)", &o_lo, &o_hi, &o_olo, &o_ohi, &levels,
+    if (!PyArg_ParseTuple(args, "OOOOipOOO(ddddd)|O", &o_lo, &o_hi, &o_olo, &o_ohi, &levels,
                           &monotone, &o_sel, &o_ptr, &o_ent, &C.rel, &C.atol, &C.operand_rel,
-                          &C.slack, &C.min_axis))
+                          &C.slack, &C.min_axis, &o_piv))
         return NULL;
     C.monotone = monotone;
     Py_buffer b_lo = {0}, b_hi = {0}, b_olo = {0}, b_ohi = {0}, b_sel = {0}, b_ptr = {0},
-              b_ent = {0};
+              b_ent = {0}, b_piv = {0};
     int have_sel = 0, have_signs = 0, ok = 0, empty = 0, started = 0;
     Sweep S;
     memset(&S, 0, sizeof(S));
@@ -1068,6 +1113,27 @@ static PyObject *py_sweep(PyObject *self, PyObject *args)
             }
         }
     }
+    if (o_piv != Py_None) {
+        if (!have_sel || levels < 1 || levels > 2) {
+            PyErr_SetString(PyExc_ValueError, "sweep: pivots need sel and 1 or 2 levels");
+            goto done;
+        }
+        if (get_buffer(o_piv, &b_piv, "iI", 4, "pivots") < 0)
+            goto done;
+        Py_ssize_t nsel = b_sel.len / 8, np_ = b_piv.ndim == 2 ? b_piv.shape[1] : -1;
+        if (b_piv.ndim != 2 || b_piv.shape[0] != nsel || np_ < 1 || np_ > n) {
+            PyErr_SetString(PyExc_ValueError, "sweep: pivots must be (len(sel), P - 1)");
+            goto done;
+        }
+        const int32_t *pv = (const int32_t *)b_piv.buf;
+        for (Py_ssize_t q = 0; q < nsel * np_; q++)
+            if (pv[q] != -1 && (pv[q] < 1 || pv[q] > n - 2)) {
+                PyErr_SetString(PyExc_ValueError, "sweep: pivot out of range");
+                goto done;
+            }
+        S.piv = pv;
+        S.npiv = (int)np_;
+    }
     if (o_ptr != Py_None) {
         if (get_buffer(o_ptr, &b_ptr, "qlLQ", 8, "sign_ptr") < 0)
             goto done;
@@ -1095,7 +1161,9 @@ static PyObject *py_sweep(PyObject *self, PyObject *args)
     int mleaf = n - levels;
     S.col = malloc(sizeof(double) * 4 * mleaf);
     S.mask = calloc((size_t)mleaf * mleaf, 1);
-    if (!S.col || !S.mask) {
+    S.pmask = malloc((size_t)n + 1);
+    S.sel2 = malloc(sizeof(int64_t) * ((size_t)S.npiv + 1));
+    if (!S.col || !S.mask || !S.pmask || !S.sel2) {
         PyErr_NoMemory();
         goto done;
     }
@@ -1123,7 +1191,7 @@ static PyObject *py_sweep(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     empty = reduce_box(&S, 0, (const double *)b_lo.buf, (const double *)b_hi.buf, 0,
                        have_sel ? (const int64_t *)b_sel.buf : NULL, have_sel ? b_sel.len / 8 : 0,
-                       (double *)b_olo.buf, (double *)b_ohi.buf);
+                       (double *)b_olo.buf, (double *)b_ohi.buf, NULL, -1);
     Py_END_ALLOW_THREADS
     ok = 1;
 done:
@@ -1132,6 +1200,10 @@ done:
             level_free(&S.L[lev]);
     free(S.col);
     free(S.mask);
+    free(S.pmask);
+    free(S.sel2);
+    if (b_piv.obj)
+        PyBuffer_Release(&b_piv);
     PyBuffer_Release(&b_lo);
     PyBuffer_Release(&b_hi);
     PyBuffer_Release(&b_olo);

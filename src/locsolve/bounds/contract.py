@@ -19,6 +19,7 @@ from locsolve.bounds.line import reduce_line
 from locsolve.bounds.newton import krawczyk
 from locsolve.bounds.projection import axes_of, backproject, project
 from locsolve.bounds.smoothing import Conflict, smooth
+from locsolve.numerics import MIN_AXIS, crossed
 
 
 @dataclass
@@ -38,6 +39,10 @@ class Plan:
     #: fixed seeded order, so every combination keeps being used (any subset is sound)
     axes_per_sweep: int | None = None
     order: np.ndarray | None = None
+    #: pivots of Algorithm 1 per leaf (None: every point).  With pivots, each sweep chooses
+    #: the pivots of its first-level axes and (3-D) their second-level axes from the box by
+    #: what they can contribute (:func:`choose`)
+    pivots: int | None = None
 
     def parts(self) -> int:
         """Sweeps that make one full cycle over the first-level axes."""
@@ -82,15 +87,39 @@ class Plan:
 
 
 def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone",
-              axes_per_sweep: int | None = None, seed: int = 0) -> Plan:
-    """Build the combination tree for n points in ``dimension`` and place the signs."""
+              axes_per_sweep: int | None = None, seed: int = 0,
+              pivots: int | None = None) -> Plan:
+    """Build the combination tree for n points in ``dimension`` and place the signs.
+
+    ``pivots``: run Algorithm 1 at that many pivots of each leaf, chosen per sweep with the
+    first-level axes (``axes_per_sweep`` of them, or all) and, in 3-D, the second-level axes
+    by :func:`choose` (None: every combination and pivot, first-level axes in a seeded cycle).
+    """
     if mode not in ("monotone", "interval"):
         raise ValueError(f"unknown projection mode {mode!r}")
-    members = np.eye(n, dtype=bool)[None]  # (B, m, n): original points behind each point
-    m = n
+    m, leaves = n, 1
     for _ in range(dimension - 1):
         if m < 3:
             break
+        leaves *= m * (m - 1) // 2
+        m -= 1
+    plan = Plan(n, dimension, mode, leaves=leaves)
+    A0 = len(axes_of(n)[0]) if n >= 2 else 0
+    if axes_per_sweep is not None and dimension > 1 and 0 < axes_per_sweep < A0:
+        plan.axes_per_sweep = int(axes_per_sweep)
+        plan.order = np.random.default_rng(seed).permutation(A0)
+    if m != n - (dimension - 1):  # too few points to project down to a line: no reduction
+        plan.dimension = 1 + (n - m)
+    if pivots is not None and plan.levels in (1, 2) and m > 2 and pivots < m:
+        plan.pivots = max(int(pivots), 2)
+    signs = [o for o in orientations if o.sign != 0]
+    if not signs:
+        return plan
+    # (B, m, n): the original points behind each point of each combination (only with signs:
+    # it has leaves x n x n entries)
+    members = np.eye(n, dtype=bool)[None]
+    m = n
+    for _ in range(plan.levels):
         a, b, others = axes_of(m)
         B, A = members.shape[0], len(a)
         child = np.empty((B, A, m - 1, n), dtype=bool)
@@ -98,16 +127,6 @@ def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone"
         child[:, :, 1:] = members[:, others]
         members = child.reshape(B * A, m - 1, n)
         m -= 1
-    plan = Plan(n, dimension, mode, leaves=members.shape[0])
-    A0 = len(axes_of(n)[0]) if n >= 2 else 0
-    if axes_per_sweep is not None and dimension > 1 and 0 < axes_per_sweep < A0:
-        plan.axes_per_sweep = int(axes_per_sweep)
-        plan.order = np.random.default_rng(seed).permutation(A0)
-    if m != n - (dimension - 1):  # too few points to project down to a line: no reduction
-        plan.dimension = 1 + (n - m)
-    signs = [o for o in orientations if o.sign != 0]
-    if not signs:
-        return plan
     B = members.shape[0]
     masks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     oriented = np.zeros(B, dtype=bool)
@@ -133,17 +152,99 @@ def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone"
     return plan
 
 
+#: choose() ranks the points of this many axes at a time (memory: CHUNK x n doubles)
+CHUNK = 4096
+
+
+def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
+    """The combinations of one sweep of a plan with ``pivots``: ``(axes, pivots)``.
+
+    ``axes`` (int64, sorted): first-level axes (indices into ``axes_of(n)``); ``pivots``
+    (int32, (len(axes), P - 1), each row sorted, -1 padded): for each axis, the points of its
+    child (child indices, 1..n-2) that Algorithm 1 pivots on besides the merged axis point 0;
+    in 3-D the second-level axes of that child are (0, c) for each c of the row, and a leaf's
+    pivots are the images of the row.
+
+    The first-level axes are those of part ``part`` of the plan's seeded cycle (all of them
+    without ``axes_per_sweep``): every axis keeps being used, and the axes that pay change as
+    the box shrinks (measured: choosing them by a score stalled at a worse fixpoint than the
+    cycle).  The pivots are chosen by what they can contribute: a point i projects to a
+    useful range only where its ranges to both ends of the axis are tight, since
+    t_i = (s_ai + s_ab - s_bi) / (2 d_ab) is as wide as q_i = (w_ai + w_bi) / (2 d_ab), so each
+    axis pivots on its P - 1 points of smallest q_i (the merged point 0 always: it is where
+    the points' distances to the axis meet).  Any subset of combinations and pivots is a sound
+    reduction; the choice depends only on the box (numpy, stable sorts), so both sweeps
+    compute the same combinations.
+    """
+    n, P = plan.n, plan.pivots
+    a_all, b_all, _ = axes_of(n)
+    lo = np.maximum(np.asarray(lower, dtype=np.float64), 0.0)
+    W = np.asarray(upper, dtype=np.float64) - lo
+    W = np.where(np.isnan(W), np.inf, W)
+    axis = plan.axes(part)
+    if axis is None:
+        axis = np.arange(len(a_all))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        a, b = a_all[axis], b_all[axis]
+        D = np.sqrt(lo[a, b])
+        axis, a, b, D = axis[D > MIN_AXIS], a[D > MIN_AXIS], b[D > MIN_AXIS], D[D > MIN_AXIS]
+        pts = np.empty((len(axis), P - 1), dtype=np.intp)
+        qbest = np.empty((len(axis), P - 1))
+        for s0 in range(0, len(axis), CHUNK):
+            sa, sb = a[s0:s0 + CHUNK], b[s0:s0 + CHUNK]
+            q = (W[sa] + W[sb]) / D[s0:s0 + CHUNK, None]
+            rows = np.arange(len(sa))
+            q[rows, sa] = np.inf
+            q[rows, sb] = np.inf
+            q = np.where(np.isnan(q), np.inf, q)
+            o = np.argsort(q, axis=1, kind="stable")[:, :P - 1]
+            pts[s0:s0 + CHUNK] = o
+            qbest[s0:s0 + CHUNK] = np.take_along_axis(q, o, axis=1)
+    child = 1 + pts - (pts > a[:, None]) - (pts > b[:, None])
+    child = np.where(np.isinf(qbest), n, child)  # no point is tight at all: no pivot
+    child = np.sort(child, axis=1)
+    child = np.where(child >= n, -1, child)
+    return (np.ascontiguousarray(axis, dtype=np.int64),
+            np.ascontiguousarray(child, dtype=np.int32))
+
+
 def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
     """One pass of every projection combination (or of part ``part`` of them when the plan
-    takes ``axes_per_sweep`` first-level axes per sweep); returns ``(lower, upper, empty)``.
+    takes ``axes_per_sweep`` first-level axes per sweep, or of the combinations
+    :func:`choose` picks when it has ``pivots``); returns ``(lower, upper, empty)``.
 
     All combinations of the pass reduce the same box and their back-projected results are
     intersected (Jacobi order).  Runs the compiled kernel where it is built, else
     :func:`sweep_numpy`; both give bitwise the same result.
     """
     if kernel.compiled is not None:
+        if plan.pivots is not None:
+            axes, piv = choose(plan, lower, upper, part)
+            if len(axes) == 0:
+                return _unreduced(lower, upper)
+            return kernel.sweep(plan, lower, upper, axes, piv)
         return kernel.sweep(plan, lower, upper, plan.axes(part))
     return sweep_numpy(plan, lower, upper, part)
+
+
+def _unreduced(lower, upper):
+    """What a sweep without a usable combination returns (the kernel's reduce_box)."""
+    return lower.copy(), np.maximum(upper, lower), bool(crossed(lower, upper).any())
+
+
+def _leaf_pivots(rows: np.ndarray, m: int, c: np.ndarray | None = None) -> np.ndarray:
+    """(B, m) mask of the leaf pivots: point 0 and the pivot rows' points (child indices of the
+    first level), mapped through the second-level axes (0, c) when ``c`` is given."""
+    B = rows.shape[0]
+    mask = np.zeros((B, m), dtype=bool)
+    mask[:, 0] = True
+    x = rows.astype(np.intp)
+    ok = x >= 0
+    if c is not None:
+        x = np.where(x == c[:, None], 0, x - (x > c[:, None]))
+    r = np.broadcast_to(np.arange(B)[:, None], x.shape)
+    mask[r[ok], x[ok]] = True
+    return mask
 
 
 def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
@@ -155,15 +256,24 @@ def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0)
             return lo[0], hi[0], bool(empty[0])
         A = len(axes_of(plan.n)[0])
         per = plan.leaves // A
-        axes = plan.axes(part)
-        if axes is None:
-            axes = np.arange(A)
+        piv = None
+        if plan.pivots is not None:
+            axes, piv = choose(plan, lower, upper, part)
+            if len(axes) == 0:
+                return _unreduced(lower, upper)
+        else:
+            axes = plan.axes(part)
+            if axes is None:
+                axes = np.arange(A)
         clo, chi, info = project(lo, hi, mode=plan.mode, sel=axes)
-        signs = None
-        if plan.signs:
-            leaves = (axes[:, None] * per + np.arange(per)[None, :]).ravel()
-            signs = {j: (mm[leaves], mp[leaves]) for j, (mm, mp) in plan.signs.items()}
-        clo, chi, cempty = _level(plan, 1, clo, chi, signs)
+        if piv is not None:
+            clo, chi, cempty = _chosen_levels(plan, axes, piv, clo, chi)
+        else:
+            signs = None
+            if plan.signs:
+                leaves = (axes[:, None] * per + np.arange(per)[None, :]).ravel()
+                signs = {j: (mm[leaves], mp[leaves]) for j, (mm, mp) in plan.signs.items()}
+            clo, chi, cempty = _level(plan, 1, clo, chi, signs)
         lo, hi, empty = backproject(lo, hi, info, clo, chi, cempty)
     return lo[0], hi[0], bool(empty[0])
 
@@ -174,6 +284,40 @@ def _level(plan, k, lo, hi, signs):
     clo, chi, info = project(lo, hi, mode=plan.mode)
     clo, chi, cempty = _level(plan, k + 1, clo, chi, signs)
     return backproject(lo, hi, info, clo, chi, cempty)
+
+
+def _signs_of(plan, leaves):
+    if not plan.signs:
+        return None
+    return {j: (mm[leaves], mp[leaves]) for j, (mm, mp) in plan.signs.items()}
+
+
+def _chosen_levels(plan, axes, piv, clo, chi):
+    """The first-level children of a sweep with chosen combinations, reduced (2-D: on their
+    line at the chosen pivots; 3-D: along their chosen second-level axes)."""
+    if plan.levels == 1:
+        return reduce_line(clo, chi, _signs_of(plan, axes), _leaf_pivots(piv, clo.shape[1]))
+    if plan.levels != 2:
+        raise ValueError("chosen combinations are for 2-D and 3-D plans")
+    m1 = clo.shape[1]
+    A2 = m1 * (m1 - 1) // 2
+    out_lo, out_hi = np.empty_like(clo), np.empty_like(chi)
+    out_e = np.zeros(len(axes), dtype=bool)
+    for r in range(len(axes)):
+        row = piv[r][piv[r] >= 0].astype(np.intp)
+        sel = row - 1  # axis (0, c) of axes_of(m1) is number c - 1
+        lo1, hi1 = clo[r:r + 1], chi[r:r + 1]
+        if len(sel) == 0:  # no second-level axis: the child as it is
+            out_lo[r], out_hi[r] = lo1[0], np.maximum(hi1[0], lo1[0])
+            out_e[r] = bool(crossed(lo1[0], hi1[0]).any())
+            continue
+        glo, ghi, info = project(lo1, hi1, mode=plan.mode, sel=sel)
+        rows = np.broadcast_to(piv[r], (len(sel), piv.shape[1]))
+        mask = _leaf_pivots(rows, m1 - 1, row)
+        glo, ghi, gempty = reduce_line(glo, ghi, _signs_of(plan, axes[r] * A2 + sel), mask)
+        l, h, e = backproject(lo1, hi1, info, glo, ghi, gempty)
+        out_lo[r], out_hi[r], out_e[r] = l[0], h[0], e[0]
+    return out_lo, out_hi, out_e
 
 
 @dataclass

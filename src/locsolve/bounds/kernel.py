@@ -43,10 +43,12 @@ def name() -> str:
     return "compiled" if compiled is not None else "numpy"
 
 
-def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None):
+def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None,
+          pivots: np.ndarray | None = None):
     """One sweep of the box with the compiled kernel: ``(lower, upper, empty)``.
 
-    ``axes``: the sorted first-level axes to use (None: all).
+    ``axes``: the sorted first-level axes to use (None: all); ``pivots``: the chosen pivots
+    of each of them (``contract.choose``; None: every combination and pivot).
     """
     lo = np.ascontiguousarray(lower, dtype=np.float64)
     hi = np.ascontiguousarray(upper, dtype=np.float64)
@@ -54,6 +56,8 @@ def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None):
     if axes is not None:
         axes = np.ascontiguousarray(axes, dtype=np.int64)
     ptr, ent = plan.sign_table()
+    if pivots is not None:
+        pivots = np.ascontiguousarray(pivots, dtype=np.int32)
     empty = compiled.sweep(lo, hi, out_lo, out_hi, plan.levels, plan.mode == "monotone", axes,
-                           ptr, ent, CONSTANTS)
+                           ptr, ent, CONSTANTS, pivots)
     return out_lo, out_hi, empty
