@@ -108,3 +108,62 @@ def rigidity(measured: np.ndarray, dimension: int, *, seed: int = 0) -> Rigidity
 
 def is_generically_rigid(measured: np.ndarray, dimension: int, *, seed: int = 0) -> bool:
     return rigidity(measured, dimension, seed=seed).rigid
+
+
+def implied_pairs(measured: np.ndarray, dimension: int, *, seed: int = 0) -> np.ndarray:
+    """(n, n) bool: the pairs whose distance the measured pairs fix to first order at a generic
+    realization (``default_rng(seed)``, as :func:`rigidity`): (i, k) is implied iff every
+    infinitesimal motion v (the null space of the rigidity matrix) keeps
+    (x_i - x_k) . (v_i - v_k) = 0, i.e. iff adding the pair would not raise the rank.  At a
+    generic realization that is the generic answer (the rank test on clusters), in 2-D the
+    same as the pebble game's."""
+    measured = np.asarray(measured, dtype=bool)
+    n, q = measured.shape[0], dimension
+    X = np.random.default_rng(seed).standard_normal((n, q))
+    pairs = edges(measured)
+    out = np.eye(n, dtype=bool)
+    if n == 0:
+        return out
+    if len(pairs):
+        R = rigidity_matrix(X, pairs)
+        _, sv, vt = np.linalg.svd(R, full_matrices=True)
+        tol = sv.max() * max(R.shape) * np.finfo(float).eps if sv.size else 0.0
+        rank = int((sv > tol).sum())
+    else:
+        vt, rank = np.eye(n * q), 0
+    N = vt[rank:].T.reshape(n, q, -1)  # motions, orthonormal columns
+    bad = np.zeros((n, n), dtype=bool)
+    for s0 in range(0, N.shape[2], 16):
+        Nc = N[:, :, s0:s0 + 16]
+        M = np.einsum("id,jdf->ijf", X, Nc)  # x_i . v_j
+        diag = np.einsum("iif->if", M)
+        g = diag[:, None, :] - M - M.transpose(1, 0, 2) + diag[None, :, :]
+        bad |= (np.abs(g) > 1e-8).any(axis=-1)
+    out |= ~bad
+    return out
+
+
+def rigid_components(measured: np.ndarray, dimension: int, *, seed: int = 0
+                     ) -> list[list[int]]:
+    """The rigid components of the measurement graph in R^dimension: maximal sets of at least
+    two points whose every pairwise distance is implied (:func:`implied_pairs`), in order of
+    their smallest pair.  Components may share points (two triangles sharing a point: two
+    components; in 3-D they may share two).  A point in none was measured to nothing."""
+    implied = implied_pairs(measured, dimension, seed=seed)
+    n = implied.shape[0]
+    covered = np.eye(n, dtype=bool)
+    comps: list[list[int]] = []
+    for i in range(n):
+        for k in range(i + 1, n):
+            if not implied[i, k] or covered[i, k]:
+                continue
+            members = [i, k]
+            common = implied[i] & implied[k]
+            for j in np.flatnonzero(common):
+                if j != i and j != k and implied[j, members].all():
+                    members.append(int(j))
+            members.sort()
+            idx = np.array(members)
+            covered[np.ix_(idx, idx)] = True
+            comps.append(members)
+    return comps

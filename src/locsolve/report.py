@@ -95,7 +95,20 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                           "apexes": [p.labels[i] for i in o.apexes], "sign": o.sign}
                          for o in p.orientations],
         "stats": result.stats.as_dict(),
+        "components": _components(result),
     }
+
+
+def _components(result) -> list[dict[str, Any]] | None:
+    """The rigid components of a result solved by components (None otherwise)."""
+    comps = getattr(result, "components", None)
+    if comps is None:
+        return None
+    labels = result.problem.labels
+    return [{"points": [labels[i] for i in c.points], "status": str(c.status),
+             "solved": bool(c.solved), "solutions": len(c.solutions),
+             "boxes": int(c.stats.boxes_total), "stop_reason": c.stop_reason}
+            for c in comps]
 
 
 def render(s: dict[str, Any], console: Console) -> None:
@@ -115,6 +128,22 @@ def render(s: dict[str, Any], console: Console) -> None:
     if s.get("looks_continuous"):
         why = s.get("continuum") or "solution boxes touch each other in chains"
         console.print(Text(f"the solution set looks continuous, {why}", style="yellow"))
+
+    if s.get("components") is not None:
+        comps = s["components"]
+        t = Table(title=f"rigid components ({len(comps)})", header_style="bold")
+        for col in ("#", "points", "status", "solutions", "boxes"):
+            t.add_column(col, justify="right" if col != "points" else "left")
+        shown = [c for c in comps if c["solved"]][:MAX_COORDINATE_TABLES * 4]
+        for j, c in enumerate(shown, 1):
+            pts = ", ".join(c["points"][:6]) + (f" ... ({len(c['points'])})"
+                                                if len(c["points"]) > 6 else "")
+            t.add_row(str(j), pts, c["status"], str(c["solutions"]), str(c["boxes"]))
+        console.print(t)
+        bars = sum(not c["solved"] for c in comps)
+        if bars:
+            console.print(f"{plural(bars, 'component')} of fewer than {s['dimension'] + 1} points "
+                          "(their measured ranges only) not listed")
 
     boxes = Table(title="search", show_header=True, header_style="bold")
     for col in ("boxes", "solution", "empty", "internal", "pending", "reductions", "seconds"):

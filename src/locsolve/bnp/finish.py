@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from locsolve.bnp.prepare import Setup
-from locsolve.bnp.result import Result, Solution, Stats, Status, TreeNode
+from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
 from locsolve.bnp.certify import NO, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
@@ -114,6 +114,46 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         continuum=continuum,
         tolerance=setup.tolerance,
     )
+
+
+def finish_components(problem: Problem, setup: Setup, parts: list[Component]) -> Result:
+    """The result of a network solved by its rigid components (:mod:`locsolve.bnp.components`):
+    no isolated solution of the whole (its components move against each other), the
+    components with their own solutions, and which points they determine."""
+    stats = Stats()
+    for c in parts:
+        stats.add(c.stats)
+    bad = next((c for c in parts if c.status == Status.INFEASIBLE), None)
+    open_ = next((c for c in parts if c.status == Status.INCOMPLETE), None)
+    labels = problem.labels
+    infeasible_reason = stop_reason = None
+    if bad is not None:
+        status = Status.INFEASIBLE
+        infeasible_reason = (f"component {parts.index(bad) + 1} "
+                             f"({', '.join(labels[i] for i in bad.points)}): "
+                             f"{bad.infeasible_reason}")
+    elif open_ is not None:
+        status = Status.INCOMPLETE
+        stop_reason = open_.stop_reason or "stopped"
+    else:
+        status = Status.COMPLETE
+    r = setup.rigidity
+    solved = sum(c.solved for c in parts)
+    free = [labels[i] for i in range(problem.n) if not any(i in c.points for c in parts if c.solved)]
+    continuum = (f"a flex: the measured pairs are not rigid in {problem.dimension}-D (rigidity "
+                 f"rank {r.rank} of {r.required}); solved as {len(parts)} rigid components "
+                 f"({solved} of at least {problem.dimension + 1} points), each up to its own "
+                 "motion" + (f"; not determined: {', '.join(free[:8])}"
+                              + (" ..." if len(free) > 8 else "") if free else ""))
+    stats.seconds = time.perf_counter() - setup.started
+    params = setup.parameters()
+    params["rigid_components"] = len(parts)
+    return Result(problem=problem, status=status, solutions=[], stats=stats,
+                  smoothed=setup.smoothed, reduced=None, parameters=params,
+                  stop_reason=stop_reason, infeasible_reason=infeasible_reason,
+                  looks_continuous=status != Status.INFEASIBLE,
+                  continuum=continuum if status != Status.INFEASIBLE else None,
+                  tolerance=setup.tolerance, components=parts)
 
 
 def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarray, *,

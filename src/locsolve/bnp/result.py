@@ -63,6 +63,22 @@ class Solution:
 
 
 @dataclass
+class Component:
+    """One rigid component of a network that is not rigid, solved on its own
+    (:mod:`locsolve.bnp.components`): its solutions are of the component's points only, in
+    its own frame (the component moves freely against the rest of the network)."""
+
+    points: tuple[int, ...]  # indices into the problem's points
+    status: Status
+    solutions: list[Solution]
+    stats: Stats
+    stop_reason: str | None = None
+    infeasible_reason: str | None = None
+    #: a component of fewer than dimension + 1 points is only its measured ranges: not solved
+    solved: bool = True
+
+
+@dataclass
 class TreeNode:
     parent: int
     depth: int
@@ -89,3 +105,18 @@ class Result:
     tolerance: float = 0.0
     #: the attributes of the result file this was read from (None when made by a solve)
     file: dict | None = None
+    #: the rigid components, when the network is not rigid and was solved by components
+    #: (None otherwise)
+    components: list[Component] | None = None
+
+    def determined(self) -> list[bool] | None:
+        """Per point: is it in a solved component (of at least dimension + 1 points), i.e.
+        determined up to that component's own motion?  None when not solved by components."""
+        if self.components is None:
+            return None
+        out = [False] * self.problem.n
+        for c in self.components:
+            if c.solved:
+                for i in c.points:
+                    out[i] = True
+        return out

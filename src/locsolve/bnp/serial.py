@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from locsolve.bnp import components
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
 from locsolve.bnp.result import Result
@@ -19,6 +20,9 @@ def solve(problem: Problem, *, progress=None, should_stop=None, **options) -> Re
     returns True the search ends, incomplete, with the boxes it has not finished pending.
     """
     setup = prepare(problem, Options.from_problem(problem, **options))
+    if components.applies(problem, setup):
+        return components.solve_components(problem, setup, progress=progress,
+                                           should_stop=should_stop)
     boxes = [] if setup.root is None else [Box(*setup.root)]
     record = search(setup, boxes, Budget.of(setup, progress=progress, should_stop=should_stop))
     return finish(problem, setup, [record])

@@ -10,6 +10,7 @@ solve.
 
 from __future__ import annotations
 
+from locsolve.bnp import components
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
 from locsolve.bnp.result import Result
@@ -27,6 +28,9 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     """Solve ``problem`` on executor ``ex``, in about ``parts`` independent subtrees at a time
     (default: 4 per worker)."""
     setup = prepare(problem, Options.from_problem(problem, **options))
+    if components.applies(problem, setup):  # components are small: solved in this process
+        return components.solve_components(problem, setup, progress=progress,
+                                           should_stop=should_stop)
     parts = parts or 4 * max(getattr(ex, "workers", 1), 1)
     left = setup.options.max_boxes
     records: list[SearchRecord] = []

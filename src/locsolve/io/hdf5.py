@@ -20,7 +20,7 @@ import h5py
 import numpy as np
 
 from locsolve._version import __version__
-from locsolve.bnp.result import Result, Solution, Stats, Status, TreeNode
+from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
 from locsolve.errors import ResultFileError
 from locsolve.io.atomic import atomic_path
 from locsolve.io.problem_file import loads_problem
@@ -115,6 +115,9 @@ def _fill(f: h5py.File, result) -> None:
         g.attrs[key] = int(getattr(st, key))
     g.attrs["seconds"] = float(st.seconds)
 
+    if getattr(result, "components", None) is not None:
+        _write_components(f, result, q)
+
     if result.tree is not None:
         t = result.tree
         g = f.create_group("tree")
@@ -198,6 +201,49 @@ def _problem(f) -> Problem:
                    orientations=orientations)
 
 
+def _write_components(f: h5py.File, result, q: int) -> None:
+    """/components (docs/results-format.md): an addition within format_version 1."""
+    g = f.create_group("components")
+    g.attrs["count"] = len(result.components)
+    g.create_dataset("determined", data=np.array(result.determined(), dtype=bool))
+    for j, c in enumerate(result.components):
+        h = g.create_group(str(j))
+        h.attrs["status"] = str(c.status)
+        h.attrs["stop_reason"] = c.stop_reason or ""
+        h.attrs["infeasible_reason"] = c.infeasible_reason or ""
+        h.attrs["solved"] = bool(c.solved)
+        p, k = len(c.points), len(c.solutions)
+        h.create_dataset("points", data=np.array(c.points, dtype=np.int64))
+        h.create_dataset("lower", data=np.array([s.lower for s in c.solutions]).reshape(k, p, p))
+        h.create_dataset("upper", data=np.array([s.upper for s in c.solutions]).reshape(k, p, p))
+        h.create_dataset("coordinates",
+                         data=np.array([s.coordinates for s in c.solutions]).reshape(k, p, q))
+        h.create_dataset("residual", data=np.array([s.residual for s in c.solutions], dtype=float))
+        st = h.create_group("stats")
+        for key in Stats.COUNTS:
+            st.attrs[key] = int(getattr(c.stats, key))
+        st.attrs["seconds"] = float(c.stats.seconds)
+
+
+def _read_components(f) -> list[Component] | None:
+    if "components" not in f:
+        return None
+    g = f["components"]
+    out = []
+    for j in range(int(g.attrs["count"])):
+        h = g[str(j)]
+        sols = [Solution(lo, hi, x, float(r), ()) for lo, hi, x, r in zip(
+            h["lower"][()], h["upper"][()], h["coordinates"][()], h["residual"][()])]
+        st = h["stats"].attrs
+        stats = Stats(**{k: int(st.get(k, 0)) for k in Stats.COUNTS},
+                      seconds=float(st.get("seconds", 0.0)))
+        out.append(Component(tuple(int(i) for i in h["points"][()]), Status(_text(h.attrs["status"])),
+                             sols, stats, stop_reason=_text(h.attrs["stop_reason"]) or None,
+                             infeasible_reason=_text(h.attrs["infeasible_reason"]) or None,
+                             solved=bool(h.attrs["solved"])))
+    return out
+
+
 def _result(f) -> Result:
     problem = _problem(f)
     s = f["solutions"]
@@ -238,4 +284,5 @@ def _result(f) -> Result:
         continuum=_text(f.attrs.get("continuum", "")) or None,
         tolerance=float(parameters.get("tolerance", 0.0)),
         file=attrs,
+        components=_read_components(f),
     )

@@ -1,0 +1,75 @@
+"""A network that is not rigid, solved by its rigid components (issue 13, item 2).
+
+The measured pairs of a flexible or disconnected network allow a continuum of
+configurations: a search of the whole covers it with boxes and never ends.  Its rigid
+components (:func:`locsolve.graph.rigid_components`: maximal sets of points whose pairwise
+distances the measurements fix, generically) each have finitely many configurations up to
+their own rigid motion, so each is solved on its own as a problem of its points, its ranges
+and the orientation signs, anchors and truth among them; the result lists them and says which
+points they determine.  Components of fewer than dimension + 1 points (a lone measured pair
+in 2-D, a triangle hinged on others in 3-D counts) are their ranges only and are not solved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from locsolve.bnp.finish import finish, finish_components
+from locsolve.bnp.prepare import Setup, prepare
+from locsolve.bnp.result import Component, Result, Stats, Status
+from locsolve.bnp.search import Box, Budget, search
+from locsolve.graph import rigid_components
+from locsolve.problem import Orientation, Problem
+
+
+def applies(problem: Problem, setup: Setup) -> bool:
+    """Solve by components: the options ask for it and the measured pairs are not rigid."""
+    return (setup.options.split_components(problem.n) and setup.rigidity is not None
+            and not setup.rigidity.rigid and problem.n > 2)
+
+
+def subproblem(problem: Problem, points: list[int], k: int) -> Problem:
+    """The problem of ``points``: their ranges, and the signs, anchors and truth among them."""
+    idx = np.asarray(points)
+    where = {int(p): j for j, p in enumerate(points)}
+    orientations = tuple(
+        Orientation(tuple(where[i] for i in o.face), tuple(where[i] for i in o.apexes), o.sign)
+        for o in problem.orientations if all(i in where for i in (*o.face, *o.apexes)))
+    anchors = {where[i]: x for i, x in problem.anchors.items() if i in where}
+    truth = None if problem.truth is None else np.asarray(problem.truth)[idx]
+    return Problem(tuple(problem.labels[i] for i in points), problem.dimension,
+                   problem.lower[np.ix_(idx, idx)], problem.upper[np.ix_(idx, idx)],
+                   problem.measured[np.ix_(idx, idx)], problem.unknown_max,
+                   name=f"{problem.name} component {k + 1}", orientations=orientations,
+                   anchors=anchors, truth=truth)
+
+
+def solve_components(problem: Problem, setup: Setup, *, progress=None,
+                     should_stop=None) -> Result:
+    """Each rigid component of ``problem`` solved on its own, under the solve's box and time
+    budget (what one component spends, the next cannot), and the one Result."""
+    opts = setup.options
+    comps = rigid_components(problem.measured, problem.dimension)
+    parts: list[Component] = []
+    left = opts.max_boxes
+    for k, points in enumerate(comps):
+        sub = subproblem(problem, points, k)
+        if len(points) < problem.dimension + 1 or left <= 0:
+            reason = None if len(points) < problem.dimension + 1 else "box budget reached"
+            parts.append(Component(tuple(points), Status.COMPLETE if reason is None else Status.INCOMPLETE,
+                                   [], Stats(),
+                                   stop_reason=reason, solved=False))
+            continue
+        sub_setup = prepare(sub, replace(opts, components="off", max_boxes=left))
+        sub_setup.deadline = setup.deadline  # one time limit for the whole solve
+        boxes = [] if sub_setup.root is None else [Box(*sub_setup.root)]
+        rec = search(sub_setup, boxes, Budget.of(sub_setup, should_stop=should_stop))
+        r = finish(sub, sub_setup, [rec])
+        left -= r.stats.boxes_total
+        parts.append(Component(tuple(points), r.status, r.solutions, r.stats,
+                               stop_reason=r.stop_reason, infeasible_reason=r.infeasible_reason))
+        if progress is not None:
+            progress(opts.max_boxes - left, 0, sum(len(c.solutions) for c in parts))
+    return finish_components(problem, setup, parts)
