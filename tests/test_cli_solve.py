@@ -142,7 +142,7 @@ def test_python_m_locsolve_help():
 
 
 def test_size_limit_refused_unless_forced(tmp_path):
-    pts = [f"P{i}" for i in range(40)]
+    pts = [f"P{i}" for i in range(180)]
     text = (f"locsolve: 1\ndimension: 3\npoints: [{', '.join(pts)}]\nunknown_max: 10\n"
             "distances:\n  - {pair: [P0, P1], value: 1}\n")
     f = tmp_path / "big.yaml"

@@ -29,11 +29,14 @@ def points_file(tmp_path: Path, n: int, q: int) -> str:
 
 
 @pytest.mark.parametrize("n, q, flags, tail", [
-    (40, 3, [], "at most 20 points in 3-D with axes_per_sweep auto; pass --force to solve anyway"),
-    (21, 3, [], "at most 20 points in 3-D with axes_per_sweep auto; pass --force to solve anyway"),
-    (150, 2, [], "at most 108 points in 2-D with axes_per_sweep auto; pass --force to solve anyway"),
-    (60, 2, ["--axes-per-sweep", "all"], "at most 48 points in 2-D with axes_per_sweep all; pass "
-                                         "--force to solve anyway"),
+    (180, 3, [], "at most 172 points in 3-D with axes_per_sweep auto, pivots auto; pass --force "
+                 "to solve anyway"),
+    (29, 3, ["--pivots", "all"], "at most 28 points in 3-D with axes_per_sweep auto, pivots all; "
+                                 "pass --force to solve anyway"),
+    (150, 2, ["--pivots", "all"], "at most 119 points in 2-D with axes_per_sweep auto, pivots "
+                                  "all; pass --force to solve anyway"),
+    (80, 2, ["--axes-per-sweep", "all", "--pivots", "all"],
+     "at most 60 points in 2-D with axes_per_sweep all, pivots all; pass --force to solve anyway"),
     (250, 1, [], "at most 200 points in any dimension; pass --force to solve anyway"),
 ])
 def test_size_limit_states_the_limits_of_the_dimension(tmp_path, n, q, flags, tail):
@@ -49,13 +52,17 @@ def test_size_limit_states_the_limits_of_the_dimension(tmp_path, n, q, flags, ta
 
 def test_max_points_is_the_largest_size_within_the_limits():
     for q in (1, 2, 3, 4):
-        for options in (Options(), Options(axes_per_sweep="all"), Options(axes_per_sweep=7)):
+        for options in (Options(), Options(axes_per_sweep="all"), Options(axes_per_sweep=7),
+                        Options(pivots="all"), Options(axes_per_sweep="all", pivots=3)):
             most = max_points(q, options)
             assert most <= MAX_POINTS
-            assert all(sweep_entries(n, q, options.axes(n)) <= MAX_SWEEP_ENTRIES
-                       for n in range(2, most + 1))
+
+            def work(n):
+                return sweep_entries(n, q, options.axes(n), options.pivot_count(n))
+
+            assert all(work(n) <= MAX_SWEEP_ENTRIES for n in range(2, most + 1))
             if most < MAX_POINTS:
-                assert sweep_entries(most + 1, q, options.axes(most + 1)) > MAX_SWEEP_ENTRIES
+                assert work(most + 1) > MAX_SWEEP_ENTRIES
 
 
 def test_missing_dask_is_an_option_error_of_scheduler(tmp_path, monkeypatch):
