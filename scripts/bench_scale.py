@@ -1,88 +1,147 @@
 #!/usr/bin/env python
-"""How bnp scales with the network size.
+"""How bnp scales with the network size (issue 13).
 
-    python scripts/bench_scale.py [--sizes 6,10,15,20,30] [--dims 2,3] [--time-limit 60]
-                                  [--json bench-scale.json]
+    python scripts/bench_scale.py [--cases all|2d|3d|complete|flex] [--time-limit 120]
+                                  [--only DIM:N[:KIND]] [--json bench-scale.json]
 
-For each size and dimension: a generated rigid network (locsolve.generate.network, seeded;
-points in the unit square/cube, every pair closer than the radius measured, ranges
-value +- 3 sigma with sigma = 1e-3), solved with the default options. Prints boxes, sweeps,
-seconds, seconds per box and per sweep, and the projection combinations per sweep; the
-per-sweep cost is compared with n^3 across sizes.
+Cases: 2-D networks of 20, 30, 50, 100 and 200 points at the radius that gives about 10
+neighbours each, complete 2-D graphs of 20, 30 and 50 points, 3-D networks of 10, 20, 30 and
+50 points at about 12 neighbours each (each the first seed from 0 whose network is connected
+and generically rigid), and one 2-D network of 200 points at about 6 neighbours that is not
+rigid (solved by its components).  Points uniform in the unit square/cube, ranges value +- 3
+sigma with sigma = 1e-3 (locsolve.generate.network), default options and a time limit.
+
+Each case runs in its own process (its peak memory is that process's maximum resident set).
+Reports pairs, status, solutions (for a network solved by components: its components and the
+points they determine), boxes, sweeps, seconds, ms per sweep, peak memory, and the exponent of
+the cost per sweep between successive sizes of a series (log ratio of ms/sweep over log ratio
+of n).  Writes one JSON file and prints a table.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import resource
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
-from locsolve.bnp import solve
-from locsolve.bnp.limits import sweep_entries
-from locsolve.bnp.limits import combinations_count
-from locsolve.generate import network
-from locsolve.graph import rigidity
+SERIES = {
+    "2d": [(2, n, "radius") for n in (20, 30, 50, 100, 200)],
+    "complete": [(2, n, "complete") for n in (20, 30, 50)],
+    "3d": [(3, n, "radius") for n in (10, 20, 30, 50)],
+    "flex": [(2, 200, "flex")],
+}
 
 
-def rigid_network(n, q, seed):
-    """The first seed from ``seed`` whose network is generically rigid."""
-    radius = {2: 0.6, 3: 0.8}.get(q, 1.0) if n >= 10 else None
-    for s in range(seed, seed + 50):
-        p = network(n, q, radius=radius, noise_distance=1e-3, seed=s)
-        if rigidity(p.measured, q).rank == rigidity(p.measured, q).required:
-            return p, s
-    raise RuntimeError(f"no rigid network for n={n}, q={q}")
+def radius_for(n: int, q: int, degree: float) -> float:
+    """The sensing radius that gives about ``degree`` neighbours (boundary effects: +15 %)."""
+    if q == 2:
+        return 1.15 * math.sqrt(degree / ((n - 1) * math.pi))
+    return 1.2 * (degree / ((n - 1) * 4.0 / 3.0 * math.pi)) ** (1.0 / 3.0)
+
+
+def make(q: int, n: int, kind: str):
+    from locsolve.generate import network
+    from locsolve.graph import is_connected, rigidity
+
+    if kind == "complete":
+        return network(n, q, noise_distance=1e-3, seed=0), 0, None
+    degree = {"radius": 10.0 if q == 2 else 12.0, "flex": 6.0}[kind]
+    radius = min(radius_for(n, q, degree), 1.5)
+    for seed in range(100):
+        p = network(n, q, radius=radius, noise_distance=1e-3, seed=seed)
+        rigid = rigidity(p.measured, q).rigid
+        if kind == "flex" and not rigid:
+            return p, seed, radius
+        if kind == "radius" and rigid and is_connected(p.measured):
+            return p, seed, radius
+    raise RuntimeError(f"no network for {q}-D, {n} points, {kind}")
+
+
+def one(q: int, n: int, kind: str, time_limit: float) -> dict:
+    """Solve one case in this process; the row."""
+    from locsolve.bnp import solve
+
+    p, seed, radius = make(q, n, kind)
+    t0 = time.perf_counter()
+    r = solve(p, time_limit=time_limit)
+    dt = time.perf_counter() - t0
+    st = r.stats
+    row = {"dim": q, "n": n, "kind": kind, "seed": seed, "radius": radius,
+           "pairs": int(p.measured.sum() // 2), "status": str(r.status),
+           "solutions": len(r.solutions), "boxes": st.boxes_total, "empty": st.boxes_empty,
+           "sweeps": st.reductions, "seconds": dt,
+           "ms_per_sweep": 1e3 * dt / max(st.reductions, 1),
+           "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+           "stop_reason": r.stop_reason}
+    if r.components is not None:
+        solved = [c for c in r.components if c.solved]
+        row["components"] = len(r.components)
+        row["solved_components"] = len(solved)
+        row["component_solutions"] = [len(c.solutions) for c in solved]
+        row["determined"] = int(sum(r.determined()))
+    return row
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", default="6,10,15,20,30")
-    ap.add_argument("--dims", default="2,3")
-    ap.add_argument("--time-limit", type=float, default=60.0)
-    ap.add_argument("--seed", type=int, default=0)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cases", default="all", help="all, or a comma list of " + ", ".join(SERIES))
+    ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--json", type=Path, default=Path("bench-scale.json"))
+    ap.add_argument("--only", help="DIM:N[:KIND]: solve one case in this process, print its row")
     args = ap.parse_args()
+    if args.only:
+        parts = args.only.split(":")
+        kind = parts[2] if len(parts) > 2 else "radius"
+        print(json.dumps(one(int(parts[0]), int(parts[1]), kind, args.time_limit)))
+        return
+    names = list(SERIES) if args.cases == "all" else args.cases.split(",")
     rows = []
-    for q in map(int, args.dims.split(",")):
-        for n in map(int, args.sizes.split(",")):
-            entries = sweep_entries(n, q)
-            if entries > 5e7:
-                rows.append({"n": n, "dim": q, "status": "skipped", "combinations":
-                             combinations_count(n, q), "entries": entries})
-                continue
-            p, seed = rigid_network(n, q, args.seed)
-            t0 = time.perf_counter()
-            r = solve(p, time_limit=args.time_limit)
-            dt = time.perf_counter() - t0
-            st = r.stats
-            rows.append({"n": n, "dim": q, "seed": seed, "pairs": int(p.measured.sum() // 2),
-                         "status": r.status, "solutions": len(r.solutions),
-                         "boxes": st.boxes_total, "empty": st.boxes_empty,
-                         "sweeps": st.reductions, "seconds": dt,
-                         "seconds_per_box": dt / max(st.boxes_total, 1),
-                         "seconds_per_sweep": dt / max(st.reductions, 1),
-                         "combinations": combinations_count(n, q), "entries": entries})
-            print(rows[-1], flush=True)
-    t = Table(title="bnp scaling (generated rigid networks, sigma = 1e-3)")
-    cols = ["dim", "n", "pairs", "status", "solutions", "boxes", "empty", "sweeps", "seconds",
-            "s/box", "ms/sweep", "combinations", "ms/sweep/n^3"]
+    for name in names:
+        prev = None
+        for q, n, kind in SERIES[name]:
+            out = subprocess.run([sys.executable, __file__, "--only", f"{q}:{n}:{kind}",
+                                  "--time-limit", str(args.time_limit)],
+                                 capture_output=True, text=True)
+            if out.returncode != 0:
+                row = {"dim": q, "n": n, "kind": kind, "status": "error",
+                       "error": (out.stderr.strip().splitlines() or ["?"])[-1]}
+            else:
+                row = json.loads(out.stdout.strip().splitlines()[-1])
+                if prev is not None and row["sweeps"] and prev["sweeps"]:
+                    row["exponent"] = (math.log(row["ms_per_sweep"] / prev["ms_per_sweep"])
+                                       / math.log(row["n"] / prev["n"]))
+                prev = row
+            row["series"] = name
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    t = Table(title="bnp scaling (generated networks, sigma = 1e-3, default options)")
+    cols = ["series", "dim", "n", "pairs", "status", "solutions", "boxes", "sweeps", "seconds",
+            "ms/sweep", "peak MB", "exponent"]
     for c in cols:
         t.add_column(c, justify="right")
     for r in rows:
-        if r["status"] == "skipped":
-            t.add_row(str(r["dim"]), str(r["n"]), "", "skipped (size)", *[""] * 7,
-                      str(r["combinations"]), "")
+        if r["status"] == "error":
+            t.add_row(r["series"], str(r["dim"]), str(r["n"]), "", "error: " + r["error"][:40],
+                      *[""] * 7)
             continue
-        ms = 1e3 * r["seconds_per_sweep"]
-        t.add_row(str(r["dim"]), str(r["n"]), str(r["pairs"]), r["status"], str(r["solutions"]),
-                  str(r["boxes"]), str(r["empty"]), str(r["sweeps"]), f"{r['seconds']:.2f}",
-                  f"{r['seconds_per_box']:.3f}", f"{ms:.2f}", str(r["combinations"]),
-                  f"{ms / r['n'] ** 3 * 1e3:.3f}e-3")
-    Console().print(t)
+        sols = str(r["solutions"])
+        if "components" in r:
+            sols = (f"{r['solved_components']} comp. ({r['determined']}/{r['n']} pts), "
+                    f"{sum(r['component_solutions'])} sol.")
+        exp = f"{r['exponent']:.2f}" if "exponent" in r else ""
+        t.add_row(r["series"], str(r["dim"]), str(r["n"]), str(r["pairs"]), r["status"], sols,
+                  str(r["boxes"]), str(r["sweeps"]), f"{r['seconds']:.1f}",
+                  f"{r['ms_per_sweep']:.1f}", f"{r['peak_mb']:.0f}", exp)
+    Console(width=200).print(t)
     args.json.write_text(json.dumps({"rows": rows}, indent=2) + "\n")
     print(f"written: {args.json}")
 
