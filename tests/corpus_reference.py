@@ -358,7 +358,19 @@ def free_realizations(problem, *, starts: int, seed: int, iterations: int = 200)
         r = np.where(better[:, None], ry, r)
         d = np.where(better[:, None, None], dy, d)
         lam = np.clip(np.where(better, lam * 0.3, lam * 10.0), 1e-12, 1e8)
+    # polish the near-converged ones with undamped Gauss-Newton (minimum-norm steps): near a
+    # nearly singular solution Levenberg-Marquardt creeps, and a start that stopped short of
+    # a solution must not count as one of its own
+    near = np.abs(r).max(-1) <= 1e-6 * scale
+    x, r, d = x[near], r[near], d[near]
+    for _ in range(40):
+        J = np.zeros((len(x), len(i), n, q))
+        J[:, rows, i] = 2.0 * d
+        J[:, rows, k] = -2.0 * d
+        step = -np.einsum("sap,sp->sa", np.linalg.pinv(J.reshape(len(x), len(i), n * q)), r)
+        x = x + step.reshape(len(x), n, q)
+        r, d = residual(x)
     tol = REL_TOL * scale
-    good = [xs for xs, rs in zip(x, r) if np.abs(rs).max() <= 1e-10 * scale
+    good = [xs for xs, rs in zip(x, r) if np.abs(rs).max() <= 1e-12 * scale
             and within_ranges(xs, problem, tol) and signs_hold(xs, problem.orientations)]
     return distinct(good, 1e-6 * scale)

@@ -20,7 +20,7 @@ from locsolve.methods import run as run_method
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS6 = str(ROOT / "problems" / "robots6.yaml")
 ROW_KEYS = {"problem", "method", "trial", "noise_distance", "noise_angle", "rmse", "in_range",
-            "orientation_ok", "solutions", "seconds", "status", "reason"}
+            "orientation_ok", "solutions", "seconds", "status", "reason", "certified"}
 
 
 def cli(*args: str):
@@ -70,6 +70,9 @@ def test_robots6_mds_and_bnp_table_and_json(tmp_path):
     rows = json.loads(out.read_text())["rows"]
     assert [r["method"] for r in rows] == ["mds", "bnp"]
     assert all(set(r) == ROW_KEYS for r in rows)
+    assert rows[0]["certified"] is None  # a baseline proves nothing
+    assert rows[1]["certified"] == {"unique": 0, "feasible": 1, "no": 0}
+    assert "certified" in result.stdout and "1 feasible" in result.stdout
     mds, bnp = rows
     assert bnp["solutions"] == 1 and bnp["in_range"] == 1.0 and bnp["orientation_ok"] == 1.0
     assert bnp["status"] == "ok" and bnp["seconds"] > 0
