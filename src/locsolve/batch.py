@@ -16,9 +16,22 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from locsolve.bnp.limits import check_size
 from locsolve.bnp.result import Status
 from locsolve.errors import LocsolveError
+from locsolve.io import load_problem
+from locsolve.options import Options
 
+
+
+def load_checked(path: str, options: dict[str, Any], *, force: bool = False):
+    """The problem of ``path`` and its resolved :class:`Options`; refuses (one line, exit 2)
+    bad options and, unless ``force``, problems above the size limit."""
+    problem = load_problem(path)
+    resolved = Options.from_problem(problem, **options)
+    if not force:
+        check_size(problem, resolved)
+    return problem, resolved
 
 def result_path(problem_path: str | os.PathLike, out_dir: str | os.PathLike) -> Path:
     return Path(out_dir) / (Path(problem_path).stem + ".h5")
@@ -114,7 +127,6 @@ def solve_one(task: tuple) -> dict[str, Any]:
     force = options.pop("force", False)
     from locsolve.bnp import solve
     from locsolve.io.hdf5 import write_result
-    from locsolve.run import load_checked
 
     t0 = time.perf_counter()
     try:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from locsolve.bnp import solve as serial_solve
-from locsolve.bnp.limits import check_size
+from locsolve.batch import load_checked
 from locsolve.bnp.result import Result, Status
 from locsolve.errors import OutputError
 from locsolve.io import load_problem
@@ -114,16 +114,6 @@ def flex_warning(problem) -> str | None:
             f"{problem.dimension}-D (rigidity rank {r.rank} of {r.required}): expect a "
             "continuum of solutions and a search that runs to its budget "
             "(--max-boxes, --time-limit)")
-
-
-def load_checked(path: str, options: dict[str, Any], *, force: bool = False):
-    """The problem of ``path`` and its resolved :class:`Options`; refuses (one line, exit 2)
-    bad options and, unless ``force``, problems above the size limit."""
-    problem = load_problem(path)
-    resolved = Options.from_problem(problem, **options)
-    if not force:
-        check_size(problem, resolved)
-    return problem, resolved
 
 
 def solve_file(path: str, output: str | Path | None = None, options: dict[str, Any] | None = None,

@@ -19,7 +19,7 @@ from locsolve.bnp.certify import NO, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.embed import embed_box, orientation_sign, residual
-from locsolve.gauge import gauge_solution
+from locsolve.bnp.gauge import gauge_solution
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
@@ -221,7 +221,7 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     cert = _certificate(problem, setup, members, lo, hi, X, continuum)
     if cert.coordinates is not None:
         X = cert.coordinates
-    # one frame for every solution (locsolve/gauge.py), the certificate carried along
+    # one frame for every solution (locsolve/bnp/gauge.py), the certificate carried along
     X, cert = gauge_solution(problem, lo, hi, X, cert, orientations=(
         problem.orientations if setup.options.orientation else ()))
     res = residual(X, problem.lower, problem.upper)
