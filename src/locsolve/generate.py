@@ -253,6 +253,13 @@ def _description(nodes: int, dim: int, *, radius, square, orient_fraction, beari
     return ", ".join(parts)
 
 
+def _template(measured: np.ndarray, dim: int, **fields) -> Problem:
+    """A problem of points P1, P2, ... measured on ``measured``, its ranges still to draw."""
+    n = len(measured)
+    return Problem(labels=tuple(f"P{j + 1}" for j in range(n)), dimension=dim,
+                   lower=np.zeros((n, n)), upper=np.zeros((n, n)), measured=measured, **fields)
+
+
 def network(
     nodes: int,
     dim: int,
@@ -301,12 +308,8 @@ def network(
     else:
         direction_pairs = []
     bearing_pairs = [p for a, b in pairs for p in ((a, b), (b, a))] if bearings else []
-    template = Problem(
-        labels=tuple(f"P{j + 1}" for j in range(nodes)),
-        dimension=dim,
-        lower=np.zeros((nodes, nodes)),
-        upper=np.zeros((nodes, nodes)),
-        measured=measured,
+    template = _template(
+        measured, dim,
         unknown_max=float(square * math.sqrt(dim)),
         name=f"network-{nodes}-{dim}d-seed{seed}",
         description=_description(nodes, dim, radius=radius, square=square,
@@ -354,12 +357,8 @@ def framework(nodes: int, dim: int, *, splits: float = 0.8, seed: int = 0) -> Pr
     measured = np.zeros((nodes, nodes), dtype=bool)
     for i, k in pairs:
         measured[i, k] = measured[k, i] = True
-    template = Problem(
-        labels=tuple(f"P{j + 1}" for j in range(nodes)),
-        dimension=dim,
-        lower=np.zeros((nodes, nodes)),
-        upper=np.zeros((nodes, nodes)),
-        measured=measured,
+    template = _template(
+        measured, dim,
         unknown_max=float(math.sqrt(dim)),
         name=f"framework-{nodes}-{dim}d-seed{seed}",
         description=(f"{nodes} points uniform in the unit {'square' if dim == 2 else 'cube'} "
