@@ -13,6 +13,8 @@ Generated files (the hand-written ones, e.g. rpr3-gosselin.yaml, are not touched
   grown by Henneberg steps (each new node exact to two of its four nearest earlier nodes,
   sometimes one more pair), with orientation signs taken from the truth for a few random
   (face, apexes) choices (``locsolve.generate.orientation_signs``).
+* ``cyclohexane.yaml``: the cyclohexane framework (3-D, 6 points, 12 exact pairs) at a
+  configuration with all 8 of its possible assembly modes real.
 * ``ranges-directions-06.yaml``, ``ranges-directions-10.yaml``: paper 002's scenario
   (``locsolve.generate.network`` with directions) for the cdm and cemds baselines.
 
@@ -158,6 +160,38 @@ def network(name: str) -> Problem:
     return exact_problem(name, description, truth, sorted(pairs), signs)
 
 
+# --- the cyclohexane framework ----------------------------------------------------------------
+
+#: a 6-point configuration (on a 2^-20 grid) found by a seeded random search over
+#: configurations for one whose cyclohexane framework has the most real assembly modes that
+#: bnp proves; 8 is the most there can be (16 real embeddings, mirror images counted twice:
+#: Emiris and Mourrain 1999; Bartzos et al. 2018)
+CYCLOHEXANE = [
+    [0.13441085815429688, 1.0, 0.09664344787597656],
+    [0.7601041793823242, 0.20107746124267578, 0.7705793380737305],
+    [0.16980266571044922, 0.09726238250732422, 0.666966438293457],
+    [0.30107975006103516, 0.12522315979003906, 0.30746936798095703],
+    [0.9242162704467773, 0.2190084457397461, 0.7063379287719727],
+    [0.6316947937011719, 0.023673057556152344, 0.0],
+]
+
+
+def cyclohexane() -> Problem:
+    truth = np.array(CYCLOHEXANE)
+    pairs = sorted({tuple(sorted((i, (i + d) % 6))) for i in range(6) for d in (1, 2)})
+    description = (
+        "The cyclohexane framework in 3-D: six points in a ring, each joined to the next two "
+        "(12 exact pairs, minimally rigid; not buildable by trilateration), with exact "
+        "distances of a configuration chosen for many real assembly modes. At most 16 real "
+        "embeddings up to rigid motions (8 configurations up to congruence: a configuration "
+        "and its mirror image are one); here all 8 are real. The problem of paper 000 (Porta, "
+        "Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 3: every configuration up to rigid "
+        "transformations) for a molecule-like framework. Established by multi-start "
+        "Levenberg-Marquardt with every point free (tests/test_corpus_expectations.py), not by "
+        "the solver.")
+    return exact_problem("cyclohexane", description, truth, pairs)
+
+
 # --- range and direction scenarios (paper 002) ----------------------------------------------
 
 #: name -> options of locsolve.generate.network
@@ -202,6 +236,10 @@ def build() -> dict[str, str]:
     for p in problems:
         configs = ref.trilaterate_all(p)
         p.expect = {"status": "complete", "solutions": len(configs), "truth_in_solution": True}
+    c = cyclohexane()
+    c.expect = {"status": "complete", "solutions": len(ref.free_realizations(c, starts=2000, seed=0)),
+                "truth_in_solution": True, "certified": "all"}
+    problems += [c]
     problems += [range_direction(name, ref) for name in RANGE_DIRECTION]
     out = {}
     for p in problems:

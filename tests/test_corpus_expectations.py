@@ -21,6 +21,7 @@ import pytest
 
 from corpus_reference import (
     classical_mds,
+    free_realizations,
     line_configurations,
     newton_realizations,
     predicted_rmse,
@@ -261,6 +262,18 @@ def test_generated_by_trilateration(name):
         assert len(configs) == 1
 
 
+@establishes("cyclohexane")
+def test_cyclohexane_by_free_multistart():
+    """Multi-start Levenberg-Marquardt with every point free: all 8 configurations (the most
+    the cyclohexane graph has), the truth among them, each regular."""
+    p = load("cyclohexane")
+    configs = free_realizations(p, starts=2000, seed=0)
+    assert len(configs) == p.expect["solutions"] == 8
+    assert p.expect["status"] == "complete" and p.expect["truth_in_solution"] is True
+    assert truth_is_one_of(p, configs)
+    assert_certifiable(p, configs)
+
+
 RANGE_DIRECTION = ["ranges-directions-06", "ranges-directions-10"]
 
 
@@ -308,5 +321,6 @@ def test_generated_files_are_what_the_script_writes(tmp_path):
     done = subprocess.run([sys.executable, str(script), "--check"], cwd=tmp_path,
                           capture_output=True, text=True, timeout=600)
     report = dict(line.split(": ", 1) for line in done.stdout.splitlines())
-    assert set(report) == {f"{n}.yaml" for n in GENERATED_COUNTS + RANGE_DIRECTION}, done.stdout
+    assert set(report) == {f"{n}.yaml" for n in GENERATED_COUNTS + RANGE_DIRECTION
+                           + ["cyclohexane"]}, done.stdout
     assert set(report.values()) == {"unchanged"} and done.returncode == 0, done.stdout + done.stderr
