@@ -14,7 +14,8 @@ Generated files (the hand-written ones, e.g. rpr3-gosselin.yaml, are not touched
   sometimes one more pair), with orientation signs taken from the truth for a few random
   (face, apexes) choices (``locsolve.generate.orientation_signs``).
 * ``cyclohexane.yaml``: the cyclohexane framework (3-D, 6 points, 12 exact pairs) at a
-  configuration with all 8 of its possible assembly modes real.
+  configuration with all 8 of its possible assembly modes real; ``prism2d.yaml``: the planar
+  triangular prism (6 points, 9 exact pairs) with all 12 of its possible modes real.
 * ``ranges-directions-06.yaml``, ``ranges-directions-10.yaml``: paper 002's scenario
   (``locsolve.generate.network`` with directions) for the cdm and cemds baselines.
 
@@ -192,6 +193,32 @@ def cyclohexane() -> Problem:
     return exact_problem("cyclohexane", description, truth, pairs)
 
 
+#: the same search for the planar triangular prism (two triangles joined by three bars)
+PRISM = [
+    [0.2987632751464844, 0.6741666793823242],
+    [0.35755252838134766, 0.008854866027832031],
+    [0.5168895721435547, 1.0],
+    [0.29422664642333984, 0.15059280395507812],
+    [0.0, 0.8939285278320312],
+    [0.5053234100341797, 0.5935573577880859],
+]
+
+
+def prism() -> Problem:
+    truth = np.array(PRISM)
+    pairs = [(0, 1), (0, 2), (1, 2), (3, 4), (3, 5), (4, 5), (0, 3), (1, 4), (2, 5)]
+    description = (
+        "The triangular prism framework in 2-D (the Desargues framework): triangles P1P2P3 and "
+        "P4P5P6 joined by P1-P4, P2-P5, P3-P6 (9 exact pairs, minimally rigid, not buildable "
+        "by trilateration), with exact distances of a configuration chosen for many real "
+        "assembly modes. At most 24 real embeddings up to rigid motions (12 configurations up "
+        "to congruence: Borcea and Streinu 2004); here all 12 are real. The problem of paper "
+        "000 (Porta, Rull, Thomas, Sensors 16(7):1096, 2016, Sec. 3) in the plane. Established "
+        "by multi-start Levenberg-Marquardt with every point free "
+        "(tests/test_corpus_expectations.py), not by the solver.")
+    return exact_problem("prism2d", description, truth, pairs)
+
+
 # --- range and direction scenarios (paper 002) ----------------------------------------------
 
 #: name -> options of locsolve.generate.network
@@ -236,10 +263,11 @@ def build() -> dict[str, str]:
     for p in problems:
         configs = ref.trilaterate_all(p)
         p.expect = {"status": "complete", "solutions": len(configs), "truth_in_solution": True}
-    c = cyclohexane()
-    c.expect = {"status": "complete", "solutions": len(ref.free_realizations(c, starts=2000, seed=0)),
-                "truth_in_solution": True, "certified": "all"}
-    problems += [c]
+    for c in (cyclohexane(), prism()):
+        c.expect = {"status": "complete",
+                    "solutions": len(ref.free_realizations(c, starts=2000, seed=0)),
+                    "truth_in_solution": True, "certified": "all"}
+        problems.append(c)
     problems += [range_direction(name, ref) for name in RANGE_DIRECTION]
     out = {}
     for p in problems:

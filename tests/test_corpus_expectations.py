@@ -262,13 +262,15 @@ def test_generated_by_trilateration(name):
         assert len(configs) == 1
 
 
-@establishes("cyclohexane")
-def test_cyclohexane_by_free_multistart():
-    """Multi-start Levenberg-Marquardt with every point free: all 8 configurations (the most
-    the cyclohexane graph has), the truth among them, each regular."""
-    p = load("cyclohexane")
+@establishes("cyclohexane", "prism2d")
+@pytest.mark.parametrize("name,most", [("cyclohexane", 8), ("prism2d", 12)])
+def test_frameworks_by_free_multistart(name, most):
+    """Multi-start Levenberg-Marquardt with every point free: all configurations (the most
+    the graph has: cyclohexane 16 real embeddings, the planar prism 24, mirror images counted
+    once here), the truth among them, each regular."""
+    p = load(name)
     configs = free_realizations(p, starts=2000, seed=0)
-    assert len(configs) == p.expect["solutions"] == 8
+    assert len(configs) == p.expect["solutions"] == most
     assert p.expect["status"] == "complete" and p.expect["truth_in_solution"] is True
     assert truth_is_one_of(p, configs)
     assert_certifiable(p, configs)
@@ -322,5 +324,5 @@ def test_generated_files_are_what_the_script_writes(tmp_path):
                           capture_output=True, text=True, timeout=600)
     report = dict(line.split(": ", 1) for line in done.stdout.splitlines())
     assert set(report) == {f"{n}.yaml" for n in GENERATED_COUNTS + RANGE_DIRECTION
-                           + ["cyclohexane"]}, done.stdout
+                           + ["cyclohexane", "prism2d"]}, done.stdout
     assert set(report.values()) == {"unchanged"} and done.returncode == 0, done.stdout + done.stderr
