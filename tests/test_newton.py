@@ -114,3 +114,31 @@ def test_an_empty_box_can_be_proved_empty():
     lo[0, 1] = lo[1, 0] = hi[0, 1] = hi[1, 0] = s[0, 1] * 1.2
     step = krawczyk(lo, hi, 2)
     assert step is not None and step.empty
+
+
+def test_the_real_times_interval_product_covers_the_rounding_of_its_own_radius():
+    """|M| r computed in floating point can fall short of the exact |M| r by about L u
+    relative (here 64 ones, then thousands of u that each round away): the radius must cover
+    that as well as the rounding of the midpoint (checked in exact rationals)."""
+    from fractions import Fraction
+
+    from locsolve.bounds.newton import U, _abs_mul, _mul_real_interval
+
+    n = 4000
+    r = np.full(n, U)
+    r[:64] = 1.0
+    exact = sum(Fraction(float(x)) for x in r)
+    for M, c in ((np.ones((2, n)), np.zeros(n)), (np.ones((1, n)), np.zeros((n, 3)))):
+        rr = r if c.ndim == 1 else np.tile(r[:, None], (1, 3))
+        mid, rad = _mul_real_interval(M, c, rr)
+        assert (mid == 0).all()
+        assert all(Fraction(float(v)) >= exact for v in np.ravel(rad))
+    assert Fraction(float(_abs_mul(np.ones((1, n)), r)[0])) >= exact
+    # the midpoint's own rounding: 1 + u + u + ... rounds to 1, the exact sum does not
+    rng = np.random.default_rng(7)
+    M = rng.normal(size=(3, 500))
+    c = rng.normal(size=500) * 2.0 ** rng.integers(-30, 30, size=500)
+    mid, rad = _mul_real_interval(M, c, np.zeros(500))
+    for i in range(3):
+        e = sum(Fraction(float(a)) * Fraction(float(b)) for a, b in zip(M[i], c))
+        assert abs(Fraction(float(mid[i])) - e) <= Fraction(float(rad[i]))

@@ -77,7 +77,8 @@ from typing import Sequence
 import numpy as np
 
 from locsolve.bounds.interval import widen
-from locsolve.bounds.newton import _side, _signed, coordinate_box
+from locsolve.bounds.newton import (_abs_mul, _mul_real_interval, _side, _signed,
+                                    coordinate_box)
 from locsolve.embed import embed_box, orientation_sign, squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS
 
@@ -171,19 +172,10 @@ def _midrad(lo, hi):
     return c, _up(np.maximum(_up(hi - c), _up(c - lo)))
 
 
-def _mv(M, c, r):
-    """Real ``M`` times the midpoint-radius interval ``c ± r`` (vector or matrix): a midpoint
-    and a radius that covers the exact product and the rounding of both."""
-    L = M.shape[1]
-    g = 2.0 * (L + 3) * U
-    A = np.abs(M)
-    return M @ c, (A @ r + g * (A @ np.abs(c))) * (1.0 + g) + (L + 1) * TINY
-
-
-def _abs_mv(A, b):
-    """An upper bound of ``A @ b`` for non-negative ``A`` and ``b``."""
-    g = 2.0 * (A.shape[1] + 3) * U
-    return (A @ b) * (1.0 + g) + (A.shape[1] + 1) * TINY
+#: real ``M`` times a midpoint-radius interval, and an upper bound of a non-negative product:
+#: the rigorous forms shared with the search's Krawczyk contractor
+_mv = _mul_real_interval
+_abs_mv = _abs_mul
 
 
 # --- the square system -----------------------------------------------------------------------

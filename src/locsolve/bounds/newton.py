@@ -139,12 +139,26 @@ def _mid_rad(lo, hi):
 
 
 def _mul_real_interval(M, bc, br):
-    """M (exact real) times the interval [bc ± br]: midpoint and radius, rounding included."""
-    c = M @ bc
-    absM = np.abs(M)
-    L = M.shape[-1] + 2
-    r = absM @ br + 2.0 * L * U * (absM @ np.abs(bc)) + np.finfo(float).tiny
-    return c, r * (1.0 + 4.0 * U)
+    """Real ``M`` times the midpoint-radius interval ``bc ± br`` (vector or matrix): a midpoint
+    and a radius that covers the exact product and the rounding of both.
+
+    With ``L`` the inner dimension and ``gamma_L = L u / (1 - L u)`` (Higham 2002, Sec. 3.1):
+    ``|fl(M bc) - M bc| <= gamma_L |M| |bc|`` and each computed product of non-negative
+    factors is at least ``(1 - gamma_L)`` times the exact one, so ``(|M| br + g |M| |bc|)
+    (1 + g)`` with ``g = 2 (L + 3) u`` bounds the radius despite the rounding of ``|M| br``
+    itself (which a factor of a few u alone does not cover for L in the hundreds); plus one
+    underflow per product term.  ``1 + g`` is exact (g an even multiple of u)."""
+    L = M.shape[-1]
+    g = 2.0 * (L + 3) * U
+    A = np.abs(M)
+    return M @ bc, (A @ br + g * (A @ np.abs(bc))) * (1.0 + g) + (L + 1) * np.finfo(float).tiny
+
+
+def _abs_mul(A, b):
+    """An upper bound of the exact ``A @ b`` for non-negative ``A`` and ``b``."""
+    L = A.shape[-1]
+    g = 2.0 * (L + 3) * U
+    return (A @ b) * (1.0 + g) + (L + 1) * np.finfo(float).tiny
 
 
 def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12):
@@ -166,10 +180,11 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
     steps = 0
     for _ in range(iterations):
         c = 0.5 * (Xlo + Xhi)
-        # residuals F(c) = s(c) - S, enclosed (the sum of q squares rounds by (q + 1) u)
+        # residuals F(c) = s(c) - S, enclosed (the q differences, squares and sum round by
+        # at most (2 q + 2) u of s: 4 (q + 2) u is ample)
         d = c[iu] - c[ju]
         s_c = np.einsum("pk,pk->p", d, d)
-        err = 2.0 * (q + 1) * U * s_c + np.finfo(float).tiny
+        err = 4.0 * (q + 2) * U * s_c + np.finfo(float).tiny
         F_lo, F_hi = s_c - err - S_hi, s_c + err - S_lo
         Fc, Fr = _mid_rad(F_lo, F_hi)
         # Jacobian rows: d s_ij / d x_i = 2 (x_i - x_j), d / d x_j = -2 (x_i - x_j)
@@ -186,7 +201,9 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
         if not np.isfinite(M).all():
             return None
         # interval Jacobian over X: 2 (X_i - X_j) per coordinate, as midpoint-radius
-        DX_lo, DX_hi = Xlo[iu] - Xhi[ju], Xhi[iu] - Xlo[ju]
+        # (outward: a difference rounds by u of its value, more than the radius covers)
+        DX_lo = np.nextafter(Xlo[iu] - Xhi[ju], -np.inf)
+        DX_hi = np.nextafter(Xhi[iu] - Xlo[ju], np.inf)
         Dc, Dr = _mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
         Jc = np.zeros((len(iu), n, q))
         Jr = np.zeros((len(iu), n, q))
@@ -197,16 +214,14 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
         # R = I - M J(X)
         Rc, Rr = _mul_real_interval(M, Jc, Jr)
         Rc = np.eye(k) - Rc
-        Rr = Rr + 4.0 * U * np.abs(Rc)
+        Rr = (Rr + 4.0 * U * np.abs(Rc)) * (1.0 + 4.0 * U)
         # v = X - c on the free coordinates
         cf = c.ravel()[cols]
         vc, vr = _mid_rad(Xlo.ravel()[cols] - cf, Xhi.ravel()[cols] - cf)
         # K = c - M F(c) + R v
         mf_c, mf_r = _mul_real_interval(M, Fc, Fr)
-        L = k + 2
-        rv_c = Rc @ vc
-        rv_r = (np.abs(Rc) @ vr + Rr @ np.abs(vc) + Rr @ vr
-                + 2.0 * L * U * (np.abs(Rc) @ np.abs(vc)) + np.finfo(float).tiny)
+        rv_c, rv_r = _mul_real_interval(Rc, vc, vr)
+        rv_r = rv_r + _abs_mul(Rr, np.abs(vc) + vr)
         Kc = cf - mf_c + rv_c
         Kr = (mf_r + rv_r) * (1.0 + 8.0 * U) + 4.0 * U * (np.abs(cf) + np.abs(mf_c)
                                                           + np.abs(rv_c))
