@@ -478,3 +478,33 @@ def test_many_orientation_signs_still_give_a_witness():
                 total += 1
                 certified += s.certified == FEASIBLE
     assert total >= 2 and certified == total
+
+
+def test_aligning_to_anchors_carries_the_radius_through_the_rotation():
+    """A per-coordinate radius r grows under a rotation by up to the largest column sum of
+    |R| (sqrt 2 at 45 degrees): a configuration Z within r of X in every coordinate, moved
+    by the same rotation as X, is within the aligned radius of the aligned X (before: r plus
+    rounding only)."""
+    from locsolve.bnp.certify import _align
+    from locsolve.embed import kabsch
+
+    rng = np.random.default_rng(5)
+    X = rng.random((5, 2))
+    th = math.pi / 4
+    R0 = np.array([[math.cos(th), math.sin(th)], [-math.sin(th), math.cos(th)]])
+    A = X @ R0 + 5.0
+    for anchors in ({0: A[0], 1: A[1], 2: A[2]}, {3: A[3]}):
+        r = 1e-6
+        W, radius = _align(X, anchors, r)
+        idx = sorted(anchors)
+        if len(idx) > 1:
+            R, t = kabsch(X[idx], np.array([anchors[i] for i in idx]))
+        else:
+            R, t = np.eye(2), A[3] - X[3]
+        # the worst Z: each coordinate r off, with the signs of a column of R
+        for col in range(2):
+            Z = X + r * np.sign(R[:, col])[None, :]
+            moved = Z @ R + t
+            assert np.abs(moved - W).max() <= radius
+        assert radius >= r * np.abs(R).sum(axis=0).max()
+        assert radius < 1.5 * r * np.abs(R).sum(axis=0).max() + 1e-12

@@ -737,7 +737,7 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     anchors = problem.anchors
 
     def finish(X):
-        return _align(X, anchors)[0]
+        return _align(X, anchors)[0]  # a witness: proved where it ends up
 
     if not exact.any():
         T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
@@ -773,8 +773,8 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     cert = _certify_exact(problem, lower, upper, coordinates, checks, exact, k)
     if cert.coordinates is None:
         return cert
-    X, err = _align(cert.coordinates, anchors)
-    cert.coordinates, cert.radius = X, float(_up(cert.radius + err)) if err else cert.radius
+    X, radius = _align(cert.coordinates, anchors, cert.radius)
+    cert.coordinates, cert.radius = X, radius
     # the reported signs follow the one degeneracy rule: it must read the proved ones
     for face, apexes, sign in signs:
         if orientation_sign(X, face, apexes) != sign:
@@ -783,27 +783,26 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     return cert
 
 
-def _align(X: np.ndarray, anchors) -> tuple[np.ndarray, float]:
-    """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and a bound of the
-    distance of each aligned coordinate from an exact rigid motion of X (the rounding of the
-    transform and the departure of the computed rotation from an orthogonal one)."""
+def _align(X: np.ndarray, anchors, radius: float = 0.0) -> tuple[np.ndarray, float]:
+    """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and the radius of the
+    aligned coordinates, given ``radius`` for X: each within it of an exact rigid motion of
+    the proved configuration (:func:`locsolve.bnp.gauge.moved_radius`: the rotation's mixing
+    of the coordinates, the rounding of the transform and the departure of the computed
+    rotation from an orthogonal one)."""
     if not anchors:
-        return X, 0.0
+        return X, radius
+    from locsolve.bnp.gauge import moved_radius
     from locsolve.embed import kabsch
 
     idx = sorted(anchors)
     Y = np.array([anchors[i] for i in idx], dtype=float)
     q = X.shape[1]
-    if len(idx) == 1:
+    if len(idx) == 1:  # a translation: (X - X[i]) I + Y[0]
         out = X - X[idx[0]] + Y[0]
-        bound = 4 * U * (np.abs(X).max() + np.abs(X[idx[0]]).max() + np.abs(Y).max())
-        return out, float(bound * 2)
+        return out, moved_radius(X, np.eye(q), radius, origin=X[idx[0]], shift=Y[0])
     R, t = kabsch(X[idx], Y)
     out = X @ R + t
-    orth = float(np.abs(R.T @ R - np.eye(q)).max())
-    size = float(np.abs(X).max()) * q
-    bound = size * (q * orth + 8 * (q + 2) * U) + 8 * U * (size + float(np.abs(t).max()))
-    return out, float(bound * 2)
+    return out, moved_radius(X, R, radius, shift=t)
 
 
 def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):

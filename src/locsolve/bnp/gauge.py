@@ -122,23 +122,42 @@ def to_gauge(X: np.ndarray) -> np.ndarray:
 def carried_radius(X: np.ndarray, Y: np.ndarray, radius: float) -> float:
     """A certificate's radius for ``Y = to_gauge(X)``, given ``radius`` for X: each
     coordinate of X within ``radius`` of a proved configuration Z puts each coordinate of Y
-    within the returned bound of the same rigid motion of Z.
-
-    A rotation mixes coordinates: a per-coordinate radius r becomes at most r times the
-    largest column sum of |B| (<= sqrt(q)).  Added: the rounding of the translation and of the
-    product, the departure of the computed B from an orthogonal matrix, and the coordinates
-    set to zero (each within that much of its exact value)."""
+    within the returned bound of the same rigid motion of Z (:func:`moved_radius`, plus the
+    coordinates set to zero, each within that much of its exact value)."""
     X = np.asarray(X, dtype=np.float64)
     n, q = X.shape
     if n == 0 or not np.isfinite(radius):
         return float(radius)
     origin, B = frame(X)
-    D = float(np.abs(X - origin).max())
+    zeroed = float(np.abs((X - origin) @ B - Y).max())
+    return moved_radius(X, B, radius, origin=origin, zeroed=zeroed)
+
+
+def moved_radius(X: np.ndarray, B: np.ndarray, radius: float, *, origin=None, shift=None,
+                 zeroed: float = 0.0) -> float:
+    """The radius of ``fl((X - origin) @ B + shift)`` (``origin``, ``shift`` rows, either
+    omitted), given ``radius`` for X, about the exact rigid motion ``(Z - origin) Q + shift``
+    of the proved configuration Z (Q the orthogonal matrix nearest B): each coordinate of X
+    within ``radius`` of Z puts each moved coordinate within the returned bound of it.
+
+    A rotation mixes coordinates: a per-coordinate radius r becomes at most r times the
+    largest column sum of |B| (<= sqrt(q)).  Added: the rounding of the translations and of
+    the product, the departure of the computed B from an orthogonal matrix, and ``zeroed``
+    (coordinates set to a value they are within that much of)."""
+    X = np.asarray(X, dtype=np.float64)
+    B = np.asarray(B, dtype=np.float64)
+    n, q = X.shape
+    if n == 0 or not np.isfinite(radius):
+        return float(radius)
+    P = X if origin is None else X - origin
+    D = float(np.abs(P).max()) + float(radius)  # bounds |Z - origin| too
     orth = float(np.abs(B.T @ B - np.eye(q)).sum())  # >= the spectral norm of B^T B - I
     mix = float(np.abs(B).sum(axis=0).max()) + orth
     # |fl((x - o) B) - (x - o) Q| <= q D (|B - Q| + (q + 2) u max|B|), |B - Q| <= |B^T B - I|
     rounding = q * D * (orth + 4 * (q + 2) * _U * float(np.abs(B).max())) + 4 * _U * D
-    zeroed = float(np.abs((X - origin) @ B - Y).max())
+    if shift is not None:  # the rounding of the sum: u of it, at most |P B| + |shift|
+        top = float(np.abs(P @ B).max()) + float(np.abs(shift).max())
+        rounding += 4 * _U * top * (1 + 4 * (q + 2) * _U)
     bound = (radius * mix + 2.0 * rounding + zeroed) * (1 + 8 * _U)
     return float(np.nextafter(bound, np.inf))
 
