@@ -130,7 +130,7 @@ EXACT = [f for f in sorted(PROBLEMS.glob("*.yaml"))
 #: over-determined exact data (the truth on a grid of 1/1024 m: every stored squared distance
 #: exact): a solution with rational coordinates is proved by an exact rational witness, one
 #: whose coordinates need square roots (a point placed from two others at an irrational
-#: height) only to "at most one" configuration
+#: height) by exact arithmetic in a field of square roots (bnp/algebraic.py)
 OVERDETERMINED = {"network-08", "network-10", "network-10b", "network-12", "network-12b"}
 
 
@@ -145,17 +145,13 @@ def test_corpus_exact_data(path):
         assert all("not an isolated solution" in s.certified_reason for s in r.solutions)
         return
     kinds = {s.certified for s in r.solutions}
+    assert kinds == {UNIQUE}, [s.certified_reason for s in r.solutions]
     if p.name in OVERDETERMINED:
-        assert kinds <= {UNIQUE, NO}
-        assert all(s.certified_reason.startswith("at most one") for s in r.solutions
-                   if s.certified == NO)
-        # the truth is rational: the solution that holds it is proved
+        # the truth (rational) is one of them; the others include irrational ones
         truth = squared_distances(p.truth)
         holds = [s for s in r.solutions
                  if np.all(s.lower <= truth + 1e-9) and np.all(truth <= s.upper + 1e-9)]
         assert [s.certified for s in holds] == [UNIQUE]
-    else:
-        assert kinds == {UNIQUE}, [s.certified_reason for s in r.solutions]
 
 
 def test_corpus_expectations_of_certificates_hold():

@@ -13,7 +13,7 @@ import pytest
 from click.testing import CliRunner
 from rich.console import Console
 
-from locsolve.bnp import solve
+from locsolve.bnp import algebraic, solve
 from locsolve.cli import main
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import read_result, write_result
@@ -32,15 +32,21 @@ def invoke(*args):
 def results():
     """Solves with every kind of certificate: unique with an exact witness (line5-oriented),
     feasible (robots6), no with a reason and unique (network-08: over-determined exact data, some
-    solutions irrational)."""
-    return {name: solve(load_problem(PROBLEMS / f"{name}.yaml"))
-            for name in ("line5-oriented", "robots6", "network-08")}
+    solutions irrational, with no square roots allowed to the exact witness)."""
+    out = {name: solve(load_problem(PROBLEMS / f"{name}.yaml"))
+           for name in ("line5-oriented", "robots6")}
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(algebraic, "MAX_ROOTS", 0)
+        out["network-08"] = solve(load_problem(PROBLEMS / "network-08.yaml"))
+    return out
 
 
 def test_kinds_of_the_fixture(results):
     assert [s.certified for s in results["line5-oriented"].solutions] == ["unique"] * 2
     assert [s.certified for s in results["robots6"].solutions] == ["feasible"]
     assert {s.certified for s in results["network-08"].solutions} == {"no", "unique"}
+    assert all("more than 0 square roots" in s.certified_reason
+               for s in results["network-08"].solutions if s.certified == "no")
 
 
 def test_result_file_round_trip_and_layout(results, tmp_path):
@@ -129,16 +135,18 @@ def _with_expect(name: str, block: str) -> str:
     return text[: text.index("\nexpect:")] + "\n" + block
 
 
-def test_regress_certified_passes_and_fails(tmp_path):
+def test_regress_certified_passes_and_fails(tmp_path, monkeypatch):
     cases = [("robots6", "all", PASS), ("robots6", "feasible", PASS),
              ("robots6", "unique", FAIL), ("line5", "unique", PASS),
-             ("network-08", "all", FAIL)]
+             ("network-08", "unique", PASS), ("network-08", "all", FAIL)]
     for j, (name, want, result) in enumerate(cases):
+        if j == len(cases) - 1:  # no square roots allowed: the irrational solutions say no
+            monkeypatch.setattr(algebraic, "MAX_ROOTS", 0)
         path = tmp_path / f"c{j}.yaml"
         path.write_text(_with_expect(name, f"expect:\n  certified: {want}\n"), encoding="utf-8")
         (row,) = run_regress([path])
         assert (row.check, row.result) == ("certified", result), row
-        if name == "network-08":
+        if name == "network-08" and result == FAIL:
             assert row.got == "4 unique, 3 no" and "at most one" in row.detail
 
 

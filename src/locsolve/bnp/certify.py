@@ -31,7 +31,11 @@ module proves, for one box, one of
     exact witness is found: a floating-point configuration (the enclosure's midpoint on a
     dyadic grid) whose squared distances, in exact rational arithmetic, equal every exact
     value and lie in every other range, with the signs exact too (data such as integer
-    distances on a line).  Otherwise it is ``no``, with the reason "at most one".
+    distances on a line); in 2-D a configuration in exact rationals rebuilt by trilateration
+    (:func:`_planar_rational_witness`), or, when a point lies at an irrational height over its
+    parents, in a tower of square roots (:mod:`locsolve.bnp.algebraic`), reported as
+    floats with a radius covering their rounding.  Otherwise it is ``no``, with the reason
+    "at most one".
 
 ``feasible``
     Data with ranges of positive width.  The reported coordinates are a configuration whose
@@ -901,14 +905,20 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     if rest.any():
         W = _exact_witness(Zc * length, checks)
         radius = 0.0
+        why = ""
         if W is None and q == 2:
             W, radius = _planar_rational_witness(Zc * length, checks)
+        if W is None and q == 2:
+            from locsolve.bnp.algebraic import planar_witness
+
+            W, radius, why = planar_witness(Zc * length, checks, _frames(checks, n))
         if W is None:
             return _no(f"at most one configuration: {k} of the {n_exact} exact pairs have "
                        "exactly one solution in the box, but floating point cannot prove that "
                        f"the other {int(rest.sum())} hold exactly (no rational configuration "
                        "meets them: its coordinates are irrational, or the data are not "
-                       "exactly consistent and have no configuration at all)")
+                       "exactly consistent and have no configuration at all"
+                       + (f"; exact arithmetic with square roots: {why}" if why else "") + ")")
         return Certificate(kind, "", W, radius)
     W = _exact_witness(Zc * length, checks)
     if W is not None:
@@ -953,16 +963,7 @@ def _planar_rational_witness(X: np.ndarray, checks: _Checks):
     for p in np.flatnonzero(exact):
         i, j = int(checks.iu[p]), int(checks.ju[p])
         value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
-    starts = []
-    for (i, j), s in value.items():
-        if i < j and s > 0:
-            t = 0  # s = N 4^t, N an integer
-            while s.denominator != 1:
-                s, t = s * 4, t - 1
-            while s.numerator % 4 == 0:  # a^2 + b^2 = 4M: a and b even
-                s, t = s / 4, t + 1
-            if s.numerator <= MAX_SUM_OF_SQUARES:
-                starts.append((s.numerator, t, i, j))
+    starts = _starts(value)
     n = X.shape[0]
     # the smallest N from which trilateration over the exact pairs reaches every point
     best = next((c for c in sorted(starts) if _reaches(n, value, c[2], c[3])), None)
@@ -980,6 +981,49 @@ def _planar_rational_witness(X: np.ndarray, checks: _Checks):
         if all(orientation_sign(W, face, apexes) == sign for face, apexes, sign in checks.signs):
             return W, radius
     return None, 0.0
+
+
+def _exact_values(checks: _Checks) -> dict:
+    """{(i, j): Fraction} of the exact pairs, both orders."""
+    value = {}
+    for p in np.flatnonzero(checks.lo == checks.hi):
+        i, j = int(checks.iu[p]), int(checks.ju[p])
+        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
+    return value
+
+
+def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
+    """Frames for :func:`locsolve.bnp.algebraic.planar_witness`: ``(a0, b0, start)`` for the
+    exact pairs with the smallest squared lengths from which trilateration reaches every
+    point, b0 at rational coordinates when the squared length is a sum of two squares
+    (``start``), else on the x axis (``None``)."""
+    value = _exact_values(checks)
+    out = []
+    for N, t, a0, b0 in sorted(_starts(value)):
+        if len(out) >= 2 * starts_tried:
+            break
+        if not _reaches(n, value, a0, b0):
+            continue
+        ways = _two_squares(N)[:1]
+        unit = Fraction(2) ** t
+        out += [(a0, b0, (a * unit, b * unit)) for a, b in ways] + [(a0, b0, None)]
+    return out
+
+
+def _starts(value: dict) -> list:
+    """(N, t, i, j) with s_ij = N 4^t, N an integer not divisible by 4 (N small enough for
+    :func:`_two_squares`)."""
+    starts = []
+    for (i, j), s in value.items():
+        if i < j and s > 0:
+            t = 0  # s = N 4^t, N an integer
+            while s.denominator != 1:
+                s, t = s * 4, t - 1
+            while s.numerator % 4 == 0:  # a^2 + b^2 = 4M: a and b even
+                s, t = s / 4, t + 1
+            if s.numerator <= MAX_SUM_OF_SQUARES:
+                starts.append((s.numerator, t, i, j))
+    return starts
 
 
 def _reaches(n: int, value, a0: int, b0: int) -> bool:

@@ -1,0 +1,147 @@
+"""Exact arithmetic with square roots (bnp/algebraic.py), checked against plain high-precision
+decimal evaluation, and the planar witness it gives for irrational configurations of
+over-determined exact data."""
+
+from __future__ import annotations
+
+from decimal import Decimal, getcontext
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from locsolve.bnp.algebraic import Tower, level
+from locsolve.bnp.certify import NO, UNIQUE, certify
+from locsolve.problem import Problem
+
+
+def dec(T: Tower, x) -> Decimal:
+    """x evaluated with 100 significant digits (the tower's structure, read plainly)."""
+    getcontext().prec = 100
+    if level(x) == 0:
+        return Decimal(x.numerator) / Decimal(x.denominator)
+    k, a, b = x
+    return dec(T, a) + dec(T, b) * dec(T, T.g[k - 1]).sqrt()
+
+
+def _tower():
+    """Q(sqrt 2, sqrt 3, sqrt(1 + sqrt 2)): a nested root too."""
+    T = Tower()
+    r2 = T.sqrt(Fraction(2))
+    r3 = T.sqrt(Fraction(3))
+    T.sqrt(T.add(Fraction(1), r2))
+    assert len(T.g) == 3
+    return T
+
+
+def _random(T, rng, k):
+    if k == 0:
+        return Fraction(int(rng.integers(-50, 50)), int(rng.integers(1, 20)))
+    return T._make(k, _random(T, rng, k - 1), _random(T, rng, k - 1))
+
+
+def test_products_inverses_and_signs_agree_with_decimal_evaluation():
+    T = _tower()
+    rng = np.random.default_rng(1)
+    tol = Decimal(10) ** -70
+    for _ in range(200):
+        x, y = _random(T, rng, int(rng.integers(0, 4))), _random(T, rng, int(rng.integers(0, 4)))
+        vx, vy = dec(T, x), dec(T, y)
+        assert abs(dec(T, T.mul(x, y)) - vx * vy) < tol
+        assert abs(dec(T, T.add(x, y)) - (vx + vy)) < tol
+        if abs(vx) > tol:
+            assert abs(dec(T, T.inv(x)) * vx - 1) < tol
+        want = 0 if abs(vx) < tol else (1 if vx > 0 else -1)
+        assert T.sign(x) == want
+        lo, hi = T.enclose(x)
+        assert Decimal(lo.numerator) / lo.denominator <= vx + tol
+        assert vx <= Decimal(hi.numerator) / hi.denominator + tol
+        assert hi - lo < Fraction(1, 2 ** 100)
+        # a square has its root found in the tower, and it squares back exactly
+        sq = T.mul(x, x)
+        r = T.root_in(sq)
+        assert r is not None and T.equal(T.mul(r, r), sq) and T.sign(r) >= 0
+
+
+def test_signs_of_numbers_very_close_to_zero_and_of_zero():
+    T = _tower()
+    r2, r3 = T.sqrt(Fraction(2)), T.sqrt(Fraction(3))
+    assert len(T.g) == 3  # no new generators for roots already there
+    # convergents of sqrt 2: 665857 - 470832 sqrt 2 is 7.5e-7 > 0, the next one below 0
+    assert T.sign(T.sub(Fraction(665857), T.scale(r2, 470832))) == 1
+    assert T.sign(T.sub(T.scale(r2, 1136689), Fraction(1607521))) == 1
+    assert T.sign(T.sub(Fraction(1607521), T.scale(r2, 1136689))) == -1
+    # (sqrt 2 + sqrt 3)^2 = 5 + 2 sqrt 6, and sqrt 6 = sqrt 2 sqrt 3 is found, not added
+    s = T.add(r2, r3)
+    r6 = T.sqrt(Fraction(6))
+    assert len(T.g) == 3 and T.equal(r6, T.mul(r2, r3))
+    assert T.equal(T.mul(s, s), T.add(Fraction(5), T.scale(r6, 2)))
+    # denesting: sqrt(5 + 2 sqrt 6) = sqrt 2 + sqrt 3
+    assert T.equal(T.sqrt(T.mul(s, s)), s) and len(T.g) == 3
+    # a difference that cancels only in the last digits of a float evaluation
+    assert T.sign(T.sub(T.mul(s, T.sub(r3, r2)), Fraction(1))) == 0
+
+
+def _truth(nested: bool):
+    """Two equilateral triangles on a common side (P3, P4 at heights +-sqrt 3 / 2) and a fifth
+    point on the far side; ``nested``: P6 at (1/2, sqrt 7 / 2) from P1, P2, and P7 from P3 and
+    P6, whose squared distance (10 - 2 sqrt 21) / 4 is irrational: a nested root."""
+    getcontext().prec = 60
+    h, h7 = Decimal(3).sqrt() / 2, Decimal(7).sqrt() / 2
+    half = Decimal("0.5")
+    pts = [(Decimal(0), Decimal(0)), (Decimal(1), Decimal(0)), (half, h), (half, -h),
+           (Decimal(2), Decimal(0))]
+    S = {(0, 1): 1, (0, 2): 1, (1, 2): 1, (0, 3): 1, (1, 3): 1, (2, 3): 3, (1, 4): 1, (3, 4): 3}
+    if nested:
+        pts.append((half, h7))
+        L = (h7 - h) ** 2  # P3-P6, on the line x = 1/2
+        pts.append((half + (1 - L / 4).sqrt(), (h + h7) / 2))
+        S.update({(0, 5): 2, (1, 5): 2, (2, 6): 1, (5, 6): 1})
+    return pts, S
+
+
+def _rhombus_problem(extra: float = 0.0, nested: bool = False):
+    """Every squared distance a float exactly, the coordinates irrational in every frame; all
+    but one of the pairs would fix the configuration."""
+    pts, S = _truth(nested)
+    S[2, 3] = S[2, 3] + extra
+    X = np.array([[float(a), float(b)] for a, b in pts])
+    n = len(pts)
+    measured = np.zeros((n, n), dtype=bool)
+    lower, upper = np.zeros((n, n)), np.full((n, n), 36.0)
+    np.fill_diagonal(upper, 0.0)
+    for (i, j), v in S.items():
+        measured[i, j] = measured[j, i] = True
+        lower[i, j] = lower[j, i] = upper[i, j] = upper[j, i] = v
+    p = Problem(tuple(f"P{i}" for i in range(n)), 2, lower, upper, measured, 6.0)
+    s = ((X[:, None] - X[None]) ** 2).sum(-1)
+    lo, hi = np.maximum(s - 1e-8, 0.0), s + 1e-8
+    lo[measured], hi[measured] = lower[measured], upper[measured]
+    np.fill_diagonal(lo, 0.0)
+    np.fill_diagonal(hi, 0.0)
+    return p, lo, hi, X
+
+
+@pytest.mark.parametrize("nested", [False, True])
+def test_an_irrational_configuration_of_over_determined_exact_data_is_unique(nested):
+    p, lo, hi, X = _rhombus_problem(nested=nested)
+    c = certify(p, lo, hi, X + 1e-9)
+    assert c.kind == UNIQUE, c.reason
+    assert 0 < c.radius < 1e-14
+    # every distance (measured or not) within 2 sqrt(2) radius of the exact one, in decimals
+    truth, _ = _truth(nested)
+    W = [[Decimal(float(v)) for v in row] for row in c.coordinates]
+    slack = 2 * Decimal(2).sqrt() * Decimal(float(c.radius))
+    for i in range(len(truth)):
+        for j in range(i + 1, len(truth)):
+            d_true = sum((a - b) ** 2 for a, b in zip(truth[i], truth[j]))
+            d_got = sum((a - b) ** 2 for a, b in zip(W[i], W[j]))
+            assert abs(d_got.sqrt() - d_true.sqrt()) <= slack, (i, j)
+
+
+def test_an_inconsistent_irrational_configuration_is_not_unique():
+    # 3 + 2^-40: far below the solver's slack, inconsistent with the rest exactly
+    p, lo, hi, X = _rhombus_problem(extra=2.0 ** -40)
+    c = certify(p, lo, hi, X)
+    assert c.kind == NO and c.reason.startswith("at most one"), c.reason
+    assert "square roots" in c.reason
