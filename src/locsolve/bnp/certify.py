@@ -31,7 +31,11 @@ module proves, for one box, one of
     exact witness is found: a floating-point configuration (the enclosure's midpoint on a
     dyadic grid) whose squared distances, in exact rational arithmetic, equal every exact
     value and lie in every other range, with the signs exact too (data such as integer
-    distances on a line).  Otherwise it is ``no``, with the reason "at most one".
+    distances on a line); in 2-D a configuration in exact rationals rebuilt by trilateration
+    (:func:`_planar_rational_witness`), or, when a point lies at an irrational height over its
+    parents, in a tower of square roots (:mod:`locsolve.bnp.algebraic`), reported as
+    floats with a radius covering their rounding.  Otherwise it is ``no``, with the reason
+    "at most one".
 
 ``feasible``
     Data with ranges of positive width.  The reported coordinates are a configuration whose
@@ -77,7 +81,8 @@ from typing import Sequence
 import numpy as np
 
 from locsolve.bounds.interval import widen
-from locsolve.bounds.newton import _side, _signed, coordinate_box
+from locsolve.bounds.newton import (_abs_mul, _mul_real_interval, _side, _signed,
+                                    coordinate_box)
 from locsolve.embed import embed_box, orientation_sign, squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS
 
@@ -171,19 +176,10 @@ def _midrad(lo, hi):
     return c, _up(np.maximum(_up(hi - c), _up(c - lo)))
 
 
-def _mv(M, c, r):
-    """Real ``M`` times the midpoint-radius interval ``c ± r`` (vector or matrix): a midpoint
-    and a radius that covers the exact product and the rounding of both."""
-    L = M.shape[1]
-    g = 2.0 * (L + 3) * U
-    A = np.abs(M)
-    return M @ c, (A @ r + g * (A @ np.abs(c))) * (1.0 + g) + (L + 1) * TINY
-
-
-def _abs_mv(A, b):
-    """An upper bound of ``A @ b`` for non-negative ``A`` and ``b``."""
-    g = 2.0 * (A.shape[1] + 3) * U
-    return (A @ b) * (1.0 + g) + (A.shape[1] + 1) * TINY
+#: real ``M`` times a midpoint-radius interval, and an upper bound of a non-negative product:
+#: the rigorous forms shared with the search's Krawczyk contractor
+_mv = _mul_real_interval
+_abs_mv = _abs_mul
 
 
 # --- the square system -----------------------------------------------------------------------
@@ -745,7 +741,7 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     anchors = problem.anchors
 
     def finish(X):
-        return _align(X, anchors)[0]
+        return _align(X, anchors)[0]  # a witness: proved where it ends up
 
     if not exact.any():
         T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
@@ -781,8 +777,8 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     cert = _certify_exact(problem, lower, upper, coordinates, checks, exact, k)
     if cert.coordinates is None:
         return cert
-    X, err = _align(cert.coordinates, anchors)
-    cert.coordinates, cert.radius = X, float(_up(cert.radius + err)) if err else cert.radius
+    X, radius = _align(cert.coordinates, anchors, cert.radius)
+    cert.coordinates, cert.radius = X, radius
     # the reported signs follow the one degeneracy rule: it must read the proved ones
     for face, apexes, sign in signs:
         if orientation_sign(X, face, apexes) != sign:
@@ -791,27 +787,26 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     return cert
 
 
-def _align(X: np.ndarray, anchors) -> tuple[np.ndarray, float]:
-    """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and a bound of the
-    distance of each aligned coordinate from an exact rigid motion of X (the rounding of the
-    transform and the departure of the computed rotation from an orthogonal one)."""
+def _align(X: np.ndarray, anchors, radius: float = 0.0) -> tuple[np.ndarray, float]:
+    """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and the radius of the
+    aligned coordinates, given ``radius`` for X: each within it of an exact rigid motion of
+    the proved configuration (:func:`locsolve.bnp.gauge.moved_radius`: the rotation's mixing
+    of the coordinates, the rounding of the transform and the departure of the computed
+    rotation from an orthogonal one)."""
     if not anchors:
-        return X, 0.0
+        return X, radius
+    from locsolve.bnp.gauge import moved_radius
     from locsolve.embed import kabsch
 
     idx = sorted(anchors)
     Y = np.array([anchors[i] for i in idx], dtype=float)
     q = X.shape[1]
-    if len(idx) == 1:
+    if len(idx) == 1:  # a translation: (X - X[i]) I + Y[0]
         out = X - X[idx[0]] + Y[0]
-        bound = 4 * U * (np.abs(X).max() + np.abs(X[idx[0]]).max() + np.abs(Y).max())
-        return out, float(bound * 2)
+        return out, moved_radius(X, np.eye(q), radius, origin=X[idx[0]], shift=Y[0])
     R, t = kabsch(X[idx], Y)
     out = X @ R + t
-    orth = float(np.abs(R.T @ R - np.eye(q)).max())
-    size = float(np.abs(X).max()) * q
-    bound = size * (q * orth + 8 * (q + 2) * U) + 8 * U * (size + float(np.abs(t).max()))
-    return out, float(bound * 2)
+    return out, moved_radius(X, R, radius, shift=t)
 
 
 def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
@@ -910,14 +905,20 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     if rest.any():
         W = _exact_witness(Zc * length, checks)
         radius = 0.0
+        why = ""
         if W is None and q == 2:
             W, radius = _planar_rational_witness(Zc * length, checks)
+        if W is None and q == 2:
+            from locsolve.bnp.algebraic import planar_witness
+
+            W, radius, why = planar_witness(Zc * length, checks, _frames(checks, n))
         if W is None:
             return _no(f"at most one configuration: {k} of the {n_exact} exact pairs have "
                        "exactly one solution in the box, but floating point cannot prove that "
                        f"the other {int(rest.sum())} hold exactly (no rational configuration "
                        "meets them: its coordinates are irrational, or the data are not "
-                       "exactly consistent and have no configuration at all)")
+                       "exactly consistent and have no configuration at all"
+                       + (f"; exact arithmetic with square roots: {why}" if why else "") + ")")
         return Certificate(kind, "", W, radius)
     W = _exact_witness(Zc * length, checks)
     if W is not None:
@@ -962,16 +963,7 @@ def _planar_rational_witness(X: np.ndarray, checks: _Checks):
     for p in np.flatnonzero(exact):
         i, j = int(checks.iu[p]), int(checks.ju[p])
         value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
-    starts = []
-    for (i, j), s in value.items():
-        if i < j and s > 0:
-            t = 0  # s = N 4^t, N an integer
-            while s.denominator != 1:
-                s, t = s * 4, t - 1
-            while s.numerator % 4 == 0:  # a^2 + b^2 = 4M: a and b even
-                s, t = s / 4, t + 1
-            if s.numerator <= MAX_SUM_OF_SQUARES:
-                starts.append((s.numerator, t, i, j))
+    starts = _starts(value)
     n = X.shape[0]
     # the smallest N from which trilateration over the exact pairs reaches every point
     best = next((c for c in sorted(starts) if _reaches(n, value, c[2], c[3])), None)
@@ -989,6 +981,49 @@ def _planar_rational_witness(X: np.ndarray, checks: _Checks):
         if all(orientation_sign(W, face, apexes) == sign for face, apexes, sign in checks.signs):
             return W, radius
     return None, 0.0
+
+
+def _exact_values(checks: _Checks) -> dict:
+    """{(i, j): Fraction} of the exact pairs, both orders."""
+    value = {}
+    for p in np.flatnonzero(checks.lo == checks.hi):
+        i, j = int(checks.iu[p]), int(checks.ju[p])
+        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
+    return value
+
+
+def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
+    """Frames for :func:`locsolve.bnp.algebraic.planar_witness`: ``(a0, b0, start)`` for the
+    exact pairs with the smallest squared lengths from which trilateration reaches every
+    point, b0 at rational coordinates when the squared length is a sum of two squares
+    (``start``), else on the x axis (``None``)."""
+    value = _exact_values(checks)
+    out = []
+    for N, t, a0, b0 in sorted(_starts(value)):
+        if len(out) >= 2 * starts_tried:
+            break
+        if not _reaches(n, value, a0, b0):
+            continue
+        ways = _two_squares(N)[:1]
+        unit = Fraction(2) ** t
+        out += [(a0, b0, (a * unit, b * unit)) for a, b in ways] + [(a0, b0, None)]
+    return out
+
+
+def _starts(value: dict) -> list:
+    """(N, t, i, j) with s_ij = N 4^t, N an integer not divisible by 4 (N small enough for
+    :func:`_two_squares`)."""
+    starts = []
+    for (i, j), s in value.items():
+        if i < j and s > 0:
+            t = 0  # s = N 4^t, N an integer
+            while s.denominator != 1:
+                s, t = s * 4, t - 1
+            while s.numerator % 4 == 0:  # a^2 + b^2 = 4M: a and b even
+                s, t = s / 4, t + 1
+            if s.numerator <= MAX_SUM_OF_SQUARES:
+                starts.append((s.numerator, t, i, j))
+    return starts
 
 
 def _reaches(n: int, value, a0: int, b0: int) -> bool:
