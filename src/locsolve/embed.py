@@ -45,24 +45,37 @@ def squared_distances(X: np.ndarray) -> np.ndarray:
 
 
 def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20) -> np.ndarray:
-    """Gauss-Newton steps on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over pairs i < j."""
+    """Gauss-Newton steps on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over pairs i < j.
+
+    Each step is the least-squares step of minimum norm, from the normal equations: the
+    Jacobian has 2q entries a row, so J^T J (nq x nq) and J^T r are summed pair by pair and
+    the small system is solved by ``lstsq`` (the dense (pairs x nq) one cost seconds per step
+    at 100 points).
+    """
     n, q = X.shape
     iu, ju = np.triu_indices(n, 1)
     sel = weight[iu, ju] > 0
     iu, ju = iu[sel], ju[sel]
     w = np.sqrt(weight[iu, ju])
     X = X.copy()
+    N = n * q
     for _ in range(iterations):
         diff = X[iu] - X[ju]
         r = w * (np.einsum("ij,ij->i", diff, diff) - target[iu, ju])
         if not np.isfinite(r).all():
             break
-        J = np.zeros((len(iu), n, q))
-        rows = np.arange(len(iu))
-        J[rows, iu] = 2.0 * diff * w[:, None]
-        J[rows, ju] = -2.0 * diff * w[:, None]
-        J = J.reshape(len(iu), n * q)
-        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        g = 2.0 * diff * w[:, None]  # the row of pair (i, j): +g at i, -g at j
+        outer = g[:, :, None] * g[:, None, :]  # (P, q, q)
+        H = np.zeros((n, n, q, q))
+        np.add.at(H, (iu, iu), outer)
+        np.add.at(H, (ju, ju), outer)
+        np.add.at(H, (iu, ju), -outer)
+        np.add.at(H, (ju, iu), -outer)
+        H = H.transpose(0, 2, 1, 3).reshape(N, N)
+        b = np.zeros((n, q))
+        np.add.at(b, iu, -g * r[:, None])
+        np.add.at(b, ju, g * r[:, None])
+        step, *_ = np.linalg.lstsq(H, b.reshape(N), rcond=None)
         X = X + step.reshape(n, q)
         if np.abs(step).max() <= REFINE_STEP_RTOL * (1.0 + np.abs(X).max()):
             break
