@@ -148,3 +148,53 @@ def test_plans_of_small_problems_are_unchanged():
     o = Options()
     assert o.pivot_count(12) is None and o.pivot_count(13) == o.auto_pivots
     assert make_plan(12, 3).pivots is None
+
+
+@pytest.mark.parametrize("q", [2, 3])
+def test_focus_sweep_is_sound_and_bitwise_numpy(q, monkeypatch):
+    """The first sweep of a bisected box takes the axes through the ends of the bisected range
+    (contract.focus_axes): the truth stays inside, with and without chosen pivots, and the
+    compiled kernel gives numpy's result bit for bit."""
+    from locsolve.bounds.contract import focus_axes
+
+    assert _sweep is not None, "locsolve.bounds._sweep was not built"
+    for seed in range(3):
+        n = {2: 20, 3: 14}[q]
+        p = network(n, q, radius={2: 0.5, 3: 0.7}[q], noise_distance=[0.0, 1e-3, 0.0][seed],
+                    seed=seed)
+        s = truth_of(p)
+        scale, lo, hi = root(p)
+        rng = np.random.default_rng(seed)
+        for pivots in ((3, None) if q == 2 else (3,)):
+            plan = make_plan(n, q, axes_per_sweep=2 * n, pivots=pivots, seed=seed)
+            a, b = lo.copy(), hi.copy()
+            for step in range(4):
+                i, k = (int(x) for x in rng.choice(n, 2, replace=False))
+                axes = focus_axes(n, (i, k))
+                assert len(axes) == 2 * n - 3 and (np.diff(axes) > 0).all()
+                monkeypatch.setattr(kernel, "compiled", _sweep)
+                got = sweep(plan, a, b, axes=axes)
+                want = sweep_numpy(plan, a, b, axes=axes)
+                for g, w in zip(got[:2], want[:2]):
+                    assert ((g == w) | (np.isnan(g) & np.isnan(w))).all(), (seed, step)
+                assert got[2] == want[2] and not want[2]
+                a, b = want[0], want[1]
+                assert inside(s / scale, a, b), f"focus sweep {step} cut the truth ({seed})"
+
+
+@pytest.mark.parametrize("q,n", [(2, 30), (3, 16)])
+def test_cycle_stall_keeps_the_truth_and_ends_reductions_early(q, n):
+    """Whole solves (exact data, sparse networks that branch) with the cycle rule and the
+    focus sweep: the truth is in a solution or pending box, and a stricter cycle rule sweeps
+    less per box."""
+    p = network(n, q, radius={2: 0.3, 3: 0.6}[q], noise_distance=0.0, seed=4)
+    s = truth_of(p)
+    runs = {}
+    for cs in (0.01, 0.999):
+        r = solve(p, max_boxes=25, save_tree=True, components="off", cycle_stall=cs,
+                  certify=False)
+        held = [inside(s, x.lower, x.upper, 1e-7) for x in r.solutions]
+        held += [inside(s, t.lower, t.upper, 1e-7) for t in r.tree if t.kind == "pending"]
+        assert any(held), cs
+        runs[cs] = r.stats.reductions / max(r.stats.boxes_total, 1)
+    assert runs[0.999] < runs[0.01]

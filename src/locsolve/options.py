@@ -78,6 +78,10 @@ class Options:
         "the cube of the coordinates).")
     stall: float = _opt(0.01, "fraction", "A box is reduced to its fixpoint when no range "
                         "shrinks by more than this fraction of its width in a sweep.")
+    cycle_stall: float = _opt(
+        0.01, "fraction", "With a subset of the axes per sweep, a box's reduction also ends "
+        "after a full cycle of the axes that shrank its ranges by less than this fraction of "
+        "their widths on average.")
     max_sweeps: int = _opt(1000, "count", "Reduction sweeps of one box at most.")
     uncertainty_factor: float = _opt(
         25.0, "positive", "Default tolerance for interval data: this many times the widest "

@@ -32,6 +32,9 @@ class Box:
     lower: np.ndarray
     upper: np.ndarray
     path: tuple[int, ...] = ()
+    #: the range whose bisection made this box (its first sweep takes the axes through its
+    #: ends), None for the root
+    split: tuple[int, int] | None = None
 
 
 @dataclass
@@ -96,7 +99,9 @@ def split(box: Box) -> tuple[Box, Box]:
     left_hi[i, k] = left_hi[k, i] = mid
     right_lo = lower.copy()
     right_lo[i, k] = right_lo[k, i] = mid
-    return Box(lower, left_hi, box.path + (0,)), Box(right_lo, upper, box.path + (1,))
+    pair = (int(i), int(k))
+    return (Box(lower, left_hi, box.path + (0,), pair),
+            Box(right_lo, upper, box.path + (1,), pair))
 
 
 def is_solution(lower, upper, tol) -> bool:
@@ -123,7 +128,9 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         box = pending.pop()
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
-                     newton_slow=setup.newton_slow, newton_width=opts.newton_width)
+                     newton_slow=setup.newton_slow, newton_width=opts.newton_width,
+                     cycle_stall=opts.cycle_stall or None,
+                     focus=box.split)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again

@@ -156,7 +156,8 @@ def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone"
 CHUNK = 4096
 
 
-def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
+def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
+           axes: np.ndarray | None = None):
     """The combinations of one sweep of a plan with ``pivots``: ``(axes, pivots)``.
 
     ``axes`` (int64, sorted): first-level axes (indices into ``axes_of(n)``); ``pivots``
@@ -181,7 +182,7 @@ def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
     lo = np.maximum(np.asarray(lower, dtype=np.float64), 0.0)
     W = np.asarray(upper, dtype=np.float64) - lo
     W = np.where(np.isnan(W), np.inf, W)
-    axis = plan.axes(part)
+    axis = plan.axes(part) if axes is None else np.asarray(axes, dtype=np.int64)
     if axis is None:
         axis = np.arange(len(a_all))
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -208,10 +209,20 @@ def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
             np.ascontiguousarray(child, dtype=np.int32))
 
 
-def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
+def focus_axes(n: int, points) -> np.ndarray:
+    """The first-level axes (sorted indices into ``axes_of(n)``) with an end in ``points``."""
+    a, b, _ = axes_of(n)
+    pts = np.zeros(n, dtype=bool)
+    pts[list(points)] = True
+    return np.nonzero(pts[a] | pts[b])[0].astype(np.int64)
+
+
+def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
+          axes: np.ndarray | None = None):
     """One pass of every projection combination (or of part ``part`` of them when the plan
     takes ``axes_per_sweep`` first-level axes per sweep, or of the combinations
     :func:`choose` picks when it has ``pivots``); returns ``(lower, upper, empty)``.
+    ``axes`` (sorted first-level axes) overrides the part's.
 
     All combinations of the pass reduce the same box and their back-projected results are
     intersected (Jacobi order).  Runs the compiled kernel where it is built, else
@@ -219,12 +230,12 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
     """
     if kernel.compiled is not None:
         if plan.pivots is not None:
-            axes, piv = choose(plan, lower, upper, part)
+            axes, piv = choose(plan, lower, upper, part, axes)
             if len(axes) == 0:
                 return _unreduced(lower, upper)
             return kernel.sweep(plan, lower, upper, axes, piv)
-        return kernel.sweep(plan, lower, upper, plan.axes(part))
-    return sweep_numpy(plan, lower, upper, part)
+        return kernel.sweep(plan, lower, upper, plan.axes(part) if axes is None else axes)
+    return sweep_numpy(plan, lower, upper, part, axes)
 
 
 def _unreduced(lower, upper):
@@ -247,7 +258,8 @@ def _leaf_pivots(rows: np.ndarray, m: int, c: np.ndarray | None = None) -> np.nd
     return mask
 
 
-def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0):
+def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
+                axes: np.ndarray | None = None):
     """:func:`sweep` as one numpy batch of all the pass's combinations."""
     lo, hi = lower[None], upper[None]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -258,11 +270,12 @@ def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0)
         per = plan.leaves // A
         piv = None
         if plan.pivots is not None:
-            axes, piv = choose(plan, lower, upper, part)
+            axes, piv = choose(plan, lower, upper, part, axes)
             if len(axes) == 0:
                 return _unreduced(lower, upper)
         else:
-            axes = plan.axes(part)
+            if axes is None:
+                axes = plan.axes(part)
             if axes is None:
                 axes = np.arange(A)
         clo, chi, info = project(lo, hi, mode=plan.mode, sel=axes)
@@ -342,9 +355,18 @@ def _shrink(w_old, w_new, floor) -> float | None:
     return float(((w_old - w_new)[big] / w_old[big]).max())
 
 
+def _cycle_gain(w_old, w_new, floor) -> float | None:
+    """Mean relative shrink of the ranges wider than ``floor`` (None: all below it)."""
+    big = w_old > floor
+    if not big.any():
+        return None
+    return float(((w_old - w_new)[big] / w_old[big]).mean())
+
+
 def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: float,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
-             newton_width: float = 0.1) -> Contraction:
+             newton_width: float = 0.1, cycle_stall: float | None = None,
+             focus: tuple[int, int] | None = None) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width.
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
@@ -353,9 +375,21 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
     when a sweep shrinks no range by more than this fraction (projection converging linearly)
     and no range is wider than ``newton_width``, a Krawczyk step follows (None: never); after a
     step that gains nothing, the next waits until the box is half as wide.
+
+    ``cycle_stall`` (plans that take a subset of the first-level axes per sweep): the reduction
+    also ends after a full cycle of the axes (``plan.parts()`` sweeps) that shrank the box's
+    ranges by less than this fraction of their widths on average; bisection then pays more
+    than further cycles (None: only the per-range rule).  Ending early is always sound.
     """
     lo, hi = lower.copy(), upper.copy()
     sweeps = quiet = newton_steps = 0
+    parts = plan.parts()
+    cycle_w = None
+    # the box's first sweep: the axes through the ends of the range just bisected
+    first = None
+    if focus is not None and parts > 1:
+        first = focus_axes(plan.n, focus)
+    offset = 0 if first is None else 1
     retry = newton_width  # Newton is tried on boxes no wider than this
     while True:
         lo, hi, conflict = smooth(lo, hi)
@@ -365,7 +399,17 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
             return Contraction(lo, hi, False, sweeps, newton=newton_steps)
         if stop is not None and stop():
             return Contraction(lo, hi, False, sweeps, stopped=True, newton=newton_steps)
-        nlo, nhi, empty = sweep(plan, lo, hi, part=sweeps)
+        if (cycle_stall is not None and parts > 1 and sweeps >= offset
+                and (sweeps - offset) % parts == 0):
+            if cycle_w is not None:
+                gain = _cycle_gain(cycle_w, hi - lo, floor)
+                if gain is None or gain < cycle_stall:
+                    return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+            cycle_w = hi - lo
+        if sweeps < offset:
+            nlo, nhi, empty = sweep(plan, lo, hi, axes=first)
+        else:
+            nlo, nhi, empty = sweep(plan, lo, hi, part=sweeps - offset)
         sweeps += 1
         if empty:  # the box the sweep emptied (what it made of it means nothing)
             return Contraction(lo, hi, True, sweeps, newton=newton_steps)
@@ -391,5 +435,5 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
                 retry = 0.5 * width
         quiet = quiet + 1 if shrink < stall else 0
         # with a subset of the axes per sweep, stall only after a quiet full cycle
-        if quiet >= plan.parts():
+        if quiet >= parts:
             return Contraction(lo, hi, False, sweeps, newton=newton_steps)
