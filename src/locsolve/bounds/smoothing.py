@@ -35,19 +35,33 @@ def smooth(lower: np.ndarray, upper: np.ndarray, *, max_passes: int = 8):
     n = lo.shape[0]
     for _ in range(max_passes):
         before_lo, before_hi = lo.copy(), hi.copy()
-        for j in range(n):
-            hi = np.minimum(hi, hi[:, j, None] + hi[None, j, :])
-            lo = np.maximum(lo, lo[:, j, None] - hi[None, j, :])
-            lo = np.maximum(lo, lo[None, j, :] - hi[:, j, None])
-            crossed_at = crossed(lo, hi, SLACK * (1.0 + hi))
-            if crossed_at.any():
-                i, k = map(int, np.argwhere(crossed_at)[0])
-                return _square(lo, hi, lower, upper) + (
-                    Conflict((min(i, k), max(i, k)), j, float(lo[i, k] ** 2), float(hi[i, k] ** 2)),
-                )
+        _pass(lo, hi)
+        # a crossed range stays crossed (lower bounds only rise, upper ones only fall), so one
+        # check per pass finds whether one emptied; the pass is then replayed from its start,
+        # checking after every pivot, for the state at the moment the first range emptied
+        if crossed(lo, hi, SLACK * (1.0 + hi)).any():
+            lo, hi = before_lo, before_hi
+            for j in range(n):
+                _pass(lo, hi, j)
+                crossed_at = crossed(lo, hi, SLACK * (1.0 + hi))
+                if crossed_at.any():
+                    i, k = map(int, np.argwhere(crossed_at)[0])
+                    return _square(lo, hi, lower, upper) + (
+                        Conflict((min(i, k), max(i, k)), j, float(lo[i, k] ** 2),
+                                 float(hi[i, k] ** 2)),
+                    )
+            raise AssertionError("a crossing found after a smoothing pass but not during it")
         if np.array_equal(lo, before_lo) and np.array_equal(hi, before_hi):
             break
     return _square(lo, hi, lower, upper) + (None,)
+
+
+def _pass(lo, hi, only: int | None = None) -> None:
+    """One Floyd-Warshall pass over the pivots j (or pivot ``only``), in place."""
+    for j in (range(lo.shape[0]) if only is None else (only,)):
+        np.minimum(hi, hi[:, j, None] + hi[None, j, :], out=hi)
+        np.maximum(lo, lo[:, j, None] - hi[None, j, :], out=lo)
+        np.maximum(lo, lo[None, j, :] - hi[:, j, None], out=lo)
 
 
 def _square(lo, hi, lower, upper):
