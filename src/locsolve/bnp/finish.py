@@ -213,6 +213,8 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     X, res = embed(lo, hi)
     if res > 0 and len(members) > 1:
         for b in members[:setup.options.member_embeddings]:
+            if setup.deadline is not None and time.time() > setup.deadline:
+                break  # past the time limit: the hull's embedding (or the best so far) it is
             Y, r2 = embed(b.lower * scale, b.upper * scale)
             if r2 < res:
                 X, res = Y, r2
