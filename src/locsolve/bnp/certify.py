@@ -80,6 +80,7 @@ from typing import Sequence
 
 import numpy as np
 
+from locsolve.bnp.motion import moved_radius
 from locsolve.bounds.interval import widen
 from locsolve.bounds.newton import (_abs_mul, _mul_real_interval, _side, _signed,
                                     coordinate_box)
@@ -790,12 +791,11 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
 def _align(X: np.ndarray, anchors, radius: float = 0.0) -> tuple[np.ndarray, float]:
     """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and the radius of the
     aligned coordinates, given ``radius`` for X: each within it of an exact rigid motion of
-    the proved configuration (:func:`locsolve.bnp.gauge.moved_radius`: the rotation's mixing
+    the proved configuration (:func:`locsolve.bnp.motion.moved_radius`: the rotation's mixing
     of the coordinates, the rounding of the transform and the departure of the computed
     rotation from an orthogonal one)."""
     if not anchors:
         return X, radius
-    from locsolve.bnp.gauge import moved_radius
     from locsolve.embed import kabsch
 
     idx = sorted(anchors)

@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from locsolve.bnp.motion import moved_radius
+
 #: a point within this fraction of the configuration's size of the origin (or of the line of
 #: the earlier roles) does not take a role
 DEGENERATE = 1e-9
-
-_U = np.finfo(float).eps / 2
 
 
 def roles(X: np.ndarray) -> tuple[int, ...]:
@@ -131,35 +131,6 @@ def carried_radius(X: np.ndarray, Y: np.ndarray, radius: float) -> float:
     origin, B = frame(X)
     zeroed = float(np.abs((X - origin) @ B - Y).max())
     return moved_radius(X, B, radius, origin=origin, zeroed=zeroed)
-
-
-def moved_radius(X: np.ndarray, B: np.ndarray, radius: float, *, origin=None, shift=None,
-                 zeroed: float = 0.0) -> float:
-    """The radius of ``fl((X - origin) @ B + shift)`` (``origin``, ``shift`` rows, either
-    omitted), given ``radius`` for X, about the exact rigid motion ``(Z - origin) Q + shift``
-    of the proved configuration Z (Q the orthogonal matrix nearest B): each coordinate of X
-    within ``radius`` of Z puts each moved coordinate within the returned bound of it.
-
-    A rotation mixes coordinates: a per-coordinate radius r becomes at most r times the
-    largest column sum of |B| (<= sqrt(q)).  Added: the rounding of the translations and of
-    the product, the departure of the computed B from an orthogonal matrix, and ``zeroed``
-    (coordinates set to a value they are within that much of)."""
-    X = np.asarray(X, dtype=np.float64)
-    B = np.asarray(B, dtype=np.float64)
-    n, q = X.shape
-    if n == 0 or not np.isfinite(radius):
-        return float(radius)
-    P = X if origin is None else X - origin
-    D = float(np.abs(P).max()) + float(radius)  # bounds |Z - origin| too
-    orth = float(np.abs(B.T @ B - np.eye(q)).sum())  # >= the spectral norm of B^T B - I
-    mix = float(np.abs(B).sum(axis=0).max()) + orth
-    # |fl((x - o) B) - (x - o) Q| <= q D (|B - Q| + (q + 2) u max|B|), |B - Q| <= |B^T B - I|
-    rounding = q * D * (orth + 4 * (q + 2) * _U * float(np.abs(B).max())) + 4 * _U * D
-    if shift is not None:  # the rounding of the sum: u of it, at most |P B| + |shift|
-        top = float(np.abs(P @ B).max()) + float(np.abs(shift).max())
-        rounding += 4 * _U * top * (1 + 4 * (q + 2) * _U)
-    bound = (radius * mix + 2.0 * rounding + zeroed) * (1 + 8 * _U)
-    return float(np.nextafter(bound, np.inf))
 
 
 def _signed_permutation(B: np.ndarray) -> bool:
