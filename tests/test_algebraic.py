@@ -145,3 +145,50 @@ def test_an_inconsistent_irrational_configuration_is_not_unique():
     c = certify(p, lo, hi, X)
     assert c.kind == NO and c.reason.startswith("at most one"), c.reason
     assert "square roots" in c.reason
+
+
+# --- 3-D: the spatial witness --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n,seed", [(8, 1), (10, 2), (12, 3)])
+def test_over_determined_exact_3d_networks_are_unique(n, seed):
+    """Exact generated 3-D networks (truth on a grid: consistent data) with more measured
+    pairs than 3 n - 6: every solution proved, and the reported coordinates meet every exact
+    pair to within what their radius allows (plain float check)."""
+    from locsolve.bnp import solve
+    from locsolve.generate import network
+
+    p = network(n, 3, radius=0.8, seed=seed)
+    assert int(np.triu(p.measured, 1).sum()) > 3 * n - 6
+    r = solve(p)
+    assert r.status == "complete" and r.solutions
+    for s in r.solutions:
+        assert s.certified == UNIQUE, s.certified_reason
+        X = s.coordinates
+        i, k = np.nonzero(np.triu(p.measured, 1))
+        d = np.sqrt(((X[i] - X[k]) ** 2).sum(axis=1))
+        assert np.all(np.abs(d - np.sqrt(p.lower[i, k])) <= 4 * s.certified_radius + 1e-15)
+
+
+def test_an_inconsistent_3d_network_is_not_unique():
+    """A redundant exact value (its pair can go without losing rigidity, so the others fix
+    it) off by 2^-40 of the scale: far below the solver's slack, so the box is found, but no
+    configuration meets the data exactly and nothing is proved."""
+    from locsolve.bnp import solve
+    from locsolve.generate import network
+    from locsolve.graph import rigidity
+
+    p = network(8, 3, radius=0.8, seed=1)
+    for i, k in np.argwhere(np.triu(p.measured, 1)):
+        without = p.measured.copy()
+        without[i, k] = without[k, i] = False
+        if rigidity(without, 3).rigid:
+            break
+    else:
+        raise AssertionError("no redundant pair")
+    bad = p.lower[i, k] + 2.0 ** -40
+    p.lower[i, k] = p.lower[k, i] = p.upper[i, k] = p.upper[k, i] = bad
+    r = solve(p)
+    assert r.solutions
+    assert all(s.certified == NO and s.certified_reason.startswith("at most one")
+               for s in r.solutions), [s.certified_reason for s in r.solutions]

@@ -1,6 +1,7 @@
 """Exact arithmetic in a tower of square roots, K_k = K_{k-1}(sqrt g_k) over K_0 = Q, and the
-planar witness it gives: a configuration of over-determined exact 2-D data whose coordinates
-are not rational (a point placed from two others at an irrational height).
+witnesses it gives: a configuration of over-determined exact 2-D data whose coordinates are
+not rational (a point placed from two others at an irrational height), and its 3-D
+counterpart (:func:`spatial_witness`: each point from three placed ones).
 
 An element of level k is a Fraction (k = 0) or ``(k, a, b)``, the number ``a + b sqrt(g_k)``
 with ``a``, ``b`` of lower levels.  Each generator ``g_k`` is a positive element of K_{k-1}
@@ -360,6 +361,152 @@ def _meets(T: Tower, P, checks) -> str | None:
             det = T.sub(T.mul(T.sub(bx, ax), T.sub(P[c][1], ay)),
                         T.mul(T.sub(by, ay), T.sub(P[c][0], ax)))
             sides.append(T.sign(det))
+        if 0 in sides or (-1 if sides[0] == sides[1] else 1) != sign:
+            return f"the orientation of face {face}"
+    return None
+
+
+# --- the spatial witness -----------------------------------------------------------------------
+
+def spatial_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, float, str]:
+    """:func:`planar_witness` in 3-D: ``frames`` are triangles ``(a0, b0, c0)`` of exact pairs;
+    a0 at the origin, b0 on the x axis, c0 in the xy-plane (y >= 0), then each next point from
+    three placed ones it has exact pairs to (one square root for its height over their plane,
+    relative to the length of their normal), on the side the embedding ``X`` says."""
+    exact = checks.lo == checks.hi
+    value = {}
+    for p in np.flatnonzero(exact):
+        i, j = int(checks.iu[p]), int(checks.ju[p])
+        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
+    why = "no triangle from which trilateration over the exact pairs reaches every point"
+    for a0, b0, c0 in frames:
+        T = Tower()
+        try:
+            P, why = _rebuild3(T, X, value, a0, b0, c0)
+        except ZeroDivisionError:
+            P, why = None, "a division by zero in the tower"
+        if P is None:
+            continue
+        fails = _meets3(T, P, checks)
+        if fails is not None:
+            why = (f"the configuration rebuilt in exact arithmetic (with {len(T.g)} square "
+                   f"roots) misses {fails}")
+            continue
+        return (*_floats(T, P, X.shape), "")
+    return None, math.nan, why
+
+
+def _dot(T: Tower, u, v):
+    return T.add(T.add(T.mul(u[0], v[0]), T.mul(u[1], v[1])), T.mul(u[2], v[2]))
+
+
+def _vsub(T: Tower, u, v):
+    return tuple(T.sub(a, b) for a, b in zip(u, v))
+
+
+def _cross(T: Tower, u, v):
+    return (T.sub(T.mul(u[1], v[2]), T.mul(u[2], v[1])),
+            T.sub(T.mul(u[2], v[0]), T.mul(u[0], v[2])),
+            T.sub(T.mul(u[0], v[1]), T.mul(u[1], v[0])))
+
+
+def _det3(T: Tower, u, v, w):
+    return _dot(T, _cross(T, u, v), w)
+
+
+_ROOTS = f"more than {MAX_ROOTS} square roots needed (the limit of the exact witness)"
+
+
+def _rebuild3(T: Tower, X, value, a0, b0, c0):
+    n = X.shape[0]
+    r = T.sqrt(value[a0, b0])
+    if r is None:
+        return None, _ROOTS
+    if T.sign(r) == 0:
+        return None, "two frame points coincide"
+    xc = T.mul(T.add(value[a0, b0], value[a0, c0] - value[b0, c0]), T.inv(T.scale(r, 2)))
+    y2 = T.sub(value[a0, c0], T.mul(xc, xc))
+    if T.sign(y2) <= 0:
+        return None, "the frame's third point is on the line of the first two"
+    yc = T.sqrt(y2)
+    if yc is None:
+        return None, _ROOTS
+    P = {a0: (_ZERO, _ZERO, _ZERO), b0: (r, _ZERO, _ZERO), c0: (xc, yc, _ZERO)}
+    while len(P) < n:
+        for p in range(n):
+            if p in P:
+                continue
+            got = _place3(T, X, value, P, p)
+            if got == "roots":
+                return None, _ROOTS
+            if got == "negative":
+                return None, "a squared height below zero (the data are not consistent)"
+            if got is not None:
+                P[p] = got
+                break
+        else:
+            return None, "trilateration over the exact pairs does not reach every point"
+    return [P[p] for p in range(n)], ""
+
+
+def _place3(T: Tower, X, value, P, p):
+    """p from three placed points it has exact pairs to (not on one line): d = p - u =
+    alpha e1 + beta e2 + gamma n with e1 = v - u, e2 = w - u, n = e1 x e2; alpha, beta from
+    d.e1 and d.e2, gamma^2 |n|^2 from |d|^2.  A triple whose gamma has a root in the tower
+    first, else the first (a new generator)."""
+    parents = [u for u in P if (u, p) in value]
+    first = None
+    for u, v, w in itertools.combinations(parents, 3):
+        e1, e2 = _vsub(T, P[v], P[u]), _vsub(T, P[w], P[u])
+        nrm = _cross(T, e1, e2)
+        G = _dot(T, nrm, nrm)  # = |e1|^2 |e2|^2 - (e1.e2)^2
+        if T.sign(G) == 0:
+            continue
+        e11, e22, e12 = _dot(T, e1, e1), _dot(T, e2, e2), _dot(T, e1, e2)
+        r1 = T.scale(T.add(T.sub(e11, value[v, p]), value[u, p]), Fraction(1, 2))  # d.e1
+        r2 = T.scale(T.add(T.sub(e22, value[w, p]), value[u, p]), Fraction(1, 2))  # d.e2
+        iG = T.inv(G)
+        alpha = T.mul(T.sub(T.mul(e22, r1), T.mul(e12, r2)), iG)
+        beta = T.mul(T.sub(T.mul(e11, r2), T.mul(e12, r1)), iG)
+        plane = tuple(T.add(T.mul(alpha, a), T.mul(beta, b)) for a, b in zip(e1, e2))
+        g2 = T.mul(T.sub(value[u, p], _dot(T, plane, plane)), iG)  # gamma^2
+        if T.sign(g2) < 0:
+            return "negative"
+        gamma = T.root_in(g2)
+        if gamma is None:
+            if first is None:
+                first = (u, v, w, nrm, plane, g2)
+            continue
+        return _point3(T, X, P, p, u, v, w, nrm, plane, gamma)
+    if first is None:
+        return None
+    u, v, w, nrm, plane, g2 = first
+    gamma = T.sqrt(g2)
+    if gamma is None:
+        return "roots"
+    return _point3(T, X, P, p, u, v, w, nrm, plane, gamma)
+
+
+def _point3(T: Tower, X, P, p, u, v, w, nrm, plane, gamma):
+    # the side: sign of det(e1, e2, d) = gamma |n|^2, read off the embedding
+    side = np.linalg.det(np.array([X[v] - X[u], X[w] - X[u], X[p] - X[u]]))
+    if side < 0:
+        gamma = T.neg(gamma)
+    return tuple(T.add(T.add(P[u][i], plane[i]), T.mul(gamma, nrm[i])) for i in range(3))
+
+
+def _meets3(T: Tower, P, checks) -> str | None:
+    """:func:`_meets` in 3-D (faces of three points)."""
+    for p in range(len(checks.iu)):
+        d = _vsub(T, P[int(checks.iu[p])], P[int(checks.ju[p])])
+        s = _dot(T, d, d)
+        lo, hi = Fraction(float(checks.lo[p])), Fraction(float(checks.hi[p]))
+        if T.sign(T.sub(s, lo)) < 0 or T.sign(T.sub(s, hi)) > 0:
+            return f"pair {p}"
+    for face, apexes, sign in checks.signs:
+        f0, f1, f2 = (P[i] for i in face)
+        e1, e2 = _vsub(T, f1, f0), _vsub(T, f2, f0)
+        sides = [T.sign(_det3(T, e1, e2, _vsub(T, P[c], f0))) for c in apexes]
         if 0 in sides or (-1 if sides[0] == sides[1] else 1) != sign:
             return f"the orientation of face {face}"
     return None

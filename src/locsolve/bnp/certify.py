@@ -33,8 +33,9 @@ module proves, for one box, one of
     value and lie in every other range, with the signs exact too (data such as integer
     distances on a line); in 2-D a configuration in exact rationals rebuilt by trilateration
     (:func:`_planar_rational_witness`), or, when a point lies at an irrational height over its
-    parents, in a tower of square roots (:mod:`locsolve.bnp.algebraic`), reported as
-    floats with a radius covering their rounding.  Otherwise it is ``no``, with the reason
+    parents, in a tower of square roots (:mod:`locsolve.bnp.algebraic`; in 3-D the same,
+    each point from three placed ones), reported as floats with a radius covering their
+    rounding.  Otherwise it is ``no``, with the reason
     "at most one".
 
 ``feasible``
@@ -912,6 +913,10 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
             from locsolve.bnp.algebraic import planar_witness
 
             W, radius, why = planar_witness(Zc * length, checks, _frames(checks, n))
+        if W is None and q == 3:
+            from locsolve.bnp.algebraic import spatial_witness
+
+            W, radius, why = spatial_witness(Zc * length, checks, _triangles(checks, n))
         if W is None:
             return _no(f"at most one configuration: {k} of the {n_exact} exact pairs have "
                        "exactly one solution in the box, but floating point cannot prove that "
@@ -1010,6 +1015,23 @@ def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
     return out
 
 
+def _triangles(checks: _Checks, n: int, tried: int = 3) -> list:
+    """Frames for :func:`locsolve.bnp.algebraic.spatial_witness`: triangles of exact pairs
+    (smallest sides first) from which placing each next point from three placed ones reaches
+    every point."""
+    value = _exact_values(checks)
+    out = []
+    for tri in sorted(itertools.combinations(range(n), 3),
+                      key=lambda t: sum(value.get((a, b), math.inf)
+                                        for a, b in itertools.combinations(t, 2))):
+        if len(out) >= tried:
+            break
+        if all((a, b) in value for a, b in itertools.combinations(tri, 2)) and \
+                _reaches(n, value, *tri, parents=3):
+            out.append(tri)
+    return out
+
+
 def _starts(value: dict) -> list:
     """(N, t, i, j) with s_ij = N 4^t, N an integer not divisible by 4 (N small enough for
     :func:`_two_squares`)."""
@@ -1026,15 +1048,15 @@ def _starts(value: dict) -> list:
     return starts
 
 
-def _reaches(n: int, value, a0: int, b0: int) -> bool:
-    """Whether placing each next point from two placed ones it has exact pairs to, starting
-    from a0 and b0, places every point."""
-    placed = {a0, b0}
+def _reaches(n: int, value, *start: int, parents: int = 2) -> bool:
+    """Whether placing each next point from ``parents`` placed ones it has exact pairs to,
+    starting from the points ``start``, places every point."""
+    placed = set(start)
     grew = True
     while grew and len(placed) < n:
         grew = False
         for p in range(n):
-            if p not in placed and sum((u, p) in value for u in placed) >= 2:
+            if p not in placed and sum((u, p) in value for u in placed) >= parents:
                 placed.add(p)
                 grew = True
     return len(placed) == n
