@@ -232,27 +232,46 @@ def planar_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, fl
     ``X``: the approximate configuration (its sides pick the branch at each trilateration);
     ``frames``: ``(a0, b0, start)`` to try, ``start`` the coordinates of b0 as a pair of
     Fractions, or None for (sqrt s_{a0 b0}, 0)."""
+
+    def start(T, value, frame):
+        a0, b0, at = frame
+        if at is None:
+            root = T.sqrt(value[a0, b0])
+            if root is None:
+                return None, _too_many_roots()
+            d = (root, _ZERO)
+        else:
+            d = (Fraction(at[0]), Fraction(at[1]))
+        return {a0: (_ZERO, _ZERO), b0: d}, ""
+
+    return _prove(X, checks, frames, start, _place,
+                  "no frame from which trilateration over the exact pairs reaches every point")
+
+
+def _exact_values(checks) -> dict:
     exact = checks.lo == checks.hi
     value = {}
     for p in np.flatnonzero(exact):
         i, j = int(checks.iu[p]), int(checks.ju[p])
         value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
-    why = "no frame from which trilateration over the exact pairs reaches every point"
-    for a0, b0, start in frames:
+    return value
+
+
+def _prove(X, checks, frames, start, place, why):
+    """The witness search of :func:`planar_witness` and :func:`spatial_witness`: for each
+    frame, ``start(T, value, frame)`` places the frame's points, ``place`` each next one;
+    the first configuration that meets every range and sign exactly is the witness."""
+    value = _exact_values(checks)
+    for frame in frames:
         T = Tower()
-        if start is None:
-            root = T.sqrt(value[a0, b0])
-            if root is None:
-                why = f"more than {MAX_ROOTS} square roots needed (the limit of the exact witness)"
-                continue
-            d = (root, _ZERO)
-        else:
-            d = (Fraction(start[0]), Fraction(start[1]))
         try:
-            P, why = _rebuild(T, X, value, a0, b0, d)
+            P, why_not = start(T, value, frame)
+            if P is not None:
+                P, why_not = _grow(T, X, value, P, place)
         except ZeroDivisionError:  # a norm of zero: cannot happen in a proper tower
-            P, why = None, "a division by zero in the tower"
+            P, why_not = None, "a division by zero in the tower"
         if P is None:
+            why = why_not
             continue
         fails = _meets(T, P, checks)
         if fails is not None:
@@ -261,6 +280,31 @@ def planar_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, fl
             continue
         return (*_floats(T, P, X.shape), "")
     return None, math.nan, why
+
+
+def _too_many_roots() -> str:
+    return f"more than {MAX_ROOTS} square roots needed (the limit of the exact witness)"
+
+
+def _grow(T: Tower, X, value, P: dict, place):
+    """Every other point placed by ``place`` (from placed ones it has exact pairs to), as a
+    list in point order, or (None, why)."""
+    n = X.shape[0]
+    while len(P) < n:
+        for p in range(n):
+            if p in P:
+                continue
+            got = place(T, X, value, P, p)
+            if got == "roots":
+                return None, _too_many_roots()
+            if got == "negative":
+                return None, "a squared height below zero (the data are not consistent)"
+            if got is not None:
+                P[p] = got
+                break
+        else:
+            return None, "trilateration over the exact pairs does not reach every point"
+    return [P[p] for p in range(n)], ""
 
 
 def _floats(T: Tower, P, shape):
@@ -282,56 +326,43 @@ def _floats(T: Tower, P, shape):
     return W, radius
 
 
-def _rebuild(T: Tower, X, value, a0, b0, d):
-    n = X.shape[0]
-    P = {a0: (_ZERO, _ZERO), b0: d}
-    while len(P) < n:
-        for p in range(n):
-            if p in P:
-                continue
-            got = _place(T, X, value, P, p)
-            if got == "roots":
-                return None, (f"more than {MAX_ROOTS} square roots needed (the limit of the "
-                              "exact witness)")
-            if got == "negative":
-                return None, "a squared height below zero (the data are not consistent)"
-            if got is not None:
-                P[p] = got
-                break
-        else:
-            return None, "trilateration over the exact pairs does not reach every point"
-    return [P[p] for p in range(n)], ""
-
-
-def _place(T: Tower, X, value, P, p):
-    """p from two placed points it has exact pairs to: one whose squared height has a root
-    in the tower first, else the first (a new generator); None when no two are placed."""
-    parents = [u for u in P if (u, p) in value]
+def _pick(T: Tower, trials):
+    """The point of the first trial whose squared height has a root in the tower, else of the
+    first trial with a new generator; ``trials`` yields ``(h2, build)`` (``build(h)`` the
+    point at height root h).  "negative" for a squared height below zero, "roots" past
+    :data:`MAX_ROOTS`, None without a trial."""
     first = None
-    for u, w in itertools.combinations(parents, 2):
-        (ux, uy), (wx, wy) = P[u], P[w]
-        ex, ey = T.sub(wx, ux), T.sub(wy, uy)
-        L = T.add(T.mul(ex, ex), T.mul(ey, ey))
-        if T.sign(L) == 0:
-            continue
-        iL = T.inv(L)
-        lam = T.mul(T.add(value[u, p] - value[w, p], L), T.scale(iL, Fraction(1, 2)))
-        h2 = T.sub(T.scale(iL, value[u, p]), T.mul(lam, lam))  # (height / |e|)^2
+    for h2, build in trials:
         if T.sign(h2) < 0:
             return "negative"
         h = T.root_in(h2)
-        if h is None:
-            if first is None:
-                first = (u, w, ex, ey, lam, h2)
-            continue
-        return _point(T, X, P, p, u, w, ex, ey, lam, h)
+        if h is not None:
+            return build(h)
+        if first is None:
+            first = (h2, build)
     if first is None:
         return None
-    u, w, ex, ey, lam, h2 = first
-    h = T.sqrt(h2)
-    if h is None:
-        return "roots"
-    return _point(T, X, P, p, u, w, ex, ey, lam, h)
+    h = T.sqrt(first[0])
+    return "roots" if h is None else first[1](h)
+
+
+def _place(T: Tower, X, value, P, p):
+    """p from two placed points it has exact pairs to (see :func:`_pick`)."""
+
+    def trials():
+        for u, w in itertools.combinations([u for u in P if (u, p) in value], 2):
+            (ux, uy), (wx, wy) = P[u], P[w]
+            ex, ey = T.sub(wx, ux), T.sub(wy, uy)
+            L = T.add(T.mul(ex, ex), T.mul(ey, ey))
+            if T.sign(L) == 0:
+                continue
+            iL = T.inv(L)
+            lam = T.mul(T.add(value[u, p] - value[w, p], L), T.scale(iL, Fraction(1, 2)))
+            h2 = T.sub(T.scale(iL, value[u, p]), T.mul(lam, lam))  # (height / |e|)^2
+            yield h2, (lambda h, u=u, w=w, ex=ex, ey=ey, lam=lam:
+                       _point(T, X, P, p, u, w, ex, ey, lam, h))
+
+    return _pick(T, trials())
 
 
 def _point(T: Tower, X, P, p, u, w, ex, ey, lam, h):
@@ -345,27 +376,6 @@ def _point(T: Tower, X, P, p, u, w, ex, ey, lam, h):
     return px, py
 
 
-def _meets(T: Tower, P, checks) -> str | None:
-    """None when every range and sign holds exactly, else the first that fails."""
-    for p in range(len(checks.iu)):
-        (xi, yi), (xj, yj) = P[int(checks.iu[p])], P[int(checks.ju[p])]
-        dx, dy = T.sub(xi, xj), T.sub(yi, yj)
-        s = T.add(T.mul(dx, dx), T.mul(dy, dy))
-        lo, hi = Fraction(float(checks.lo[p])), Fraction(float(checks.hi[p]))
-        if T.sign(T.sub(s, lo)) < 0 or T.sign(T.sub(s, hi)) > 0:
-            return f"pair {p}"
-    for face, apexes, sign in checks.signs:
-        (ax, ay), (bx, by) = P[face[0]], P[face[1]]
-        sides = []
-        for c in apexes:
-            det = T.sub(T.mul(T.sub(bx, ax), T.sub(P[c][1], ay)),
-                        T.mul(T.sub(by, ay), T.sub(P[c][0], ax)))
-            sides.append(T.sign(det))
-        if 0 in sides or (-1 if sides[0] == sides[1] else 1) != sign:
-            return f"the orientation of face {face}"
-    return None
-
-
 # --- the spatial witness -----------------------------------------------------------------------
 
 def spatial_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, float, str]:
@@ -373,31 +383,15 @@ def spatial_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, f
     a0 at the origin, b0 on the x axis, c0 in the xy-plane (y >= 0), then each next point from
     three placed ones it has exact pairs to (one square root for its height over their plane,
     relative to the length of their normal), on the side the embedding ``X`` says."""
-    exact = checks.lo == checks.hi
-    value = {}
-    for p in np.flatnonzero(exact):
-        i, j = int(checks.iu[p]), int(checks.ju[p])
-        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
-    why = "no triangle from which trilateration over the exact pairs reaches every point"
-    for a0, b0, c0 in frames:
-        T = Tower()
-        try:
-            P, why = _rebuild3(T, X, value, a0, b0, c0)
-        except ZeroDivisionError:
-            P, why = None, "a division by zero in the tower"
-        if P is None:
-            continue
-        fails = _meets3(T, P, checks)
-        if fails is not None:
-            why = (f"the configuration rebuilt in exact arithmetic (with {len(T.g)} square "
-                   f"roots) misses {fails}")
-            continue
-        return (*_floats(T, P, X.shape), "")
-    return None, math.nan, why
+    return _prove(X, checks, frames, _start3, _place3,
+                  "no triangle from which trilateration over the exact pairs reaches every point")
 
 
 def _dot(T: Tower, u, v):
-    return T.add(T.add(T.mul(u[0], v[0]), T.mul(u[1], v[1])), T.mul(u[2], v[2]))
+    out = _ZERO
+    for a, b in zip(u, v):
+        out = T.add(out, T.mul(a, b))
+    return out
 
 
 def _vsub(T: Tower, u, v):
@@ -410,18 +404,19 @@ def _cross(T: Tower, u, v):
             T.sub(T.mul(u[0], v[1]), T.mul(u[1], v[0])))
 
 
-def _det3(T: Tower, u, v, w):
-    return _dot(T, _cross(T, u, v), w)
+def _det(T: Tower, rows):
+    """The determinant of 2 or 3 rows."""
+    if len(rows) == 2:
+        (a, b), (c, d) = rows
+        return T.sub(T.mul(a, d), T.mul(b, c))
+    return _dot(T, _cross(T, rows[0], rows[1]), rows[2])
 
 
-_ROOTS = f"more than {MAX_ROOTS} square roots needed (the limit of the exact witness)"
-
-
-def _rebuild3(T: Tower, X, value, a0, b0, c0):
-    n = X.shape[0]
+def _start3(T: Tower, value, frame):
+    a0, b0, c0 = frame
     r = T.sqrt(value[a0, b0])
     if r is None:
-        return None, _ROOTS
+        return None, _too_many_roots()
     if T.sign(r) == 0:
         return None, "two frame points coincide"
     xc = T.mul(T.add(value[a0, b0], value[a0, c0] - value[b0, c0]), T.inv(T.scale(r, 2)))
@@ -430,61 +425,34 @@ def _rebuild3(T: Tower, X, value, a0, b0, c0):
         return None, "the frame's third point is on the line of the first two"
     yc = T.sqrt(y2)
     if yc is None:
-        return None, _ROOTS
-    P = {a0: (_ZERO, _ZERO, _ZERO), b0: (r, _ZERO, _ZERO), c0: (xc, yc, _ZERO)}
-    while len(P) < n:
-        for p in range(n):
-            if p in P:
-                continue
-            got = _place3(T, X, value, P, p)
-            if got == "roots":
-                return None, _ROOTS
-            if got == "negative":
-                return None, "a squared height below zero (the data are not consistent)"
-            if got is not None:
-                P[p] = got
-                break
-        else:
-            return None, "trilateration over the exact pairs does not reach every point"
-    return [P[p] for p in range(n)], ""
+        return None, _too_many_roots()
+    return {a0: (_ZERO, _ZERO, _ZERO), b0: (r, _ZERO, _ZERO), c0: (xc, yc, _ZERO)}, ""
 
 
 def _place3(T: Tower, X, value, P, p):
     """p from three placed points it has exact pairs to (not on one line): d = p - u =
     alpha e1 + beta e2 + gamma n with e1 = v - u, e2 = w - u, n = e1 x e2; alpha, beta from
-    d.e1 and d.e2, gamma^2 |n|^2 from |d|^2.  A triple whose gamma has a root in the tower
-    first, else the first (a new generator)."""
-    parents = [u for u in P if (u, p) in value]
-    first = None
-    for u, v, w in itertools.combinations(parents, 3):
-        e1, e2 = _vsub(T, P[v], P[u]), _vsub(T, P[w], P[u])
-        nrm = _cross(T, e1, e2)
-        G = _dot(T, nrm, nrm)  # = |e1|^2 |e2|^2 - (e1.e2)^2
-        if T.sign(G) == 0:
-            continue
-        e11, e22, e12 = _dot(T, e1, e1), _dot(T, e2, e2), _dot(T, e1, e2)
-        r1 = T.scale(T.add(T.sub(e11, value[v, p]), value[u, p]), Fraction(1, 2))  # d.e1
-        r2 = T.scale(T.add(T.sub(e22, value[w, p]), value[u, p]), Fraction(1, 2))  # d.e2
-        iG = T.inv(G)
-        alpha = T.mul(T.sub(T.mul(e22, r1), T.mul(e12, r2)), iG)
-        beta = T.mul(T.sub(T.mul(e11, r2), T.mul(e12, r1)), iG)
-        plane = tuple(T.add(T.mul(alpha, a), T.mul(beta, b)) for a, b in zip(e1, e2))
-        g2 = T.mul(T.sub(value[u, p], _dot(T, plane, plane)), iG)  # gamma^2
-        if T.sign(g2) < 0:
-            return "negative"
-        gamma = T.root_in(g2)
-        if gamma is None:
-            if first is None:
-                first = (u, v, w, nrm, plane, g2)
-            continue
-        return _point3(T, X, P, p, u, v, w, nrm, plane, gamma)
-    if first is None:
-        return None
-    u, v, w, nrm, plane, g2 = first
-    gamma = T.sqrt(g2)
-    if gamma is None:
-        return "roots"
-    return _point3(T, X, P, p, u, v, w, nrm, plane, gamma)
+    d.e1 and d.e2, gamma^2 |n|^2 from |d|^2 (see :func:`_pick`)."""
+
+    def trials():
+        for u, v, w in itertools.combinations([u for u in P if (u, p) in value], 3):
+            e1, e2 = _vsub(T, P[v], P[u]), _vsub(T, P[w], P[u])
+            nrm = _cross(T, e1, e2)
+            G = _dot(T, nrm, nrm)  # = |e1|^2 |e2|^2 - (e1.e2)^2
+            if T.sign(G) == 0:
+                continue
+            e11, e22, e12 = _dot(T, e1, e1), _dot(T, e2, e2), _dot(T, e1, e2)
+            r1 = T.scale(T.add(T.sub(e11, value[v, p]), value[u, p]), Fraction(1, 2))  # d.e1
+            r2 = T.scale(T.add(T.sub(e22, value[w, p]), value[u, p]), Fraction(1, 2))  # d.e2
+            iG = T.inv(G)
+            alpha = T.mul(T.sub(T.mul(e22, r1), T.mul(e12, r2)), iG)
+            beta = T.mul(T.sub(T.mul(e11, r2), T.mul(e12, r1)), iG)
+            plane = tuple(T.add(T.mul(alpha, a), T.mul(beta, b)) for a, b in zip(e1, e2))
+            g2 = T.mul(T.sub(value[u, p], _dot(T, plane, plane)), iG)  # gamma^2
+            yield g2, (lambda g, u=u, v=v, w=w, nrm=nrm, plane=plane:
+                       _point3(T, X, P, p, u, v, w, nrm, plane, g))
+
+    return _pick(T, trials())
 
 
 def _point3(T: Tower, X, P, p, u, v, w, nrm, plane, gamma):
@@ -495,8 +463,9 @@ def _point3(T: Tower, X, P, p, u, v, w, nrm, plane, gamma):
     return tuple(T.add(T.add(P[u][i], plane[i]), T.mul(gamma, nrm[i])) for i in range(3))
 
 
-def _meets3(T: Tower, P, checks) -> str | None:
-    """:func:`_meets` in 3-D (faces of three points)."""
+def _meets(T: Tower, P, checks) -> str | None:
+    """None when every range and sign holds exactly for the points ``P`` (2-D or 3-D), else
+    the first that fails."""
     for p in range(len(checks.iu)):
         d = _vsub(T, P[int(checks.iu[p])], P[int(checks.ju[p])])
         s = _dot(T, d, d)
@@ -504,9 +473,9 @@ def _meets3(T: Tower, P, checks) -> str | None:
         if T.sign(T.sub(s, lo)) < 0 or T.sign(T.sub(s, hi)) > 0:
             return f"pair {p}"
     for face, apexes, sign in checks.signs:
-        f0, f1, f2 = (P[i] for i in face)
-        e1, e2 = _vsub(T, f1, f0), _vsub(T, f2, f0)
-        sides = [T.sign(_det3(T, e1, e2, _vsub(T, P[c], f0))) for c in apexes]
+        f0 = P[face[0]]
+        edges = [_vsub(T, P[i], f0) for i in face[1:]]
+        sides = [T.sign(_det(T, [*edges, _vsub(T, P[c], f0)])) for c in apexes]
         if 0 in sides or (-1 if sides[0] == sides[1] else 1) != sign:
             return f"the orientation of face {face}"
     return None
