@@ -248,7 +248,7 @@ def planar_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, fl
                   "no frame from which trilateration over the exact pairs reaches every point")
 
 
-def _exact_values(checks) -> dict:
+def exact_values(checks) -> dict:
     exact = checks.lo == checks.hi
     value = {}
     for p in np.flatnonzero(exact):
@@ -261,7 +261,7 @@ def _prove(X, checks, frames, start, place, why):
     """The witness search of :func:`planar_witness` and :func:`spatial_witness`: for each
     frame, ``start(T, value, frame)`` places the frame's points, ``place`` each next one;
     the first configuration that meets every range and sign exactly is the witness."""
-    value = _exact_values(checks)
+    value = exact_values(checks)
     for frame in frames:
         T = Tower()
         try:

@@ -31,12 +31,11 @@ module proves, for one box, one of
     exact witness is found: a floating-point configuration (the enclosure's midpoint on a
     dyadic grid) whose squared distances, in exact rational arithmetic, equal every exact
     value and lie in every other range, with the signs exact too (data such as integer
-    distances on a line); in 2-D a configuration in exact rationals rebuilt by trilateration
-    (:func:`_planar_rational_witness`), or, when a point lies at an irrational height over its
-    parents, in a tower of square roots (:mod:`locsolve.bnp.algebraic`; in 3-D the same,
-    each point from three placed ones), reported as floats with a radius covering their
-    rounding.  Otherwise it is ``no``, with the reason
-    "at most one".
+    distances on a line); else a configuration rebuilt by trilateration in exact arithmetic
+    (:mod:`locsolve.bnp.algebraic`: rationals, and a tower of square roots for a point at an
+    irrational height over its parents; in 2-D each point from two placed ones, in 3-D from
+    three), reported as floats with a radius covering their rounding.  Otherwise it is
+    ``no``, with the reason "at most one".
 
 ``feasible``
     Data with ranges of positive width.  The reported coordinates are a configuration whose
@@ -81,6 +80,7 @@ from typing import Sequence
 
 import numpy as np
 
+from locsolve.bnp.algebraic import exact_values, planar_witness, spatial_witness
 from locsolve.bnp.motion import moved_radius
 from locsolve.bounds.interval import widen
 from locsolve.bounds.newton import (_abs_mul, _mul_real_interval, _side, _signed,
@@ -908,14 +908,8 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
         radius = 0.0
         why = ""
         if W is None and q == 2:
-            W, radius = _planar_rational_witness(Zc * length, checks)
-        if W is None and q == 2:
-            from locsolve.bnp.algebraic import planar_witness
-
             W, radius, why = planar_witness(Zc * length, checks, _frames(checks, n))
         if W is None and q == 3:
-            from locsolve.bnp.algebraic import spatial_witness
-
             W, radius, why = spatial_witness(Zc * length, checks, _triangles(checks, n))
         if W is None:
             return _no(f"at most one configuration: {k} of the {n_exact} exact pairs have "
@@ -948,61 +942,12 @@ def _two_squares(N: int) -> list[tuple[int, int]]:
     return [(int(x), int(y)) for x, y in zip(a[ok], b[ok])]
 
 
-def _planar_rational_witness(X: np.ndarray, checks: _Checks):
-    """2-D over-determined exact data: ``(W, radius)``, a configuration in exact rationals whose
-    squared distances equal every exact value and meet every other range and sign, reported
-    as its floats ``W`` and a ``radius`` that covers their rounding; ``(None, 0.0)`` when none
-    is found.
-
-    Rounding the embedding (:func:`_exact_witness`) works only in a frame where the
-    configuration has short dyadic coordinates, which neither the embedding's frame nor (for a
-    mirror image of part of it) any frame need be.  Data from a rational configuration (such
-    as every squared distance a float exactly, from a truth on a grid) have rational frames:
-    put a point at the origin and a neighbour at (a, b) 2^t for a way of writing their squared
-    distance N 4^t as a^2 + b^2 (any two such frames differ by a rational rotation), then
-    place each next point from two placed ones by exact trilateration, on the side the
-    embedding ``X`` says.  The first frame in which every point can be placed (rational
-    heights) and every range and sign holds exactly is the witness."""
-    exact = checks.lo == checks.hi
-    value = {}
-    for p in np.flatnonzero(exact):
-        i, j = int(checks.iu[p]), int(checks.ju[p])
-        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
-    starts = _starts(value)
-    n = X.shape[0]
-    # the smallest N from which trilateration over the exact pairs reaches every point
-    best = next((c for c in sorted(starts) if _reaches(n, value, c[2], c[3])), None)
-    if best is None:
-        return None, 0.0
-    N, t, a0, b0 = best
-    unit = Fraction(2) ** t
-    for a, b in _two_squares(N)[:MAX_FRAMES]:
-        P = _rebuild(X, value, a0, b0, (a * unit, b * unit))
-        if P is None or not _rational_meets(P, checks):
-            continue
-        W = np.array([[float(c) for c in P[p]] for p in range(len(P))])
-        err = max(abs(Fraction(float(c)) - c) for point in P for c in point)
-        radius = float(_up(float(err))) if err else 0.0
-        if all(orientation_sign(W, face, apexes) == sign for face, apexes, sign in checks.signs):
-            return W, radius
-    return None, 0.0
-
-
-def _exact_values(checks: _Checks) -> dict:
-    """{(i, j): Fraction} of the exact pairs, both orders."""
-    value = {}
-    for p in np.flatnonzero(checks.lo == checks.hi):
-        i, j = int(checks.iu[p]), int(checks.ju[p])
-        value[i, j] = value[j, i] = Fraction(float(checks.lo[p]))
-    return value
-
-
 def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
     """Frames for :func:`locsolve.bnp.algebraic.planar_witness`: ``(a0, b0, start)`` for the
     exact pairs with the smallest squared lengths from which trilateration reaches every
     point, b0 at rational coordinates when the squared length is a sum of two squares
     (``start``), else on the x axis (``None``)."""
-    value = _exact_values(checks)
+    value = exact_values(checks)
     out = []
     for N, t, a0, b0 in sorted(_starts(value)):
         if len(out) >= 2 * starts_tried:
@@ -1019,7 +964,7 @@ def _triangles(checks: _Checks, n: int, tried: int = 3) -> list:
     """Frames for :func:`locsolve.bnp.algebraic.spatial_witness`: triangles of exact pairs
     (smallest sides first) from which placing each next point from three placed ones reaches
     every point."""
-    value = _exact_values(checks)
+    value = exact_values(checks)
     out = []
     for tri in sorted(itertools.combinations(range(n), 3),
                       key=lambda t: sum(value.get((a, b), math.inf)
@@ -1060,63 +1005,6 @@ def _reaches(n: int, value, *start: int, parents: int = 2) -> bool:
                 placed.add(p)
                 grew = True
     return len(placed) == n
-
-
-#: frames tried by the rational witness (each way of writing N as a sum of two squares)
-MAX_FRAMES = 64
-
-
-def _rebuild(X, value, a0, b0, d) -> list | None:
-    """Exact rational points: a0 at 0, b0 at d, the others by exact trilateration (see
-    :func:`_planar_rational_witness`); None when a point cannot be placed rationally."""
-    n = X.shape[0]
-    P = {a0: (Fraction(0), Fraction(0)), b0: d}
-    while len(P) < n:
-        for p in range(n):
-            if p in P:
-                continue
-            parents = [u for u in P if (u, p) in value]
-            placed = False
-            for u, w in itertools.combinations(parents, 2):
-                (ux, uy), (wx, wy) = P[u], P[w]
-                ex, ey = wx - ux, wy - uy
-                L = ex * ex + ey * ey
-                if L == 0:
-                    continue
-                lam = (value[u, p] - value[w, p] + L) / (2 * L)
-                h2 = (value[u, p] - lam * lam * L) / L  # (height / |e|)^2
-                if h2 < 0:
-                    return None
-                num, den = math.isqrt(h2.numerator), math.isqrt(h2.denominator)
-                if num * num != h2.numerator or den * den != h2.denominator:
-                    continue
-                h = Fraction(num, den)
-                side = ((X[w, 0] - X[u, 0]) * (X[p, 1] - X[u, 1])
-                        - (X[w, 1] - X[u, 1]) * (X[p, 0] - X[u, 0]))
-                h = h if side >= 0 else -h
-                P[p] = (ux + lam * ex - h * ey, uy + lam * ey + h * ex)
-                placed = True
-                break
-            if placed:
-                break
-        else:
-            return None
-    return [P[p] for p in range(n)]
-
-
-def _rational_meets(P, checks: _Checks) -> bool:
-    """Every range and sign in exact rational arithmetic for the rational points ``P``."""
-    for p in range(len(checks.iu)):
-        (xi, yi), (xj, yj) = P[int(checks.iu[p])], P[int(checks.ju[p])]
-        s = (xi - xj) ** 2 + (yi - yj) ** 2
-        if not Fraction(float(checks.lo[p])) <= s <= Fraction(float(checks.hi[p])):
-            return False
-    for face, apexes, sign in checks.signs:
-        (ax, ay), (bx, by) = P[face[0]], P[face[1]]
-        d = [(bx - ax) * (P[c][1] - ay) - (by - ay) * (P[c][0] - ax) for c in apexes]
-        if d[0] == 0 or d[1] == 0 or (-1 if (d[0] > 0) == (d[1] > 0) else 1) != sign:
-            return False
-    return True
 
 
 def _exact_witness(X: np.ndarray, checks: _Checks) -> np.ndarray | None:
