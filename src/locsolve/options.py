@@ -86,6 +86,12 @@ class Options:
     uncertainty_factor: float = _opt(
         25.0, "positive", "Default tolerance for interval data: this many times the widest "
         "measured range (25 gives the paper's one and eight solution boxes for the robots).")
+    path_factor: float = _opt(
+        32.0, "positive", "Default tolerance for interval data: a far pair's (neither measured nor "
+        "measured to a common point) solution width is at least this many times the uncertainty its shortest path of measured "
+        "ranges implies (2 x its largest distance x the sum of their widths in distance); the "
+        "reduction's fixpoint on one solution's region of a generated network is up to 8 (2-D) "
+        "and 31 (3-D) times that bound.  An explicit tolerance applies to every pair.")
     exact_relative: float = _opt(
         1e-8, "positive", "Default tolerance for exact data, and its floor: this fraction of "
         "the largest measured squared distance.")

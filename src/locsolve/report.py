@@ -75,6 +75,9 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
         "points": list(p.labels),
         "dimension": p.dimension,
         "tolerance": float(result.tolerance),
+        # the widest per-pair solution width (= tolerance when every pair has that one)
+        "tolerance_max": float(result.tolerance if getattr(result, "tolerances", None) is None
+                               else np.max(result.tolerances)),
         "solutions": [
             {
                 "coordinates": np.asarray(s.coordinates).tolist(),

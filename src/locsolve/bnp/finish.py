@@ -114,6 +114,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         looks_continuous=continuous,
         continuum=continuum,
         tolerance=setup.tolerance,
+        tolerances=setup.tolerances,
     )
 
 
@@ -176,7 +177,7 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
     g_hi = np.full((len(counts),) + hi.shape[1:], -np.inf)
     np.minimum.at(g_lo, labels, lo)
     np.maximum.at(g_hi, labels, hi)
-    extent = (g_hi - g_lo).reshape(len(counts), -1).max(axis=1) / setup.tol
+    extent = ((g_hi - g_lo) / setup.widths).reshape(len(counts), -1).max(axis=1)
     many = counts >= opts.continuum_boxes
     wide = (counts >= opts.flex_boxes) & (extent >= opts.flex_extent)
     if not (many.any() or wide.any() or (counts >= opts.flex_boxes).any()

@@ -48,11 +48,20 @@ class Setup:
     newton_slow: float | None = None
     #: the generic rigidity of the measured pairs (Newton and the flex verdict ask it)
     rigidity: Rigidity | None = None
+    #: (n, n) solution width of each pair, squared units of the problem, where it differs
+    #: from ``tolerance`` (:func:`path_tolerances`); None: ``tolerance`` for every pair
+    tolerances: np.ndarray | None = None
 
     @property
     def tol(self) -> float:
         """The tolerance in internal units."""
         return self.tolerance / self.scale
+
+    @property
+    def widths(self) -> float | np.ndarray:
+        """The solution width of every pair in internal units: :attr:`tol`, or an (n, n)
+        array where the widths differ by pair."""
+        return self.tol if self.tolerances is None else self.tolerances / self.scale
 
     @property
     def floor(self) -> float:
@@ -86,6 +95,34 @@ def auto_tolerance(problem: Problem, options: Options) -> float:
     return exact
 
 
+def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
+                    tolerance: float, factor: float) -> np.ndarray | None:
+    """Per-pair solution widths for interval data (squared units of ``lower, upper``, the
+    smoothed box): ``tolerance``, or for an unmeasured pair at least ``factor`` x 2 x its
+    largest distance x the smallest sum of distance widths over a path of measured pairs
+    between its ends (shortest paths by Floyd-Warshall, one vectorized pass per point).
+
+    Why: a far pair of a sparse network inherits the uncertainty of every range on the way, so
+    the region of one solution is wider there than any single range; a uniform tolerance would
+    bisect that region into thousands of fragments which are then merged again.  Near pairs
+    (measured, or both measured to a common point) keep ``tolerance``, so distinct
+    configurations (a flip moves a point against its neighbours' neighbours) stay apart.
+    None when no pair's width exceeds ``tolerance``.
+    """
+    n = lower.shape[0]
+    dl, dh = np.sqrt(np.maximum(lower, 0.0)), np.sqrt(np.maximum(upper, 0.0))
+    path = np.where(measured, dh - dl, np.inf)
+    np.fill_diagonal(path, 0.0)
+    for k in range(n):
+        np.minimum(path, path[:, k:k + 1] + path[k:k + 1, :], out=path)
+    m = measured.astype(np.int64)
+    near = measured | ((m @ m) > 0)  # measured, or both ends measured to one point
+    widths = np.where(near | ~np.isfinite(path), tolerance,
+                      np.maximum(tolerance, factor * 2.0 * dh * path))
+    np.fill_diagonal(widths, tolerance)
+    return None if (widths <= tolerance).all() else widths
+
+
 def prepare(problem: Problem, options: Options) -> Setup:
     """Everything the search needs, from ``problem`` and its resolved ``options``."""
     started = time.perf_counter()
@@ -105,6 +142,10 @@ def prepare(problem: Problem, options: Options) -> Setup:
             f"bound smoothing emptied the range of {lab[i]}-{lab[k]} through {lab[conflict.via]} "
             f"(triangle {lab[i]}, {lab[conflict.via]}, {lab[k]}): squared distance would need "
             f"to be >= {conflict.lower * scale:.6g} and <= {conflict.upper * scale:.6g}")
+    tolerances = None
+    if options.tolerance is None and conflict is None:
+        tolerances = path_tolerances(lo * scale, hi * scale, problem.measured, tolerance,
+                                     options.path_factor)
     deadline = None if options.time_limit is None else time.time() + options.time_limit
     rig = rigidity(problem.measured, problem.dimension)
     newton_slow = None
@@ -116,4 +157,4 @@ def prepare(problem: Problem, options: Options) -> Setup:
                  root=None if conflict is not None else (lo, hi),
                  smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
                  orientations_used=len(orientations), deadline=deadline, started=started,
-                 newton_slow=newton_slow, rigidity=rig)
+                 newton_slow=newton_slow, rigidity=rig, tolerances=tolerances)

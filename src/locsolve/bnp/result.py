@@ -103,6 +103,9 @@ class Result:
     #: why the solution set looks continuous ("a flex: ...", "a region: ..."), None otherwise
     continuum: str | None = None
     tolerance: float = 0.0
+    #: (n, n) solution width of each pair (squared units) where the widths differ by pair
+    #: (interval data, unmeasured pairs far along the measured ones); None: ``tolerance``
+    tolerances: np.ndarray | None = None
     #: the attributes of the result file this was read from (None when made by a solve)
     file: dict | None = None
     #: the rigid components, when the network is not rigid and was solved by components

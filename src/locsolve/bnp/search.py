@@ -88,11 +88,15 @@ class SearchRecord:
     stop_reason: str | None = None
 
 
-def split(box: Box) -> tuple[Box, Box]:
-    """Bisect the widest range, measured in distance, at its midpoint in distance."""
+def split(box: Box, widths: float | np.ndarray | None = None) -> tuple[Box, Box]:
+    """Bisect the widest range, measured in distance, at its midpoint in distance.  With
+    per-pair solution ``widths`` (an array), each range's width counts in proportion to the
+    smallest of them over its own (the same choice when every pair has one width)."""
     lower, upper = box.lower, box.upper
     dl, dh = np.sqrt(lower), np.sqrt(upper)
     w = np.triu(dh - dl, 1)
+    if isinstance(widths, np.ndarray):
+        w = w * (widths.min() / widths)
     i, k = np.unravel_index(int(np.argmax(w)), w.shape)
     mid = (0.5 * (dl[i, k] + dh[i, k])) ** 2
     left_hi = upper.copy()
@@ -105,8 +109,9 @@ def split(box: Box) -> tuple[Box, Box]:
 
 
 def is_solution(lower, upper, tol) -> bool:
-    """Every range narrower than the tolerance (see README: solution criterion)."""
-    return bool(np.triu(upper - lower, 1).max() <= tol)
+    """Every range narrower than the tolerance (see README: solution criterion): ``tol`` is
+    one width, or an (n, n) array of them (Setup.widths)."""
+    return bool(np.triu(upper - lower - tol, 1).max() <= 0.0)
 
 
 def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
@@ -144,7 +149,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY
-        elif is_solution(c.lower, c.upper, setup.tol):
+        elif is_solution(c.lower, c.upper, setup.widths):
             st.boxes_solution += 1
             rec.solutions.append(Box(c.lower, c.upper, box.path))
             kind = SOLUTION
@@ -158,7 +163,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         else:
             st.boxes_internal += 1
             kind = INTERNAL
-            left, right = split(Box(c.lower, c.upper, box.path))
+            left, right = split(Box(c.lower, c.upper, box.path), setup.widths)
             pending.append(right)
             pending.append(left)
         st.boxes_total += 1

@@ -90,6 +90,9 @@ def _fill(f: h5py.File, result) -> None:
         g.create_dataset("lower", data=box[0])
         g.create_dataset("upper", data=box[1])
 
+    if getattr(result, "tolerances", None) is not None:  # an addition within format_version 1
+        f.create_dataset("tolerances", data=np.asarray(result.tolerances, dtype=float))
+
     k = len(result.solutions)
     g = f.create_group("solutions")
     sols = result.solutions
@@ -283,6 +286,7 @@ def _result(f) -> Result:
         looks_continuous=bool(f.attrs.get("looks_continuous", False)),
         continuum=_text(f.attrs.get("continuum", "")) or None,
         tolerance=float(parameters.get("tolerance", 0.0)),
+        tolerances=f["tolerances"][()] if "tolerances" in f else None,
         file=attrs,
         components=_read_components(f),
     )

@@ -1,0 +1,139 @@
+"""Per-pair solution widths for interval data (bnp/prepare.py: path_tolerances).
+
+An unmeasured pair far along the measured ones gets a width that grows with the uncertainty
+of the ranges on its shortest path, so one solution's region of a sparse network is one box.
+Checked against a plain-loop reference, for what must not change (exact data, measured pairs,
+an explicit tolerance, the split choice with one width), and on whole solves (the truth stays
+inside a solution box; the widths reach the result file).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from locsolve.bnp import solve
+from locsolve.bnp.prepare import path_tolerances, prepare
+from locsolve.bnp.search import Box, is_solution, split
+from locsolve.generate import network
+from locsolve.graph import is_connected, rigidity
+from locsolve.io.hdf5 import read_result, write_result
+from locsolve.options import Options
+
+
+def reference(lower, upper, measured, tolerance, factor):
+    """Plain loops: Bellman-Ford relaxation of the distance widths, then the rule."""
+    n = lower.shape[0]
+    w = [[0.0 if i == k else (math.sqrt(upper[i][k]) - math.sqrt(lower[i][k])
+                              if measured[i][k] else math.inf) for k in range(n)]
+         for i in range(n)]
+    changed = True
+    while changed:
+        changed = False
+        for i in range(n):
+            for j in range(n):
+                for k in range(n):
+                    if w[i][j] + w[j][k] < w[i][k]:
+                        w[i][k] = w[i][j] + w[j][k]
+                        changed = True
+    out = np.full((n, n), tolerance)
+    for i in range(n):
+        for k in range(n):
+            near = measured[i][k] or any(measured[i][j] and measured[j][k] for j in range(n))
+            if i != k and not near and math.isfinite(w[i][k]):
+                out[i, k] = max(tolerance, factor * 2.0 * math.sqrt(upper[i][k]) * w[i][k])
+    return out
+
+
+def smoothed(p):
+    s = prepare(p, Options.from_problem(p))
+    return s, s.smoothed
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_path_tolerances_match_a_plain_loop_reference(seed):
+    rng = np.random.default_rng(seed)
+    q = 2 + seed % 2
+    p = network(int(rng.integers(8, 16)), q, radius=0.6, noise_distance=[1e-3, 1e-2][seed % 2],
+                seed=seed)
+    s, (lo, hi) = smoothed(p)
+    factor = float(rng.uniform(1.0, 40.0))
+    got = path_tolerances(lo, hi, p.measured, s.tolerance, factor)
+    want = reference(lo, hi, p.measured, s.tolerance, factor)
+    if got is None:
+        assert (want <= s.tolerance).all()
+    else:
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+        assert (got >= s.tolerance).all()
+        # measured pairs and pairs with a common measured neighbour keep the tolerance
+        m = p.measured.astype(int)
+        assert (got[p.measured | (m @ m > 0)] == s.tolerance).all()
+
+
+def test_exact_data_and_an_explicit_tolerance_keep_one_width():
+    exact = network(30, 2, radius=0.4, noise_distance=0.0, seed=1)
+    assert prepare(exact, Options.from_problem(exact)).tolerances is None
+    noisy = network(30, 2, radius=0.4, noise_distance=1e-3, seed=1)
+    assert prepare(noisy, Options.from_problem(noisy)).tolerances is not None
+    fixed = Options.from_problem(noisy, tolerance=1e-3)
+    s = prepare(noisy, fixed)
+    assert s.tolerances is None and s.widths == s.tol
+
+
+def test_split_and_criterion_with_one_width_are_unchanged():
+    """An (n, n) array holding one width chooses the same range and criterion as the scalar."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        n = 7
+        lo = rng.uniform(0, 1, (n, n))
+        lo = np.triu(lo, 1) + np.triu(lo, 1).T
+        hi = lo + np.triu(rng.uniform(0, 0.5, (n, n)), 1) + np.triu(rng.uniform(0, 0.5, (n, n)), 1).T
+        box = Box(lo, hi)
+        tol = float(rng.uniform(0.05, 0.6))
+        a = split(box)
+        b = split(box, np.full((n, n), tol))
+        assert a[0].split == b[0].split
+        assert (a[0].upper == b[0].upper).all() and (a[1].lower == b[1].lower).all()
+        assert is_solution(lo, hi, tol) == is_solution(lo, hi, np.full((n, n), tol))
+    # per-pair widths: a range within its own (wide) width is not split first
+    lo, hi = np.zeros((3, 3)), np.zeros((3, 3))
+    hi[0, 1] = hi[1, 0] = 1.0  # width 1 in distance
+    hi[0, 2] = hi[2, 0] = 0.25  # width 0.5 in distance
+    widths = np.full((3, 3), 0.1)
+    widths[0, 1] = widths[1, 0] = 10.0
+    assert split(Box(lo, hi))[0].split == (0, 1)
+    assert split(Box(lo, hi), widths)[0].split == (0, 2)
+    assert not is_solution(lo, hi, widths)
+    hi[0, 2] = hi[2, 0] = 0.05
+    assert is_solution(lo, hi, widths)
+
+
+def feasible_network(n, q, radius, seed):
+    """A connected, rigid noisy network whose truth meets every input range."""
+    for s in range(seed, seed + 50):
+        p = network(n, q, radius=radius, noise_distance=1e-3, seed=s)
+        t = p.truth
+        d2 = ((t[:, None, :] - t[None, :, :]) ** 2).sum(-1)
+        inside = ((d2 >= p.lower) & (d2 <= p.upper)) | ~p.measured
+        if (inside.all() and is_connected(p.measured) and rigidity(p.measured, q).rigid):
+            return p, d2
+    raise AssertionError("no network")
+
+
+@pytest.mark.parametrize("q,n,radius", [(2, 50, 0.3), (3, 20, 0.64)])
+def test_sparse_network_region_is_one_solution_holding_the_truth(q, n, radius, tmp_path):
+    p, d2 = feasible_network(n, q, radius, seed=1)
+    r = solve(p, time_limit=60)
+    assert str(r.status) == "complete"
+    assert r.tolerances is not None and r.tolerances.max() > r.tolerance
+    held = [s for s in r.solutions
+            if ((d2 >= s.lower - 1e-9 * (1 + d2)) & (d2 <= s.upper + 1e-9 * (1 + d2))).all()]
+    assert held, "the truth is in no solution box"
+    # every solution box is within its per-pair widths (the criterion that stopped it)
+    for s in r.solutions:
+        assert ((s.upper - s.lower) <= r.tolerances * (1 + 1e-12)).all() or s.boxes > 1
+    out = write_result(r, tmp_path / "r.h5")
+    back = read_result(out)
+    np.testing.assert_array_equal(back.tolerances, r.tolerances)
