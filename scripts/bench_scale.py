@@ -23,14 +23,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from rich.console import Console
-from rich.table import Table
+# as the command line does (locsolve.cli): one BLAS thread unless the caller chose
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+from rich.console import Console  # noqa: E402
+from rich.table import Table  # noqa: E402
 
 SERIES = {
     "2d": [(2, n, "radius") for n in (20, 30, 50, 100, 200)],

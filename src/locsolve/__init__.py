@@ -1,7 +1,18 @@
 """locsolve: every configuration that bounded-error distances and orientation signs allow."""
 
 from locsolve._version import __version__
-from locsolve.problem import Bearing, Direction, Orientation, Problem
+
+#: names loaded on first use, so that ``import locsolve`` does not import numpy (the command
+#: line sets its BLAS threads first: locsolve.cli)
+_LAZY = {"Problem", "Orientation", "Direction", "Bearing"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        from locsolve import problem
+
+        return getattr(problem, name)
+    raise AttributeError(f"module 'locsolve' has no attribute {name!r}")
 
 
 def solve(problem, **options):

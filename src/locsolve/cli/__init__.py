@@ -6,7 +6,16 @@ does not load what ``compare`` needs (the methods) and a process starts fast.
 
 from __future__ import annotations
 
-from importlib import import_module
+import os
+
+# One BLAS thread unless the user chose: locsolve's linear algebra is small (a few hundred
+# unknowns), where threads gain little, and on a busy machine their spin-waiting cost seconds
+# (2-D, 100 points: 11 least-squares steps took 3.6 s with OpenBLAS threads, 0.09 s without).
+# Set before numpy is imported (``import locsolve`` does not import it).
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+from importlib import import_module  # noqa: E402
 
 import click
 
