@@ -64,9 +64,11 @@ class Setup:
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
     @property
-    def floor(self) -> float:
-        """Widths below this count as converged in a reduction (internal units)."""
-        return self.options.floor_fraction * self.tol
+    def floor(self) -> float | np.ndarray:
+        """Widths below this count as converged in a reduction (internal units): the same
+        fraction of each pair's solution width (so far pairs that are well within theirs do
+        not keep a reduction going)."""
+        return self.options.floor_fraction * self.widths
 
     def parameters(self) -> dict:
         """Every option used, as written to the result file."""

@@ -363,15 +363,17 @@ def _cycle_gain(w_old, w_new, floor) -> float | None:
     return float(((w_old - w_new)[big] / w_old[big]).mean())
 
 
-def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: float,
+def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
+             floor: float | np.ndarray,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
              newton_width: float = 0.1, cycle_stall: float | None = None,
              focus: tuple[int, int] | None = None) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width.
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
-    rounding floor).  ``stop()`` is polled before every sweep, so that a time limit or a signal
-    takes effect within one sweep even when a box needs hundreds of them.  ``newton_slow``:
+    rounding floor); one value or an (n, n) array of them.  ``stop()`` is polled before every
+    sweep, so that a time limit or a signal takes effect within one sweep even when a box needs
+    hundreds of them.  ``newton_slow``:
     when a sweep shrinks no range by more than this fraction (projection converging linearly)
     and no range is wider than ``newton_width``, a Krawczyk step follows (None: never); after a
     step that gains nothing, the next waits until the box is half as wide.
@@ -391,10 +393,14 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int, floor: 
         first = focus_axes(plan.n, focus)
     offset = 0 if first is None else 1
     retry = newton_width  # Newton is tried on boxes no wider than this
+    # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost
+    # as much as a sweep's projections at 100 points, and one sweep moves few ranges)
+    every = max(1, parts // 4)
     while True:
-        lo, hi, conflict = smooth(lo, hi)
-        if conflict is not None:
-            return Contraction(lo, hi, True, sweeps, conflict, newton=newton_steps)
+        if sweeps % every == 0:
+            lo, hi, conflict = smooth(lo, hi)
+            if conflict is not None:
+                return Contraction(lo, hi, True, sweeps, conflict, newton=newton_steps)
         if sweeps >= max_sweeps:
             return Contraction(lo, hi, False, sweeps, newton=newton_steps)
         if stop is not None and stop():
