@@ -35,6 +35,25 @@ def smooth_loop(lower, upper):
     return np.array(lo) ** 2, np.array(hi) ** 2
 
 
+def path_tolerances_loop(lower, upper, measured, tolerance, factor):
+    """bnp.prepare.path_tolerances with plain loops: the shortest paths of distance widths are
+    :func:`smooth_loop`'s upper bounds of a box whose measured pairs are as long as their
+    widths (and the others unbounded); then the rule, pair by pair."""
+    n = len(lower)
+    width2 = [[0.0 if i == k else ((math.sqrt(upper[i][k]) - math.sqrt(lower[i][k])) ** 2
+                                   if measured[i][k] else math.inf) for k in range(n)]
+              for i in range(n)]
+    _, path2 = smooth_loop(np.zeros((n, n)), width2)
+    out = np.full((n, n), tolerance)
+    for i in range(n):
+        for k in range(n):
+            near = measured[i][k] or any(measured[i][j] and measured[j][k] for j in range(n))
+            if i != k and not near and math.isfinite(path2[i][k]):
+                path = math.sqrt(path2[i][k])
+                out[i, k] = max(tolerance, factor * 2.0 * math.sqrt(upper[i][k]) * path)
+    return out
+
+
 def reduce_line_loop(lower, upper, signs=()):
     """Algorithm 1 of paper 000 as printed (scalar), in distance space.
 

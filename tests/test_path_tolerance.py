@@ -9,8 +9,6 @@ inside a solution box; the widths reach the result file).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -21,30 +19,7 @@ from locsolve.generate import network
 from locsolve.graph import is_connected, rigidity
 from locsolve.io.hdf5 import read_result, write_result
 from locsolve.options import Options
-
-
-def reference(lower, upper, measured, tolerance, factor):
-    """Plain loops: Bellman-Ford relaxation of the distance widths, then the rule."""
-    n = lower.shape[0]
-    w = [[0.0 if i == k else (math.sqrt(upper[i][k]) - math.sqrt(lower[i][k])
-                              if measured[i][k] else math.inf) for k in range(n)]
-         for i in range(n)]
-    changed = True
-    while changed:
-        changed = False
-        for i in range(n):
-            for j in range(n):
-                for k in range(n):
-                    if w[i][j] + w[j][k] < w[i][k]:
-                        w[i][k] = w[i][j] + w[j][k]
-                        changed = True
-    out = np.full((n, n), tolerance)
-    for i in range(n):
-        for k in range(n):
-            near = measured[i][k] or any(measured[i][j] and measured[j][k] for j in range(n))
-            if i != k and not near and math.isfinite(w[i][k]):
-                out[i, k] = max(tolerance, factor * 2.0 * math.sqrt(upper[i][k]) * w[i][k])
-    return out
+from reference import path_tolerances_loop
 
 
 def smoothed(p):
@@ -61,7 +36,7 @@ def test_path_tolerances_match_a_plain_loop_reference(seed):
     s, (lo, hi) = smoothed(p)
     factor = float(rng.uniform(1.0, 40.0))
     got = path_tolerances(lo, hi, p.measured, s.tolerance, factor)
-    want = reference(lo, hi, p.measured, s.tolerance, factor)
+    want = path_tolerances_loop(lo, hi, p.measured, s.tolerance, factor)
     if got is None:
         assert (want <= s.tolerance).all()
     else:
