@@ -23,16 +23,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-# as the command line does (locsolve.cli): one BLAS thread unless the caller chose
-for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_name, "1")
+from locsolve._threads import single_blas_thread
+
+single_blas_thread()  # as the command line does (before numpy is imported)
 
 from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402

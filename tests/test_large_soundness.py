@@ -66,9 +66,14 @@ def containing_truth(p, s):
 def held(r, s) -> str | None:
     """Where the solve kept the truth: a solution, or (a search that stopped) a pending box
     of its tree; None when nowhere."""
-    for k, x in enumerate(r.solutions):
-        if inside(s, x.lower, x.upper, RTOL):
-            return f"solution {k}"
+    if r.tree is not None:  # the solution boxes themselves, not the hulls of merged ones
+        for j, t in enumerate(r.tree):
+            if t.kind == "solution" and inside(s, t.lower, t.upper, RTOL):
+                return f"solution box {j}"
+    else:
+        for k, x in enumerate(r.solutions):
+            if inside(s, x.lower, x.upper, RTOL):
+                return f"solution {k}"
     if r.status == "incomplete":
         for j, t in enumerate(r.tree):
             if t.kind == "pending" and inside(s, t.lower, t.upper, RTOL):
@@ -182,7 +187,7 @@ def test_exact_solutions_holding_the_truth_are_certified(q, n, seed):
     """With certify on (the default), the solution of exact data whose box holds the truth is
     proved: unique (over-determined exact data) or at least feasible."""
     p, s = rigid_network(n, q, 0.0, seed)
-    r = solve(p, max_boxes=200, time_limit=30)
+    r = solve(p, max_boxes=200)  # no time limit: it would also cut the certificates short
     check(s, r, (q, n, seed))
     assert r.status == "complete"
     for x in r.solutions:

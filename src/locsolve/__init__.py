@@ -7,6 +7,10 @@ from locsolve._version import __version__
 _LAZY = {"Problem", "Orientation", "Direction", "Bearing"}
 
 
+def __dir__():
+    return sorted(set(globals()) | _LAZY)
+
+
 def __getattr__(name):
     if name in _LAZY:
         from locsolve import problem

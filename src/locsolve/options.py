@@ -31,9 +31,10 @@ class Options:
     """Options of one solve; every field is documented by its ``help``."""
 
     tolerance: float | None = _opt(
-        None, "positive", "Squared-distance width below which a box is a solution (default: "
-        "uncertainty_factor x the widest measured range, or exact_relative x the problem's "
-        "scale for exact data).", cli=True)
+        None, "positive", "Squared-distance width below which a box is a solution, for every "
+        "pair (default: uncertainty_factor x the widest measured range, or exact_relative x "
+        "the problem's scale for exact data; with interval data far pairs get wider widths, "
+        "see path_factor, which an explicit tolerance switches off).", cli=True)
     max_boxes: int = _opt(100_000, "count", "Box budget of the whole solve.", cli=True)
     time_limit: float | None = _opt(
         None, "positive", "Seconds before the search stops, incomplete (checked between "
@@ -87,19 +88,21 @@ class Options:
         25.0, "positive", "Default tolerance for interval data: this many times the widest "
         "measured range (25 gives the paper's one and eight solution boxes for the robots).")
     path_factor: float = _opt(
-        32.0, "positive", "Default tolerance for interval data: a far pair's (neither measured nor "
-        "measured to a common point) solution width is at least this many times the uncertainty its shortest path of measured "
-        "ranges implies (2 x its largest distance x the sum of their widths in distance); the "
-        "reduction's fixpoint on one solution's region of a generated network is up to 8 (2-D) "
-        "and 31 (3-D) times that bound.  An explicit tolerance applies to every pair.")
+        32.0, "positive", "With the default tolerance and interval data, a far pair's (neither "
+        "measured nor measured to a common point) solution width is at least this many times "
+        "the uncertainty its shortest path of measured ranges implies (2 x its largest "
+        "distance x the sum of their widths in distance); the reduction's fixpoint on one "
+        "solution's region of a generated network is up to 8 (2-D) and 31 (3-D) times that "
+        "bound.  An explicit tolerance applies to every pair.")
     exact_relative: float = _opt(
         1e-8, "positive", "Default tolerance for exact data, and its floor: this fraction of "
         "the largest measured squared distance.")
     floor_fraction: float = _opt(
-        0.25, "fraction", "Ranges narrower than this fraction of the tolerance count as "
-        "converged in a reduction (exact data would sweep forever at the rounding floor).")
+        0.25, "fraction", "Ranges narrower than this fraction of their solution width count "
+        "as converged in a reduction (exact data would sweep forever at the rounding floor).")
     merge_slack: float = _opt(
-        1.0, "positive", "Solution boxes closer than this many tolerances are one solution.")
+        1.0, "positive", "Solution boxes closer than this many solution widths (pair by "
+        "pair) are one solution.")
     member_embeddings: int = _opt(
         32, "count", "Members of a merged solution tried for an embedding that fits the input "
         "ranges when the hull's own embedding does not.")
@@ -111,9 +114,9 @@ class Options:
         "may take before it tries no further starting point.")
     flex_boxes: int = _opt(
         3, "count", "A group of this many touching solution boxes is a continuum when it also "
-        "spans flex_extent tolerances, or when the measured pairs are not rigid.")
+        "spans flex_extent solution widths, or when the measured pairs are not rigid.")
     flex_extent: float = _opt(
-        4.0, "positive", "...that is, when its hull is wider than this many tolerances "
+        4.0, "positive", "...that is, when its hull is wider than this many solution widths "
         "(fragments of one isolated solution stay within a few).")
     continuum_boxes: int = _opt(
         16, "count", "A group of this many touching solution boxes is a continuum whatever its "

@@ -24,7 +24,7 @@ from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
 
-def touching_groups(boxes: list[Box], slack: float) -> np.ndarray:
+def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     """Group label of each box: boxes that touch (within ``slack``), directly or in a chain,
     share a label; labels are numbered in order of first appearance.
 
@@ -42,7 +42,10 @@ def touching_groups(boxes: list[Box], slack: float) -> np.ndarray:
     spread = L.max(axis=0) - L.min(axis=0)
     i, j = np.unravel_index(int(np.argmax(spread)), spread.shape)
     order = np.argsort(L[:, i, j], kind="stable")
-    stops = np.searchsorted(L[order, i, j], H[order, i, j] + slack, side="right")
+    # slack: one value, or an (n, n) array of them (per-pair solution widths)
+    slack = np.asarray(slack, dtype=np.float64)
+    reach = slack[i, j] if slack.ndim else slack
+    stops = np.searchsorted(L[order, i, j], H[order, i, j] + reach, side="right")
     for pos, a in enumerate(order):
         cand = order[pos + 1:stops[pos]]
         if cand.size == 0:
@@ -80,7 +83,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
     else:
         status, stop_reason = Status.COMPLETE, None
 
-    slack = max(opts.merge_slack * setup.tol, MERGE_FLOOR)
+    slack = np.maximum(opts.merge_slack * setup.widths, MERGE_FLOOR)
     labels = touching_groups(sol, slack)
     continuum = _continuum(problem, setup, sol, labels, incomplete=status == Status.INCOMPLETE)
     continuous = continuum is not None
@@ -191,9 +194,10 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
         return None
     if many.any() or wide.any():
         g = int(np.argmax(extent))
+        widest = float((g_hi[g] - g_lo[g]).max()) * setup.scale
         return (f"a region: {int(counts[g])} touching solution boxes span {extent[g]:.3g} "
-                "tolerances; the ranges allow a continuum of configurations (a larger "
-                "--tolerance reports it as one box)")
+                "solution widths; the ranges allow a continuum of configurations "
+                f"(--tolerance {widest:.3g} or more reports it as one box)")
     return None
 
 
@@ -256,7 +260,7 @@ def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
         queue, made = [hull], 0
         newton_slow = opts.newton_slow if opts.newton else None
         while queue and made < budget:
-            for half in split(queue.pop(0)):
+            for half in split(queue.pop(0), setup.widths):
                 made += 1
                 c = contract(setup.plan, half.lower, half.upper, stall=opts.stall,
                              max_sweeps=opts.max_sweeps, floor=setup.floor,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -57,13 +58,13 @@ class Setup:
         """The tolerance in internal units."""
         return self.tolerance / self.scale
 
-    @property
+    @cached_property
     def widths(self) -> float | np.ndarray:
         """The solution width of every pair in internal units: :attr:`tol`, or an (n, n)
         array where the widths differ by pair."""
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
-    @property
+    @cached_property
     def floor(self) -> float | np.ndarray:
         """Widths below this count as converged in a reduction (internal units): the same
         fraction of each pair's solution width (so far pairs that are well within theirs do

@@ -108,10 +108,10 @@ def split(box: Box, widths: float | np.ndarray | None = None) -> tuple[Box, Box]
             Box(right_lo, upper, box.path + (1,), pair))
 
 
-def is_solution(lower, upper, tol) -> bool:
-    """Every range narrower than the tolerance (see README: solution criterion): ``tol`` is
-    one width, or an (n, n) array of them (Setup.widths)."""
-    return bool(np.triu(upper - lower - tol, 1).max() <= 0.0)
+def is_solution(lower, upper, widths) -> bool:
+    """Every range narrower than its solution width (see README: solution criterion):
+    ``widths`` is one width, or an (n, n) array of them (Setup.widths)."""
+    return bool(np.triu(upper - lower - widths, 1).max() <= 0.0)
 
 
 def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:

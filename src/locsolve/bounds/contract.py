@@ -368,7 +368,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
              newton_width: float = 0.1, cycle_stall: float | None = None,
              focus: tuple[int, int] | None = None) -> Contraction:
-    """Smooth and sweep until no range shrinks by more than ``stall`` of its width.
+    """Smooth and sweep until no range shrinks by more than ``stall`` of its width (with a
+    subset of the axes per sweep, smoothing runs four times a cycle of sweeps).
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
     rounding floor); one value or an (n, n) array of them.  ``stop()`` is polled before every

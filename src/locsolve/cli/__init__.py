@@ -6,21 +6,17 @@ does not load what ``compare`` needs (the methods) and a process starts fast.
 
 from __future__ import annotations
 
-import os
+from locsolve._threads import single_blas_thread
 
-# One BLAS thread unless the user chose: locsolve's linear algebra is small (a few hundred
-# unknowns), where threads gain little, and on a busy machine their spin-waiting cost seconds
-# (2-D, 100 points: 11 least-squares steps took 3.6 s with OpenBLAS threads, 0.09 s without).
-# Set before numpy is imported (``import locsolve`` does not import it).
-for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_name, "1")
+# before numpy is imported (``import locsolve`` does not import it): see locsolve._threads
+single_blas_thread()
 
 from importlib import import_module  # noqa: E402
 
-import click
+import click  # noqa: E402
 
-from locsolve._version import __version__
-from locsolve.cli.common import LocsolveGroup
+from locsolve._version import __version__  # noqa: E402
+from locsolve.cli.common import LocsolveGroup  # noqa: E402
 
 #: command name -> module of locsolve.cli defining a click command of that name
 COMMANDS = {name: name for name in
