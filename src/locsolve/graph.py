@@ -48,6 +48,59 @@ def is_connected(measured: np.ndarray) -> bool:
     return len(connected_components(measured)) <= 1
 
 
+def hops(measured: np.ndarray) -> np.ndarray:
+    """(n, n) number of measured pairs on a shortest path between two points (n where none:
+    more than any path has), by breadth-first search from every point at once."""
+    measured = np.asarray(measured, dtype=bool)
+    n = measured.shape[0]
+    out = np.full((n, n), n, dtype=np.int64)
+    np.fill_diagonal(out, 0)
+    reached = np.eye(n, dtype=bool)
+    frontier = reached.copy()
+    step = 0
+    m = measured.astype(np.int64)
+    while frontier.any():
+        step += 1
+        frontier = ((frontier.astype(np.int64) @ m) > 0) & ~reached
+        out[frontier] = step
+        reached |= frontier
+    return out
+
+
+def regions(measured: np.ndarray, size: int) -> list[np.ndarray]:
+    """Overlapping sets of ``size`` points (sorted index arrays) such that every near pair
+    (measured, or both measured to a common point) lies inside one of them.
+
+    Greedy: the first point not within 2 hops of a seed is the next seed, its region the
+    ``size`` points nearest to it in hops (ties by index); then each near pair still outside
+    every region gets the ``size`` points nearest to either end.
+    """
+    measured = np.asarray(measured, dtype=bool)
+    n = measured.shape[0]
+    if size >= n:
+        return [np.arange(n)]
+    h = hops(measured)
+    index = np.arange(n)
+    out: list[np.ndarray] = []
+    covered = np.zeros((n, n), dtype=bool)
+
+    def add(distance):
+        region = np.sort(np.lexsort((index, distance))[:size])
+        out.append(region)
+        covered[np.ix_(region, region)] = True
+
+    free = np.ones(n, dtype=bool)
+    while free.any():
+        seed = int(np.flatnonzero(free)[0])
+        add(h[seed])
+        free &= h[seed] > 2
+    near = (h == 1) | (h == 2)
+    while (near & ~covered).any():
+        i, k = np.argwhere(near & ~covered)[0]
+        add(np.minimum(h[i], h[k]))
+    return out
+
+
 def rigidity_matrix(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     """(m, n q) rigidity matrix: row e = (i, k) holds x_i - x_k in the columns of point i and
     x_k - x_i in those of point k (half the gradient of |x_i - x_k|^2)."""

@@ -122,6 +122,12 @@ class Options:
         16, "count", "A group of this many touching solution boxes is a continuum whatever its "
         "width; with measured pairs that are not rigid, so is a stopped search with this many "
         "solution boxes.")
+    regions_above: int = _opt(
+        60, "count", "Networks of more than this many points without orientation signs are "
+        "reduced region by region: each sweep reduces overlapping sub-boxes of region_points "
+        "points that hold every near pair (2-D, 100 points: 13 s instead of 30 s).")
+    region_points: int = _opt(
+        50, "count", "Points of each region (see regions_above).")
     auto_axes_above: int = _opt(
         12, "count", "axes_per_sweep auto: above this many points take a subset of the axes.")
     auto_pivots: int = _opt(

@@ -16,7 +16,7 @@ import numpy as np
 
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.smoothing import smooth
-from locsolve.graph import Rigidity, rigidity
+from locsolve.graph import Rigidity, regions, rigidity
 from locsolve.options import Options
 from locsolve.problem import Problem
 
@@ -136,6 +136,14 @@ def prepare(problem: Problem, options: Options) -> Setup:
     plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
                      axes_per_sweep=options.axes(problem.n), seed=options.seed,
                      pivots=options.pivot_count(problem.n))
+    if (problem.n > options.regions_above and problem.dimension in (2, 3) and not plan.signs
+            and problem.n > options.region_points):
+        plan.regions = regions(problem.measured, options.region_points)
+        plan.region_plans = [
+            make_plan(len(r), problem.dimension, mode=options.projection,
+                      axes_per_sweep=options.axes(len(r)), seed=options.seed,
+                      pivots=options.pivot_count(len(r)))
+            for r in plan.regions]
     lo, hi, conflict = smooth(problem.lower / scale, problem.upper / scale)
     reason = None
     if conflict is not None:

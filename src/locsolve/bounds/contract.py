@@ -43,9 +43,17 @@ class Plan:
     #: the pivots of its first-level axes and (3-D) their second-level axes from the box by
     #: what they can contribute (:func:`choose`)
     pivots: int | None = None
+    #: overlapping point sets (sorted index arrays, ``graph.regions``) whose sub-boxes each
+    #: sweep reduces, with their own plans, instead of the whole box (None: the whole box).
+    #: Large sparse networks: the axes between far points reduce nothing, and a sub-box of m
+    #: points costs m^3 per sweep and m/4 sweeps per cycle instead of n^3 and n/4
+    regions: list[np.ndarray] | None = None
+    region_plans: list["Plan"] | None = None
 
     def parts(self) -> int:
         """Sweeps that make one full cycle over the first-level axes."""
+        if self.regions is not None:
+            return max(p.parts() for p in self.region_plans)
         if self.axes_per_sweep is None or self.levels == 0:
             return 1
         A = len(axes_of(self.n)[0])
@@ -228,6 +236,8 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
     intersected (Jacobi order).  Runs the compiled kernel where it is built, else
     :func:`sweep_numpy`; both give bitwise the same result.
     """
+    if plan.regions is not None and axes is None:
+        return _region_sweep(plan, lower, upper, part)
     if kernel.compiled is not None:
         if plan.pivots is not None:
             axes, piv = choose(plan, lower, upper, part, axes)
@@ -236,6 +246,22 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
             return kernel.sweep(plan, lower, upper, axes, piv)
         return kernel.sweep(plan, lower, upper, plan.axes(part) if axes is None else axes)
     return sweep_numpy(plan, lower, upper, part, axes)
+
+
+def _region_sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int):
+    """One sweep of each region's sub-box (its part ``part``), intersected into the box: each
+    is the reduction of a sub-configuration, so a necessary condition (any subset of points
+    and combinations is a sound reduction)."""
+    out_lo, out_hi = lower.copy(), upper.copy()
+    for points, sub in zip(plan.regions, plan.region_plans):
+        ix = np.ix_(points, points)
+        lo, hi, empty = sweep(sub, lower[ix], upper[ix], part % sub.parts())
+        if empty:
+            return out_lo, out_hi, True
+        out_lo[ix] = np.maximum(out_lo[ix], lo)
+        out_hi[ix] = np.minimum(out_hi[ix], hi)
+    empty = bool(crossed(out_lo, out_hi).any())
+    return out_lo, np.maximum(out_hi, out_lo), empty
 
 
 def _unreduced(lower, upper):
@@ -390,7 +416,7 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     cycle_w = None
     # the box's first sweep: the axes through the ends of the range just bisected
     first = None
-    if focus is not None and parts > 1:
+    if focus is not None and parts > 1 and plan.regions is None:
         first = focus_axes(plan.n, focus)
     offset = 0 if first is None else 1
     retry = newton_width  # Newton is tried on boxes no wider than this
