@@ -125,7 +125,7 @@ class Options:
     regions_above: int = _opt(
         60, "count", "Networks of more than this many points without orientation signs are "
         "reduced region by region: each sweep reduces overlapping sub-boxes of region_points "
-        "points that hold every near pair (2-D, 100 points: 13 s instead of 30 s).")
+        "points that hold every near pair (2-D, 100 points: 12-15 s instead of 30 s).")
     region_points: int = _opt(
         50, "count", "Points of each region (see regions_above).")
     auto_axes_above: int = _opt(
