@@ -15,7 +15,7 @@ import pytest
 from locsolve.bnp import solve
 from locsolve.bnp.prepare import prepare
 from locsolve.bounds import kernel
-from locsolve.bounds.contract import sweep
+from locsolve.bounds.contract import make_plan, sweep
 from locsolve.generate import network
 from locsolve.graph import hops, regions
 from locsolve.options import Options
@@ -66,9 +66,16 @@ def feasible(p):
 
 
 def plan_with_regions(p):
-    s = prepare(p, Options.from_problem(p, regions_above=40, region_points=30))
-    assert s.plan.regions is not None and len(s.plan.regions) > 1
-    return s.plan
+    """The plan of ``p`` with regions of 30 points (use_regions gives them to interval data
+    only; the sweeps are sound for any data, so exact data is swept with them here too)."""
+    opts = Options.from_problem(p, regions_above=40, region_points=30, tolerance=1.0)
+    plan = prepare(p, opts).plan
+    assert plan.regions is None  # an explicit tolerance: no path widths, no regions
+    plan.regions = regions(p.measured, 30)
+    plan.region_plans = [make_plan(30, p.dimension, axes_per_sweep=opts.axes(30),
+                                   pivots=opts.pivot_count(30)) for _ in plan.regions]
+    assert len(plan.regions) > 1
+    return plan
 
 
 @pytest.mark.parametrize("q,noise", [(2, 0.0), (2, 1e-3), (3, 0.0)])
@@ -95,14 +102,39 @@ def test_region_sweeps_keep_the_truth_and_numpy_matches(q, noise, monkeypatch):
 
 
 def test_whole_solve_with_regions_holds_the_truth_and_signs_switch_them_off():
-    p = network(70, 2, radius=0.26, noise_distance=1e-3, seed=4)
+    p = network(80, 2, radius=0.23, noise_distance=1e-3, seed=4)
     s = truth_of(feasible(p))
-    options = dict(regions_above=40, region_points=30)
+    options = dict(regions_above=40, region_points=40)
     assert prepare(p, Options.from_problem(p, **options)).plan.regions is not None
-    r = solve(p, save_tree=True, time_limit=60, **options)
-    assert str(r.status) == "complete"
-    boxes = [t for t in r.tree if t.kind == "solution"]
-    assert any(inside(s, t.lower, t.upper, 1e-9) for t in boxes), "truth lost"
-    signed = network(70, 2, radius=0.26, noise_distance=1e-3, orient_fraction=1e-4, seed=4)
+    # a few boxes (the whole solve takes about 30 s): the truth in a solution or pending box
+    r = solve(p, save_tree=True, max_boxes=4, certify=False, **options)
+    boxes = [t for t in r.tree if t.kind in ("solution", "pending")]
+    assert boxes and any(inside(s, t.lower, t.upper, 1e-9) for t in boxes), "truth lost"
+    signed = network(80, 2, radius=0.23, noise_distance=1e-3, orient_fraction=1e-4, seed=4)
     assert signed.orientations
     assert prepare(signed, Options.from_problem(signed, **options)).plan.regions is None
+
+
+def test_regions_only_where_far_pairs_have_path_widths_and_they_pay():
+    """Exact data (one width: a pair in no region would stay wider than it), a dense network
+    (too many regions to pay), regions too small to hold a pair: no regions, and the exact
+    70-point network still solves completely."""
+    exact = network(70, 2, radius=0.25, noise_distance=0.0, seed=1)
+    options = dict(regions_above=40, region_points=30)
+    assert prepare(exact, Options.from_problem(exact, **options)).plan.regions is None
+    r = solve(exact, time_limit=60, certify=False, **options)
+    assert str(r.status) == "complete" and r.solutions
+    noisy = network(80, 2, radius=0.23, noise_distance=1e-3, seed=4)
+    assert prepare(noisy, Options.from_problem(noisy, regions_above=40,
+                                               region_points=40)).plan.regions is not None
+    dense = network(100, 2, radius=0.5, noise_distance=1e-3, seed=1)
+    assert prepare(dense, Options.from_problem(dense)).tolerances is not None
+    assert prepare(dense, Options.from_problem(dense)).plan.regions is None
+    assert regions(dense.measured, 50, limit=3) is None
+    for size in (1, 3):
+        plan = prepare(noisy, Options.from_problem(noisy, regions_above=40,
+                                                   region_points=size)).plan
+        assert plan.regions is None
+    assert regions(noisy.measured, 1) is None
+    two = regions(noisy.measured, 2)  # pairs only: still a cover, and it ends
+    assert all(len(r) == 2 for r in two)

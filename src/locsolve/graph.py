@@ -58,23 +58,28 @@ def hops(measured: np.ndarray) -> np.ndarray:
     reached = np.eye(n, dtype=bool)
     frontier = reached.copy()
     step = 0
-    m = measured.astype(np.int64)
+    # float32 products of 0/1 matrices are exact (sums of at most n < 2^24 ones) and use BLAS
+    m = measured.astype(np.float32)
     while frontier.any():
         step += 1
-        frontier = ((frontier.astype(np.int64) @ m) > 0) & ~reached
+        frontier = ((frontier.astype(np.float32) @ m) > 0) & ~reached
         out[frontier] = step
         reached |= frontier
     return out
 
 
-def regions(measured: np.ndarray, size: int) -> list[np.ndarray]:
+def regions(measured: np.ndarray, size: int, *, limit: int | None = None
+            ) -> list[np.ndarray] | None:
     """Overlapping sets of ``size`` points (sorted index arrays) such that every near pair
-    (measured, or both measured to a common point) lies inside one of them.
+    (measured, or both measured to a common point) lies inside one of them; None when that
+    takes more than ``limit`` sets (or ``size`` < 2: no set holds a pair).
 
     Greedy: the first point not within 2 hops of a seed is the next seed, its region the
     ``size`` points nearest to it in hops (ties by index); then each near pair still outside
     every region gets the ``size`` points nearest to either end.
     """
+    if size < 2:
+        return None
     measured = np.asarray(measured, dtype=bool)
     n = measured.shape[0]
     if size >= n:
@@ -84,20 +89,24 @@ def regions(measured: np.ndarray, size: int) -> list[np.ndarray]:
     out: list[np.ndarray] = []
     covered = np.zeros((n, n), dtype=bool)
 
-    def add(distance):
+    def add(distance) -> bool:
         region = np.sort(np.lexsort((index, distance))[:size])
         out.append(region)
         covered[np.ix_(region, region)] = True
+        return limit is None or len(out) <= limit
 
     free = np.ones(n, dtype=bool)
     while free.any():
         seed = int(np.flatnonzero(free)[0])
-        add(h[seed])
+        if not add(h[seed]):
+            return None
         free &= h[seed] > 2
     near = (h == 1) | (h == 2)
     while (near & ~covered).any():
         i, k = np.argwhere(near & ~covered)[0]
-        add(np.minimum(h[i], h[k]))
+        # the pair's own ends come first (hops 0), so each patch covers the pair
+        if not add(np.minimum(h[i], h[k])):
+            return None
     return out
 
 

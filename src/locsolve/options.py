@@ -123,9 +123,10 @@ class Options:
         "width; with measured pairs that are not rigid, so is a stopped search with this many "
         "solution boxes.")
     regions_above: int = _opt(
-        60, "count", "Networks of more than this many points without orientation signs are "
-        "reduced region by region: each sweep reduces overlapping sub-boxes of region_points "
-        "points that hold every near pair (2-D, 100 points: 12-15 s instead of 30 s).")
+        60, "count", "Networks of more than this many points with interval data, the default "
+        "tolerance and no orientation signs are reduced region by region: each sweep reduces "
+        "overlapping sub-boxes of region_points points that hold every near pair, where that "
+        "costs at most half the whole box (2-D, 100 points: 12-15 s instead of 30 s).")
     region_points: int = _opt(
         50, "count", "Points of each region (see regions_above).")
     auto_axes_above: int = _opt(

@@ -126,6 +126,25 @@ def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
     return None if (widths <= tolerance).all() else widths
 
 
+def use_regions(plan: Plan, problem: Problem, options: Options) -> None:
+    """Give ``plan`` region sweeps (README: Large problems) where they pay: above
+    ``regions_above`` points, without orientation signs, and only when a cycle over the regions
+    costs at most half a cycle over the whole box (regions x m^4 against n^4: a dense network
+    needs too many regions).  The caller asks only where far pairs have path widths
+    (:func:`path_tolerances`): a pair in no region is reduced by smoothing alone, which cannot
+    bring it below one uniform tolerance."""
+    n, q, m = problem.n, problem.dimension, options.region_points
+    if n <= options.regions_above or q not in (2, 3) or plan.signs or not q + 2 <= m < n:
+        return
+    cover = regions(problem.measured, m, limit=int(n ** 4 / (2.0 * m ** 4)))
+    if cover is None:
+        return
+    plan.regions = cover
+    plan.region_plans = [make_plan(len(r), q, mode=options.projection,
+                                   axes_per_sweep=options.axes(len(r)), seed=options.seed,
+                                   pivots=options.pivot_count(len(r))) for r in cover]
+
+
 def prepare(problem: Problem, options: Options) -> Setup:
     """Everything the search needs, from ``problem`` and its resolved ``options``."""
     started = time.perf_counter()
@@ -136,14 +155,6 @@ def prepare(problem: Problem, options: Options) -> Setup:
     plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
                      axes_per_sweep=options.axes(problem.n), seed=options.seed,
                      pivots=options.pivot_count(problem.n))
-    if (problem.n > options.regions_above and problem.dimension in (2, 3) and not plan.signs
-            and problem.n > options.region_points):
-        plan.regions = regions(problem.measured, options.region_points)
-        plan.region_plans = [
-            make_plan(len(r), problem.dimension, mode=options.projection,
-                      axes_per_sweep=options.axes(len(r)), seed=options.seed,
-                      pivots=options.pivot_count(len(r)))
-            for r in plan.regions]
     lo, hi, conflict = smooth(problem.lower / scale, problem.upper / scale)
     reason = None
     if conflict is not None:
@@ -157,6 +168,8 @@ def prepare(problem: Problem, options: Options) -> Setup:
     if options.tolerance is None and conflict is None:
         tolerances = path_tolerances(lo * scale, hi * scale, problem.measured, tolerance,
                                      options.path_factor)
+    if tolerances is not None:
+        use_regions(plan, problem, options)
     deadline = None if options.time_limit is None else time.time() + options.time_limit
     rig = rigidity(problem.measured, problem.dimension)
     newton_slow = None

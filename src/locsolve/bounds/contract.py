@@ -234,7 +234,9 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
 
     All combinations of the pass reduce the same box and their back-projected results are
     intersected (Jacobi order).  Runs the compiled kernel where it is built, else
-    :func:`sweep_numpy`; both give bitwise the same result.
+    :func:`sweep_numpy`; both give bitwise the same result.  A plan with regions sweeps each
+    region's sub-box instead (:func:`_region_sweep`; ``sweep_numpy`` itself sweeps the whole
+    box).
     """
     if plan.regions is not None and axes is None:
         return _region_sweep(plan, lower, upper, part)
