@@ -20,6 +20,7 @@ from locsolve.generate import network
 from locsolve.graph import hops, regions
 from locsolve.options import Options
 from test_chosen_combinations import inside, root, truth_of
+from test_large_soundness import containing_truth
 
 
 def hops_loop(measured):
@@ -54,17 +55,6 @@ def test_hops_and_the_cover_of_near_pairs(seed):
     assert regions(p.measured, p.n)[0].tolist() == list(range(p.n))
 
 
-def feasible(p):
-    """``p`` with each measured range stretched to hold the truth (a Gaussian draw can miss
-    it), so that "the truth is kept" is a test of soundness."""
-    s = truth_of(p)
-    m = p.measured
-    p.lower[m] = np.minimum(p.lower, s)[m]
-    p.upper[m] = np.maximum(p.upper, s)[m]
-    assert inside(s[m], p.lower[m], p.upper[m], 0.0)
-    return p
-
-
 def plan_with_regions(p):
     """The plan of ``p`` with regions of 30 points (use_regions gives them to interval data
     only; the sweeps are sound for any data, so exact data is swept with them here too)."""
@@ -83,7 +73,8 @@ def test_region_sweeps_keep_the_truth_and_numpy_matches(q, noise, monkeypatch):
     n = 60 if q == 2 else 45
     p = network(n, q, radius=0.3 if q == 2 else 0.5, noise_distance=noise, seed=2)
     plan = plan_with_regions(p)
-    s = truth_of(feasible(p))
+    s = truth_of(p)
+    p = containing_truth(p, s)
     scale, lo, hi = root(p)
     a, b = lo.copy(), hi.copy()
     compiled = kernel.compiled
@@ -103,7 +94,8 @@ def test_region_sweeps_keep_the_truth_and_numpy_matches(q, noise, monkeypatch):
 
 def test_whole_solve_with_regions_holds_the_truth_and_signs_switch_them_off():
     p = network(80, 2, radius=0.23, noise_distance=1e-3, seed=4)
-    s = truth_of(feasible(p))
+    s = truth_of(p)
+    p = containing_truth(p, s)
     options = dict(regions_above=40, region_points=40)
     assert prepare(p, Options.from_problem(p, **options)).plan.regions is not None
     # a few boxes (the whole solve takes about 30 s): the truth in a solution or pending box

@@ -48,6 +48,17 @@ def is_connected(measured: np.ndarray) -> bool:
     return len(connected_components(measured)) <= 1
 
 
+def near_pairs(measured: np.ndarray) -> np.ndarray:
+    """(n, n) bool: the pairs that are measured or whose ends are both measured to a common
+    point (diagonal False): the pairs a flip of one point changes, which keep the tolerance
+    (bnp.prepare.path_tolerances) and which the regions of region sweeps must hold."""
+    measured = np.asarray(measured, dtype=bool)
+    m = measured.astype(np.float32)  # exact: sums of at most n < 2^24 ones, and BLAS
+    near = measured | ((m @ m) > 0)
+    np.fill_diagonal(near, False)
+    return near
+
+
 def hops(measured: np.ndarray) -> np.ndarray:
     """(n, n) number of measured pairs on a shortest path between two points (n where none:
     more than any path has), by breadth-first search from every point at once."""
@@ -101,7 +112,7 @@ def regions(measured: np.ndarray, size: int, *, limit: int | None = None
         if not add(h[seed]):
             return None
         free &= h[seed] > 2
-    near = (h == 1) | (h == 2)
+    near = near_pairs(measured)
     while (near & ~covered).any():
         i, k = np.argwhere(near & ~covered)[0]
         # the pair's own ends come first (hops 0), so each patch covers the pair

@@ -15,8 +15,8 @@ from functools import cached_property
 import numpy as np
 
 from locsolve.bounds.contract import Plan, make_plan
-from locsolve.bounds.smoothing import smooth
-from locsolve.graph import Rigidity, regions, rigidity
+from locsolve.bounds.smoothing import shortest_paths, smooth
+from locsolve.graph import Rigidity, near_pairs, regions, rigidity
 from locsolve.options import Options
 from locsolve.problem import Problem
 
@@ -103,7 +103,7 @@ def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
     """Per-pair solution widths for interval data (squared units of ``lower, upper``, the
     smoothed box): ``tolerance``, or for an unmeasured pair at least ``factor`` x 2 x its
     largest distance x the smallest sum of distance widths over a path of measured pairs
-    between its ends (shortest paths by Floyd-Warshall, one vectorized pass per point).
+    between its ends (``smoothing.shortest_paths``).
 
     Why: a far pair of a sparse network inherits the uncertainty of every range on the way, so
     the region of one solution is wider there than any single range; a uniform tolerance would
@@ -112,15 +112,9 @@ def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
     configurations (a flip moves a point against its neighbours' neighbours) stay apart.
     None when no pair's width exceeds ``tolerance``.
     """
-    n = lower.shape[0]
     dl, dh = np.sqrt(np.maximum(lower, 0.0)), np.sqrt(np.maximum(upper, 0.0))
-    path = np.where(measured, dh - dl, np.inf)
-    np.fill_diagonal(path, 0.0)
-    for k in range(n):
-        np.minimum(path, path[:, k:k + 1] + path[k:k + 1, :], out=path)
-    m = measured.astype(np.int64)
-    near = measured | ((m @ m) > 0)  # measured, or both ends measured to one point
-    widths = np.where(near | ~np.isfinite(path), tolerance,
+    path = shortest_paths(np.where(measured, dh - dl, np.inf))
+    widths = np.where(near_pairs(measured) | ~np.isfinite(path), tolerance,
                       np.maximum(tolerance, factor * 2.0 * dh * path))
     np.fill_diagonal(widths, tolerance)
     return None if (widths <= tolerance).all() else widths

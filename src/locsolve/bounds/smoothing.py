@@ -56,6 +56,15 @@ def smooth(lower: np.ndarray, upper: np.ndarray, *, max_passes: int = 8):
     return _square(lo, hi, lower, upper) + (None,)
 
 
+def shortest_paths(weights: np.ndarray) -> np.ndarray:
+    """(n, n) smallest sums of ``weights`` (inf: no edge) over paths between two points: the
+    upper bounds of one smoothing pass (Floyd-Warshall) on a box whose lower bounds are 0."""
+    path = np.array(weights, dtype=np.float64)
+    np.fill_diagonal(path, 0.0)
+    _pass(np.zeros_like(path), path)
+    return path
+
+
 def _pass(lo, hi, only: int | None = None) -> None:
     """One Floyd-Warshall pass over the pivots j (or pivot ``only``), in place."""
     for j in (range(lo.shape[0]) if only is None else (only,)):
