@@ -427,3 +427,28 @@ def backproject_loop(lo, hi, info, child_lo, child_hi, child_empty):
             res_empty[box] |= bad
         res_empty[box] |= bool((res_lo[box] > res_hi[box] + GAP).any())
     return res_lo, np.maximum(res_hi, res_lo), res_empty
+
+
+def first_order_widths_loop(X, measured, widths):
+    """bnp.local.first_order_widths with plain loops: the rigidity matrix written out row by
+    row, numpy's pseudo-inverse, then sum_k |r_p R^+ e_k| widths_k for every pair p."""
+    n, q = X.shape
+    pairs = [(i, k) for i in range(n) for k in range(i + 1, n) if measured[i][k]]
+
+    def row(i, k):
+        r = np.zeros(n * q)
+        for d in range(q):
+            r[i * q + d] = X[i][d] - X[k][d]
+            r[k * q + d] = X[k][d] - X[i][d]
+        return r
+
+    R = np.array([row(i, k) for i, k in pairs])
+    Rp = np.linalg.pinv(R, rcond=1e-10)
+    W = np.zeros((n, n))
+    for i in range(n):
+        for k in range(n):
+            if i == k:
+                continue
+            c = row(i, k) @ Rp
+            W[i][k] = sum(abs(c[e]) * widths[a][b] for e, (a, b) in enumerate(pairs))
+    return W

@@ -107,7 +107,8 @@ def feasible_network(n, q, radius, seed):
 @pytest.mark.parametrize("q,n,radius", [(2, 50, 0.3), (3, 20, 0.64)])
 def test_sparse_network_region_is_one_solution_holding_the_truth(q, n, radius, tmp_path):
     p, d2 = feasible_network(n, q, radius, seed=1)
-    r = solve(p, time_limit=60, save_tree=True)
+    # the widths' own criterion (the local solution test, test_local.py, accepts wider boxes)
+    r = solve(p, time_limit=60, save_tree=True, local=False)
     assert str(r.status) == "complete"
     assert r.tolerances is not None and r.tolerances.max() > r.tolerance
     boxes = [t for t in r.tree if t.kind == "solution"]
@@ -166,10 +167,9 @@ def test_import_locsolve_leaves_numpy_and_blas_threads_to_the_cli():
     assert out.stdout.split() == ["None"]
 
 
-def test_a_flip_beyond_the_measured_pairs_stays_two_solutions():
-    """A point measured to two points only has two mirror positions; they differ on its pairs
-    to the neighbours' neighbours (near pairs, which keep the tolerance), so the per-pair widths
-    must not merge them: two solutions, each certified feasible."""
+def flipped_point(h: float):
+    """A 30-point network and a point X measured to two nearby points only, ``h`` times their
+    distance off the line through them: (the problem, the two points)."""
     from locsolve.problem import Problem
 
     base, _ = feasible_network(30, 2, 0.4, seed=1)
@@ -177,9 +177,7 @@ def test_a_flip_beyond_the_measured_pairs_stays_two_solutions():
     T = base.truth
     i, k = 0, int(np.argsort(((T - T[0]) ** 2).sum(1))[3])  # two nearby points
     mid, perp = (T[i] + T[k]) / 2, np.array([-(T[k] - T[i])[1], (T[k] - T[i])[0]])
-    # well off the line through them: the mirror image is farther from X's neighbours'
-    # neighbours than the (coarse) tolerance, so a uniform tolerance separates the two
-    x = mid + 2.0 * perp
+    x = mid + h * perp
     lower = np.zeros((n + 1, n + 1))
     upper = np.zeros((n + 1, n + 1))
     measured = np.zeros((n + 1, n + 1), dtype=bool)
@@ -195,6 +193,17 @@ def test_a_flip_beyond_the_measured_pairs_stays_two_solutions():
     p = Problem(labels=base.labels + ("X",), dimension=2, lower=lower, upper=upper,
                 measured=measured, unknown_max=base.unknown_max,
                 truth=np.vstack([T, x[None]]))
+    return p, i, k
+
+
+def test_a_flip_beyond_the_measured_pairs_stays_two_solutions():
+    """A point measured to two points only has two mirror positions; they differ on its pairs
+    to the neighbours' neighbours (near pairs, which keep the tolerance), so the per-pair widths
+    must not merge them: two solutions, each certified feasible."""
+    # well off the line through them: the mirror image is farther from X's neighbours'
+    # neighbours than the (coarse) tolerance, so a uniform tolerance separates the two
+    p, _, _ = flipped_point(2.0)
+    n = p.n - 1
     s = prepare(p, Options.from_problem(p))
     assert s.tolerances is not None  # the widths do differ by pair here
     uniform = solve(p, time_limit=60, tolerance=s.tolerance)

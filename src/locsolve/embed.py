@@ -44,6 +44,52 @@ def squared_distances(X: np.ndarray) -> np.ndarray:
     return np.einsum("ijk,ijk->ij", diff, diff)
 
 
+def normal_equations(n: int, q: int, iu, ju, g, r) -> tuple[np.ndarray, np.ndarray]:
+    """``J^T J`` (nq x nq) and ``J^T r`` of the pair rows of a squared-distance fit: the row of
+    pair (iu, ju) is ``+g`` at point iu and ``-g`` at ju (g: (P, q)), summed pair by pair
+    (the dense (P x nq) Jacobian costs seconds a step at 100 points)."""
+    outer = g[:, :, None] * g[:, None, :]  # (P, q, q)
+    H = np.zeros((n, n, q, q))
+    np.add.at(H, (iu, iu), outer)
+    np.add.at(H, (ju, ju), outer)
+    np.add.at(H, (iu, ju), -outer)
+    np.add.at(H, (ju, iu), -outer)
+    b = np.zeros((n, q))
+    np.add.at(b, iu, g * r[:, None])
+    np.add.at(b, ju, -g * r[:, None])
+    return H.transpose(0, 2, 1, 3).reshape(n * q, n * q), b.reshape(n * q)
+
+
+def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float = 0.01,
+         iterations: int = 50) -> np.ndarray:
+    """Gauss-Newton on the violations of every pair's range ``[lower, upper]`` shrunk by
+    ``margin`` of its width (a squared distance inside its range is a zero row, which holds it
+    there to first order), until every squared distance is strictly inside its range.  The
+    ranges-only form of the certificate's pull, in the normal equations (any n)."""
+    n, q = X.shape
+    iu, ju = np.triu_indices(n, 1)
+    L, H = lower[iu, ju], upper[iu, ju]
+    w = H - L
+    tlo, thi = L + margin * w, H - margin * w
+    sw = 1.0 / np.maximum(w, 1e-12 * max(float(H.max()), np.finfo(float).tiny))
+    for _ in range(iterations):
+        d = X[iu] - X[ju]
+        s = np.einsum("pk,pk->p", d, d)
+        if ((s > L) & (s < H)).all():
+            break
+        r = sw * (s - np.clip(s, tlo, thi))
+        N, b = normal_equations(n, q, iu, ju, 2.0 * d * sw[:, None], r)
+        lam = 1e-9 * float(np.trace(N)) / (n * q) + np.finfo(float).tiny
+        try:
+            step = np.linalg.solve(N + lam * np.eye(n * q), -b)
+        except np.linalg.LinAlgError:
+            break
+        X = X + step.reshape(n, q)
+        if not np.isfinite(X).all():
+            break
+    return X
+
+
 def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20) -> np.ndarray:
     """Gauss-Newton steps on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over pairs i < j.
 
@@ -58,24 +104,13 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
     iu, ju = iu[sel], ju[sel]
     w = np.sqrt(weight[iu, ju])
     X = X.copy()
-    N = n * q
     for _ in range(iterations):
         diff = X[iu] - X[ju]
         r = w * (np.einsum("ij,ij->i", diff, diff) - target[iu, ju])
         if not np.isfinite(r).all():
             break
-        g = 2.0 * diff * w[:, None]  # the row of pair (i, j): +g at i, -g at j
-        outer = g[:, :, None] * g[:, None, :]  # (P, q, q)
-        H = np.zeros((n, n, q, q))
-        np.add.at(H, (iu, iu), outer)
-        np.add.at(H, (ju, ju), outer)
-        np.add.at(H, (iu, ju), -outer)
-        np.add.at(H, (ju, iu), -outer)
-        H = H.transpose(0, 2, 1, 3).reshape(N, N)
-        b = np.zeros((n, q))
-        np.add.at(b, iu, -g * r[:, None])
-        np.add.at(b, ju, g * r[:, None])
-        step, *_ = np.linalg.lstsq(H, b.reshape(N), rcond=None)
+        H, b = normal_equations(n, q, iu, ju, 2.0 * diff * w[:, None], r)
+        step, *_ = np.linalg.lstsq(H, -b, rcond=None)
         X = X + step.reshape(n, q)
         if np.abs(step).max() <= REFINE_STEP_RTOL * (1.0 + np.abs(X).max()):
             break

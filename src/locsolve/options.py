@@ -64,6 +64,12 @@ class Options:
     newton: bool = _opt(True, "flag", "Krawczyk (interval Newton) steps where projection "
                         "converges slowly: the quadratic endgame near isolated solutions.",
                         cli=True)
+    local: bool = _opt(
+        True, "flag", "The local solution test: with interval data, the default tolerance, no "
+        "orientation signs and rigid measured pairs, a box wider than its solution widths is "
+        "one solution box when it holds a configuration meeting its ranges and lies within "
+        "local_factor times the first-order width of the solution region there "
+        "(bnp/local.py).", cli=True)
     certify: bool = _opt(True, "flag", "Prove each solution (bnp/certify.py): unique for exact "
                          "data, feasible (a configuration meeting every range) otherwise.",
                          cli=True)
@@ -94,6 +100,10 @@ class Options:
         "distance x the sum of their widths in distance); the reduction's fixpoint on one "
         "solution's region of a generated network is up to 8 (2-D) and 31 (3-D) times that "
         "bound.  An explicit tolerance applies to every pair.")
+    local_factor: float = _opt(
+        8.0, "positive", "The local solution test's factor (see local): one solution's box at "
+        "the reduction's fixpoint spans up to about 5 times the first-order width of its region "
+        "(generated 3-D networks), a box that holds two flips of one point many more.")
     exact_relative: float = _opt(
         1e-8, "positive", "Default tolerance for exact data, and its floor: this fraction of "
         "the largest measured squared distance.")

@@ -149,9 +149,14 @@ def render(s: dict[str, Any], console: Console) -> None:
                           "(their measured ranges only) not listed")
 
     boxes = Table(title="search", show_header=True, header_style="bold")
-    for col in ("boxes", "solution", "empty", "internal", "pending", "reductions", "seconds"):
+    # "local": solution boxes by the local solution test, shown where there are any
+    local = st.get("boxes_local", 0)
+    cols = ("boxes", "solution") + (("local",) if local else ()) + (
+        "empty", "internal", "pending", "reductions", "seconds")
+    for col in cols:
         boxes.add_column(col, justify="right")
-    boxes.add_row(str(st["boxes_total"]), str(st["boxes_solution"]), str(st["boxes_empty"]),
+    boxes.add_row(str(st["boxes_total"]), str(st["boxes_solution"]),
+                  *((str(local),) if local else ()), str(st["boxes_empty"]),
                   str(st["boxes_internal"]), str(st["boxes_pending"]), str(st["reductions"]),
                   f"{st['seconds']:.3f}")
     console.print(boxes)

@@ -18,7 +18,7 @@ from locsolve.bnp.result import Component, Result, Solution, Stats, Status, Tree
 from locsolve.bnp.certify import NO, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
-from locsolve.embed import embed_box, orientation_sign, residual
+from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.bnp.gauge import gauge_solution
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
@@ -215,7 +215,21 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
         return embed_box(lower, upper, problem.dimension, input_lower=problem.lower,
                          input_upper=problem.upper, anchors=problem.anchors)
 
-    X, res = embed(lo, hi)
+    # a member's configuration from the local solution test meets its box, so the input
+    # ranges: no embedding needed (which costs seconds at 200 points)
+    X, res = None, np.inf
+    for b in members:
+        if b.point is not None:
+            Y = align_to_anchors(b.point * np.sqrt(scale), problem.anchors)
+            r2 = residual(Y, problem.lower, problem.upper)
+            if r2 < res:
+                X, res = Y, r2
+            if res == 0:
+                break
+    if res > 0:
+        Y, r2 = embed(lo, hi)
+        if r2 < res:
+            X, res = Y, r2
     if res > 0 and len(members) > 1:
         for b in members[:setup.options.member_embeddings]:
             if setup.deadline is not None and time.time() > setup.deadline:

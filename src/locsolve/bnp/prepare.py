@@ -14,6 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
+from locsolve.bnp.local import one_solution
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.smoothing import shortest_paths, smooth
 from locsolve.graph import Rigidity, near_pairs, regions, rigidity
@@ -52,6 +53,8 @@ class Setup:
     #: (n, n) solution width of each pair, squared units of the problem, where it differs
     #: from ``tolerance`` (:func:`path_tolerances`); None: ``tolerance`` for every pair
     tolerances: np.ndarray | None = None
+    #: the measured pairs (n, n) where the local solution test applies (bnp/local.py), else None
+    measured: np.ndarray | None = None
 
     @property
     def tol(self) -> float:
@@ -63,6 +66,17 @@ class Setup:
         """The solution width of every pair in internal units: :attr:`tol`, or an (n, n)
         array where the widths differ by pair."""
         return self.tol if self.tolerances is None else self.tolerances / self.scale
+
+    def one_solution(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+        """The configuration (internal units) by which a box wider than its solution widths
+        passes the local solution test (:func:`locsolve.bnp.local.one_solution`), or None (also
+        where the test does not apply)."""
+        if self.measured is None or self.root is None:
+            return None
+        lo, hi = self.root
+        return one_solution(lower, upper, q=self.dimension, measured=self.measured,
+                            data_widths=hi - lo, widths=self.widths,
+                            factor=self.options.local_factor)
 
     @cached_property
     def floor(self) -> float | np.ndarray:
@@ -170,9 +184,14 @@ def prepare(problem: Problem, options: Options) -> Setup:
     if (options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3)
             and rig.rigid):
         newton_slow = options.newton_slow
+    iu = np.triu_indices(problem.n, 1)
+    interval = bool(((problem.upper - problem.lower)[iu][problem.measured[iu]] > 0).any())
+    local = (options.local and options.tolerance is None and conflict is None and interval
+             and not orientations and rig.rigid)
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),
                  smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
                  orientations_used=len(orientations), deadline=deadline, started=started,
-                 newton_slow=newton_slow, rigidity=rig, tolerances=tolerances)
+                 newton_slow=newton_slow, rigidity=rig, tolerances=tolerances,
+                 measured=problem.measured.copy() if local else None)

@@ -26,13 +26,15 @@ class Stats:
     boxes_empty: int = 0
     boxes_internal: int = 0
     boxes_pending: int = 0
+    #: solution boxes wider than their solution widths, accepted by the local solution test
+    boxes_local: int = 0
     reductions: int = 0  # contraction sweeps (every projection combination once)
     newton: int = 0  # Krawczyk steps (bounds/newton.py)
     seconds: float = 0.0
 
     #: the counters, in the order of the result file and the summary
     COUNTS = ("boxes_total", "boxes_solution", "boxes_empty", "boxes_internal", "boxes_pending",
-              "reductions", "newton")
+              "boxes_local", "reductions", "newton")
 
     def add(self, other: "Stats") -> None:
         for key in self.COUNTS:

@@ -2,7 +2,8 @@
 Sec. 4 and Fig. 2).
 
 Each box is contracted to a fixpoint (``bounds.contract``); an emptied box is dropped, a box
-whose every range is narrower than the tolerance is a solution box, and any other box is split
+whose every range is narrower than the tolerance (or that passes the local solution test,
+``bnp/local.py``) is a solution box, and any other box is split
 at the midpoint (in distance) of its widest range.  Boxes are named by their path from the root
 (0 = left half, 1 = right half), so records of searches of different subtrees, on any worker,
 fit together into one tree in the order a single depth-first search would visit it.
@@ -35,6 +36,9 @@ class Box:
     #: the range whose bisection made this box (its first sweep takes the axes through its
     #: ends), None for the root
     split: tuple[int, int] | None = None
+    #: a configuration inside a solution box that passed the local solution test (internal
+    #: units: its squared distances are in the box), None otherwise
+    point: np.ndarray | None = None
 
 
 @dataclass
@@ -146,12 +150,15 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             rec.reduced = (c.lower, c.upper)
             if c.empty:
                 rec.infeasible_reason = _root_reason(setup, c)
+        point = None
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY
-        elif is_solution(c.lower, c.upper, setup.widths):
+        elif is_solution(c.lower, c.upper, setup.widths) or (
+                point := setup.one_solution(c.lower, c.upper)) is not None:
             st.boxes_solution += 1
-            rec.solutions.append(Box(c.lower, c.upper, box.path))
+            st.boxes_local += point is not None
+            rec.solutions.append(Box(c.lower, c.upper, box.path, point=point))
             kind = SOLUTION
         elif len(pending) + 2 > opts.max_pending:
             # the queue is full: keep the box, unsplit, as pending; its sweeps are given back

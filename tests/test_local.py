@@ -1,0 +1,146 @@
+"""The local solution test (bnp/local.py): the first-order widths against a plain-loop
+reference and against finite differences of a refit framework, and the test itself: a box that
+holds two flips of one point is refused, a box within the factor of one configuration's widths
+is accepted, a flex has no widths; whole solves keep distinct solutions apart and the truth
+inside a solution box."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from locsolve.bnp import solve
+from locsolve.bnp.local import feasible_point, first_order_widths, one_solution
+from locsolve.embed import kabsch, refine, squared_distances
+from locsolve.generate import framework, network
+from locsolve.io.hdf5 import read_result, write_result
+from reference import first_order_widths_loop
+from test_path_tolerance import feasible_network, flipped_point
+
+
+@pytest.mark.parametrize("q,n,seed", [(2, 8, 0), (2, 12, 1), (3, 9, 2), (3, 12, 3)])
+def test_first_order_widths_match_the_loop(q, n, seed):
+    rng = np.random.default_rng(seed)
+    p = framework(n, q, seed=seed)
+    X = p.truth + 0.01 * rng.standard_normal(p.truth.shape)  # not only the grid
+    widths = np.where(p.measured, rng.uniform(0.001, 0.01, (n, n)), 0.0)
+    widths = np.triu(widths, 1) + np.triu(widths, 1).T
+    W = first_order_widths(X, p.measured, widths)
+    ref = first_order_widths_loop(X, p.measured, widths)
+    np.testing.assert_allclose(W, ref, rtol=1e-7, atol=1e-12)
+
+
+@pytest.mark.parametrize("q,seed", [(2, 4), (3, 5)])
+def test_first_order_widths_are_the_derivative_of_a_refit(q, seed):
+    """For a minimally rigid framework each squared distance is a function of the measured
+    ones: moving measurement k by eps moves pair p by about c_pk eps, and W with a unit width
+    on k alone is |c_pk|."""
+    p = framework(9, q, seed=seed)
+    X = p.truth.astype(float)
+    S = squared_distances(X)
+    iu, ju = np.nonzero(np.triu(p.measured, 1))
+    eps = 1e-6
+    for k in range(0, len(iu), 3):
+        unit = np.zeros_like(S)
+        unit[iu[k], ju[k]] = unit[ju[k], iu[k]] = 1.0
+        W = first_order_widths(X, p.measured, unit)
+        target = S + eps * unit
+        Y = refine(X, target, p.measured.astype(float), iterations=30)
+        assert np.abs(squared_distances(Y) - target)[p.measured].max() < 1e-12
+        moved = np.abs(squared_distances(Y) - S) / eps
+        np.testing.assert_allclose(moved, W, rtol=1e-3, atol=1e-4)
+
+
+def test_a_flex_has_no_first_order_widths():
+    X = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    measured = np.zeros((4, 4), dtype=bool)
+    for i in range(4):  # a 4-cycle: it flexes
+        measured[i, (i + 1) % 4] = measured[(i + 1) % 4, i] = True
+    assert first_order_widths(X, measured, 0.01 * measured) is None
+
+
+def _two_flips(h):
+    """The flip test's network (a point X measured to two points only), its two configurations
+    (X and its mirror image through the line of those points) and the problem."""
+    p, i, k = flipped_point(h)
+    A = p.truth
+    B = A.copy()
+    x, a, b = A[-1], A[i], A[k]
+    u = (b - a) / np.linalg.norm(b - a)
+    foot = a + ((x - a) @ u) * u
+    B[-1] = 2.0 * foot - x
+    return p, A, B
+
+
+def test_a_box_that_holds_two_flips_is_refused_and_one_configuration_is_accepted():
+    p, A, B = _two_flips(1.0)
+    iu = np.triu_indices(p.n, 1)
+    SA, SB = squared_distances(A), squared_distances(B)
+    assert np.all((SB[p.measured] >= p.lower[p.measured]) & (SB[p.measured] <= p.upper[p.measured]))
+    data = np.where(p.measured, p.upper - p.lower, 0.0)
+    tol = 25.0 * data.max()
+    kw = dict(q=2, measured=p.measured, data_widths=data, widths=tol, factor=8.0)
+    # both configurations, the measured pairs at their input ranges
+    lower = np.where(p.measured, p.lower, np.minimum(SA, SB) * (1 - 1e-6))
+    upper = np.where(p.measured, p.upper, np.maximum(SA, SB) * (1 + 1e-6))
+    np.fill_diagonal(lower, 0.0)
+    np.fill_diagonal(upper, 0.0)
+    assert (upper - lower)[iu].max() > tol  # wider than the tolerance: the test is asked
+    assert one_solution(lower, upper, **kw) is None
+    # one configuration, within 0.8 of the factor of its first-order widths
+    W = first_order_widths(A, p.measured, data)
+    lower = np.where(p.measured, p.lower, np.maximum(SA - 3.2 * W, 0.0))
+    upper = np.where(p.measured, p.upper, SA + 3.2 * W)
+    np.fill_diagonal(lower, 0.0)
+    np.fill_diagonal(upper, 0.0)
+    assert (upper - lower)[iu].max() > tol
+    X = one_solution(lower, upper, **kw)
+    assert X is not None
+    S = squared_distances(X)[iu]
+    assert np.all((S >= lower[iu]) & (S <= upper[iu]))  # the point it returns is in the box
+    # the same box with a factor too small for it is refused
+    assert one_solution(lower, upper, **dict(kw, factor=4.0)) is None
+
+
+def test_feasible_point_finds_none_in_an_empty_box():
+    p = framework(8, 2, seed=1)
+    S = squared_distances(p.truth.astype(float))
+    lower, upper = S * 1.2 + 0.1, S * 1.2 + 0.2  # every pair too long: no configuration
+    np.fill_diagonal(lower, 0.0)
+    np.fill_diagonal(upper, 0.0)
+    assert feasible_point(lower, upper, 2, p.measured) is None
+
+
+@pytest.mark.parametrize("h", [2.0, 1.0])
+def test_the_local_test_keeps_a_flip_apart(h):
+    p, _, _ = _two_flips(h)
+    on, off = solve(p, time_limit=60), solve(p, time_limit=60, local=False)
+    assert len(on.solutions) == len(off.solutions) == 2
+    assert all(s.certified == "feasible" for s in on.solutions)
+
+
+def test_a_sparse_3d_network_is_two_solutions_in_a_few_boxes(tmp_path):
+    """bench_scale's 3-D 20 network: its one solution's fixpoint box spans about 5 first-order
+    widths, a box holding it and a second configuration (a flip of P18 and its neighbours, 0.7
+    apart) about 13; without the test the search bisected one solution into thousands of boxes
+    (incomplete after 600 s)."""
+    p = network(20, 3, radius=0.6386960907306721, noise_distance=1e-3, seed=0)
+    r = solve(p, time_limit=120)
+    assert str(r.status) == "complete"
+    assert len(r.solutions) == 2
+    assert r.stats.boxes_total <= 9 and r.stats.boxes_local >= 1
+    assert all(s.certified == "feasible" and s.residual == 0.0 for s in r.solutions)
+    a, b = (np.asarray(s.coordinates) for s in r.solutions)
+    R, t = kabsch(a, b)
+    assert np.linalg.norm(a @ R + t - b, axis=1).max() > 0.3  # two configurations, not one
+    back = read_result(write_result(r, tmp_path / "r.h5"))
+    assert back.stats.boxes_local == r.stats.boxes_local
+
+
+@pytest.mark.parametrize("q,n,radius,seed", [(2, 50, 0.3, 1), (3, 20, 0.64, 1), (3, 30, 0.6, 2)])
+def test_the_truth_is_in_a_solution_box(q, n, radius, seed):
+    p, d2 = feasible_network(n, q, radius, seed=seed)
+    r = solve(p, time_limit=60, save_tree=True)
+    boxes = [t for t in r.tree if t.kind in ("solution", "pending")]
+    slack = 1e-9 * (1 + d2)
+    assert any(((d2 >= t.lower - slack) & (d2 <= t.upper + slack)).all() for t in boxes)
