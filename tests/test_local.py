@@ -10,8 +10,11 @@ import numpy as np
 import pytest
 
 from locsolve.bnp import solve
-from locsolve.bnp.local import feasible_point, first_order_widths, one_solution
-from locsolve.embed import kabsch, refine, squared_distances
+import functools
+
+from locsolve.bnp import local, prepare
+from locsolve.bnp.local import apart, feasible_point, first_order_widths, one_solution
+from locsolve.embed import kabsch, pull, refine, squared_distances
 from locsolve.generate import framework, network
 from locsolve.io.hdf5 import read_result, write_result
 from reference import first_order_widths_loop
@@ -72,34 +75,60 @@ def _two_flips(h):
     return p, A, B
 
 
+def _around(p, S, W, spread):
+    """The box of the measured ranges and, on the other pairs, S +- spread x W."""
+    lower = np.where(p.measured, p.lower, np.maximum(S - spread * W, 0.0))
+    upper = np.where(p.measured, p.upper, S + spread * W)
+    np.fill_diagonal(lower, 0.0)
+    np.fill_diagonal(upper, 0.0)
+    return lower, upper
+
+
 def test_a_box_that_holds_two_flips_is_refused_and_one_configuration_is_accepted():
-    p, A, B = _two_flips(1.0)
+    p, A, B = _two_flips(0.75)
     iu = np.triu_indices(p.n, 1)
     SA, SB = squared_distances(A), squared_distances(B)
     assert np.all((SB[p.measured] >= p.lower[p.measured]) & (SB[p.measured] <= p.upper[p.measured]))
     data = np.where(p.measured, p.upper - p.lower, 0.0)
     tol = 25.0 * data.max()
-    kw = dict(q=2, measured=p.measured, data_widths=data, widths=tol, factor=8.0)
-    # both configurations, the measured pairs at their input ranges
-    lower = np.where(p.measured, p.lower, np.minimum(SA, SB) * (1 - 1e-6))
-    upper = np.where(p.measured, p.upper, np.maximum(SA, SB) * (1 + 1e-6))
-    np.fill_diagonal(lower, 0.0)
-    np.fill_diagonal(upper, 0.0)
+    kw = dict(q=2, measured=p.measured, data_lower=p.lower, data_upper=p.upper, widths=tol,
+              factor=8.0)
+    WA = first_order_widths(A, p.measured, data)
+    WB = first_order_widths(B, p.measured, data)
+    # one configuration, within 0.8 of the factor of its first-order widths: accepted
+    lower, upper = _around(p, SA, WA, 3.2)
     assert (upper - lower)[iu].max() > tol  # wider than the tolerance: the test is asked
-    assert one_solution(lower, upper, **kw) is None
-    # one configuration, within 0.8 of the factor of its first-order widths
-    W = first_order_widths(A, p.measured, data)
-    lower = np.where(p.measured, p.lower, np.maximum(SA - 3.2 * W, 0.0))
-    upper = np.where(p.measured, p.upper, SA + 3.2 * W)
-    np.fill_diagonal(lower, 0.0)
-    np.fill_diagonal(upper, 0.0)
-    assert (upper - lower)[iu].max() > tol
     X = one_solution(lower, upper, **kw)
     assert X is not None
     S = squared_distances(X)[iu]
     assert np.all((S >= lower[iu]) & (S <= upper[iu]))  # the point it returns is in the box
-    # the same box with a factor too small for it is refused
-    assert one_solution(lower, upper, **dict(kw, factor=4.0)) is None
+    assert one_solution(lower, upper, **dict(kw, factor=4.0)) is None  # too small a factor
+    # both configurations, each with its own spread: a box that holds the two flips
+    la, ua = _around(p, SA, WA, 1.0)
+    lb, ub = _around(p, SB, WB, 1.0)
+    lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
+    assert one_solution(lower, upper, **kw) is None
+    # what refuses it is the factor or the probe, not the search for a first configuration:
+    # with a huge factor and no probe it passes, with the probe it does not
+    huge = dict(kw, factor=1e6)
+    assert one_solution(lower, upper, **dict(huge, probes=0)) is not None
+    assert one_solution(lower, upper, **huge) is None
+
+
+def test_a_budget_stops_the_test():
+    p, A, _ = _two_flips(1.0)
+    data = np.where(p.measured, p.upper - p.lower, 0.0)
+    lower, upper = _around(p, squared_distances(A), first_order_widths(A, p.measured, data), 3.2)
+    calls = []
+
+    def stop():
+        calls.append(1)
+        return True
+
+    assert one_solution(lower, upper, q=2, measured=p.measured, data_lower=p.lower,
+                        data_upper=p.upper, widths=25.0 * data.max(), factor=8.0,
+                        stop=stop) is None
+    assert calls
 
 
 def test_feasible_point_finds_none_in_an_empty_box():
@@ -111,12 +140,59 @@ def test_feasible_point_finds_none_in_an_empty_box():
     assert feasible_point(lower, upper, 2, p.measured) is None
 
 
-@pytest.mark.parametrize("h", [2.0, 1.0])
-def test_the_local_test_keeps_a_flip_apart(h):
+def test_apart_tells_a_flip_from_one_region():
+    p, A, B = _two_flips(1.0)
+    assert apart(A, B, p.measured, p.lower, p.upper)
+    mirror = A * np.array([-1.0, 1.0]) + 3.0  # congruent (a reflection and a shift): the same
+    assert not apart(A, mirror, p.measured, p.lower, p.upper)
+    # a configuration nearby that also meets the ranges: the same region
+    rng = np.random.default_rng(0)
+    C = pull(A + 2e-4 * rng.standard_normal(A.shape), p.lower, p.upper)
+    S = squared_distances(C)
+    assert np.all((S[p.measured] >= p.lower[p.measured]) & (S[p.measured] <= p.upper[p.measured]))
+    assert not apart(A, C, p.measured, p.lower, p.upper)
+
+
+def test_the_probe_keeps_two_flips_within_the_factor_apart(monkeypatch):
+    """Generated 2-D network of 30 points (study_local's seed 202): point P16 has two positions
+    whose box spans only 7.9 first-order widths, within the factor 8; the probe for a second
+    configuration at the ends of the widest pair finds the other (their midpoint misses a
+    measured range by 22 widths).  Without the probe the two are one solution box."""
+    p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
+    r = solve(p, time_limit=60)
+    assert str(r.status) == "complete" and len(r.solutions) == 2
+    assert all(s.certified == "feasible" for s in r.solutions)
+    off = solve(p, time_limit=60, local=False)
+    assert len(off.solutions) == 2
+    monkeypatch.setattr(prepare, "one_solution", functools.partial(local.one_solution, probes=0))
+    assert len(solve(p, time_limit=60).solutions) == 1  # the control: the probe is what splits
+
+
+@pytest.mark.parametrize("h", [2.0, 1.0, 0.75])
+def test_the_local_test_keeps_a_flip_apart(h, monkeypatch):
+    """At h = 0.75 the root box holding both flips spans 7.75 first-order widths, within the
+    factor: the probe is what keeps the two apart (the control)."""
     p, _, _ = _two_flips(h)
     on, off = solve(p, time_limit=60), solve(p, time_limit=60, local=False)
     assert len(on.solutions) == len(off.solutions) == 2
     assert all(s.certified == "feasible" for s in on.solutions)
+    if h == 0.75:
+        monkeypatch.setattr(prepare, "one_solution",
+                            functools.partial(local.one_solution, probes=0))
+        assert len(solve(p, time_limit=60).solutions) == 1
+
+
+def test_exact_pairs_switch_the_test_off():
+    """A configuration cannot be pulled onto an exact range: one exact pair among interval
+    ones switches the test off (it would be tried on every box and never pass)."""
+    from locsolve.bnp.prepare import prepare as setup_of
+    from locsolve.options import Options
+
+    p = network(20, 3, radius=0.6386960907306721, noise_distance=1e-3, seed=0)
+    assert setup_of(p, Options.from_problem(p)).measured is not None
+    i, k = np.argwhere(np.triu(p.measured, 1))[0]
+    p.lower[i, k] = p.lower[k, i] = p.upper[i, k]
+    assert setup_of(p, Options.from_problem(p)).measured is None
 
 
 def test_a_sparse_3d_network_is_two_solutions_in_a_few_boxes(tmp_path):

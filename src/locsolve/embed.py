@@ -47,25 +47,39 @@ def squared_distances(X: np.ndarray) -> np.ndarray:
 def normal_equations(n: int, q: int, iu, ju, g, r) -> tuple[np.ndarray, np.ndarray]:
     """``J^T J`` (nq x nq) and ``J^T r`` of the pair rows of a squared-distance fit: the row of
     pair (iu, ju) is ``+g`` at point iu and ``-g`` at ju (g: (P, q)), summed pair by pair
-    (the dense (P x nq) Jacobian costs seconds a step at 100 points)."""
-    outer = g[:, :, None] * g[:, None, :]  # (P, q, q)
-    H = np.zeros((n, n, q, q))
-    np.add.at(H, (iu, iu), outer)
-    np.add.at(H, (ju, ju), outer)
-    np.add.at(H, (iu, ju), -outer)
-    np.add.at(H, (ju, iu), -outer)
-    b = np.zeros((n, q))
-    np.add.at(b, iu, g * r[:, None])
-    np.add.at(b, ju, -g * r[:, None])
-    return H.transpose(0, 2, 1, 3).reshape(n * q, n * q), b.reshape(n * q)
+    with ``bincount`` (the dense (P x nq) Jacobian costs seconds a step at 100 points, and
+    ``np.add.at`` 8 ms a step at 200)."""
+    P = len(iu)
+    outer = (g[:, :, None] * g[:, None, :]).reshape(P, q * q)
+    block = np.arange(q * q)
+    index = np.concatenate([((a * n + b) * (q * q))[:, None] + block
+                            for a, b in ((iu, iu), (ju, ju), (iu, ju), (ju, iu))])
+    weight = np.concatenate([outer, outer, -outer, -outer])
+    H = np.bincount(index.ravel(), weight.ravel(), minlength=n * n * q * q)
+    gr = g * r[:, None]
+    index = np.concatenate([iu[:, None] * q + np.arange(q), ju[:, None] * q + np.arange(q)])
+    b = np.bincount(index.ravel(), np.concatenate([gr, -gr]).ravel(), minlength=n * q)
+    return H.reshape(n, n, q, q).transpose(0, 2, 1, 3).reshape(n * q, n * q), b
+
+
+def damped_step(N: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The Gauss-Newton step ``-(N + lam I)^-1 b`` with a tiny damping (the trivial motions
+    make N singular): an LU solve, several times cheaper than ``lstsq``'s SVD at 400
+    coordinates; None when even that is singular."""
+    lam = 1e-9 * float(np.trace(N)) / len(N) + np.finfo(float).tiny
+    try:
+        return np.linalg.solve(N + lam * np.eye(len(N)), -b)
+    except np.linalg.LinAlgError:
+        return None
 
 
 def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float = 0.01,
-         iterations: int = 50) -> np.ndarray:
+         iterations: int = 50, stop=None) -> np.ndarray:
     """Gauss-Newton on the violations of every pair's range ``[lower, upper]`` shrunk by
     ``margin`` of its width (a squared distance inside its range is a zero row, which holds it
     there to first order), until every squared distance is strictly inside its range.  The
-    ranges-only form of the certificate's pull, in the normal equations (any n)."""
+    ranges-only form of the certificate's pull, in the normal equations (any n).  ``stop()``
+    (a budget) is polled before every step."""
     n, q = X.shape
     iu, ju = np.triu_indices(n, 1)
     L, H = lower[iu, ju], upper[iu, ju]
@@ -75,14 +89,11 @@ def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float =
     for _ in range(iterations):
         d = X[iu] - X[ju]
         s = np.einsum("pk,pk->p", d, d)
-        if ((s > L) & (s < H)).all():
+        if ((s > L) & (s < H)).all() or (stop is not None and stop()):
             break
         r = sw * (s - np.clip(s, tlo, thi))
-        N, b = normal_equations(n, q, iu, ju, 2.0 * d * sw[:, None], r)
-        lam = 1e-9 * float(np.trace(N)) / (n * q) + np.finfo(float).tiny
-        try:
-            step = np.linalg.solve(N + lam * np.eye(n * q), -b)
-        except np.linalg.LinAlgError:
+        step = damped_step(*normal_equations(n, q, iu, ju, 2.0 * d * sw[:, None], r))
+        if step is None:
             break
         X = X + step.reshape(n, q)
         if not np.isfinite(X).all():
@@ -90,13 +101,14 @@ def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float =
     return X
 
 
-def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20) -> np.ndarray:
+def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20,
+           damped: bool = False) -> np.ndarray:
     """Gauss-Newton steps on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over pairs i < j.
 
     Each step is the least-squares step of minimum norm, from the normal equations: the
     Jacobian has 2q entries a row, so J^T J (nq x nq) and J^T r are summed pair by pair and
     the small system is solved by ``lstsq`` (the dense (pairs x nq) one cost seconds per step
-    at 100 points).
+    at 100 points), or with ``damped`` by :func:`damped_step` (faster, nearly the same step).
     """
     n, q = X.shape
     iu, ju = np.triu_indices(n, 1)
@@ -110,7 +122,9 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
         if not np.isfinite(r).all():
             break
         H, b = normal_equations(n, q, iu, ju, 2.0 * diff * w[:, None], r)
-        step, *_ = np.linalg.lstsq(H, -b, rcond=None)
+        step = damped_step(H, b) if damped else np.linalg.lstsq(H, -b, rcond=None)[0]
+        if step is None:
+            break
         X = X + step.reshape(n, q)
         if np.abs(step).max() <= REFINE_STEP_RTOL * (1.0 + np.abs(X).max()):
             break

@@ -66,9 +66,10 @@ class Options:
                         cli=True)
     local: bool = _opt(
         True, "flag", "The local solution test: with interval data, the default tolerance, no "
-        "orientation signs and rigid measured pairs, a box wider than its solution widths is "
-        "one solution box when it holds a configuration meeting its ranges and lies within "
-        "local_factor times the first-order width of the solution region there "
+        "orientation signs and rigid measured pairs, a box within 2 x local_factor of its "
+        "solution widths is one solution box when it holds a configuration meeting its ranges, "
+        "each range is within the larger of its width and local_factor times the first-order "
+        "width of the solution region there, and no second configuration apart from it is found "
         "(bnp/local.py).", cli=True)
     certify: bool = _opt(True, "flag", "Prove each solution (bnp/certify.py): unique for exact "
                          "data, feasible (a configuration meeting every range) otherwise.",
@@ -102,8 +103,9 @@ class Options:
         "bound.  An explicit tolerance applies to every pair.")
     local_factor: float = _opt(
         8.0, "positive", "The local solution test's factor (see local): one solution's box at "
-        "the reduction's fixpoint spans up to about 5 times the first-order width of its region "
-        "(generated 3-D networks), a box that holds two flips of one point many more.")
+        "the reduction's fixpoint spans up to about 5 first-order widths of its region "
+        "(generated 3-D networks), a box that holds a flip of one point 7.4 and more (which "
+        "the test's probe for a second configuration refuses).")
     exact_relative: float = _opt(
         1e-8, "positive", "Default tolerance for exact data, and its floor: this fraction of "
         "the largest measured squared distance.")

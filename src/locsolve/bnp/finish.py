@@ -167,7 +167,7 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
 
     Touching solution boxes alone are no evidence: one isolated solution can be cut into a few
     fragments.  A continuum shows as a group of many boxes, or of several boxes spanning many
-    tolerances; with measured pairs that are not rigid, a few touching boxes (or a stopped search
+    tolerances (or many of its widest local-test boxes); with measured pairs that are not rigid, a few touching boxes (or a stopped search
     with many solution boxes) suffice, since a flex is what rigidity theory predicts.
     """
     if not sol:
@@ -180,7 +180,14 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
     g_hi = np.full((len(counts),) + hi.shape[1:], -np.inf)
     np.minimum.at(g_lo, labels, lo)
     np.maximum.at(g_hi, labels, hi)
-    extent = ((g_hi - g_lo) / setup.widths).reshape(len(counts), -1).max(axis=1)
+    # a box of the local solution test spans several widths on its own: a group is measured
+    # in its widest such member where that is wider than the widths
+    local = np.array([b.point is not None for b in sol])
+    unit = np.zeros_like(g_hi)
+    if local.any():
+        np.maximum.at(unit, labels[local], (hi - lo)[local])
+    unit = np.maximum(unit, setup.widths)
+    extent = ((g_hi - g_lo) / unit).reshape(len(counts), -1).max(axis=1)
     many = counts >= opts.continuum_boxes
     wide = (counts >= opts.flex_boxes) & (extent >= opts.flex_extent)
     if not (many.any() or wide.any() or (counts >= opts.flex_boxes).any()

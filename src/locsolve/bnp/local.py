@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from locsolve.embed import cholesky_embed, pull, refine, squared_distances
+from locsolve.embed import cholesky_embed, kabsch, pull, refine, squared_distances
 from locsolve.graph import edges, required_rank, rigidity_matrix
 
+#: pairs of a box probed for a second configuration (:func:`one_solution`)
+PROBES = 2
+#: pull iterations of a probe (most probes find nothing: the region does not reach that end)
+PROBE_ITERATIONS = 20
 #: X counts as infinitesimally rigid when the smallest of its ``required_rank`` singular values
 #: is at least this fraction of the largest (below it the first-order widths are meaningless)
 RANK_RTOL = 1e-8
@@ -53,16 +57,18 @@ def first_order_widths(X: np.ndarray, measured: np.ndarray, widths: np.ndarray
     return W
 
 
-def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, measured: np.ndarray
+def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray, *,
+                   start: np.ndarray | None = None, iterations: int = 50, stop=None
                    ) -> np.ndarray | None:
     """A configuration whose squared distances are all inside the box ``[lower, upper]``, or
-    None when none was found: the Cholesky embedding of the box's midpoint fitted to the
-    midpoints of the measured pairs (Gauss-Newton; the other pairs' ranges are wide enough
-    that this usually meets them too: 1 s at 200 points, where fitting every pair to its
-    midpoint missed thousands of ranges), then pulled into the box where it still misses."""
+    None when none was found: ``start`` (default: the Cholesky embedding of the box's
+    midpoint) fitted to the midpoints of the pairs ``fit`` (the measured ones; damped
+    Gauss-Newton, the other pairs' ranges are wide enough that this usually meets them too:
+    1 s at 200 points, where fitting every pair to its midpoint missed thousands of ranges),
+    then pulled into the box where it still misses (``stop()`` polled before each step)."""
     mid = 0.5 * (lower + upper)
-    X, _ = cholesky_embed(mid, q)
-    X = refine(X, mid, measured.astype(np.float64))
+    X = cholesky_embed(mid, q)[0] if start is None else start
+    X = refine(X, mid, fit.astype(np.float64), damped=True)
     iu = np.triu_indices(len(X), 1)
 
     def inside(X):
@@ -71,27 +77,72 @@ def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, measured: np.nd
 
     if inside(X):
         return X
-    X = pull(X, lower, upper, margin=0.1)
+    X = pull(X, lower, upper, margin=0.1, iterations=iterations, stop=stop)
     return X if inside(X) else None
 
 
+def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.ndarray,
+          data_upper: np.ndarray) -> bool:
+    """Whether two configurations meeting the measured ranges are in different components of
+    the solution set, as far as their midpoint tells: Y aligned to X (rotations and
+    reflections), the midpoint misses some measured range by more than its width.  A flip
+    passes its point through its neighbours' line or plane, which shortens their ranges by a
+    second-order amount (22 widths for the flip of bench network 2-D 30, seed 202); within one
+    region the midpoint stays within about a width.  Where a curved region fails this, the box
+    is only bisected further."""
+    R, t = kabsch(Y, X)
+    s = squared_distances(0.5 * (X + Y @ R + t))
+    width = np.maximum(data_upper - data_lower, np.finfo(float).tiny)
+    miss = np.maximum(np.maximum(data_lower - s, s - data_upper), 0.0) / width
+    return bool(miss[measured].max(initial=0.0) > 1.0)
+
+
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
-                 data_widths: np.ndarray, widths, factor: float) -> np.ndarray | None:
+                 data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
+                 probes: int = PROBES, stop=None) -> np.ndarray | None:
     """The configuration X by which the box ``[lower, upper]`` passes the local solution test
-    (module docstring), or None when it does not: ``data_widths`` are the measured ranges'
-    widths, ``widths`` the solution widths (one, or (n, n)), all in the same units.  Tried only
-    on boxes within 2 ``factor`` of their widths (wider ones would rarely pass, and each try
-    costs a fit and an SVD)."""
+    (module docstring), or None when it does not: ``data_lower, data_upper`` are the measured
+    ranges, ``widths`` the solution widths (one, or (n, n)), all in the same units; ``stop()``
+    (a budget: the box is then refused, which is always allowed) is polled in every pull.
+
+    Tried only on boxes within 2 ``factor`` of their widths (wider ones would rarely pass, and
+    each try costs a fit and an SVD).  A box that passes the factor is probed for a second
+    configuration: for each of the ``probes`` pairs widest against their first-order width, X
+    (or else the quarter's embedding) fitted into the quarter of the box at the end of that
+    pair's range away from X (with the measured pairs); one :func:`apart` from X refuses the
+    box (two flips of one point can
+    lie within 8 first-order widths: bench network 2-D 30 seed 202 at 7.4)."""
     n = len(lower)
     iu = np.triu_indices(n, 1)
     ext = (upper - lower)[iu]
     w = widths[iu] if isinstance(widths, np.ndarray) else widths
     if not (ext <= 2.0 * factor * w).all():
         return None
-    X = feasible_point(lower, upper, q, measured)
-    if X is None:
+    X = feasible_point(lower, upper, q, measured, stop=stop)
+    if X is None or (stop is not None and stop()):
         return None
-    W = first_order_widths(X, measured, data_widths)
+    W = first_order_widths(X, measured, data_upper - data_lower)
     if W is None or not (ext <= np.maximum(w, factor * W[iu])).all():
         return None
+    ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
+    s = squared_distances(X)[iu]
+    for k in np.argsort(-ratio, kind="stable")[:probes]:
+        if ratio[k] == 0.0:
+            break
+        # the quarter of the pair's range at the end away from X, X fitted into it
+        i, j = iu[0][k], iu[1][k]
+        fit = measured.copy()
+        fit[i, j] = fit[j, i] = True
+        lo, hi = lower.copy(), upper.copy()
+        if s[k] < 0.5 * (lower[i, j] + upper[i, j]):
+            lo[i, j] = lo[j, i] = upper[i, j] - 0.25 * ext[k]
+        else:
+            hi[i, j] = hi[j, i] = lower[i, j] + 0.25 * ext[k]
+        Y = feasible_point(lo, hi, q, fit, start=X, iterations=PROBE_ITERATIONS, stop=stop)
+        if Y is None:  # from the quarter's own embedding, which may land on another side
+            Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, stop=stop)
+        if stop is not None and stop():
+            return None
+        if Y is not None and apart(X, Y, measured, data_lower, data_upper):
+            return None
     return X

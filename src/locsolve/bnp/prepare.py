@@ -67,7 +67,7 @@ class Setup:
         array where the widths differ by pair."""
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
-    def one_solution(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None) -> np.ndarray | None:
         """The configuration (internal units) by which a box wider than its solution widths
         passes the local solution test (:func:`locsolve.bnp.local.one_solution`), or None (also
         where the test does not apply)."""
@@ -75,8 +75,8 @@ class Setup:
             return None
         lo, hi = self.root
         return one_solution(lower, upper, q=self.dimension, measured=self.measured,
-                            data_widths=hi - lo, widths=self.widths,
-                            factor=self.options.local_factor)
+                            data_lower=lo, data_upper=hi, widths=self.widths,
+                            factor=self.options.local_factor, stop=stop)
 
     @cached_property
     def floor(self) -> float | np.ndarray:
@@ -185,7 +185,9 @@ def prepare(problem: Problem, options: Options) -> Setup:
             and rig.rigid):
         newton_slow = options.newton_slow
     iu = np.triu_indices(problem.n, 1)
-    interval = bool(((problem.upper - problem.lower)[iu][problem.measured[iu]] > 0).any())
+    # every measured range an interval: a configuration cannot be pulled onto an exact one
+    spans = (problem.upper - problem.lower)[iu][problem.measured[iu]]
+    interval = bool(spans.size and (spans > 0).all())
     local = (options.local and options.tolerance is None and conflict is None and interval
              and not orientations and rig.rigid)
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,

@@ -155,7 +155,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             st.boxes_empty += 1
             kind = EMPTY
         elif is_solution(c.lower, c.upper, setup.widths) or (
-                point := setup.one_solution(c.lower, c.upper)) is not None:
+                point := setup.one_solution(c.lower, c.upper, lambda: stop() is not None)
+        ) is not None:
             st.boxes_solution += 1
             st.boxes_local += point is not None
             rec.solutions.append(Box(c.lower, c.upper, box.path, point=point))
