@@ -98,21 +98,22 @@ def test_a_box_that_holds_two_flips_is_refused_and_one_configuration_is_accepted
     # one configuration, within 0.8 of the factor of its first-order widths: accepted
     lower, upper = _around(p, SA, WA, 3.2)
     assert (upper - lower)[iu].max() > tol  # wider than the tolerance: the test is asked
-    X = one_solution(lower, upper, **kw)
-    assert X is not None
+    X, passed = one_solution(lower, upper, **kw)
+    assert passed
     S = squared_distances(X)[iu]
     assert np.all((S >= lower[iu]) & (S <= upper[iu]))  # the point it returns is in the box
-    assert one_solution(lower, upper, **dict(kw, factor=4.0)) is None  # too small a factor
+    assert not one_solution(lower, upper, **dict(kw, factor=4.0))[1]  # too small a factor
     # both configurations, each with its own spread: a box that holds the two flips
     la, ua = _around(p, SA, WA, 1.0)
     lb, ub = _around(p, SB, WB, 1.0)
     lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
-    assert one_solution(lower, upper, **kw) is None
+    X, passed = one_solution(lower, upper, **kw)
+    assert not passed and X is not None  # a configuration found, the box refused
     # what refuses it is the factor or the probe, not the search for a first configuration:
     # with a huge factor and no probe it passes, with the probe it does not
     huge = dict(kw, factor=1e6)
-    assert one_solution(lower, upper, **dict(huge, probes=0)) is not None
-    assert one_solution(lower, upper, **huge) is None
+    assert one_solution(lower, upper, **dict(huge, probes=0))[1]
+    assert not one_solution(lower, upper, **huge)[1]
 
 
 def test_a_budget_stops_the_test():
@@ -127,7 +128,7 @@ def test_a_budget_stops_the_test():
 
     assert one_solution(lower, upper, q=2, measured=p.measured, data_lower=p.lower,
                         data_upper=p.upper, widths=25.0 * data.max(), factor=8.0,
-                        stop=stop) is None
+                        stop=stop)[1] is False
     assert calls
 
 
@@ -220,3 +221,20 @@ def test_the_truth_is_in_a_solution_box(q, n, radius, seed):
     boxes = [t for t in r.tree if t.kind in ("solution", "pending")]
     slack = 1e-9 * (1 + d2)
     assert any(((d2 >= t.lower - slack) & (d2 <= t.upper + slack)).all() for t in boxes)
+
+
+def test_a_stopped_search_has_visited_the_half_that_holds_a_configuration(monkeypatch):
+    """bench_scale's 3-D 30 network: the left half of the root's first bisection holds no
+    configuration (the search spends minutes emptying it); the local test's configuration is
+    in the right half, which is visited first, so a search stopped after 10 boxes already has
+    its solution box, and the truth in it.  The control: left first, no solution."""
+    from locsolve.bnp import search as search_module
+
+    p = network(30, 3, radius=0.554727197172293, noise_distance=1e-3, seed=1)
+    r = solve(p, max_boxes=10, save_tree=True)
+    assert str(r.status) == "incomplete" and len(r.solutions) == 1
+    d2 = squared_distances(p.truth)
+    s = r.solutions[0]
+    assert np.all((d2 >= s.lower - 1e-9) & (d2 <= s.upper + 1e-9))
+    monkeypatch.setattr(search_module, "_holds", lambda box, point: False)
+    assert len(solve(p, max_boxes=10).solutions) == 0

@@ -99,9 +99,10 @@ def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.nda
 
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
-                 probes: int = PROBES, stop=None) -> np.ndarray | None:
-    """The configuration X by which the box ``[lower, upper]`` passes the local solution test
-    (module docstring), or None when it does not: ``data_lower, data_upper`` are the measured
+                 probes: int = PROBES, stop=None) -> tuple[np.ndarray | None, bool]:
+    """``(X, passed)``: whether the box ``[lower, upper]`` passes the local solution test
+    (module docstring), and the configuration X inside it that the test found (None when it
+    found none; the search visits first the half that holds it): ``data_lower, data_upper`` are the measured
     ranges, ``widths`` the solution widths (one, or (n, n)), all in the same units; ``stop()``
     (a budget: the box is then refused, which is always allowed) is polled in every pull.
 
@@ -117,13 +118,13 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     ext = (upper - lower)[iu]
     w = widths[iu] if isinstance(widths, np.ndarray) else widths
     if not (ext <= 2.0 * factor * w).all():
-        return None
+        return None, False
     X = feasible_point(lower, upper, q, measured, stop=stop)
     if X is None or (stop is not None and stop()):
-        return None
+        return X, False
     W = first_order_widths(X, measured, data_upper - data_lower)
     if W is None or not (ext <= np.maximum(w, factor * W[iu])).all():
-        return None
+        return X, False
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
     for k in np.argsort(-ratio, kind="stable")[:probes]:
@@ -142,7 +143,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
         if Y is None:  # from the quarter's own embedding, which may land on another side
             Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, stop=stop)
         if stop is not None and stop():
-            return None
+            return X, False
         if Y is not None and apart(X, Y, measured, data_lower, data_upper):
-            return None
-    return X
+            return X, False
+    return X, True

@@ -67,12 +67,13 @@ class Setup:
         array where the widths differ by pair."""
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
-    def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None) -> np.ndarray | None:
-        """The configuration (internal units) by which a box wider than its solution widths
-        passes the local solution test (:func:`locsolve.bnp.local.one_solution`), or None (also
-        where the test does not apply)."""
+    def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None
+                     ) -> tuple[np.ndarray | None, bool]:
+        """``(X, passed)`` of the local solution test of a box wider than its solution widths
+        (:func:`locsolve.bnp.local.one_solution`; X in internal units), ``(None, False)`` where
+        the test does not apply."""
         if self.measured is None or self.root is None:
-            return None
+            return None, False
         lo, hi = self.root
         return one_solution(lower, upper, q=self.dimension, measured=self.measured,
                             data_lower=lo, data_upper=hi, widths=self.widths,

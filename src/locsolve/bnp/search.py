@@ -150,16 +150,17 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             rec.reduced = (c.lower, c.upper)
             if c.empty:
                 rec.infeasible_reason = _root_reason(setup, c)
-        point = None
+        within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
+        point, passed = None, False
+        if not c.empty and not within:
+            point, passed = setup.one_solution(c.lower, c.upper, lambda: stop() is not None)
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY
-        elif is_solution(c.lower, c.upper, setup.widths) or (
-                point := setup.one_solution(c.lower, c.upper, lambda: stop() is not None)
-        ) is not None:
+        elif within or passed:
             st.boxes_solution += 1
-            st.boxes_local += point is not None
-            rec.solutions.append(Box(c.lower, c.upper, box.path, point=point))
+            st.boxes_local += passed
+            rec.solutions.append(Box(c.lower, c.upper, box.path, point=point if passed else None))
             kind = SOLUTION
         elif len(pending) + 2 > opts.max_pending:
             # the queue is full: keep the box, unsplit, as pending; its sweeps are given back
@@ -172,18 +173,30 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             st.boxes_internal += 1
             kind = INTERNAL
             left, right = split(Box(c.lower, c.upper, box.path), setup.widths)
-            pending.append(right)
-            pending.append(left)
+            # the half that holds the local test's configuration first (a search stopped by
+            # its budget then reports the solution there; a complete one is the same)
+            first, second = (right, left) if _holds(right, point) else (left, right)
+            pending.append(second)
+            pending.append(first)
         st.boxes_total += 1
         if opts.save_tree:
             rec.tree.append((box.path, kind, c.lower, c.upper))
         if budget.progress is not None:
             budget.progress(st.boxes_total, len(pending), len(rec.solutions))
 
-    rec.pending = pending[::-1]  # in the order a depth-first search would take them
+    rec.pending = pending[::-1]  # in the order this search would take them
     if not rec.pending:
         rec.stop_reason = None
     return rec
+
+
+def _holds(box: Box, point: np.ndarray | None) -> bool:
+    """Whether ``point``'s squared distance on the pair that made ``box`` is in its range."""
+    if point is None:
+        return False
+    i, k = box.split
+    s = float(((point[i] - point[k]) ** 2).sum())
+    return bool(box.lower[i, k] <= s <= box.upper[i, k])
 
 
 def _root_reason(setup: Setup, c) -> str:
