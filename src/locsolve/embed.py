@@ -47,19 +47,17 @@ def squared_distances(X: np.ndarray) -> np.ndarray:
 def normal_equations(n: int, q: int, iu, ju, g, r) -> tuple[np.ndarray, np.ndarray]:
     """``J^T J`` (nq x nq) and ``J^T r`` of the pair rows of a squared-distance fit: the row of
     pair (iu, ju) is ``+g`` at point iu and ``-g`` at ju (g: (P, q)), summed pair by pair
-    with ``bincount`` (the dense (P x nq) Jacobian costs seconds a step at 100 points, and
-    ``np.add.at`` 8 ms a step at 200)."""
-    P = len(iu)
-    outer = (g[:, :, None] * g[:, None, :]).reshape(P, q * q)
-    block = np.arange(q * q)
-    index = np.concatenate([((a * n + b) * (q * q))[:, None] + block
-                            for a, b in ((iu, iu), (ju, ju), (iu, ju), (ju, iu))])
-    weight = np.concatenate([outer, outer, -outer, -outer])
-    H = np.bincount(index.ravel(), weight.ravel(), minlength=n * n * q * q)
-    gr = g * r[:, None]
-    index = np.concatenate([iu[:, None] * q + np.arange(q), ju[:, None] * q + np.arange(q)])
-    b = np.bincount(index.ravel(), np.concatenate([gr, -gr]).ravel(), minlength=n * q)
-    return H.reshape(n, n, q, q).transpose(0, 2, 1, 3).reshape(n * q, n * q), b
+    (the dense (P x nq) Jacobian costs seconds a step at 100 points)."""
+    outer = g[:, :, None] * g[:, None, :]  # (P, q, q)
+    H = np.zeros((n, n, q, q))
+    np.add.at(H, (iu, iu), outer)
+    np.add.at(H, (ju, ju), outer)
+    np.add.at(H, (iu, ju), -outer)
+    np.add.at(H, (ju, iu), -outer)
+    b = np.zeros((n, q))
+    np.add.at(b, iu, g * r[:, None])
+    np.add.at(b, ju, -g * r[:, None])
+    return H.transpose(0, 2, 1, 3).reshape(n * q, n * q), b.reshape(n * q)
 
 
 def damped_step(N: np.ndarray, b: np.ndarray) -> np.ndarray | None:
