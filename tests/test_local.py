@@ -13,7 +13,7 @@ from locsolve.bnp import solve
 import functools
 
 from locsolve.bnp import local, prepare
-from locsolve.bnp.local import apart, feasible_point, first_order_widths, one_solution
+from locsolve.bnp.local import apart, feasible_point, first_order_widths, mirrors, one_solution
 from locsolve.embed import kabsch, pull, refine, squared_distances
 from locsolve.generate import framework, network
 from locsolve.io.hdf5 import read_result, write_result
@@ -109,11 +109,21 @@ def test_a_box_that_holds_two_flips_is_refused_and_one_configuration_is_accepted
     lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
     X, passed = one_solution(lower, upper, **kw)
     assert not passed and X is not None  # a configuration found, the box refused
-    # what refuses it is the factor or the probe, not the search for a first configuration:
-    # with a huge factor and no probe it passes, with the probe it does not
+    # what refuses it is the factor or the probes, not the search for a first configuration:
+    # with a huge factor and no probe it passes; the pair probe alone and the mirror alone
+    # (X is measured to two points: its mirror image meets its ranges exactly) refuse it
     huge = dict(kw, factor=1e6)
-    assert one_solution(lower, upper, **dict(huge, probes=0))[1]
-    assert not one_solution(lower, upper, **huge)[1]
+    assert one_solution(lower, upper, **dict(huge, probes=0, mirror=False))[1]
+    assert not one_solution(lower, upper, **dict(huge, mirror=False))[1]
+    assert not one_solution(lower, upper, **dict(huge, probes=0))[1]
+
+
+def test_mirrors_meet_the_measured_ranges_of_their_point():
+    p, A, B = _two_flips(1.0)
+    (Y,) = list(mirrors(A, p.measured))  # the only point measured to exactly two
+    np.testing.assert_allclose(Y, B, atol=1e-12)
+    SA, SY = squared_distances(A), squared_distances(Y)
+    np.testing.assert_allclose(SY[p.measured], SA[p.measured], rtol=1e-12)
 
 
 def test_a_budget_stops_the_test():
@@ -165,7 +175,8 @@ def test_the_probe_keeps_two_flips_within_the_factor_apart(monkeypatch):
     assert all(s.certified == "feasible" for s in r.solutions)
     off = solve(p, time_limit=60, local=False)
     assert len(off.solutions) == 2
-    monkeypatch.setattr(prepare, "one_solution", functools.partial(local.one_solution, probes=0))
+    monkeypatch.setattr(prepare, "one_solution",
+                        functools.partial(local.one_solution, probes=0, mirror=False))
     assert len(solve(p, time_limit=60).solutions) == 1  # the control: the probe is what splits
 
 
@@ -179,7 +190,7 @@ def test_the_local_test_keeps_a_flip_apart(h, monkeypatch):
     assert all(s.certified == "feasible" for s in on.solutions)
     if h == 0.75:
         monkeypatch.setattr(prepare, "one_solution",
-                            functools.partial(local.one_solution, probes=0))
+                            functools.partial(local.one_solution, probes=0, mirror=False))
         assert len(solve(p, time_limit=60).solutions) == 1
 
 

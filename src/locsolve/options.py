@@ -105,7 +105,8 @@ class Options:
         8.0, "positive", "The local solution test's factor (see local): one solution's box at "
         "the reduction's fixpoint spans up to about 5 first-order widths of its region "
         "(generated 3-D networks), a box that holds a flip of one point 7.4 and more (which "
-        "the test's probe for a second configuration refuses).")
+        "the test's probes for a second configuration refuse: mirror images of points "
+        "measured to q points, and the far ends of the widest pairs).")
     exact_relative: float = _opt(
         1e-8, "positive", "Default tolerance for exact data, and its floor: this fraction of "
         "the largest measured squared distance.")

@@ -69,16 +69,30 @@ def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray
     mid = 0.5 * (lower + upper)
     X = cholesky_embed(mid, q)[0] if start is None else start
     X = refine(X, mid, fit.astype(np.float64), damped=True)
-    iu = np.triu_indices(len(X), 1)
-
-    def inside(X):
-        s = squared_distances(X)[iu]
-        return bool(((s >= lower[iu]) & (s <= upper[iu])).all())
-
-    if inside(X):
+    if inside(X, lower, upper):
         return X
     X = pull(X, lower, upper, margin=0.1, iterations=iterations, stop=stop)
-    return X if inside(X) else None
+    return X if inside(X, lower, upper) else None
+
+
+def inside(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Whether every squared distance of X is in its range of the box."""
+    iu = np.triu_indices(len(X), 1)
+    s = squared_distances(X)[iu]
+    return bool(((s >= lower[iu]) & (s <= upper[iu])).all())
+
+
+def mirrors(X: np.ndarray, measured: np.ndarray):
+    """X with one point of exactly q measured neighbours reflected through their hyperplane,
+    for each such point (in 2-D the line of its two neighbours, in 3-D the plane of three)."""
+    q = X.shape[1]
+    for i in np.flatnonzero(measured.sum(axis=1) == q):
+        face = np.flatnonzero(measured[i])
+        edges = X[face[1:]] - X[face[0]]
+        normal = np.linalg.svd(edges)[2][-1]
+        Y = X.copy()
+        Y[i] = X[i] - 2.0 * ((X[i] - X[face[0]]) @ normal) * normal
+        yield Y
 
 
 def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.ndarray,
@@ -99,7 +113,8 @@ def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.nda
 
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
-                 probes: int = PROBES, stop=None) -> tuple[np.ndarray | None, bool]:
+                 probes: int = PROBES, mirror: bool = True, stop=None
+                 ) -> tuple[np.ndarray | None, bool]:
     """``(X, passed)``: whether the box ``[lower, upper]`` passes the local solution test
     (module docstring), and the configuration X inside it that the test found (None when it
     found none; the search visits first the half that holds it): ``data_lower, data_upper`` are the measured
@@ -108,7 +123,10 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
 
     Tried only on boxes within 2 ``factor`` of their widths (wider ones would rarely pass, and
     each try costs a fit and an SVD).  A box that passes the factor is probed for a second
-    configuration: for each of the ``probes`` pairs widest against their first-order width, X
+    configuration: each point of exactly q measured neighbours mirrored through their
+    hyperplane (:func:`mirrors`: generated 3-D 20, seed 403, a flip 0.37 apart within 1.2
+    first-order widths on every pair), then for each of the ``probes`` pairs widest against
+    their first-order width, X
     (or else the quarter's embedding) fitted into the quarter of the box at the end of that
     pair's range away from X (with the measured pairs); one :func:`apart` from X refuses the
     box (two flips of one point can
@@ -125,6 +143,12 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     W = first_order_widths(X, measured, data_upper - data_lower)
     if W is None or not (ext <= np.maximum(w, factor * W[iu])).all():
         return X, False
+    # a point measured to q points only has a mirror image through their hyperplane that
+    # meets every measured range exactly: in the box, that is a second configuration
+    for Y in (mirrors(X, measured) if mirror else ()):
+        Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
+        if inside(Y, lower, upper) and apart(X, Y, measured, data_lower, data_upper):
+            return X, False
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
     for k in np.argsort(-ratio, kind="stable")[:probes]:
