@@ -1,9 +1,10 @@
 """Stage 3 of a solve: from the records of one or more searches to the :class:`Result`.
 
-The only place a Result is made.  The raw solution boxes of every record are put in the order
-of one depth-first search (by path), merged into solutions where they touch, and each solution
-is embedded (Cholesky, Porta et al. 2016 Sec. 3), falling back on its members when the hull's
-embedding misses an input range.  Status, stop and infeasibility reasons and the flex verdict
+The only place a Result is made.  The raw solution boxes of every record are put in path order
+(that of a depth-first search taking the left half first, whatever order they were searched
+in), merged into solutions where they touch, and each solution takes a member's configuration
+from the local solution test or is embedded (Cholesky, Porta et al. 2016 Sec. 3), falling back
+on its members when the hull's embedding misses an input range.  Status, stop and infeasibility reasons and the flex verdict
 follow from the union alone, so a serial solve and a split one agree.
 """
 
@@ -71,7 +72,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         stats.add(r.stats)
     if setup.root is None:  # smoothing emptied the root: one box, empty
         stats.boxes_total = stats.boxes_empty = 1
-    by_path = lambda b: b.path  # noqa: E731 - the order of one depth-first search
+    by_path = lambda b: b.path  # noqa: E731 - path order: one left-first depth-first search
     sol = sorted((b for r in records for b in r.solutions), key=by_path)
     pending = sorted((b for r in records for b in r.pending), key=by_path)
     stats.boxes_pending = len(pending)

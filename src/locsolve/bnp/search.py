@@ -4,9 +4,11 @@ Sec. 4 and Fig. 2).
 Each box is contracted to a fixpoint (``bounds.contract``); an emptied box is dropped, a box
 whose every range is narrower than the tolerance (or that passes the local solution test,
 ``bnp/local.py``) is a solution box, and any other box is split
-at the midpoint (in distance) of its widest range.  Boxes are named by their path from the root
+at the midpoint (in distance) of its widest range; the half that holds the local test's
+configuration, if any, is searched first.  Boxes are named by their path from the root
 (0 = left half, 1 = right half), so records of searches of different subtrees, on any worker,
-fit together into one tree in the order a single depth-first search would visit it.
+fit together into one tree, put in path order (the order of a depth-first search that always
+takes the left half first) whatever order they were searched in.
 """
 
 from __future__ import annotations
