@@ -129,6 +129,20 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
     return X
 
 
+def reflect(X: np.ndarray, face, points) -> np.ndarray:
+    """X with ``points`` reflected through the hyperplane of ``face`` (a point in 1-D, a line
+    in 2-D, a plane in 3-D)."""
+    f1 = X[face[0]]
+    edges = np.array([X[f] - f1 for f in face[1:]]).reshape(len(face) - 1, X.shape[1])
+    if edges.shape[0] == 0:
+        normal = np.ones(1)
+    else:
+        normal = np.linalg.svd(edges)[2][-1]
+    Y = X.copy()
+    Y[points] = X[points] - 2.0 * ((X[points] - f1) @ normal)[..., None] * normal
+    return Y
+
+
 def residual(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
     """Largest violation of [lower, upper] by the squared distances of X (0 when inside)."""
     s = squared_distances(X)

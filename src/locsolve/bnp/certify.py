@@ -85,7 +85,7 @@ from locsolve.bnp.motion import moved_radius
 from locsolve.bounds.interval import widen
 from locsolve.bounds.newton import (_abs_mul, _mul_real_interval, _side, _signed,
                                     coordinate_box)
-from locsolve.embed import embed_box, orientation_sign, squared_distances
+from locsolve.embed import embed_box, orientation_sign, reflect, squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS
 
 UNIQUE, FEASIBLE, NO = "unique", "feasible", "no"
@@ -615,20 +615,6 @@ def _pull(X, lo, hi, *, margin, signs=(), iterations=200):
     return X
 
 
-def _reflect(X, face, points):
-    """X with ``points`` reflected through the hyperplane of ``face`` (a point in 1-D, a line
-    in 2-D, a plane in 3-D)."""
-    f1 = X[face[0]]
-    edges = np.array([X[f] - f1 for f in face[1:]]).reshape(len(face) - 1, X.shape[1])
-    if edges.shape[0] == 0:
-        normal = np.ones(1)
-    else:
-        normal = np.linalg.svd(edges)[2][-1]
-    Y = X.copy()
-    Y[points] = X[points] - 2.0 * ((X[points] - f1) @ normal)[..., None] * normal
-    return Y
-
-
 def _flap(X, face, apex, near):
     """The apex and the points joined to it (``near``) on its side of the face's hyperplane:
     what a flip through a hinge moves together."""
@@ -671,7 +657,7 @@ def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8):
             face, apexes, _ = signs[r]
             for apex in apexes:
                 for moved in ([apex], _flap(X, face, apex, narrow)):
-                    Y = _pull(_reflect(X, face, moved), lo, hi, margin=margin, signs=signs,
+                    Y = _pull(reflect(X, face, moved), lo, hi, margin=margin, signs=signs,
                               iterations=50)
                     st = _standing(Y, lo, hi, signs)
                     if st < (found[0] if found else best):

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from locsolve.embed import cholesky_embed, kabsch, pull, refine, squared_distances
+from locsolve.embed import (cholesky_embed, kabsch, pull, refine, reflect, residual,
+                            squared_distances)
 from locsolve.graph import edges, required_rank, rigidity_matrix
 
 #: pairs of a box probed for a second configuration (:func:`one_solution`)
@@ -69,17 +70,10 @@ def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray
     mid = 0.5 * (lower + upper)
     X = cholesky_embed(mid, q)[0] if start is None else start
     X = refine(X, mid, fit.astype(np.float64), damped=True)
-    if inside(X, lower, upper):
+    if residual(X, lower, upper) == 0.0:
         return X
     X = pull(X, lower, upper, margin=0.1, iterations=iterations, stop=stop)
-    return X if inside(X, lower, upper) else None
-
-
-def inside(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
-    """Whether every squared distance of X is in its range of the box."""
-    iu = np.triu_indices(len(X), 1)
-    s = squared_distances(X)[iu]
-    return bool(((s >= lower[iu]) & (s <= upper[iu])).all())
+    return X if residual(X, lower, upper) == 0.0 else None
 
 
 def mirrors(X: np.ndarray, measured: np.ndarray):
@@ -87,12 +81,7 @@ def mirrors(X: np.ndarray, measured: np.ndarray):
     for each such point (in 2-D the line of its two neighbours, in 3-D the plane of three)."""
     q = X.shape[1]
     for i in np.flatnonzero(measured.sum(axis=1) == q):
-        face = np.flatnonzero(measured[i])
-        edges = X[face[1:]] - X[face[0]]
-        normal = np.linalg.svd(edges)[2][-1]
-        Y = X.copy()
-        Y[i] = X[i] - 2.0 * ((X[i] - X[face[0]]) @ normal) * normal
-        yield Y
+        yield reflect(X, np.flatnonzero(measured[i]), [i])
 
 
 def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.ndarray,
@@ -117,20 +106,20 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
                  ) -> tuple[np.ndarray | None, bool]:
     """``(X, passed)``: whether the box ``[lower, upper]`` passes the local solution test
     (module docstring), and the configuration X inside it that the test found (None when it
-    found none; the search visits first the half that holds it): ``data_lower, data_upper`` are the measured
-    ranges, ``widths`` the solution widths (one, or (n, n)), all in the same units; ``stop()``
-    (a budget: the box is then refused, which is always allowed) is polled in every pull.
+    found none; the search visits first the half that holds it).  ``data_lower, data_upper``
+    are the measured ranges, ``widths`` the solution widths (one, or (n, n)), all in the same
+    units; ``stop()`` (a budget: the box is then refused, which is always allowed) is polled
+    in every pull.
 
     Tried only on boxes within 2 ``factor`` of their widths (wider ones would rarely pass, and
     each try costs a fit and an SVD).  A box that passes the factor is probed for a second
     configuration: each point of exactly q measured neighbours mirrored through their
     hyperplane (:func:`mirrors`: generated 3-D 20, seed 403, a flip 0.37 apart within 1.2
     first-order widths on every pair), then for each of the ``probes`` pairs widest against
-    their first-order width, X
-    (or else the quarter's embedding) fitted into the quarter of the box at the end of that
-    pair's range away from X (with the measured pairs); one :func:`apart` from X refuses the
-    box (two flips of one point can
-    lie within 8 first-order widths: bench network 2-D 30 seed 202 at 7.4)."""
+    their first-order width, X (or else the quarter's embedding) fitted into the quarter of the
+    box at the end of that pair's range away from X (with the measured pairs).  One
+    configuration :func:`apart` from X refuses the box (two flips of one point can lie within
+    8 first-order widths: bench network 2-D 30 seed 202 at 7.4)."""
     n = len(lower)
     iu = np.triu_indices(n, 1)
     ext = (upper - lower)[iu]
@@ -147,7 +136,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     # meets every measured range exactly: in the box, that is a second configuration
     for Y in (mirrors(X, measured) if mirror else ()):
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
-        if inside(Y, lower, upper) and apart(X, Y, measured, data_lower, data_upper):
+        if residual(Y, lower, upper) == 0.0 and apart(X, Y, measured, data_lower, data_upper):
             return X, False
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
