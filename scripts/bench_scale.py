@@ -40,12 +40,39 @@ SERIES = {
     "2d": [(2, n, "radius") for n in (20, 30, 50, 100, 200)],
     "complete": [(2, n, "complete") for n in (20, 30, 50)],
     "3d": [(3, n, "radius") for n in (10, 20, 30, 50)],
+    "sparse": [(3, n, "sparse") for n in (10, 20, 30)],
     "flex": [(2, 200, "flex")],
 }
 
 
+def near_fraction(r: float, q: int) -> float:
+    """P(|U - V| <= r) for U, V uniform in the unit square (q = 2) or cube (q = 3), r <= 1:
+    the exact distance distributions (square: pi r^2 - 8 r^3 / 3 + r^4 / 2; cube:
+    4 pi r^3 / 3 - 3 pi r^4 / 2 + 8 r^5 / 5 - r^6 / 6; both checked against 2 million seeded
+    pairs to 3 decimals)."""
+    if q == 2:
+        return math.pi * r * r - 8.0 / 3.0 * r ** 3 + r ** 4 / 2.0
+    return 4.0 * math.pi / 3.0 * r ** 3 - 1.5 * math.pi * r ** 4 + 1.6 * r ** 5 - r ** 6 / 6.0
+
+
 def radius_for(n: int, q: int, degree: float) -> float:
-    """The sensing radius that gives about ``degree`` neighbours (boundary effects: +15 %)."""
+    """The sensing radius at which a point has ``degree`` neighbours on average (boundary
+    effects included: the exact fraction of pairs within r); 1.5 (every pair) where even
+    r = 1 gives fewer."""
+    target = degree / (n - 1)
+    if target >= near_fraction(1.0, q):
+        return 1.5
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if near_fraction(mid, q) < target else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def sparse_radius(n: int, q: int, degree: float) -> float:
+    """The earlier bench's radius (a ball's volume fraction with 15 % / 20 % added for the
+    boundary): fewer neighbours than ``degree`` in small 3-D networks, where the cube's
+    boundary cuts more (3-D 10, 20, 30: 5.2, 8.2 and 9.7 neighbours for 12)."""
     if q == 2:
         return 1.15 * math.sqrt(degree / ((n - 1) * math.pi))
     return 1.2 * (degree / ((n - 1) * 4.0 / 3.0 * math.pi)) ** (1.0 / 3.0)
@@ -57,14 +84,14 @@ def make(q: int, n: int, kind: str):
 
     if kind == "complete":
         return network(n, q, noise_distance=1e-3, seed=0), 0, None
-    degree = {"radius": 10.0 if q == 2 else 12.0, "flex": 6.0}[kind]
-    radius = min(radius_for(n, q, degree), 1.5)
+    degree = {"radius": 10.0 if q == 2 else 12.0, "sparse": 12.0, "flex": 6.0}[kind]
+    radius = min((sparse_radius if kind == "sparse" else radius_for)(n, q, degree), 1.5)
     for seed in range(100):
         p = network(n, q, radius=radius, noise_distance=1e-3, seed=seed)
         rigid = rigidity(p.measured, q).rigid
         if kind == "flex" and not rigid:
             return p, seed, radius
-        if kind == "radius" and rigid and is_connected(p.measured):
+        if kind in ("radius", "sparse") and rigid and is_connected(p.measured):
             return p, seed, radius
     raise RuntimeError(f"no network for {q}-D, {n} points, {kind}")
 
