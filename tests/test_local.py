@@ -98,7 +98,7 @@ def test_a_box_that_holds_two_flips_is_refused_and_one_configuration_is_accepted
     # one configuration, within 0.8 of the factor of its first-order widths: accepted
     lower, upper = _around(p, SA, WA, 3.2)
     assert (upper - lower)[iu].max() > tol  # wider than the tolerance: the test is asked
-    X, passed = one_solution(lower, upper, **kw)
+    X, passed, _ = one_solution(lower, upper, **kw)
     assert passed
     S = squared_distances(X)[iu]
     assert np.all((S >= lower[iu]) & (S <= upper[iu]))  # the point it returns is in the box
@@ -107,7 +107,7 @@ def test_a_box_that_holds_two_flips_is_refused_and_one_configuration_is_accepted
     la, ua = _around(p, SA, WA, 1.0)
     lb, ub = _around(p, SB, WB, 1.0)
     lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
-    X, passed = one_solution(lower, upper, **kw)
+    X, passed, _ = one_solution(lower, upper, **kw)
     assert not passed and X is not None  # a configuration found, the box refused
     # what refuses it is the factor or the probes, not the search for a first configuration:
     # with a huge factor and no probe it passes; the pair probe alone and the mirror alone
@@ -249,3 +249,81 @@ def test_a_stopped_search_has_visited_the_half_that_holds_a_configuration(monkey
     assert np.all((d2 >= s.lower - 1e-9) & (d2 <= s.upper + 1e-9))
     monkeypatch.setattr(search_module, "_holds", lambda box, point: False)
     assert len(solve(p, max_boxes=10).solutions) == 0
+
+
+def _folded_starts(seeds):
+    """Generated 2-D networks of 40 points whose truth is inside the smoothed ranges, each
+    with one point of 3-6 neighbours mirrored through the line of two of them, where a pull
+    alone does not get back into the ranges: ``(lower, upper, measured, start)``."""
+    from locsolve.bounds.smoothing import smooth
+    from locsolve.embed import reflect, residual
+
+    for seed in seeds:
+        p = network(40, 2, radius=0.3, noise_distance=1e-3, seed=seed)
+        lower, upper, conflict = smooth(p.lower, p.upper)
+        if conflict is not None or residual(p.truth, lower, upper) > 0:
+            continue
+        degree = p.measured.sum(axis=1)
+        for i in np.flatnonzero((degree >= 3) & (degree <= 6)):
+            face = list(np.flatnonzero(p.measured[i])[:2])
+            Y = reflect(p.truth, face, [i])
+            if residual(pull(Y, lower, upper, margin=0.1), lower, upper) > 0:
+                yield lower, upper, p.measured, Y
+
+
+def test_a_fold_is_placed_again(monkeypatch):
+    """A point mirrored to the wrong side of its neighbours is a local minimum of the pull
+    (bench 2-D 200 at 10 neighbours: the root's embedding had 4 points folded, so the local
+    test never found a configuration); placing the points of missed ranges again finds one
+    from most such starts.  The control: without the repair, from none."""
+    from locsolve.embed import residual
+
+    cases = list(_folded_starts(range(12)))
+    assert len(cases) >= 15
+
+    def found():
+        hits = 0
+        for lower, upper, measured, Y in cases:
+            X = feasible_point(lower, upper, 2, measured, start=Y)
+            assert X is None or residual(X, lower, upper) == 0.0
+            hits += X is not None
+        return hits
+
+    assert found() >= 0.8 * len(cases)
+    monkeypatch.setattr(local, "REPAIRS", 0)
+    assert found() <= 0.2 * len(cases)
+
+
+def test_a_refused_box_names_the_pair_to_bisect():
+    """A box refused on its first-order widths names the pair furthest beyond its allowance,
+    one refused by the pair probe the probed pair, whose bisection at its midpoint puts the
+    two configurations in different halves; an accepted box names none."""
+    from locsolve.bnp.search import Box, split
+
+    p, A, B = _two_flips(0.75)
+    iu = np.triu_indices(p.n, 1)
+    SA, SB = squared_distances(A), squared_distances(B)
+    data = np.where(p.measured, p.upper - p.lower, 0.0)
+    tol = 25.0 * data.max()
+    kw = dict(q=2, measured=p.measured, data_lower=p.lower, data_upper=p.upper, widths=tol)
+    WA = first_order_widths(A, p.measured, data)
+    lower, upper = _around(p, SA, WA, 3.2)
+    X, passed, pair = one_solution(lower, upper, factor=8.0, **kw)
+    assert passed and pair is None
+    X, passed, pair = one_solution(lower, upper, factor=4.0, **kw)
+    W = first_order_widths(X, p.measured, data)
+    over = (upper - lower)[iu] / np.maximum(tol, 4.0 * W[iu])
+    k = int(np.argmax(over))
+    assert not passed and over[k] > 1.0 and pair == (iu[0][k], iu[1][k])
+    # both flips in one box: the pair probe finds the second in the far quarter of its pair
+    WB = first_order_widths(B, p.measured, data)
+    la, ua = _around(p, SA, WA, 1.0)
+    lb, ub = _around(p, SB, WB, 1.0)
+    lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
+    X, passed, pair = one_solution(lower, upper, factor=1e6, mirror=False, **kw)
+    assert not passed and pair is not None
+    left, right = split(Box(lower, upper), tol, pair)
+    assert left.split == right.split == pair
+    i, j = pair
+    halves = {bool(S[i, j] <= left.upper[i, j]) for S in (SA, SB)}
+    assert halves == {True, False}  # the two flips are in different halves

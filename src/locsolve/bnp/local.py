@@ -16,6 +16,8 @@ nothing away: it only stops bisecting it.
 
 from __future__ import annotations
 
+from itertools import combinations, islice
+
 import numpy as np
 
 from locsolve.embed import (cholesky_embed, kabsch, pull, refine, reflect, residual,
@@ -26,6 +28,8 @@ from locsolve.graph import edges, required_rank, rigidity_matrix
 PROBES = 2
 #: pull iterations of a probe (most probes find nothing: the region does not reach that end)
 PROBE_ITERATIONS = 20
+#: rounds of placing the points of missed ranges again when a pull stalls (:func:`feasible_point`)
+REPAIRS = 3
 #: X counts as infinitesimally rigid when the smallest of its ``required_rank`` singular values
 #: is at least this fraction of the largest (below it the first-order widths are meaningless)
 RANK_RTOL = 1e-8
@@ -73,7 +77,72 @@ def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray
     if residual(X, lower, upper) == 0.0:
         return X
     X = pull(X, lower, upper, margin=0.1, iterations=iterations, stop=stop)
+    for _ in range(REPAIRS):
+        bad = _missed(X, lower, upper)
+        if not bad.any() or (stop is not None and stop()):
+            break
+        # a fold (bench 2-D 200 at 10 neighbours: 4 points on the wrong side of their
+        # neighbours) is a local minimum of the pull; its points are placed again
+        X = pull(replace_points(X, bad, lower, upper, fit), lower, upper, margin=0.1,
+                 iterations=iterations, stop=stop)
     return X if residual(X, lower, upper) == 0.0 else None
+
+
+def _missed(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(n,) the points of a pair whose squared distance misses its range."""
+    s = squared_distances(X)
+    miss = (s < lower) | (s > upper)
+    return miss.any(axis=1)
+
+
+def replace_points(X: np.ndarray, bad: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                   fit: np.ndarray, *, subsets: int = 12, steps: int = 10) -> np.ndarray:
+    """X with the ``bad`` points placed again, one at a time, the one with most placed measured
+    neighbours first: from its current position and its mirror images through the lines (2-D)
+    or planes (3-D) of up to ``subsets`` q-subsets of its placed measured neighbours, each
+    fitted (Gauss-Newton on the point alone) to the midpoints of its measured ranges to placed
+    points, the one whose squared distances to every placed point miss their ranges least is
+    kept.  A heuristic: it only proposes a start for :func:`pull`."""
+    q = X.shape[1]
+    X = X.copy()
+    placed = ~bad
+    mid = 0.5 * (lower + upper)
+    todo = list(np.flatnonzero(bad))
+    while todo:
+        counts = [int((fit[i] & placed).sum()) for i in todo]
+        i = todo.pop(int(np.argmax(counts)))
+        nb = np.flatnonzero(fit[i] & placed)
+        others = np.flatnonzero(placed)
+        cands = [X[i]]
+        for face in islice(combinations(nb, q), subsets):
+            cands.append(reflect(X, list(face), [i])[i])
+        best, score = X[i], np.inf
+        for x in cands:
+            x = _fit_point(x, X[nb], mid[i, nb], steps)
+            s = ((x - X[others]) ** 2).sum(axis=1)
+            width = np.maximum(upper[i, others] - lower[i, others], np.finfo(float).tiny)
+            miss = np.maximum(np.maximum(lower[i, others] - s, s - upper[i, others]), 0.0)
+            total = float(((miss / width) ** 2).sum())
+            if total < score:
+                best, score = x, total
+        X[i] = best
+        placed[i] = True
+    return X
+
+
+def _fit_point(x: np.ndarray, anchors: np.ndarray, target: np.ndarray, steps: int) -> np.ndarray:
+    """x moved by Gauss-Newton to squared distances ``target`` from ``anchors`` (k, q)."""
+    if len(anchors) == 0:
+        return x
+    for _ in range(steps):
+        d = x - anchors
+        r = (d * d).sum(axis=1) - target
+        J = 2.0 * d
+        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        x = x + step
+        if not np.isfinite(x).all() or np.abs(step).max() < 1e-12:
+            break
+    return x
 
 
 def mirrors(X: np.ndarray, measured: np.ndarray):
@@ -103,10 +172,15 @@ def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.nda
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
                  probes: int = PROBES, mirror: bool = True, stop=None
-                 ) -> tuple[np.ndarray | None, bool]:
-    """``(X, passed)``: whether the box ``[lower, upper]`` passes the local solution test
+                 ) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
+    """``(X, passed, pair)``: whether the box ``[lower, upper]`` passes the local solution test
     (module docstring), and the configuration X inside it that the test found (None when it
-    found none; the search visits first the half that holds it).  ``data_lower, data_upper``
+    found none; the search visits first the half that holds it), and for a refused box the pair
+    whose bisection answers the refusal, else None: the pair furthest beyond
+    ``factor`` times its first-order width, or the probed pair whose far quarter held a
+    configuration apart from X (bench 2-D 200 at 10 neighbours: one pair at 1.02 times its
+    allowance, never bisected by the widest-range rule, kept every box of the one solution
+    refused).  ``data_lower, data_upper``
     are the measured ranges, ``widths`` the solution widths (one, or (n, n)), all in the same
     units; ``stop()`` (a budget: the box is then refused, which is always allowed) is polled
     in every pull.
@@ -125,19 +199,23 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     ext = (upper - lower)[iu]
     w = widths[iu] if isinstance(widths, np.ndarray) else widths
     if not (ext <= 2.0 * factor * w).all():
-        return None, False
+        return None, False, None
     X = feasible_point(lower, upper, q, measured, stop=stop)
     if X is None or (stop is not None and stop()):
-        return X, False
+        return X, False, None
     W = first_order_widths(X, measured, data_upper - data_lower)
-    if W is None or not (ext <= np.maximum(w, factor * W[iu])).all():
-        return X, False
+    if W is None:
+        return X, False, None
+    over = ext / np.maximum(np.maximum(w, factor * W[iu]), np.finfo(float).tiny)
+    if over.max() > 1.0:
+        k = int(np.argmax(over))
+        return X, False, (int(iu[0][k]), int(iu[1][k]))
     # a point measured to q points only has a mirror image through their hyperplane that
     # meets every measured range exactly: in the box, that is a second configuration
     for Y in (mirrors(X, measured) if mirror else ()):
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
         if residual(Y, lower, upper) == 0.0 and apart(X, Y, measured, data_lower, data_upper):
-            return X, False
+            return X, False, None
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
     for k in np.argsort(-ratio, kind="stable")[:probes]:
@@ -156,7 +234,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
         if Y is None:  # from the quarter's own embedding, which may land on another side
             Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, stop=stop)
         if stop is not None and stop():
-            return X, False
+            return X, False, None
         if Y is not None and apart(X, Y, measured, data_lower, data_upper):
-            return X, False
-    return X, True
+            return X, False, (int(i), int(j))
+    return X, True, None

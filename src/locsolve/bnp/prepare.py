@@ -68,12 +68,13 @@ class Setup:
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
     def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None
-                     ) -> tuple[np.ndarray | None, bool]:
-        """``(X, passed)`` of the local solution test of a box wider than its solution widths
-        (:func:`locsolve.bnp.local.one_solution`; X in internal units), ``(None, False)`` where
-        the test does not apply."""
+                     ) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
+        """``(X, passed, pair)`` of the local solution test of a box wider than its solution
+        widths (:func:`locsolve.bnp.local.one_solution`; X in internal units, ``pair`` the
+        range to bisect for a refused box, or None), ``(None, False, None)`` where the test
+        does not apply."""
         if self.measured is None or self.root is None:
-            return None, False
+            return None, False, None
         lo, hi = self.root
         return one_solution(lower, upper, q=self.dimension, measured=self.measured,
                             data_lower=lo, data_upper=hi, widths=self.widths,

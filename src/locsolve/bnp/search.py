@@ -94,16 +94,21 @@ class SearchRecord:
     stop_reason: str | None = None
 
 
-def split(box: Box, widths: float | np.ndarray | None = None) -> tuple[Box, Box]:
-    """Bisect the widest range, measured in distance, at its midpoint in distance.  With
-    per-pair solution ``widths`` (an array), each range's width counts in proportion to the
-    smallest of them over its own (the same choice when every pair has one width)."""
+def split(box: Box, widths: float | np.ndarray | None = None,
+          pair: tuple[int, int] | None = None) -> tuple[Box, Box]:
+    """Bisect the widest range (or the range of ``pair``), measured in distance, at its
+    midpoint in distance.  With per-pair solution ``widths`` (an array), each range's width
+    counts in proportion to the smallest of them over its own (the same choice when every
+    pair has one width)."""
     lower, upper = box.lower, box.upper
     dl, dh = np.sqrt(lower), np.sqrt(upper)
-    w = np.triu(dh - dl, 1)
-    if isinstance(widths, np.ndarray):
-        w = w * (widths.min() / widths)
-    i, k = np.unravel_index(int(np.argmax(w)), w.shape)
+    if pair is not None:
+        i, k = pair
+    else:
+        w = np.triu(dh - dl, 1)
+        if isinstance(widths, np.ndarray):
+            w = w * (widths.min() / widths)
+        i, k = np.unravel_index(int(np.argmax(w)), w.shape)
     mid = (0.5 * (dl[i, k] + dh[i, k])) ** 2
     left_hi = upper.copy()
     left_hi[i, k] = left_hi[k, i] = mid
@@ -153,9 +158,10 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             if c.empty:
                 rec.infeasible_reason = _root_reason(setup, c)
         within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
-        point, passed = None, False
+        point, passed, pair = None, False, None
         if not c.empty and not within:
-            point, passed = setup.one_solution(c.lower, c.upper, lambda: stop() is not None)
+            point, passed, pair = setup.one_solution(c.lower, c.upper,
+                                                     lambda: stop() is not None)
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY
@@ -174,7 +180,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         else:
             st.boxes_internal += 1
             kind = INTERNAL
-            left, right = split(Box(c.lower, c.upper, box.path), setup.widths)
+            # the pair the local test refused the box on, if any, else the widest range
+            left, right = split(Box(c.lower, c.upper, box.path), setup.widths, pair)
             # the half that holds the local test's configuration first (a search stopped by
             # its budget then reports the solution there; a complete one is the same)
             first, second = (right, left) if _holds(right, point) else (left, right)
