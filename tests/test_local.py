@@ -327,3 +327,24 @@ def test_a_refused_box_names_the_pair_to_bisect():
     i, j = pair
     halves = {bool(S[i, j] <= left.upper[i, j]) for S in (SA, SB)}
     assert halves == {True, False}  # the two flips are in different halves
+
+
+def test_a_second_configuration_within_the_widths_refuses_nothing():
+    """Two flips that differ by less than the solution width on every pair are one solution
+    at that tolerance (a box of the widths may hold both): the mirror and the pair probe then
+    refuse nothing; just below that width they refuse the box."""
+    p, A, B = _two_flips(0.75)
+    SA, SB = squared_distances(A), squared_distances(B)
+    data = np.where(p.measured, p.upper - p.lower, 0.0)
+    WA = first_order_widths(A, p.measured, data)
+    WB = first_order_widths(B, p.measured, data)
+    la, ua = _around(p, SA, WA, 1.0)
+    lb, ub = _around(p, SB, WB, 1.0)
+    lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
+    gap = float(np.abs(SA - SB).max())
+    kw = dict(q=2, measured=p.measured, data_lower=p.lower, data_upper=p.upper, factor=1e6)
+    for probes, mirror in ((0, True), (2, False)):
+        assert one_solution(lower, upper, **kw, widths=1.01 * gap, probes=probes,
+                            mirror=mirror)[1]
+        assert not one_solution(lower, upper, **kw, widths=0.5 * gap, probes=probes,
+                                mirror=mirror)[1]

@@ -169,6 +169,15 @@ def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.nda
     return bool(miss[measured].max(initial=0.0) > 1.0)
 
 
+def _close(X: np.ndarray, Y: np.ndarray, iu, w) -> bool:
+    """Whether X and Y differ by at most the solution width on every pair: at the tolerance
+    they are one solution (a box of the widths could hold both), so Y refuses nothing (bench
+    flexible 2-D 200, its 49-point component: a point of two neighbours and its mirror image
+    0.8 widths apart refused box after box, each then bisected below the widths)."""
+    d = np.abs(squared_distances(X) - squared_distances(Y))[iu]
+    return bool((d <= w).all())
+
+
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
                  probes: int = PROBES, mirror: bool = True, stop=None
@@ -214,7 +223,8 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     # meets every measured range exactly: in the box, that is a second configuration
     for Y in (mirrors(X, measured) if mirror else ()):
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
-        if residual(Y, lower, upper) == 0.0 and apart(X, Y, measured, data_lower, data_upper):
+        if (residual(Y, lower, upper) == 0.0 and not _close(X, Y, iu, w)
+                and apart(X, Y, measured, data_lower, data_upper)):
             return X, False, None
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
@@ -235,6 +245,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
             Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, stop=stop)
         if stop is not None and stop():
             return X, False, None
-        if Y is not None and apart(X, Y, measured, data_lower, data_upper):
+        if (Y is not None and not _close(X, Y, iu, w)
+                and apart(X, Y, measured, data_lower, data_upper)):
             return X, False, (int(i), int(j))
     return X, True, None
