@@ -1,14 +1,17 @@
 #!/usr/bin/env python
 """How bnp scales with the network size (issue 13).
 
-    python scripts/bench_scale.py [--cases all|2d|3d|complete|flex] [--time-limit 120]
+    python scripts/bench_scale.py [--cases all|2d|3d|complete|sparse|flex] [--time-limit 120]
                                   [--only DIM:N[:KIND]] [--json bench-scale.json]
 
 Cases: 2-D networks of 20, 30, 50, 100 and 200 points at the radius that gives about 10
 neighbours each, complete 2-D graphs of 20, 30 and 50 points, 3-D networks of 10, 20, 30 and
-50 points at about 12 neighbours each (each the first seed from 0 whose network is connected
-and generically rigid), and one 2-D network of 200 points at about 6 neighbours that is not
-rigid (solved by its components).  Points uniform in the unit square/cube, ranges value +- 3
+50 points at about 12 neighbours each (10 points: the complete graph, 9 each), the 3-D networks
+of 10, 20 and 30 points of the earlier radius formula (*sparse*: 5.2, 8.2 and 9.7 neighbours;
+each case the first seed from 0 whose network is connected and generically rigid), and one
+2-D network of 200 points at about 6 neighbours that is not rigid (solved by its
+components).  The radius is the one at which the exact fraction of pairs within it
+(:func:`near_fraction`) gives that many neighbours on average.  Points uniform in the unit square/cube, ranges value +- 3
 sigma with sigma = 1e-3 (locsolve.generate.network), default options and a time limit.
 
 Each case runs in its own process (its peak memory is that process's maximum resident set).
@@ -57,11 +60,11 @@ def near_fraction(r: float, q: int) -> float:
 
 def radius_for(n: int, q: int, degree: float) -> float:
     """The sensing radius at which a point has ``degree`` neighbours on average (boundary
-    effects included: the exact fraction of pairs within r); 1.5 (every pair) where even
-    r = 1 gives fewer."""
+    effects included: the exact fraction of pairs within r); 2 (every pair: the square's and
+    the cube's diameters are sqrt 2 and sqrt 3) where even r = 1 gives fewer."""
     target = degree / (n - 1)
     if target >= near_fraction(1.0, q):
-        return 1.5
+        return 2.0
     lo, hi = 0.0, 1.0
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -85,7 +88,7 @@ def make(q: int, n: int, kind: str):
     if kind == "complete":
         return network(n, q, noise_distance=1e-3, seed=0), 0, None
     degree = {"radius": 10.0 if q == 2 else 12.0, "sparse": 12.0, "flex": 6.0}[kind]
-    radius = min((sparse_radius if kind == "sparse" else radius_for)(n, q, degree), 1.5)
+    radius = min((sparse_radius if kind == "sparse" else radius_for)(n, q, degree), 2.0)
     for seed in range(100):
         p = network(n, q, radius=radius, noise_distance=1e-3, seed=seed)
         rigid = rigidity(p.measured, q).rigid

@@ -16,7 +16,7 @@ nothing away: it only stops bisecting it.
 
 from __future__ import annotations
 
-from itertools import combinations, islice
+from itertools import combinations
 
 import numpy as np
 
@@ -63,28 +63,32 @@ def first_order_widths(X: np.ndarray, measured: np.ndarray, widths: np.ndarray
 
 
 def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray, *,
-                   start: np.ndarray | None = None, iterations: int = 50, stop=None
-                   ) -> np.ndarray | None:
+                   start: np.ndarray | None = None, iterations: int = 50,
+                   repairs: int | None = None, stop=None) -> np.ndarray | None:
     """A configuration whose squared distances are all inside the box ``[lower, upper]``, or
     None when none was found: ``start`` (default: the Cholesky embedding of the box's
     midpoint) fitted to the midpoints of the pairs ``fit`` (the measured ones; damped
     Gauss-Newton, the other pairs' ranges are wide enough that this usually meets them too:
     1 s at 200 points, where fitting every pair to its midpoint missed thousands of ranges),
-    then pulled into the box where it still misses (``stop()`` polled before each step)."""
+    then pulled into the box where it still misses; where the pull stalls, up to ``repairs``
+    rounds (default :data:`REPAIRS`) place the points of the missed ranges again
+    (:func:`replace_points`) and pull again.  ``stop()`` is polled in every pull step and
+    for every point placed."""
+    repairs = REPAIRS if repairs is None else repairs
     mid = 0.5 * (lower + upper)
     X = cholesky_embed(mid, q)[0] if start is None else start
     X = refine(X, mid, fit.astype(np.float64), damped=True)
     if residual(X, lower, upper) == 0.0:
         return X
     X = pull(X, lower, upper, margin=0.1, iterations=iterations, stop=stop)
-    for _ in range(REPAIRS):
+    for _ in range(repairs):
         bad = _missed(X, lower, upper)
         if not bad.any() or (stop is not None and stop()):
             break
         # a fold (bench 2-D 200 at 10 neighbours: 4 points on the wrong side of their
         # neighbours) is a local minimum of the pull; its points are placed again
-        X = pull(replace_points(X, bad, lower, upper, fit), lower, upper, margin=0.1,
-                 iterations=iterations, stop=stop)
+        X = pull(replace_points(X, bad, lower, upper, fit, stop=stop), lower, upper,
+                 margin=0.1, iterations=iterations, stop=stop)
     return X if residual(X, lower, upper) == 0.0 else None
 
 
@@ -96,26 +100,32 @@ def _missed(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
 
 
 def replace_points(X: np.ndarray, bad: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                   fit: np.ndarray, *, subsets: int = 12, steps: int = 10) -> np.ndarray:
+                   fit: np.ndarray, *, subsets: int = 12, steps: int = 10, stop=None
+                   ) -> np.ndarray:
     """X with the ``bad`` points placed again, one at a time, the one with most placed measured
     neighbours first: from its current position and its mirror images through the lines (2-D)
-    or planes (3-D) of up to ``subsets`` q-subsets of its placed measured neighbours, each
-    fitted (Gauss-Newton on the point alone) to the midpoints of its measured ranges to placed
-    points, the one whose squared distances to every placed point miss their ranges least is
-    kept.  A heuristic: it only proposes a start for :func:`pull`."""
+    or planes (3-D) of ``subsets`` q-subsets of its placed measured neighbours (all of them, or
+    a sample seeded by the point), each fitted (Gauss-Newton on the point alone) to the
+    midpoints of its measured ranges to placed points; the one whose squared distances to
+    every placed point miss their ranges least is kept.  A heuristic: it only proposes a start
+    for :func:`pull` (``stop()``, polled for every point, ends it early)."""
     q = X.shape[1]
     X = X.copy()
     placed = ~bad
     mid = 0.5 * (lower + upper)
     todo = list(np.flatnonzero(bad))
     while todo:
+        if stop is not None and stop():
+            break
         counts = [int((fit[i] & placed).sum()) for i in todo]
         i = todo.pop(int(np.argmax(counts)))
         nb = np.flatnonzero(fit[i] & placed)
         others = np.flatnonzero(placed)
-        cands = [X[i]]
-        for face in islice(combinations(nb, q), subsets):
-            cands.append(reflect(X, list(face), [i])[i])
+        faces = list(combinations(nb, q))
+        if len(faces) > subsets:  # a sample, not the lexicographic first (all with nb[0])
+            pick = np.random.default_rng(int(i)).choice(len(faces), subsets, replace=False)
+            faces = [faces[k] for k in np.sort(pick)]
+        cands = [X[i]] + [reflect(X, list(face), [i])[i] for face in faces]
         best, score = X[i], np.inf
         for x in cands:
             x = _fit_point(x, X[nb], mid[i, nb], steps)
@@ -178,18 +188,28 @@ def _close(X: np.ndarray, Y: np.ndarray, iu, w) -> bool:
     return bool((d <= w).all())
 
 
+def _differ_most(X: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
+    """The pair on which X and Y differ most against its solution width."""
+    d = np.abs(squared_distances(X) - squared_distances(Y))[iu] / w
+    k = int(np.argmax(d))
+    return int(iu[0][k]), int(iu[1][k])
+
+
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
                  probes: int = PROBES, mirror: bool = True, stop=None
                  ) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
     """``(X, passed, pair)``: whether the box ``[lower, upper]`` passes the local solution test
-    (module docstring), and the configuration X inside it that the test found (None when it
-    found none; the search visits first the half that holds it), and for a refused box the pair
-    whose bisection answers the refusal, else None: the pair furthest beyond
-    ``factor`` times its first-order width, or the probed pair whose far quarter held a
-    configuration apart from X (bench 2-D 200 at 10 neighbours: one pair at 1.02 times its
-    allowance, never bisected by the widest-range rule, kept every box of the one solution
-    refused).  ``data_lower, data_upper``
+    (module docstring), the configuration X inside it that the test found (None when it found
+    none; the search visits first the half that holds it), and for a box refused with a reason
+    the pair whose bisection answers it: the pair furthest beyond its allowance (the larger of
+    its solution width and ``factor`` times its first-order width), the probed pair whose far
+    quarter held a configuration apart from X, or the pair on which a mirror image apart from
+    X differs most (bench 2-D 200 at 10 neighbours: one pair at 1.02 times its allowance,
+    never bisected by the widest-range rule, kept every box of the one solution refused);
+    None otherwise (a box beyond 2 ``factor`` of its widths, no X, no first-order widths, a
+    stop).  A second configuration within the solution widths of X on every pair refuses
+    nothing (:func:`_close`).  ``data_lower, data_upper``
     are the measured ranges, ``widths`` the solution widths (one, or (n, n)), all in the same
     units; ``stop()`` (a budget: the box is then refused, which is always allowed) is polled
     in every pull.
@@ -216,6 +236,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     if W is None:
         return X, False, None
     over = ext / np.maximum(np.maximum(w, factor * W[iu]), np.finfo(float).tiny)
+    over = np.where(np.isnan(over), np.inf, over)
     if over.max() > 1.0:
         k = int(np.argmax(over))
         return X, False, (int(iu[0][k]), int(iu[1][k]))
@@ -225,7 +246,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
         if (residual(Y, lower, upper) == 0.0 and not _close(X, Y, iu, w)
                 and apart(X, Y, measured, data_lower, data_upper)):
-            return X, False, None
+            return X, False, _differ_most(X, Y, iu, w)
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
     for k in np.argsort(-ratio, kind="stable")[:probes]:
@@ -240,9 +261,12 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
             lo[i, j] = lo[j, i] = upper[i, j] - 0.25 * ext[k]
         else:
             hi[i, j] = hi[j, i] = lower[i, j] + 0.25 * ext[k]
-        Y = feasible_point(lo, hi, q, fit, start=X, iterations=PROBE_ITERATIONS, stop=stop)
+        # no repairs: most probes find nothing (the region does not reach that end)
+        Y = feasible_point(lo, hi, q, fit, start=X, iterations=PROBE_ITERATIONS, repairs=0,
+                           stop=stop)
         if Y is None:  # from the quarter's own embedding, which may land on another side
-            Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, stop=stop)
+            Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, repairs=0,
+                               stop=stop)
         if stop is not None and stop():
             return X, False, None
         if (Y is not None and not _close(X, Y, iu, w)

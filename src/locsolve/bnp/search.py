@@ -4,8 +4,8 @@ Sec. 4 and Fig. 2).
 Each box is contracted to a fixpoint (``bounds.contract``); an emptied box is dropped, a box
 whose every range is narrower than the tolerance (or that passes the local solution test,
 ``bnp/local.py``) is a solution box, and any other box is split
-at the midpoint (in distance) of its widest range; the half that holds the local test's
-configuration, if any, is searched first.  Boxes are named by their path from the root
+at the midpoint (in distance) of its widest range, or of the range the local test refused it
+on; the half that holds the local test's configuration, if any, is searched first.  Boxes are named by their path from the root
 (0 = left half, 1 = right half), so records of searches of different subtrees, on any worker,
 fit together into one tree, put in path order (the order of a depth-first search that always
 takes the left half first) whatever order they were searched in.
@@ -102,7 +102,7 @@ def split(box: Box, widths: float | np.ndarray | None = None,
     pair has one width)."""
     lower, upper = box.lower, box.upper
     dl, dh = np.sqrt(lower), np.sqrt(upper)
-    if pair is not None:
+    if pair is not None and dh[pair] > dl[pair]:
         i, k = pair
     else:
         w = np.triu(dh - dl, 1)
