@@ -377,3 +377,47 @@ def test_a_second_configuration_within_the_widths_refuses_nothing():
                             mirror=mirror)[1]
         assert not one_solution(lower, upper, **kw, widths=0.5 * gap, probes=probes,
                                 mirror=mirror)[1]
+
+
+def test_a_continuation_tells_one_curved_region_from_two_solutions(monkeypatch):
+    """Generated 2-D 30, seed 202: four configurations of the local test (found with the
+    continuation off, as the previous version did), each two 0.7 or more apart and all apart
+    by their midpoint; a continuation joins them in two pairs (points
+    20 and 22 swing along one curved region; point 16 flips through its neighbours' line),
+    the two solutions of the network (checked by sweeping the pair between them by hand: in
+    the ranges all the way, and out of them by up to 0.011 across the flip)."""
+    from locsolve.bnp.local import joined
+    from locsolve.bnp.prepare import prepare as setup_of
+    from locsolve.bnp.search import Box, Budget, search
+    from locsolve.options import Options
+
+    p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
+    S = setup_of(p, Options.from_problem(p))
+    with monkeypatch.context() as m:
+        m.setattr(local, "joined", lambda *a, **k: False)
+        rec = search(S, [Box(*S.root)], Budget(10000))
+    points = [b.point for b in rec.solutions if b.point is not None]
+    assert len(points) == 4
+    lo, hi = S.root
+    classes = []
+    for a in range(4):
+        for b in range(a + 1, 4):
+            assert apart(points[a], points[b], S.measured, lo, hi)
+            if joined(points[a], points[b], lo, hi, S.measured):
+                classes.append((a, b))
+    assert len(classes) == 2 and len({x for c in classes for x in c}) == 4
+
+
+def test_a_flexible_network_is_its_components_in_seconds(monkeypatch):
+    """bench_scale's flexible 2-D 200 network at 6 neighbours: its 49-point component's root
+    holds one curved region (the search without the continuation covered it with 361
+    touching solution boxes, 1.11 widths across, in 1174 boxes over 400 s); with it, every
+    component is one box.  The control: without it, incomplete at 10 s."""
+    p = network(200, 2, radius=0.1024304471844337, noise_distance=1e-3, seed=0)
+    r = solve(p, time_limit=60)
+    assert str(r.status) == "complete"
+    solved = [c for c in r.components if c.solved]
+    assert len(solved) == 15 and all(len(c.solutions) == 1 for c in solved)
+    assert sum(r.determined()) == 195
+    monkeypatch.setattr(local, "joined", lambda *a, **k: False)
+    assert str(solve(p, time_limit=10).status) == "incomplete"

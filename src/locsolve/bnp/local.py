@@ -30,6 +30,8 @@ PROBES = 2
 PROBE_ITERATIONS = 20
 #: rounds of placing the points of missed ranges again when a pull stalls (:func:`feasible_point`)
 REPAIRS = 3
+#: steps of the continuation between two configurations (:func:`joined`)
+PATH_STEPS = 40
 #: X counts as infinitesimally rigid when the smallest of its ``required_rank`` singular values
 #: is at least this fraction of the largest (below it the first-order widths are meaningless)
 RANK_RTOL = 1e-8
@@ -188,6 +190,45 @@ def _close(X: np.ndarray, Y: np.ndarray, iu, w) -> bool:
     return bool((d <= w).all())
 
 
+def joined(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+           measured: np.ndarray, *, steps: int = PATH_STEPS, stop=None) -> bool:
+    """Whether a path of configurations inside the box ``[lower, upper]`` joins X and Y, as a
+    continuation finds it: Y aligned to X, the unmeasured pair on which they differ most is
+    moved from X's value to Y's in ``steps`` windows; in each, the last configuration moved a
+    step along the straight line to Y is pulled into the box with that pair inside the window.
+    Joined when every step lands inside without jumping (no point moves more than 3 steps'
+    length from where the step put it) and the end is not :func:`apart` from Y.
+
+    Why: ``apart`` reads a curved region as two (its midpoint leaves the ranges); generated
+    2-D 30, seed 202: two configurations 0.7 apart whose midpoint misses a range by 8.6
+    widths are one region, the pair swept from 0.41 to 0.86 inside the ranges all the way,
+    while the point that flips through its neighbours' line misses them by up to 0.011 on the
+    way.  A heuristic in one direction only: a path not found leaves the box refused."""
+    R, t = kabsch(Y, X)
+    Y = Y @ R + t
+    sX, sY = squared_distances(X), squared_distances(Y)
+    diff = np.abs(sX - sY)
+    diff[measured] = 0.0
+    np.fill_diagonal(diff, 0.0)
+    i, k = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    length = float(np.linalg.norm(Y - X, axis=1).max()) / steps
+    if length == 0.0:
+        return True
+    Z = X
+    for step in range(1, steps + 1):
+        ends = [sX[i, k] + (sY[i, k] - sX[i, k]) * min(f, 1.0)
+                for f in ((step - 0.5) / steps, (step + 0.5) / steps)]
+        lo, hi = lower.copy(), upper.copy()
+        lo[i, k] = lo[k, i] = max(lower[i, k], min(ends))
+        hi[i, k] = hi[k, i] = min(upper[i, k], max(ends))
+        start = Z + (Y - X) / steps
+        Z = pull(start, lo, hi, margin=0.1, iterations=100, stop=stop)
+        if (residual(Z, lo, hi) > 0.0 or (stop is not None and stop())
+                or np.linalg.norm(Z - start, axis=1).max() > 3.0 * length):
+            return False
+    return not apart(Z, Y, measured, lower, upper)
+
+
 def _differ_most(X: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
     """The pair on which X and Y differ most against its solution width."""
     d = np.abs(squared_distances(X) - squared_distances(Y))[iu] / w
@@ -245,7 +286,8 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     for Y in (mirrors(X, measured) if mirror else ()):
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
         if (residual(Y, lower, upper) == 0.0 and not _close(X, Y, iu, w)
-                and apart(X, Y, measured, data_lower, data_upper)):
+                and apart(X, Y, measured, data_lower, data_upper)
+                and not joined(X, Y, lower, upper, measured, stop=stop)):
             return X, False, _differ_most(X, Y, iu, w)
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = squared_distances(X)[iu]
@@ -270,6 +312,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
         if stop is not None and stop():
             return X, False, None
         if (Y is not None and not _close(X, Y, iu, w)
-                and apart(X, Y, measured, data_lower, data_upper)):
+                and apart(X, Y, measured, data_lower, data_upper)
+                and not joined(X, Y, lower, upper, measured, stop=stop)):
             return X, False, (int(i), int(j))
     return X, True, None
