@@ -379,13 +379,15 @@ def test_a_second_configuration_within_the_widths_refuses_nothing():
                                 mirror=mirror)[1]
 
 
-def test_a_continuation_tells_one_curved_region_from_two_solutions(monkeypatch):
+def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch):
     """Generated 2-D 30, seed 202: four configurations of the local test (found with the
-    continuation off, as the previous version did), each two 0.7 or more apart and all apart
-    by their midpoint; a continuation joins them in two pairs (points
-    20 and 22 swing along one curved region; point 16 flips through its neighbours' line),
-    the two solutions of the network (checked by sweeping the pair between them by hand: in
-    the ranges all the way, and out of them by up to 0.011 across the flip)."""
+    continuation off), all apart by their midpoint.  Triangle P17-P21-P23 (indices 16, 20, 22)
+    cannot flatten in the root box (the shortest |20-22| allowed is 0.1431, the largest
+    difference of their distances to 16 is 0.1417), so its orientation, relative to any
+    other triangle that cannot flatten, is the same all along any path in the box; it differs
+    between configurations, and so does point 15's flip: four regions, and no path is found
+    between any two (an earlier version, which ended its path where its sweep ended, joined
+    three of these pairs)."""
     from locsolve.bnp.local import joined
     from locsolve.bnp.prepare import prepare as setup_of
     from locsolve.bnp.search import Box, Budget, search
@@ -399,20 +401,47 @@ def test_a_continuation_tells_one_curved_region_from_two_solutions(monkeypatch):
     points = [b.point for b in rec.solutions if b.point is not None]
     assert len(points) == 4
     lo, hi = S.root
-    classes = []
     for a in range(4):
         for b in range(a + 1, 4):
             assert apart(points[a], points[b], S.measured, lo, hi)
-            if joined(points[a], points[b], lo, hi, S.measured):
-                classes.append((a, b))
-    assert len(classes) == 2 and len({x for c in classes for x in c}) == 4
+            assert not joined(points[a], points[b], lo, hi, S.measured)
+
+
+def test_a_segment_inside_the_box_matches_dense_sampling():
+    """The closed form of the smallest squared distance along a segment against 2001
+    sampled points of it: a segment that stays inside passes, one whose middle leaves a
+    range (a point passing close to another) fails."""
+    from locsolve.bnp.local import _segment_inside
+
+    rng = np.random.default_rng(7)
+    for trial in range(40):
+        A = rng.uniform(0, 1, (6, 2))
+        B = A + rng.normal(0, 0.3, (6, 2))
+        t = np.linspace(0.0, 1.0, 2001)[:, None, None]
+        path = A[None] + t * (B - A)[None]
+        S = np.array([squared_distances(P) for P in path])
+        # between samples the exact minimum is lower by up to (1/2000)^2 |e|^2 / 4
+        lower = S.min(axis=0) - 1e-6
+        upper = S.max(axis=0) + 1e-6
+        np.fill_diagonal(lower, 0.0)
+        np.fill_diagonal(upper, 0.0)
+        assert _segment_inside(A, B, lower, upper)
+        # a lower bound between the ends' values and the dip: the ends are in, the middle not
+        ends = np.minimum(squared_distances(A), squared_distances(B))
+        dip = ends - S.min(axis=0)
+        i, k = np.unravel_index(int(np.argmax(np.triu(dip, 1))), dip.shape)
+        if dip[i, k] > 1e-4:
+            cut = lower.copy()
+            cut[i, k] = cut[k, i] = S.min(axis=0)[i, k] + 0.5 * dip[i, k]
+            assert not _segment_inside(A, B, cut, upper)
 
 
 def test_a_flexible_network_is_its_components_in_seconds(monkeypatch):
-    """bench_scale's flexible 2-D 200 network at 6 neighbours: its 49-point component's root
-    holds one curved region (the search without the continuation covered it with 361
-    touching solution boxes, 1.11 widths across, in 1174 boxes over 400 s); with it, every
-    component is one box.  The control: without it, incomplete at 10 s."""
+    """bench_scale's flexible 2-D 200 network at 6 neighbours: in its 49-point component's
+    root the probe's second configuration is joined to X by a path shown inside the box (the
+    search without it covered the component with 361 touching solution boxes, 1.11 widths
+    across, in 1174 boxes over 400 s); with it, every component is solved in 17 boxes.  The
+    control: without it, incomplete at 10 s."""
     p = network(200, 2, radius=0.1024304471844337, noise_distance=1e-3, seed=0)
     r = solve(p, time_limit=60)
     assert str(r.status) == "complete"

@@ -32,6 +32,8 @@ PROBE_ITERATIONS = 20
 REPAIRS = 3
 #: steps of the continuation between two configurations (:func:`joined`)
 PATH_STEPS = 40
+#: halvings of a path segment that leaves the box (:func:`joined`)
+SPLITS = 4
 #: X counts as infinitesimally rigid when the smallest of its ``required_rank`` singular values
 #: is at least this fraction of the largest (below it the first-order widths are meaningless)
 RANK_RTOL = 1e-8
@@ -192,18 +194,22 @@ def _close(X: np.ndarray, Y: np.ndarray, iu, w) -> bool:
 
 def joined(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
            measured: np.ndarray, *, steps: int = PATH_STEPS, stop=None) -> bool:
-    """Whether a path of configurations inside the box ``[lower, upper]`` joins X and Y, as a
-    continuation finds it: Y aligned to X, the unmeasured pair on which they differ most is
-    moved from X's value to Y's in ``steps`` windows; in each, the last configuration moved a
-    step along the straight line to Y is pulled into the box with that pair inside the window.
-    Joined when every step lands inside without jumping (no point moves more than 3 steps'
-    length from where the step put it) and the end is not :func:`apart` from Y.
+    """Whether a path inside the box ``[lower, upper]`` was found from X to Y (both inside
+    it): a polygon of configurations, every straight segment of it shown inside the box
+    (:func:`_segment_inside`), so X and Y are in one connected region of the box.
 
-    Why: ``apart`` reads a curved region as two (its midpoint leaves the ranges); generated
-    2-D 30, seed 202: two configurations 0.7 apart whose midpoint misses a range by 8.6
-    widths are one region, the pair swept from 0.41 to 0.86 inside the ranges all the way,
-    while the point that flips through its neighbours' line misses them by up to 0.011 on the
-    way.  A heuristic in one direction only: a path not found leaves the box refused."""
+    The vertices: Y aligned to X; the unmeasured pair on which they differ most is moved from
+    X's value to Y's in ``steps`` windows, and in each the last vertex, moved its share of
+    the way left to Y, is pulled into the box with that pair inside the window; the last
+    vertex is Y itself.  A segment that leaves the box is halved (up to :data:`SPLITS` times)
+    at its midpoint pulled into the box.  Not found (False) when a vertex cannot be pulled in, a segment stays
+    outside, or ``stop()`` says so: the box is then refused, which is always allowed.
+
+    Why: :func:`apart` reads a curved region as two (its midpoint leaves the ranges).  An
+    earlier version ended its path where the sweep ended and asked ``apart`` of that end and
+    Y: the review showed it joined two regions of generated 2-D 30, seed 202, that no path
+    joins (points 20 and 22 each side of each other around point 16; triangle 16-20-22 cannot
+    flatten in the box, so its orientation cannot change)."""
     R, t = kabsch(Y, X)
     Y = Y @ R + t
     sX, sY = squared_distances(X), squared_distances(Y)
@@ -211,22 +217,59 @@ def joined(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     diff[measured] = 0.0
     np.fill_diagonal(diff, 0.0)
     i, k = np.unravel_index(int(np.argmax(diff)), diff.shape)
-    length = float(np.linalg.norm(Y - X, axis=1).max()) / steps
-    if length == 0.0:
-        return True
     Z = X
     for step in range(1, steps + 1):
-        ends = [sX[i, k] + (sY[i, k] - sX[i, k]) * min(f, 1.0)
-                for f in ((step - 0.5) / steps, (step + 0.5) / steps)]
-        lo, hi = lower.copy(), upper.copy()
-        lo[i, k] = lo[k, i] = max(lower[i, k], min(ends))
-        hi[i, k] = hi[k, i] = min(upper[i, k], max(ends))
-        start = Z + (Y - X) / steps
-        Z = pull(start, lo, hi, margin=0.1, iterations=100, stop=stop)
-        if (residual(Z, lo, hi) > 0.0 or (stop is not None and stop())
-                or np.linalg.norm(Z - start, axis=1).max() > 3.0 * length):
+        if step == steps:
+            nxt = Y
+        else:
+            ends = [sX[i, k] + (sY[i, k] - sX[i, k]) * f
+                    for f in ((step - 0.5) / steps, (step + 0.5) / steps)]
+            lo, hi = lower.copy(), upper.copy()
+            lo[i, k] = lo[k, i] = max(lower[i, k], min(ends))
+            hi[i, k] = hi[k, i] = min(upper[i, k], max(ends))
+            nxt = pull(Z + (Y - Z) / (steps - step + 1), lo, hi, margin=0.1, iterations=100,
+                       stop=stop)
+            if residual(nxt, lower, upper) > 0.0:
+                return False
+        if stop is not None and stop():
             return False
-    return not apart(Z, Y, measured, lower, upper)
+        if not _reach(Z, nxt, lower, upper, SPLITS, stop):
+            return False
+        Z = nxt
+    return True
+
+
+def _reach(A, B, lower, upper, depth: int, stop) -> bool:
+    """Whether a polygon inside the box joins A and B: their segment, or, up to ``depth``
+    halvings, the segments through its midpoint pulled into the box."""
+    if _segment_inside(A, B, lower, upper):
+        return True
+    if depth == 0 or (stop is not None and stop()):
+        return False
+    mid = pull(0.5 * (A + B), lower, upper, margin=0.1, iterations=100, stop=stop)
+    return (residual(mid, lower, upper) == 0.0 and _reach(A, mid, lower, upper, depth - 1, stop)
+            and _reach(mid, B, lower, upper, depth - 1, stop))
+
+
+def _segment_inside(A: np.ndarray, B: np.ndarray, lower: np.ndarray, upper: np.ndarray
+                    ) -> bool:
+    """Whether every configuration on the straight segment from A to B (both inside the
+    box) is inside the box: along it each squared distance |d + t e|^2 is a convex quadratic
+    in t, so its largest value is at an end and its smallest is |d|^2 - (d.e)^2 / |e|^2 where
+    t* = -(d.e) / |e|^2 lies in (0, 1); with a margin of 8 ulps of the terms for rounding."""
+    n = len(A)
+    iu, ju = np.triu_indices(n, 1)
+    d = A[iu] - A[ju]
+    e = (B[iu] - B[ju]) - d
+    dd, de, ee = (d * d).sum(axis=1), (d * e).sum(axis=1), (e * e).sum(axis=1)
+    ends = np.maximum(dd, ((d + e) ** 2).sum(axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tstar = np.where(ee > 0.0, -de / ee, 0.0)
+        low = np.where((tstar > 0.0) & (tstar < 1.0), dd - de * de / ee, np.minimum(
+            dd, ((d + e) ** 2).sum(axis=1)))
+    slack = 8.0 * np.finfo(float).eps * (dd + ee + 1.0)
+    L, H = lower[iu, ju], upper[iu, ju]
+    return bool(np.all(low - slack >= L) and np.all(ends + slack <= H))
 
 
 def _differ_most(X: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
