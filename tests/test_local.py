@@ -168,10 +168,16 @@ def test_the_probe_keeps_two_flips_within_the_factor_apart(monkeypatch):
     """Generated 2-D network of 30 points (study_local's seed 202): point P16 has two positions
     whose box spans only 7.9 first-order widths, within the factor 8; the probe for a second
     configuration at the ends of the widest pair finds the other (their midpoint misses a
-    measured range by 22 widths).  Without the probe the two are one solution box."""
+    measured range by 22 widths).  Without the probe the two are one solution box.
+
+    The network has four regions (test_no_path_joins_regions_an_unflattenable_triangle_keeps_
+    apart).  Three are in local-test boxes proven apart (``local.separated``), which the
+    merge keeps apart; the fourth lies in a box narrower than its widths, without a
+    configuration, that touches one of them: 3 solutions, a known undercount by one.  Without
+    the local test the touching boxes give 2 (nothing tells them apart)."""
     p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
     r = solve(p, time_limit=60)
-    assert str(r.status) == "complete" and len(r.solutions) == 2
+    assert str(r.status) == "complete" and len(r.solutions) == 3
     assert all(s.certified == "feasible" for s in r.solutions)
     off = solve(p, time_limit=60, local=False)
     assert len(off.solutions) == 2
@@ -450,3 +456,42 @@ def test_a_flexible_network_is_its_components_in_seconds(monkeypatch):
     assert sum(r.determined()) == 195
     monkeypatch.setattr(local, "joined", lambda *a, **k: False)
     assert str(solve(p, time_limit=10).status) == "incomplete"
+
+
+def test_touching_groups_keep_proven_distinct_configurations_apart_through_a_chain():
+    """A joins B (no configuration), B touches C: C's configuration is distinct from A's, so
+    C stays alone whichever box the sweep meets first; without ``distinct`` all three join.
+    And on seed 202 the separation of its four regions is proven pair by pair."""
+    from locsolve.bnp.finish import touching_groups
+    from locsolve.bnp.search import Box
+
+    def box(x0, point):
+        lo = np.array([[0.0, x0], [x0, 0.0]])
+        return Box(lo, lo + np.array([[0.0, 1.0], [1.0, 0.0]]), point=point)
+
+    X, Y = np.zeros((2, 1)), np.ones((2, 1))
+    for boxes in ([box(0, X), box(1, None), box(2, Y)], [box(2, Y), box(1, None), box(0, X)]):
+        assert len(set(touching_groups(boxes, 1e-9))) == 1
+        labels = touching_groups(boxes, 1e-9, lambda u, v: u is not v)
+        assert len(set(labels)) == 2
+        with_x = [g for b, g in zip(boxes, labels) if b.point is X][0]
+        with_y = [g for b, g in zip(boxes, labels) if b.point is Y][0]
+        assert with_x != with_y
+
+
+def test_separated_needs_a_triangle_that_cannot_flatten():
+    """Two flips of a point measured to two others: the triangle of the point and its two
+    neighbours flips, so another unflattenable triangle agrees in one and not the other:
+    separated.  A congruent copy (reflected whole) is not; with ranges so wide that every
+    triangle may flatten, nothing is proven."""
+    from locsolve.bnp.local import separated
+    from locsolve.bounds.smoothing import smooth
+
+    p, A, B = _two_flips(1.0)
+    lower, upper, _ = smooth(p.lower, p.upper)
+    assert separated(A, B, lower, upper, p.measured)
+    assert not separated(A, A * np.array([-1.0, 1.0]) + 2.0, lower, upper, p.measured)
+    wide = np.zeros_like(upper)
+    big = np.full_like(upper, 100.0)
+    np.fill_diagonal(big, 0.0)
+    assert not separated(A, B, wide, big, p.measured)

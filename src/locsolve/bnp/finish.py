@@ -21,11 +21,12 @@ from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.bnp.gauge import gauge_solution
+from locsolve.bnp.local import separated
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
 
-def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
+def touching_groups(boxes: list[Box], slack: float | np.ndarray, distinct=None) -> np.ndarray:
     """Group label of each box: boxes that touch (within ``slack``), directly or in a chain,
     share a label; labels are numbered in order of first appearance.
 
@@ -33,6 +34,11 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     number of boxes: only boxes whose ranges overlap on that pair are compared, and only those
     not yet in the same group (a search that went deep in one spot leaves thousands of boxes
     within the slack of each other: one group, found without comparing every pair).
+
+    ``distinct(X, Y)``: whether the configurations of two local-test boxes (``Box.point``) are
+    proven to lie in different regions (``local.separated``); two groups holding such a pair
+    are not joined however their boxes touch (generated 2-D 30, seed 202: four regions in
+    four local boxes, merged into two solutions by touch).
     """
     k = len(boxes)
     if k == 0:
@@ -40,6 +46,7 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     L = np.array([b.lower for b in boxes])
     H = np.array([b.upper for b in boxes])
     comp = np.arange(k)
+    points = [b.point for b in boxes]
     spread = L.max(axis=0) - L.min(axis=0)
     i, j = np.unravel_index(int(np.argmax(spread)), spread.shape)
     order = np.argsort(L[:, i, j], kind="stable")
@@ -56,11 +63,24 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
             continue
         touch = (np.all(L[a] <= H[cand] + slack, axis=(1, 2))
                  & np.all(L[cand] <= H[a] + slack, axis=(1, 2)))
-        if touch.any():
-            merged = np.unique(np.append(comp[cand[touch]], comp[a]))
-            comp[np.isin(comp, merged)] = merged[0]
+        if distinct is None:
+            if touch.any():
+                merged = np.unique(np.append(comp[cand[touch]], comp[a]))
+                comp[np.isin(comp, merged)] = merged[0]
+            continue
+        for c in cand[touch]:
+            ga, gc = comp[a], comp[c]
+            if ga != gc and not _kept_apart(comp, points, ga, gc, distinct):
+                comp[comp == gc] = ga
     first: dict[int, int] = {}
     return np.array([first.setdefault(int(r), len(first)) for r in comp], dtype=np.intp)
+
+
+def _kept_apart(comp, points, ga, gc, distinct) -> bool:
+    """Whether groups ``ga`` and ``gc`` hold local-test configurations proven distinct."""
+    xs = [points[t] for t in np.flatnonzero(comp == ga) if points[t] is not None]
+    ys = [points[t] for t in np.flatnonzero(comp == gc) if points[t] is not None]
+    return any(distinct(X, Y) for X in xs for Y in ys)
 
 
 def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Result:
@@ -85,13 +105,19 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         status, stop_reason = Status.COMPLETE, None
 
     slack = np.maximum(opts.merge_slack * setup.widths, MERGE_FLOOR)
-    labels = touching_groups(sol, slack)
+    distinct = None
+    if setup.measured is not None and setup.dimension == 2:
+        d_lo, d_hi = setup.root
+
+        def distinct(X, Y):  # proven in different regions of the data (bnp/local.py)
+            return separated(X, Y, d_lo, d_hi, setup.measured)
+    labels = touching_groups(sol, slack, distinct)
     continuum = _continuum(problem, setup, sol, labels, incomplete=status == Status.INCOMPLETE)
     continuous = continuum is not None
     if continuous and pending:
         # a continuum whose search stopped: pieces separated only by unexplored (pending)
         # boxes may be one region, so they are not reported as isolated solutions
-        labels = touching_groups(sol + pending, slack)[:len(sol)]
+        labels = touching_groups(sol + pending, slack, distinct)[:len(sol)]
         _, labels = np.unique(labels, return_inverse=True)
 
     solutions = [_solution(problem, setup, [b for b, g in zip(sol, labels) if g == group],

@@ -272,6 +272,46 @@ def _segment_inside(A: np.ndarray, B: np.ndarray, lower: np.ndarray, upper: np.n
     return bool(np.all(low - slack >= L) and np.all(ends + slack <= H))
 
 
+def separated(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+              measured: np.ndarray) -> bool:
+    """Whether X and Y are proven to lie in different connected regions of the box
+    ``[lower, upper]`` (2-D; False elsewhere): a triangle of a point and two of its measured
+    neighbours whose three distance ranges admit no flat triangle (none is the sum of the
+    other two) keeps its orientation along any path in the box, so two such triangles whose
+    orientations agree in X and disagree in Y (or the reverse: a reflection of the whole
+    changes every sign) cannot be joined.  Generated 2-D 30, seed 202: four regions this way,
+    which touching boxes had merged into two solutions."""
+    if X.shape[1] != 2:
+        return False
+    rows = []
+    for i in range(len(X)):
+        nb = np.flatnonzero(measured[i])
+        if len(nb) >= 2:
+            j, k = np.array(list(combinations(nb, 2))).T
+            rows.append(np.stack([np.full_like(j, i), j, k], axis=1))
+    if not rows:
+        return False
+    i, j, k = np.concatenate(rows).T
+    dl, dh = np.sqrt(np.maximum(lower, 0.0)), np.sqrt(np.maximum(upper, 0.0))
+    pad = 1e-12 * (1.0 + dh.max())  # rounding: a near-touch counts as flat
+
+    def may_equal_sum(c, a, b):  # d_c = d_a + d_b for some distances in the ranges
+        return ((dl[c] <= dh[a] + dh[b] + pad) & (dl[a] + dl[b] <= dh[c] + pad))
+
+    ij, ik, jk = (i, j), (i, k), (j, k)
+    flat = may_equal_sum(jk, ij, ik) | may_equal_sum(ij, ik, jk) | may_equal_sum(ik, ij, jk)
+    i, j, k = i[~flat], j[~flat], k[~flat]
+    if len(i) < 2:
+        return False
+
+    def orient(Z):
+        u, v = Z[j] - Z[i], Z[k] - Z[i]
+        return np.sign(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+
+    agree = orient(X) * orient(Y)
+    return bool((agree > 0).any() and (agree < 0).any())
+
+
 def _differ_most(X: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
     """The pair on which X and Y differ most against its solution width."""
     d = np.abs(squared_distances(X) - squared_distances(Y))[iu] / w
