@@ -458,25 +458,25 @@ def test_a_flexible_network_is_its_components_in_seconds(monkeypatch):
     assert str(solve(p, time_limit=10).status) == "incomplete"
 
 
-def test_touching_groups_keep_proven_distinct_configurations_apart_through_a_chain():
-    """A joins B (no configuration), B touches C: C's configuration is distinct from A's, so
-    C stays alone whichever box the sweep meets first; without ``distinct`` all three join.
-    And on seed 202 the separation of its four regions is proven pair by pair."""
-    from locsolve.bnp.finish import touching_groups
-    from locsolve.bnp.search import Box
+def test_a_touching_group_is_split_by_its_proven_regions_in_any_order():
+    """One touching group of four boxes, three with region keys (two equal): two solutions
+    whatever order the boxes come in, the box without a key with the first key's solution
+    (the review's case: per-pair refusals in sweep order gave 3 for 2 key classes)."""
+    from itertools import permutations
 
-    def box(x0, point):
-        lo = np.array([[0.0, x0], [x0, 0.0]])
-        return Box(lo, lo + np.array([[0.0, 1.0], [1.0, 0.0]]), point=point)
+    from locsolve.bnp.finish import split_by_key
 
-    X, Y = np.zeros((2, 1)), np.ones((2, 1))
-    for boxes in ([box(0, X), box(1, None), box(2, Y)], [box(2, Y), box(1, None), box(0, X)]):
-        assert len(set(touching_groups(boxes, 1e-9))) == 1
-        labels = touching_groups(boxes, 1e-9, lambda u, v: u is not v)
+    keys = {"A": b"x", "B": None, "C": b"y", "D": b"x"}
+    for order in permutations("ABCD"):
+        labels = split_by_key(np.zeros(4, dtype=np.intp), [keys[c] for c in order])
         assert len(set(labels)) == 2
-        with_x = [g for b, g in zip(boxes, labels) if b.point is X][0]
-        with_y = [g for b, g in zip(boxes, labels) if b.point is Y][0]
-        assert with_x != with_y
+        by = dict(zip(order, labels))
+        assert by["A"] == by["D"] != by["C"]
+        first = next(c for c in order if keys[c] is not None)
+        assert by["B"] == by[first]
+    # two touching groups keep their own labels; a group without keys is untouched
+    labels = split_by_key(np.array([0, 0, 1, 1]), [b"x", b"y", None, None])
+    assert list(labels) == [0, 1, 2, 2]
 
 
 def test_separated_needs_a_triangle_that_cannot_flatten():

@@ -21,12 +21,12 @@ from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.bnp.gauge import gauge_solution
-from locsolve.bnp.local import separated
+from locsolve.bnp.local import region_key, unflattenable
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
 
-def touching_groups(boxes: list[Box], slack: float | np.ndarray, distinct=None) -> np.ndarray:
+def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     """Group label of each box: boxes that touch (within ``slack``), directly or in a chain,
     share a label; labels are numbered in order of first appearance.
 
@@ -34,11 +34,6 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray, distinct=None) 
     number of boxes: only boxes whose ranges overlap on that pair are compared, and only those
     not yet in the same group (a search that went deep in one spot leaves thousands of boxes
     within the slack of each other: one group, found without comparing every pair).
-
-    ``distinct(X, Y)``: whether the configurations of two local-test boxes (``Box.point``) are
-    proven to lie in different regions (``local.separated``); two groups holding such a pair
-    are not joined however their boxes touch (generated 2-D 30, seed 202: four regions in
-    four local boxes, merged into two solutions by touch).
     """
     k = len(boxes)
     if k == 0:
@@ -46,7 +41,6 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray, distinct=None) 
     L = np.array([b.lower for b in boxes])
     H = np.array([b.upper for b in boxes])
     comp = np.arange(k)
-    points = [b.point for b in boxes]
     spread = L.max(axis=0) - L.min(axis=0)
     i, j = np.unravel_index(int(np.argmax(spread)), spread.shape)
     order = np.argsort(L[:, i, j], kind="stable")
@@ -63,24 +57,27 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray, distinct=None) 
             continue
         touch = (np.all(L[a] <= H[cand] + slack, axis=(1, 2))
                  & np.all(L[cand] <= H[a] + slack, axis=(1, 2)))
-        if distinct is None:
-            if touch.any():
-                merged = np.unique(np.append(comp[cand[touch]], comp[a]))
-                comp[np.isin(comp, merged)] = merged[0]
-            continue
-        for c in cand[touch]:
-            ga, gc = comp[a], comp[c]
-            if ga != gc and not _kept_apart(comp, points, ga, gc, distinct):
-                comp[comp == gc] = ga
+        if touch.any():
+            merged = np.unique(np.append(comp[cand[touch]], comp[a]))
+            comp[np.isin(comp, merged)] = merged[0]
     first: dict[int, int] = {}
     return np.array([first.setdefault(int(r), len(first)) for r in comp], dtype=np.intp)
 
 
-def _kept_apart(comp, points, ga, gc, distinct) -> bool:
-    """Whether groups ``ga`` and ``gc`` hold local-test configurations proven distinct."""
-    xs = [points[t] for t in np.flatnonzero(comp == ga) if points[t] is not None]
-    ys = [points[t] for t in np.flatnonzero(comp == gc) if points[t] is not None]
-    return any(distinct(X, Y) for X in xs for Y in ys)
+def split_by_key(labels: np.ndarray, keys: list) -> np.ndarray:
+    """``labels`` of touching groups split by the region keys of their boxes (None: no key):
+    a group whose keyed boxes have several keys holds that many regions proven distinct
+    (``local.region_key``), one solution each; its boxes without a key join the first key's.
+    Never more solutions than proven regions, whatever order the boxes come in; labels are
+    numbered in order of first appearance."""
+    out = [(int(g), key) for g, key in zip(labels, keys)]
+    firsts: dict[int, object] = {}
+    for g, key in out:
+        if key is not None:
+            firsts.setdefault(g, key)
+    first: dict[tuple, int] = {}
+    return np.array([first.setdefault((g, key if key is not None else firsts.get(g)),
+                                      len(first)) for g, key in out], dtype=np.intp)
 
 
 def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Result:
@@ -105,19 +102,20 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         status, stop_reason = Status.COMPLETE, None
 
     slack = np.maximum(opts.merge_slack * setup.widths, MERGE_FLOOR)
-    distinct = None
-    if setup.measured is not None and setup.dimension == 2:
-        d_lo, d_hi = setup.root
-
-        def distinct(X, Y):  # proven in different regions of the data (bnp/local.py)
-            return separated(X, Y, d_lo, d_hi, setup.measured)
-    labels = touching_groups(sol, slack, distinct)
+    labels = touching_groups(sol, slack)
+    keys = [None] * len(sol)
+    if setup.measured is not None and setup.dimension == 2 and any(
+            b.point is not None for b in sol):
+        # regions proven distinct within a touching group stay apart (bnp/local.py)
+        triangles = unflattenable(*setup.root, setup.measured)
+        keys = [None if b.point is None else region_key(b.point, triangles) for b in sol]
+        labels = split_by_key(labels, keys)
     continuum = _continuum(problem, setup, sol, labels, incomplete=status == Status.INCOMPLETE)
     continuous = continuum is not None
     if continuous and pending:
         # a continuum whose search stopped: pieces separated only by unexplored (pending)
         # boxes may be one region, so they are not reported as isolated solutions
-        labels = touching_groups(sol + pending, slack, distinct)[:len(sol)]
+        labels = split_by_key(touching_groups(sol + pending, slack)[:len(sol)], keys)
         _, labels = np.unique(labels, return_inverse=True)
 
     solutions = [_solution(problem, setup, [b for b, g in zip(sol, labels) if g == group],

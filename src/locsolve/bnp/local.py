@@ -272,44 +272,57 @@ def _segment_inside(A: np.ndarray, B: np.ndarray, lower: np.ndarray, upper: np.n
     return bool(np.all(low - slack >= L) and np.all(ends + slack <= H))
 
 
-def separated(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-              measured: np.ndarray) -> bool:
-    """Whether X and Y are proven to lie in different connected regions of the box
-    ``[lower, upper]`` (2-D; False elsewhere): a triangle of a point and two of its measured
-    neighbours whose three distance ranges admit no flat triangle (none is the sum of the
-    other two) keeps its orientation along any path in the box, so two such triangles whose
-    orientations agree in X and disagree in Y (or the reverse: a reflection of the whole
-    changes every sign) cannot be joined.  Generated 2-D 30, seed 202: four regions this way,
-    which touching boxes had merged into two solutions."""
-    if X.shape[1] != 2:
-        return False
+def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) -> np.ndarray:
+    """(T, 3) triangles ``(i, j, k)`` of a point i and two of its measured neighbours whose
+    three distance ranges (the square roots of ``[lower, upper]``) admit no flat triangle: no
+    distance can be the sum of the other two (a side that may be 0 is flat too, since the
+    other two ranges then overlap).  Along any path of configurations in the box each keeps
+    its orientation."""
     rows = []
-    for i in range(len(X)):
+    for i in range(len(lower)):
         nb = np.flatnonzero(measured[i])
         if len(nb) >= 2:
             j, k = np.array(list(combinations(nb, 2))).T
             rows.append(np.stack([np.full_like(j, i), j, k], axis=1))
     if not rows:
-        return False
-    i, j, k = np.concatenate(rows).T
+        return np.zeros((0, 3), dtype=np.intp)
+    tri = np.concatenate(rows)
+    i, j, k = tri.T
     dl, dh = np.sqrt(np.maximum(lower, 0.0)), np.sqrt(np.maximum(upper, 0.0))
     pad = 1e-12 * (1.0 + dh.max())  # rounding: a near-touch counts as flat
 
     def may_equal_sum(c, a, b):  # d_c = d_a + d_b for some distances in the ranges
-        return ((dl[c] <= dh[a] + dh[b] + pad) & (dl[a] + dl[b] <= dh[c] + pad))
+        return (dl[c] <= dh[a] + dh[b] + pad) & (dl[a] + dl[b] <= dh[c] + pad)
 
     ij, ik, jk = (i, j), (i, k), (j, k)
     flat = may_equal_sum(jk, ij, ik) | may_equal_sum(ij, ik, jk) | may_equal_sum(ik, ij, jk)
-    i, j, k = i[~flat], j[~flat], k[~flat]
-    if len(i) < 2:
-        return False
+    return tri[~flat]
 
-    def orient(Z):
-        u, v = Z[j] - Z[i], Z[k] - Z[i]
-        return np.sign(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
 
-    agree = orient(X) * orient(Y)
-    return bool((agree > 0).any() and (agree < 0).any())
+def region_key(X: np.ndarray, triangles: np.ndarray) -> bytes | None:
+    """The orientations of ``triangles`` (:func:`unflattenable`) in the 2-D configuration X,
+    up to a reflection of the whole (the first one made positive), as a key: two
+    configurations with different keys are in different regions of the box (some triangle
+    pair agrees in one and not in the other), equal keys prove nothing.  None in 3-D, or
+    without such triangles."""
+    if X.shape[1] != 2 or len(triangles) == 0:
+        return None
+    i, j, k = triangles.T
+    u, v = X[j] - X[i], X[k] - X[i]
+    sign = np.sign(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).astype(np.int8)
+    if sign[0] < 0:
+        sign = -sign
+    return sign.tobytes()
+
+
+def separated(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+              measured: np.ndarray) -> bool:
+    """Whether X and Y are proven to lie in different regions of the box (2-D): their
+    :func:`region_key` differ.  Generated 2-D 30, seed 202: four regions this way, which
+    touching boxes had merged into two solutions."""
+    tri = unflattenable(lower, upper, measured)
+    kx, ky = region_key(X, tri), region_key(Y, tri)
+    return kx is not None and ky is not None and kx != ky
 
 
 def _differ_most(X: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
