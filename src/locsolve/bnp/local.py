@@ -16,12 +16,13 @@ nothing away: it only stops bisecting it.
 
 from __future__ import annotations
 
+import functools
 from itertools import combinations
 
 import numpy as np
 
-from locsolve.embed import (cholesky_embed, kabsch, pull, refine, reflect, residual,
-                            squared_distances)
+from locsolve.embed import (cholesky_embed, kabsch, orientation_determinants, pull, refine,
+                            reflect, residual, squared_distances)
 from locsolve.graph import edges, required_rank, rigidity_matrix
 
 #: pairs of a box probed for a second configuration (:func:`one_solution`)
@@ -183,13 +184,22 @@ def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.nda
     return bool(miss[measured].max(initial=0.0) > 1.0)
 
 
-def _close(X: np.ndarray, Y: np.ndarray, iu, w) -> bool:
-    """Whether X and Y differ by at most the solution width on every pair: at the tolerance
-    they are one solution (a box of the widths could hold both), so Y refuses nothing (bench
-    flexible 2-D 200, its 49-point component: a point of two neighbours and its mirror image
-    0.8 widths apart refused box after box, each then bisected below the widths)."""
-    d = np.abs(squared_distances(X) - squared_distances(Y))[iu]
+def _close(SX: np.ndarray, Y: np.ndarray, iu, w) -> bool:
+    """Whether Y differs from X (squared distances ``SX``) by at most the solution width on
+    every pair: at the tolerance they are one solution (a box of the widths could hold both),
+    so Y refuses nothing (bench flexible 2-D 200, its 49-point component: a point of two
+    neighbours and its mirror image 0.8 widths apart refused box after box, each then
+    bisected below the widths)."""
+    d = np.abs(SX - squared_distances(Y))[iu]
     return bool((d <= w).all())
+
+
+def _second(X, SX, Y, iu, w, lower, upper, measured, data_lower, data_upper, stop) -> bool:
+    """Whether Y (inside the box) is a second solution beside X, as far as the test tells:
+    not within the widths of X (:func:`_close`), :func:`apart` from it, and not
+    :func:`joined` to it inside the box (the cheap tests first)."""
+    return (not _close(SX, Y, iu, w) and apart(X, Y, measured, data_lower, data_upper)
+            and not joined(X, Y, lower, upper, measured, stop=stop))
 
 
 def joined(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -262,11 +272,11 @@ def _segment_inside(A: np.ndarray, B: np.ndarray, lower: np.ndarray, upper: np.n
     d = A[iu] - A[ju]
     e = (B[iu] - B[ju]) - d
     dd, de, ee = (d * d).sum(axis=1), (d * e).sum(axis=1), (e * e).sum(axis=1)
-    ends = np.maximum(dd, ((d + e) ** 2).sum(axis=1))
+    far = ((d + e) ** 2).sum(axis=1)  # the squared distances at B
+    ends = np.maximum(dd, far)
     with np.errstate(invalid="ignore", divide="ignore"):
         tstar = np.where(ee > 0.0, -de / ee, 0.0)
-        low = np.where((tstar > 0.0) & (tstar < 1.0), dd - de * de / ee, np.minimum(
-            dd, ((d + e) ** 2).sum(axis=1)))
+        low = np.where((tstar > 0.0) & (tstar < 1.0), dd - de * de / ee, np.minimum(dd, far))
     slack = 8.0 * np.finfo(float).eps * (dd + ee + 1.0)
     L, H = lower[iu, ju], upper[iu, ju]
     return bool(np.all(low - slack >= L) and np.all(ends + slack <= H))
@@ -307,9 +317,8 @@ def region_key(X: np.ndarray, triangles: np.ndarray) -> bytes | None:
     without such triangles."""
     if X.shape[1] != 2 or len(triangles) == 0:
         return None
-    i, j, k = triangles.T
-    u, v = X[j] - X[i], X[k] - X[i]
-    sign = np.sign(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).astype(np.int8)
+    sign = np.sign(orientation_determinants(X, triangles[:, :2], triangles[:, 2])
+                   ).astype(np.int8)
     if sign[0] < 0:
         sign = -sign
     return sign.tobytes()
@@ -325,9 +334,10 @@ def separated(X: np.ndarray, Y: np.ndarray, lower: np.ndarray, upper: np.ndarray
     return kx is not None and ky is not None and kx != ky
 
 
-def _differ_most(X: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
-    """The pair on which X and Y differ most against its solution width."""
-    d = np.abs(squared_distances(X) - squared_distances(Y))[iu] / w
+def _differ_most(SX: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
+    """The pair on which X (squared distances ``SX``) and Y differ most against its
+    solution width."""
+    d = np.abs(SX - squared_distances(Y))[iu] / w
     k = int(np.argmax(d))
     return int(iu[0][k]), int(iu[1][k])
 
@@ -377,16 +387,18 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     if over.max() > 1.0:
         k = int(np.argmax(over))
         return X, False, (int(iu[0][k]), int(iu[1][k]))
+    SX = squared_distances(X)
+    second = functools.partial(_second, X, SX, iu=iu, w=w, lower=lower, upper=upper,
+                               measured=measured, data_lower=data_lower,
+                               data_upper=data_upper, stop=stop)
     # a point measured to q points only has a mirror image through their hyperplane that
     # meets every measured range exactly: in the box, that is a second configuration
     for Y in (mirrors(X, measured) if mirror else ()):
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
-        if (residual(Y, lower, upper) == 0.0 and not _close(X, Y, iu, w)
-                and apart(X, Y, measured, data_lower, data_upper)
-                and not joined(X, Y, lower, upper, measured, stop=stop)):
-            return X, False, _differ_most(X, Y, iu, w)
+        if residual(Y, lower, upper) == 0.0 and second(Y):
+            return X, False, _differ_most(SX, Y, iu, w)
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
-    s = squared_distances(X)[iu]
+    s = SX[iu]
     for k in np.argsort(-ratio, kind="stable")[:probes]:
         if ratio[k] == 0.0:
             break
@@ -407,8 +419,6 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
                                stop=stop)
         if stop is not None and stop():
             return X, False, None
-        if (Y is not None and not _close(X, Y, iu, w)
-                and apart(X, Y, measured, data_lower, data_upper)
-                and not joined(X, Y, lower, upper, measured, stop=stop)):
+        if Y is not None and second(Y):
             return X, False, (int(i), int(j))
     return X, True, None
