@@ -171,16 +171,17 @@ def test_the_probe_keeps_two_flips_within_the_factor_apart(monkeypatch):
     measured range by 22 widths).  Without the probe the two are one solution box.
 
     The network has four regions (test_no_path_joins_regions_an_unflattenable_triangle_keeps_
-    apart).  Three are in local-test boxes proven apart (``local.separated``), which the
-    merge keeps apart; the fourth lies in a box narrower than its widths, without a
-    configuration, that touches one of them: 3 solutions, a known undercount by one.  Without
-    the local test the touching boxes give 2 (nothing tells them apart)."""
+    apart), all four reported (issue 22: the fourth, in a box narrower than its widths, now
+    has a configuration, the flips' twin check's, and so a region key; it was reported as 3,
+    a known undercount by one), with the local test or without it; the two wide ones are
+    regions that may hold more, the two narrow ones proven single at the tolerance."""
     p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
     r = solve(p, time_limit=60)
-    assert str(r.status) == "complete" and len(r.solutions) == 3
+    assert str(r.status) == "complete" and len(r.solutions) == 4
     assert all(s.certified == "feasible" for s in r.solutions)
+    assert sorted(s.proof for s in r.solutions) == ["", "", "narrow", "narrow"]
     off = solve(p, time_limit=60, local=False)
-    assert len(off.solutions) == 2
+    assert len(off.solutions) == 4
     monkeypatch.setattr(prepare, "one_solution",
                         functools.partial(local.one_solution, probes=0, mirror=False))
     assert len(solve(p, time_limit=60).solutions) == 1  # the control: the probe is what splits
@@ -366,8 +367,9 @@ def test_a_refused_box_names_the_pair_to_bisect():
 
 def test_a_second_configuration_within_the_widths_refuses_nothing():
     """Two flips that differ by less than the solution width on every pair are one solution
-    at that tolerance (a box of the widths may hold both): the mirror and the pair probe then
-    refuse nothing; just below that width they refuse the box."""
+    at that tolerance (a box of the widths may hold both) unless a proof parts them: the pair
+    probe then refuses nothing, the mirror (proven) refuses; just below that width both
+    refuse the box."""
     p, A, B = _two_flips(0.75)
     SA, SB = squared_distances(A), squared_distances(B)
     data = np.where(p.measured, p.upper - p.lower, 0.0)
@@ -378,9 +380,14 @@ def test_a_second_configuration_within_the_widths_refuses_nothing():
     lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
     gap = float(np.abs(SA - SB).max())
     kw = dict(q=2, measured=p.measured, data_lower=p.lower, data_upper=p.upper, factor=1e6)
+    assert local.twins_apart(local.point_flips(p.measured, 2)[0], lower, upper, p.measured)
     for probes, mirror in ((0, True), (2, False)):
-        assert one_solution(lower, upper, **kw, widths=1.01 * gap, probes=probes,
-                            mirror=mirror)[1]
+        accepted = one_solution(lower, upper, **kw, widths=1.01 * gap, probes=probes,
+                                mirror=mirror)[1]
+        # the mirror is a flip whose twins are proven in different regions here (its
+        # triangle and one beside it cannot flatten): refused within the widths too (issue
+        # 22); the pair probe has no proof and goes by the widths
+        assert accepted == (not mirror)
         assert not one_solution(lower, upper, **kw, widths=0.5 * gap, probes=probes,
                                 mirror=mirror)[1]
 
@@ -396,7 +403,7 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
     three of these pairs)."""
     from locsolve.bnp.local import joined
     from locsolve.bnp.prepare import prepare as setup_of
-    from locsolve.bnp.search import Box, Budget, search
+    from locsolve.bnp.search import Box, Budget, is_solution, search
     from locsolve.options import Options
 
     p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
@@ -404,9 +411,16 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
     with monkeypatch.context() as m:
         m.setattr(local, "joined", lambda *a, **k: False)
         rec = search(S, [Box(*S.root)], Budget(10000))
-    points = [b.point for b in rec.solutions if b.point is not None]
-    assert len(points) == 4
+    # the wide (local-test) boxes' configurations, one per region key (boxes within their
+    # widths carry one too, for the flips' twins: bnp/search.py)
     lo, hi = S.root
+    tri = local.unflattenable(lo, hi, S.measured)
+    by_key = {}
+    for b in rec.solutions:
+        if b.point is not None and not is_solution(b.lower, b.upper, S.widths):
+            by_key.setdefault(local.region_key(b.point, tri), b.point)
+    points = list(by_key.values())
+    assert len(points) == 4
     for a in range(4):
         for b in range(a + 1, 4):
             assert apart(points[a], points[b], S.measured, lo, hi)

@@ -91,9 +91,16 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                 "certified_reason": s.certified_reason or None,
                 "certified_radius": (float(s.certified_radius)
                                      if np.isfinite(s.certified_radius) else None),
+                "proof": s.proof or None,
+                "single": bool(s.proof),
             }
             for s in result.solutions
         ],
+        "solutions_proven": sum(bool(s.proof) for s in result.solutions),
+        "ambiguities": [{"points": [p.labels[i] for i in f.points],
+                         "hinge": [p.labels[i] for i in f.hinge],
+                         "text": f.describe(p.labels)}
+                        for f in getattr(result, "ambiguities", None) or []],
         "orientations": [{"face": [p.labels[i] for i in o.face],
                           "apexes": [p.labels[i] for i in o.apexes], "sign": o.sign}
                          for o in p.orientations],
@@ -114,13 +121,25 @@ def _components(result) -> list[dict[str, Any]] | None:
             for c in comps]
 
 
+def count_phrase(s: dict[str, Any]) -> str:
+    """What the count of a summary (:func:`summary`) claims: ``3 solutions`` when each is
+    proven one (``proof``), else ``at least 3 solutions (1 proven single, 2 regions that
+    may hold more)``."""
+    sols = s["solutions"]
+    regions = sum(not x.get("proof") for x in sols)
+    if not regions:
+        return plural(len(sols), "solution")
+    return (f"at least {plural(len(sols), 'solution')} ({len(sols) - regions} proven single, "
+            f"{plural(regions, 'region')} that may hold more)")
+
+
 def render(s: dict[str, Any], console: Console) -> None:
     """The summary of one solve (:func:`summary`) on ``console``."""
     st = s["stats"]
     title = Text(f"{s['problem']}: ", style="bold")
     title.append(s["status"], style=f"bold {STATUS_STYLE.get(s['status'], '')}")
     nsol = len(s["solutions"])
-    title.append(f" — {plural(nsol, 'solution')}")
+    title.append(f" — {count_phrase(s)}")
     console.print(title)
     if s.get("stop_reason"):
         pending = plural(st["boxes_pending"], "box", "boxes")
@@ -168,12 +187,15 @@ def render(s: dict[str, Any], console: Console) -> None:
         t.add_column("width", justify="right")
         t.add_column("boxes", justify="right")
         t.add_column("certified")
+        t.add_column("one solution")
         if s["orientations"]:
             t.add_column("signs")
         for j, sol in enumerate(s["solutions"], 1):
             row = [str(j), f"{sol['residual']:.3g}", f"{sol['max_width']:.3g}", str(sol["boxes"]),
                    Text(sol.get("certified", "no"),
-                        style="green" if sol.get("certified", "no") != "no" else "yellow")]
+                        style="green" if sol.get("certified", "no") != "no" else "yellow"),
+                   Text(sol.get("proof") or "not proven (a region)",
+                        style="green" if sol.get("proof") else "yellow")]
             if s["orientations"]:
                 sig = " ".join({1: "+", -1: "-", 0: "0"}[x] for x in sol["signs"])
                 row.append(Text(sig + (" ok" if sol["signs_ok"] else " (differs)"),
@@ -188,6 +210,7 @@ def render(s: dict[str, Any], console: Console) -> None:
             some = ", ".join(map(str, which[:8])) + (" ..." if len(which) > 8 else "")
             console.print(Text(f"not certified ({some}): {why or 'no reason recorded'}",
                                style="yellow"))
+        _ambiguities(s, console)
         q = s["dimension"]
         for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
             c = Table(title=f"solution {j}: coordinates", header_style="bold")
@@ -205,6 +228,21 @@ def render(s: dict[str, Any], console: Console) -> None:
     if s["status"] == Status.INFEASIBLE:
         console.print(Text("which measurements cannot all be true: locsolve diagnose "
                            + (s.get("file") or "PROBLEM.yaml"), style="bold"))
+
+
+def _ambiguities(s: dict[str, Any], console: Console) -> None:
+    """The flips of the measured graph, a line each (at most 8), and what they multiply to."""
+    flips = s.get("ambiguities") or []
+    if not flips:
+        return
+    console.print(Text(f"{plural(len(flips), 'flip')} in the measured graph (each twin meets "
+                       f"every measured range: up to {2 ** min(len(flips), 62)} "
+                       "configurations unless a path joins the twins or the ranges of the "
+                       "other pairs part them):", style="yellow"))
+    for f in flips[:MAX_COORDINATE_TABLES]:
+        console.print(f"  {f['text']}")
+    if len(flips) > MAX_COORDINATE_TABLES:
+        console.print(f"  ... {len(flips) - MAX_COORDINATE_TABLES} more in --json")
 
 
 def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:

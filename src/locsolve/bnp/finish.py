@@ -16,12 +16,12 @@ import numpy as np
 
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
-from locsolve.bnp.certify import NO, Certificate, certify
+from locsolve.bnp.certify import NO, UNIQUE, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.bnp.gauge import gauge_solution
-from locsolve.bnp.local import region_key, unflattenable
+from locsolve.bnp.local import region_key
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
@@ -80,6 +80,30 @@ def split_by_key(labels: np.ndarray, keys: list) -> np.ndarray:
                                       len(first)) for g, key in out], dtype=np.intp)
 
 
+def group_keys(setup: Setup, sol: list[Box], labels: np.ndarray, extra: list[Box] = ()
+               ) -> list:
+    """The region key of each box with a configuration (``local.region_key``; None without
+    one), from the simplices that cannot flatten in the hull of its touching group: any
+    path between two members stays in the hull, so different keys are different regions
+    (the unflattenable triangles of 2-D and the flips' simplices, flips.py).  ``labels``
+    may also cover ``extra`` boxes after ``sol`` (pending ones), which widen the hulls."""
+    keys: list = [None] * len(sol)
+    for g in np.unique(labels):
+        group = np.flatnonzero(labels == g)  # ``labels`` may cover more boxes (pending ones)
+        members = [j for j in group if j < len(sol) and sol[j].point is not None]
+        if len(members) < 2:
+            continue
+        lo = np.min([sol[j].lower if j < len(sol) else extra[j - len(sol)].lower
+                     for j in group], axis=0)
+        hi = np.max([sol[j].upper if j < len(sol) else extra[j - len(sol)].upper
+                     for j in group], axis=0)
+        simplex = setup.key_simplices(lo, hi)
+        if len(simplex):
+            for j in members:
+                keys[j] = region_key(sol[j].point, simplex)
+    return keys
+
+
 def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Result:
     """The result of a solve whose searches left ``records``."""
     opts = setup.options
@@ -103,19 +127,16 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
 
     slack = np.maximum(opts.merge_slack * setup.widths, MERGE_FLOOR)
     labels = touching_groups(sol, slack)
-    keys = [None] * len(sol)
-    if setup.measured is not None and setup.dimension == 2 and any(
-            b.point is not None for b in sol):
-        # regions proven distinct within a touching group stay apart (bnp/local.py)
-        triangles = unflattenable(*setup.root, setup.measured)
-        keys = [None if b.point is None else region_key(b.point, triangles) for b in sol]
-        labels = split_by_key(labels, keys)
+    keys = group_keys(setup, sol, labels)
+    labels = split_by_key(labels, keys)
     continuum = _continuum(problem, setup, sol, labels, incomplete=status == Status.INCOMPLETE)
     continuous = continuum is not None
     if continuous and pending:
         # a continuum whose search stopped: pieces separated only by unexplored (pending)
         # boxes may be one region, so they are not reported as isolated solutions
-        labels = split_by_key(touching_groups(sol + pending, slack)[:len(sol)], keys)
+        both = touching_groups(sol + pending, slack)
+        keys = group_keys(setup, sol, both, pending)
+        labels = split_by_key(both[:len(sol)], keys)
         _, labels = np.unique(labels, return_inverse=True)
 
     solutions = [_solution(problem, setup, [b for b, g in zip(sol, labels) if g == group],
@@ -143,6 +164,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         continuum=continuum,
         tolerance=setup.tolerance,
         tolerances=setup.tolerances,
+        ambiguities=list(setup.flips),
     )
 
 
@@ -280,7 +302,23 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     res = residual(X, problem.lower, problem.upper)
     signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
     return Solution(lo, hi, X, res, signs, len(members), certified=cert.kind,
-                    certified_reason=cert.reason, certified_radius=cert.radius)
+                    certified_reason=cert.reason, certified_radius=cert.radius,
+                    proof=_proof(setup, lo, hi, cert, continuum))
+
+
+def _proof(setup: Setup, lo, hi, cert: Certificate, continuum: str | None) -> str:
+    """Why the solution is one (``Solution.proof``): its certificate proves exactly one
+    configuration, or its every range is within the pair's solution width (two
+    configurations that close are one solution at the tolerance; with the merge slack, for
+    touching fragments); "" otherwise: a region that may hold several."""
+    if continuum is not None:
+        return ""
+    if cert.kind == UNIQUE:
+        return "unique"
+    slack = np.maximum(setup.options.merge_slack * setup.widths, MERGE_FLOOR)
+    if np.all((hi - lo) / setup.scale <= setup.widths + slack):
+        return "narrow"
+    return ""
 
 
 def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,

@@ -23,6 +23,7 @@ import numpy as np
 
 from locsolve.embed import (cholesky_embed, kabsch, orientation_determinants, pull, refine,
                             reflect, residual, squared_distances)
+from locsolve.flips import Flip, flip_simplices
 from locsolve.graph import edges, required_rank, rigidity_matrix
 
 #: pairs of a box probed for a second configuration (:func:`one_solution`)
@@ -160,12 +161,74 @@ def _fit_point(x: np.ndarray, anchors: np.ndarray, target: np.ndarray, steps: in
     return x
 
 
-def mirrors(X: np.ndarray, measured: np.ndarray):
-    """X with one point of exactly q measured neighbours reflected through their hyperplane,
-    for each such point (in 2-D the line of its two neighbours, in 3-D the plane of three)."""
-    q = X.shape[1]
-    for i in np.flatnonzero(measured.sum(axis=1) == q):
-        yield reflect(X, np.flatnonzero(measured[i]), [i])
+def point_flips(measured: np.ndarray, q: int) -> list[Flip]:
+    """The flips of the points of exactly q measured neighbours (through their hyperplane)."""
+    return [Flip(points=(int(i),), hinge=tuple(int(j) for j in np.flatnonzero(measured[i])))
+            for i in np.flatnonzero(measured.sum(axis=1) == q)]
+
+
+def mirrors(X: np.ndarray, measured: np.ndarray, flips: list[Flip] | None = None):
+    """X with the points of each flip reflected through its hinge's hyperplane (default: the
+    points of exactly q measured neighbours through their line or plane, :func:`point_flips`):
+    every measured distance is kept."""
+    for f in (point_flips(measured, X.shape[1]) if flips is None else flips):
+        yield reflect(X, list(f.hinge), list(f.points))
+
+
+#: boxes a flatness test may bisect (:func:`flat_free`; a flattenable simplex uses them all)
+FLAT_BOXES = 24
+
+
+def flat_free(lower: np.ndarray, upper: np.ndarray, simplex: np.ndarray) -> np.ndarray:
+    """(k,) bool: True where no configuration of the box ``[lower, upper]`` flattens the
+    simplex (a row of q + 1 points): its q + 1 points with their ranges have no realization
+    in q - 1 dimensions.  2-D (triangles): exact, as :func:`unflattenable`; 3-D
+    (tetrahedra): the 4-point sub-box is reduced in the plane by the solver's own sound
+    contraction (projection, Algorithm 1, smoothing) and bisected up to :data:`FLAT_BOXES`
+    boxes: True only when every box is emptied.  Along any path of configurations in the
+    box such a simplex keeps its orientation, so two configurations whose orientations of it
+    differ (against another such simplex) are in different regions."""
+    S = np.asarray(simplex, dtype=np.intp)
+    out = np.zeros(len(S), dtype=bool)
+    if len(S) == 0:
+        return out
+    q = S.shape[1] - 1
+    if q == 1:
+        return lower[S[:, 0], S[:, 1]] > 0.0
+    if q == 2:
+        tri = unflattenable(lower, upper, np.ones_like(lower, dtype=bool), rows=S)
+        keep = {tuple(t) for t in tri.tolist()}
+        return np.array([tuple(t) in keep for t in S.tolist()], dtype=bool)
+    for r, pts in enumerate(S):
+        sub = np.ix_(pts, pts)
+        out[r] = _no_realization(lower[sub], upper[sub], q - 1)
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def _plan(n: int, q: int):
+    from locsolve.bounds.contract import make_plan
+    return make_plan(n, q)
+
+
+def _no_realization(lower: np.ndarray, upper: np.ndarray, q: int) -> bool:
+    """Whether the small box ``[lower, upper]`` is proven to hold no configuration in q
+    dimensions: every box of a branch and prune of at most :data:`FLAT_BOXES` is emptied."""
+    from locsolve.bnp.search import Box, split
+    from locsolve.bounds.contract import contract
+    plan = _plan(len(lower), q)
+    floor = 1e-12 * (1.0 + float(upper.max()))
+    queue, boxes = [Box(lower.copy(), upper.copy())], 0
+    while queue:
+        box = queue.pop()
+        c = contract(plan, box.lower, box.upper, stall=0.01, max_sweeps=50, floor=floor)
+        if c.empty:
+            continue
+        boxes += 1
+        if boxes >= FLAT_BOXES:
+            return False
+        queue.extend(split(Box(c.lower, c.upper, box.path)))
+    return True
 
 
 def apart(X: np.ndarray, Y: np.ndarray, measured: np.ndarray, data_lower: np.ndarray,
@@ -282,21 +345,25 @@ def _segment_inside(A: np.ndarray, B: np.ndarray, lower: np.ndarray, upper: np.n
     return bool(np.all(low - slack >= L) and np.all(ends + slack <= H))
 
 
-def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) -> np.ndarray:
+def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray, *,
+                  rows: np.ndarray | None = None) -> np.ndarray:
     """(T, 3) triangles ``(i, j, k)`` of a point i and two of its measured neighbours whose
     three distance ranges (the square roots of ``[lower, upper]``) admit no flat triangle: no
     distance can be the sum of the other two (a side that may be 0 is flat too, since the
     other two ranges then overlap).  Along any path of configurations in the box each keeps
-    its orientation."""
-    rows = []
-    for i in range(len(lower)):
-        nb = np.flatnonzero(measured[i])
-        if len(nb) >= 2:
-            j, k = np.array(list(combinations(nb, 2))).T
-            rows.append(np.stack([np.full_like(j, i), j, k], axis=1))
-    if not rows:
+    its orientation.  ``rows``: these triangles (T, 3) instead of every point's with two of
+    its measured neighbours."""
+    if rows is None:
+        parts = []
+        for i in range(len(lower)):
+            nb = np.flatnonzero(measured[i])
+            if len(nb) >= 2:
+                j, k = np.array(list(combinations(nb, 2))).T
+                parts.append(np.stack([np.full_like(j, i), j, k], axis=1))
+        rows = np.concatenate(parts) if parts else np.zeros((0, 3), dtype=np.intp)
+    if len(rows) == 0:
         return np.zeros((0, 3), dtype=np.intp)
-    tri = np.concatenate(rows)
+    tri = np.asarray(rows, dtype=np.intp)
     i, j, k = tri.T
     dl, dh = np.sqrt(np.maximum(lower, 0.0)), np.sqrt(np.maximum(upper, 0.0))
     pad = 1e-12 * (1.0 + dh.max())  # rounding: a near-touch counts as flat
@@ -309,15 +376,62 @@ def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) ->
     return tri[~flat]
 
 
+def twin_keys(f: Flip, lower: np.ndarray, upper: np.ndarray, measured: np.ndarray
+              ) -> np.ndarray | None:
+    """(2, q + 1) a simplex of the hinge and a moving point and one of the hinge and a point
+    of the rest that both cannot flatten in the box (:func:`flat_free`), or None: the flip
+    reverses the first's orientation and keeps the second's, so configurations whose
+    :func:`region_key` of the two differ are in different regions of the box."""
+    moving, rest = flip_simplices(f, measured)
+    a, b = moving[flat_free(lower, upper, moving)], rest[flat_free(lower, upper, rest)]
+    return np.stack([a[0], b[0]]) if len(a) and len(b) else None
+
+
+def twins_apart(f: Flip, lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) -> bool:
+    """Whether the flip's twins are proven to be in different regions of the box
+    (:func:`twin_keys`)."""
+    return twin_keys(f, lower, upper, measured) is not None
+
+
+def _other_side(keys: np.ndarray | None, X: np.ndarray, Y: np.ndarray) -> bool:
+    """Whether Y is proven in another region than X by ``keys`` (:func:`twin_keys`); a twin
+    pulled into a box may have crossed back to X's side on the way."""
+    return keys is not None and region_key(X, keys) != region_key(Y, keys)
+
+
+def twin_in_box(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
+                flips: list[Flip], widths, stop=None
+                ) -> tuple[np.ndarray | None, tuple[int, int] | None]:
+    """``(X, pair)``: a configuration X of the box (:func:`feasible_point`, None when none
+    was found) and, when the twin of X by one of ``flips`` (each proven in another region:
+    :func:`twins_apart`) is also in the box once pulled into it, the pair on which the two
+    differ most against its width (the bisection that parts them), else None."""
+    # no repairs: a box this narrow is near one configuration (an embedding fits it)
+    X = feasible_point(lower, upper, q, measured, repairs=0, stop=stop)
+    if X is None:
+        return None, None
+    n = len(lower)
+    iu = np.triu_indices(n, 1)
+    w = widths[iu] if isinstance(widths, np.ndarray) else widths
+    SX = squared_distances(X)
+    for f, Y in zip(flips, mirrors(X, measured, flips)):
+        Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
+        if residual(Y, lower, upper) == 0.0 and _other_side(
+                twin_keys(f, lower, upper, measured), X, Y):
+            return X, _differ_most(SX, Y, iu, w)
+    return X, None
+
+
 def region_key(X: np.ndarray, triangles: np.ndarray) -> bytes | None:
-    """The orientations of ``triangles`` (:func:`unflattenable`) in the 2-D configuration X,
-    up to a reflection of the whole (the first one made positive), as a key: two
-    configurations with different keys are in different regions of the box (some triangle
-    pair agrees in one and not in the other), equal keys prove nothing.  None in 3-D, or
-    without such triangles."""
-    if X.shape[1] != 2 or len(triangles) == 0:
+    """The orientations of ``triangles`` (simplices of q + 1 points that cannot flatten in the
+    box: :func:`unflattenable` in 2-D, :func:`flat_free`) in the configuration X, up to a
+    reflection of the whole (the first one made positive), as a key: two configurations with
+    different keys are in different regions of the box (some simplex pair agrees in one and
+    not in the other), equal keys prove nothing.  None without such simplices."""
+    q = X.shape[1]
+    if len(triangles) == 0 or triangles.shape[1] != q + 1:
         return None
-    sign = np.sign(orientation_determinants(X, triangles[:, :2], triangles[:, 2])
+    sign = np.sign(orientation_determinants(X, triangles[:, :q], triangles[:, q])
                    ).astype(np.int8)
     if sign[0] < 0:
         sign = -sign
@@ -344,8 +458,8 @@ def _differ_most(SX: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
 
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
-                 probes: int = PROBES, mirror: bool = True, stop=None
-                 ) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
+                 probes: int = PROBES, mirror: bool = True, flips: list[Flip] | None = None,
+                 stop=None) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
     """``(X, passed, pair)``: whether the box ``[lower, upper]`` passes the local solution test
     (module docstring), the configuration X inside it that the test found (None when it found
     none; the search visits first the half that holds it), and for a box refused with a reason
@@ -391,11 +505,17 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     second = functools.partial(_second, X, SX, iu=iu, w=w, lower=lower, upper=upper,
                                measured=measured, data_lower=data_lower,
                                data_upper=data_upper, stop=stop)
-    # a point measured to q points only has a mirror image through their hyperplane that
-    # meets every measured range exactly: in the box, that is a second configuration
-    for Y in (mirrors(X, measured) if mirror else ()):
+    # a flip's twin (a point of q measured neighbours, or a cluster beyond a hinge of q
+    # points, reflected through it) meets every measured range exactly: in the box, a twin
+    # proven in another region (:func:`twin_keys`) refuses it even within the widths (no two
+    # configurations a proof separates are one solution); an unproven one as before
+    # (:func:`_second`: not within the widths, apart, and not joined by a path)
+    flips = point_flips(measured, q) if flips is None else flips
+    for f, Y in zip(flips, mirrors(X, measured, flips) if mirror else ()):
         Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
-        if residual(Y, lower, upper) == 0.0 and second(Y):
+        if residual(Y, lower, upper) > 0.0:
+            continue
+        if _other_side(twin_keys(f, lower, upper, measured), X, Y) or second(Y):
             return X, False, _differ_most(SX, Y, iu, w)
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     s = SX[iu]

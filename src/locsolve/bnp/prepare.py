@@ -14,10 +14,11 @@ from functools import cached_property
 
 import numpy as np
 
-from locsolve.bnp.local import one_solution
+from locsolve.bnp.local import flat_free, one_solution, twin_in_box, unflattenable
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.smoothing import shortest_paths, smooth
-from locsolve.graph import Rigidity, near_pairs, regions, rigidity
+from locsolve.flips import Flip, find_flips, simplices
+from locsolve.graph import Rigidity, is_connected, near_pairs, regions, rigidity
 from locsolve.options import Options
 from locsolve.problem import Problem
 
@@ -55,6 +56,43 @@ class Setup:
     tolerances: np.ndarray | None = None
     #: the measured pairs (n, n) where the local solution test applies (bnp/local.py), else None
     measured: np.ndarray | None = None
+    #: the flips of the measured graph (locsolve/flips.py): clusters that reflect through a
+    #: hinge of ``dimension`` points keeping every measured range (rigid, connected networks)
+    flips: tuple[Flip, ...] = ()
+    #: (k, dimension + 1) the simplices that tell each flip's twins apart (flips.simplices)
+    flip_simplices: np.ndarray | None = None
+    #: the measured pairs (n, n) where there are flips, else None
+    graph: np.ndarray | None = None
+
+    def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None
+                  ) -> tuple[np.ndarray | None, tuple[int, int] | None]:
+        """For a box within its solution widths: ``(X, pair)``, a configuration X in the box
+        (None when none was found or there are no flips) and, when the box also holds the
+        twin of X by a flip proven in another region there (``local.twin_in_box``), the
+        pair to bisect to part them (else None).  Two such twins are different solutions
+        however close they are (issue 22)."""
+        if not self.flips or self.graph is None:
+            return None, None
+        return twin_in_box(lower, upper, q=self.dimension, measured=self.graph,
+                           flips=list(self.flips), widths=self.widths, stop=stop)
+
+    def key_simplices(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """(k, dimension + 1) simplices that cannot flatten anywhere in the box (the hull of
+        a touching group: every path between its members stays inside it): their
+        orientations, relative to each other, tell regions apart (``local.region_key``):
+        in 2-D the triangles of a point and two measured neighbours, and in any dimension
+        those of each flip's hinge with a point either side."""
+        parts = []
+        graph = self.measured if self.measured is not None else self.graph
+        if graph is not None and self.dimension == 2:
+            parts.append(unflattenable(lower, upper, graph))
+        if self.flip_simplices is not None and len(self.flip_simplices):
+            cand = self.flip_simplices
+            parts.append(cand[flat_free(lower, upper, cand)])
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            return np.zeros((0, self.dimension + 1), dtype=np.intp)
+        return np.unique(np.concatenate(parts), axis=0)
 
     @property
     def tol(self) -> float:
@@ -78,7 +116,8 @@ class Setup:
         lo, hi = self.root
         return one_solution(lower, upper, q=self.dimension, measured=self.measured,
                             data_lower=lo, data_upper=hi, widths=self.widths,
-                            factor=self.options.local_factor, stop=stop)
+                            factor=self.options.local_factor, flips=list(self.flips),
+                            stop=stop)
 
     @cached_property
     def floor(self) -> float | np.ndarray:
@@ -192,10 +231,14 @@ def prepare(problem: Problem, options: Options) -> Setup:
     interval = bool(spans.size and (spans > 0).all())
     local = (options.local and options.tolerance is None and conflict is None and interval
              and not orientations and rig.rigid)
+    flips = (tuple(find_flips(problem.measured, problem.dimension, orientations))
+             if rig.rigid and is_connected(problem.measured) else ())
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),
                  smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
                  orientations_used=len(orientations), deadline=deadline, started=started,
                  newton_slow=newton_slow, rigidity=rig, tolerances=tolerances,
-                 measured=problem.measured.copy() if local else None)
+                 measured=problem.measured.copy() if local else None, flips=flips,
+                 flip_simplices=simplices(list(flips), problem.measured) if flips else None,
+                 graph=problem.measured.copy() if flips else None)

@@ -62,6 +62,15 @@ class Solution:
     #: every coordinate is within this distance of the proved configuration (0: the
     #: coordinates are it; NaN: nothing proved)
     certified_radius: float = float("nan")
+    #: why this is one solution (README: what a count means): "unique" (the certificate:
+    #: exactly one configuration in the box), "narrow" (every range within its solution
+    #: width: one solution at the tolerance), or "" (a region that may hold more than one)
+    proof: str = ""
+
+    @property
+    def single(self) -> bool:
+        """Whether it is proven to be one solution (:attr:`proof`)."""
+        return bool(self.proof)
 
 
 @dataclass
@@ -113,6 +122,9 @@ class Result:
     #: the rigid components, when the network is not rigid and was solved by components
     #: (None otherwise)
     components: list[Component] | None = None
+    #: the flips of the measured graph (locsolve/flips.py): each a cluster that reflects
+    #: through a hinge keeping every measured range, so k of them allow up to 2^k solutions
+    ambiguities: list = field(default_factory=list)
 
     def determined(self) -> list[bool] | None:
         """Per point: is it in a solved component (of at least dimension + 1 points), i.e.

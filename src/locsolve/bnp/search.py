@@ -159,7 +159,12 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
                 rec.infeasible_reason = _root_reason(setup, c)
         within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
         point, passed, pair = None, False, None
-        if not c.empty and not within:
+        if within:
+            # a box within its widths that holds a proven flip's twins is two solutions
+            point, pair = setup.twin_pair(c.lower, c.upper, lambda: stop() is not None)
+            within = pair is None
+            passed = within and point is not None  # its configuration is kept (region keys)
+        elif not c.empty:
             point, passed, pair = setup.one_solution(c.lower, c.upper,
                                                      lambda: stop() is not None)
         if c.empty:
@@ -167,7 +172,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             kind = EMPTY
         elif within or passed:
             st.boxes_solution += 1
-            st.boxes_local += passed
+            st.boxes_local += passed and not within
             rec.solutions.append(Box(c.lower, c.upper, box.path, point=point if passed else None))
             kind = SOLUTION
         elif len(pending) + 2 > opts.max_pending:

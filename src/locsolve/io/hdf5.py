@@ -111,6 +111,10 @@ def _fill(f: h5py.File, result) -> None:
                      shape=(k,), dtype=_STR)
     g.create_dataset("certified_radius",
                      data=np.array([s.certified_radius for s in sols], dtype=float))
+    # why each is one solution ("unique", "narrow"; "": a region that may hold more)
+    g.create_dataset("proof", data=np.array([s.proof for s in sols], dtype=object),
+                     shape=(k,), dtype=_STR)
+    _write_ambiguities(f, result)
 
     st = result.stats
     g = f.create_group("stats")
@@ -247,6 +251,33 @@ def _read_components(f) -> list[Component] | None:
     return out
 
 
+def _write_ambiguities(f, result) -> None:
+    """``/ambiguities/J/points`` and ``/ambiguities/J/hinge`` (labels), one group per flip."""
+    flips = getattr(result, "ambiguities", None) or []
+    if not flips:
+        return
+    labels = result.problem.labels
+    g = f.create_group("ambiguities")
+    g.attrs["count"] = len(flips)
+    for j, fl in enumerate(flips):
+        h = g.create_group(str(j))
+        for name in ("points", "hinge"):
+            idx = getattr(fl, name)
+            h.create_dataset(name, data=np.array([labels[i] for i in idx], dtype=object),
+                             shape=(len(idx),), dtype=_STR)
+
+
+def _read_ambiguities(f, labels) -> list:
+    from locsolve.flips import Flip
+    if "ambiguities" not in f:
+        return []
+    g = f["ambiguities"]
+    index = {name: i for i, name in enumerate(labels)}
+    return [Flip(points=tuple(index[_text(x)] for x in g[str(j)]["points"][()]),
+                 hinge=tuple(index[_text(x)] for x in g[str(j)]["hinge"][()]))
+            for j in range(int(g.attrs["count"]))]
+
+
 def _result(f) -> Result:
     problem = _problem(f)
     s = f["solutions"]
@@ -256,11 +287,13 @@ def _result(f) -> Result:
     reasons = ([_text(x) for x in s["certified_reason"][()]] if "certified_reason" in s
                else ["not recorded (a file written before certificates)"] * k)
     radii = (s["certified_radius"][()] if "certified_radius" in s else np.full(k, np.nan))
+    # files written before proofs: nothing recorded, so each is a region that may hold more
+    proofs = [_text(x) for x in s["proof"][()]] if "proof" in s else [""] * k
     solutions = [
         Solution(s["lower"][j], s["upper"][j], s["coordinates"][j], float(s["residual"][j]),
                  tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]),
                  certified=certified[j], certified_reason=reasons[j],
-                 certified_radius=float(radii[j]))
+                 certified_radius=float(radii[j]), proof=proofs[j])
         for j in range(k)
     ]
     stats = Stats(**{k: int(f["stats"].attrs.get(k, 0)) for k in Stats.COUNTS},
@@ -289,4 +322,5 @@ def _result(f) -> Result:
         tolerances=f["tolerances"][()] if "tolerances" in f else None,
         file=attrs,
         components=_read_components(f),
+        ambiguities=_read_ambiguities(f, problem.labels),
     )

@@ -1,0 +1,201 @@
+"""The flip structure of a measurement graph: clusters that can be reflected through a cut.
+
+A set H of ``dimension`` points whose removal disconnects the measured graph is a *hinge*:
+every measured pair runs inside one side or to H, so reflecting one side (the ``points`` of a
+:class:`Flip`) through the hyperplane of H (a point in 1-D, a line in 2-D, a plane in 3-D)
+keeps every measured distance.  A point of exactly ``dimension`` measured neighbours is the
+simplest case (its neighbours are the hinge).  Each such twin meets every measured range, so
+it is a solution of its own unless orientation signs forbid it or a path inside the ranges
+joins the two (the points would have to cross the hyperplane).  These are the usual reasons a
+generically rigid network is not globally rigid (Connelly 2005; Jackson and Jordan 2005).
+
+Pure Python over adjacency lists: for every set R of ``dimension - 1`` points, the cut
+vertices of the graph without R (Hopcroft and Tarjan, iterative) complete R to a hinge.  In
+3-D that is every pair R up to :data:`ALL_PAIRS_UP_TO` points; above, only pairs within two
+hops of each other (a hinge none of whose pairs share a neighbour is then not named: the
+search still keeps its twins apart wherever its boxes do, only no flip is reported for it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+#: in 3-D, every pair of points seeds the hinge search up to this many points (above, the
+#: pairs within two hops: C(n, 2) cut-vertex searches cost about 1 s at 80 points)
+ALL_PAIRS_UP_TO = 60
+
+
+@dataclass(frozen=True)
+class Flip:
+    """One side of a hinge, reflected through it: ``points`` move, ``hinge`` stays."""
+
+    points: tuple[int, ...]
+    hinge: tuple[int, ...]
+
+    def describe(self, labels) -> str:
+        """``P16 flips through the plane of P1, P2, P27`` (labels of the points)."""
+        where = {1: "the point", 2: "the line of", 3: "the plane of"}.get(
+            len(self.hinge), "the hyperplane of")
+        moving = ", ".join(labels[i] for i in self.points[:6])
+        if len(self.points) > 6:
+            moving += f" ... ({len(self.points)} points)"
+        verb = "flips" if len(self.points) == 1 else "flip"
+        return f"{moving} {verb} through {where} {', '.join(labels[i] for i in self.hinge)}"
+
+
+def _neighbours(measured: np.ndarray) -> list[list[int]]:
+    return [np.flatnonzero(row).tolist() for row in np.asarray(measured, dtype=bool)]
+
+
+def cut_vertices(adj: list[list[int]], removed: set[int]) -> set[int]:
+    """The cut vertices of the graph ``adj`` without the points ``removed``: the points whose
+    removal disconnects their connected component (Hopcroft-Tarjan low points, iterative)."""
+    n = len(adj)
+    depth = [-1] * n
+    low = [0] * n
+    out: set[int] = set()
+    for root in range(n):
+        if root in removed or depth[root] >= 0:
+            continue
+        depth[root] = 0
+        children = 0
+        stack = [(root, -1, iter(adj[root]))]
+        while stack:
+            v, parent, it = stack[-1]
+            advanced = False
+            for w in it:
+                if w in removed or w == parent:
+                    continue
+                if depth[w] < 0:
+                    depth[w] = low[w] = depth[v] + 1
+                    stack.append((w, v, iter(adj[w])))
+                    advanced = True
+                    break
+                low[v] = min(low[v], depth[w])
+            if advanced:
+                continue
+            stack.pop()
+            if parent < 0:
+                continue
+            low[parent] = min(low[parent], low[v])
+            if parent == root:
+                children += 1
+            elif low[v] >= depth[parent]:
+                out.add(parent)
+        if children > 1:
+            out.add(root)
+        low[root] = 0
+    return out
+
+
+def _sides(adj: list[list[int]], hinge: tuple[int, ...]) -> list[list[int]]:
+    """The connected components of the graph without ``hinge``."""
+    n = len(adj)
+    cut = set(hinge)
+    seen = [False] * n
+    comps = []
+    for s in range(n):
+        if seen[s] or s in cut:
+            continue
+        seen[s] = True
+        comp, todo = [s], [s]
+        while todo:
+            v = todo.pop()
+            for w in adj[v]:
+                if not seen[w] and w not in cut:
+                    seen[w] = True
+                    comp.append(w)
+                    todo.append(w)
+        comps.append(sorted(comp))
+    return comps
+
+
+def hinges(measured: np.ndarray, dimension: int) -> list[tuple[int, ...]]:
+    """Every set of ``dimension`` points whose removal disconnects the measured graph (of a
+    connected graph of more than ``dimension + 1`` points), sorted."""
+    adj = _neighbours(measured)
+    n = len(adj)
+    q = dimension
+    if q < 1 or n <= q + 1:
+        return []
+    if q == 1:
+        seeds: list[tuple[int, ...]] = [()]
+    elif q == 2:
+        seeds = [(v,) for v in range(n)]
+    else:
+        near = np.asarray(measured, dtype=bool)
+        m = near.astype(np.float32)
+        two = near | ((m @ m) > 0) | (n <= ALL_PAIRS_UP_TO)
+        seeds = [tuple(int(x) for x in c) for c in combinations(range(n), q - 1)
+                 if all(two[a, b] for a, b in combinations(c, 2))]
+    found: set[tuple[int, ...]] = set()
+    for seed in seeds:
+        for v in cut_vertices(adj, set(seed)):
+            found.add(tuple(sorted(seed + (v,))))
+    return sorted(found)
+
+
+def find_flips(measured: np.ndarray, dimension: int, orientations=()) -> list[Flip]:
+    """The flips of the measured graph: for each hinge (:func:`hinges`), each side but the
+    largest (ties: the one holding the lowest point stays), as the points that move.  A flip
+    is left out when an orientation sign (``face``, ``apexes``, ``sign`` != 0) involves points
+    of both the moving side and the rest: the reflection changes such a sign, so the twin is
+    not a solution (a sign among points of one side and the hinge only is kept by it)."""
+    adj = _neighbours(measured)
+    out: list[Flip] = []
+    for hinge in hinges(measured, dimension):
+        # sides attached to the hinge (another component of a disconnected graph moves anyway)
+        sides = [s for s in _sides(adj, hinge) if any(w in hinge for v in s for w in adj[v])]
+        if len(sides) < 2:
+            continue
+        keep = max(range(len(sides)), key=lambda k: (len(sides[k]), -sides[k][0]))
+        for k, side in enumerate(sides):
+            if k == keep:
+                continue
+            moving = set(side)
+            # each hinge point measured to both the moving side and the rest: otherwise a
+            # smaller cut does the work, a flex rather than a flip (not rigid)
+            if not all(any(w in moving for w in adj[h]) and
+                       any(w not in moving and w not in hinge for w in adj[h]) for h in hinge):
+                continue
+            if any(_crosses(o, moving, set(hinge)) for o in orientations
+                   if getattr(o, "sign", 0) != 0):
+                continue
+            out.append(Flip(points=tuple(side), hinge=hinge))
+    return out
+
+
+def _crosses(o, moving: set[int], hinge: set[int]) -> bool:
+    pts = set(o.face) | set(o.apexes)
+    rest = pts - hinge
+    return bool(rest & moving) and bool(rest - moving)
+
+
+def flip_simplices(f: Flip, measured: np.ndarray, per_side: int = 3
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Two (k, dimension + 1) arrays of simplices ``hinge + (x,)`` that tell the flip's twins
+    apart: x a moving point, then x a point of the rest, up to ``per_side`` each, those with
+    most measured neighbours in the hinge first (their distances to the hinge are the
+    narrowest).  The flip reverses the orientation of the first kind and keeps the second's,
+    so where one of each cannot flatten the twins are in different regions (distance space
+    knows orientations only relative to each other)."""
+    measured = np.asarray(measured, dtype=bool)
+    h = list(f.hinge)
+    moving = set(f.points)
+    rest = [x for x in np.flatnonzero(measured[h].any(axis=0)) if x not in moving and x not in h]
+
+    def pick(xs):
+        order = sorted((int(x) for x in xs), key=lambda x: (-int(measured[x, h].sum()), x))
+        return np.array([h + [x] for x in order[:per_side]], dtype=np.intp).reshape(-1, len(h) + 1)
+
+    return pick(f.points), pick(rest)
+
+
+def simplices(flips: list[Flip], measured: np.ndarray, per_side: int = 3) -> np.ndarray:
+    """(k, dimension + 1): the simplices of :func:`flip_simplices` of every flip, stacked."""
+    if not flips:
+        return np.zeros((0, 0), dtype=np.intp)
+    return np.concatenate([a for f in flips for a in flip_simplices(f, measured, per_side)])

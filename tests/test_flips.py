@@ -1,0 +1,186 @@
+"""Flips (issue 22): the hinges of the measured graph against brute force, the flatness proof
+against configurations that do flatten, and whole solves on networks with a point of
+``dimension`` neighbours or a cluster on a hinge: the truth and its twin (built here by a
+reflection of our own, not the solver's) lie in distinct solutions, and the count says what
+is proven."""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+import pytest
+
+from locsolve.bnp import solve
+from locsolve.bnp.local import flat_free, region_key
+from locsolve.flips import find_flips, hinges
+from locsolve.graph import connected_components, is_connected
+from locsolve.io.hdf5 import read_result, write_result
+from locsolve.problem import Orientation, Problem
+from locsolve.report import count_phrase, summary
+
+
+def brute_hinges(measured, q):
+    n = len(measured)
+    out = []
+    for H in combinations(range(n), q):
+        keep = np.setdiff1d(np.arange(n), H)
+        if len(connected_components(measured[np.ix_(keep, keep)])) > 1:
+            out.append(tuple(H))
+    return out
+
+
+def test_hinges_are_every_separating_set_of_dimension_points():
+    rng = np.random.default_rng(0)
+    tried = 0
+    for _ in range(400):
+        n, q = int(rng.integers(5, 12)), int(rng.integers(1, 4))
+        M = np.triu(rng.random((n, n)) < rng.uniform(0.2, 0.7), 1)
+        M = M | M.T
+        # connected, and no smaller set separates (as in a rigid graph)
+        if not is_connected(M) or (q > 1 and brute_hinges(M, q - 1)):
+            continue
+        tried += 1
+        assert hinges(M, q) == (brute_hinges(M, q) if n > q + 1 else [])
+    assert tried > 50
+
+
+def own_reflection(T, hinge, points):
+    """T with ``points`` mirrored through the affine hull of ``hinge`` (least squares on
+    the hinge's own basis: independent of locsolve.embed.reflect)."""
+    H = T[list(hinge)]
+    base = H[0]
+    E = (H[1:] - base).T  # q x (q - 1)
+    Q, _ = np.linalg.qr(E) if E.size else (np.zeros((T.shape[1], 0)), None)
+    Y = T.copy()
+    for i in points:
+        v = T[i] - base
+        along = Q @ (Q.T @ v)
+        Y[i] = base + along - (v - along)
+    return Y
+
+
+def hinged(q, *, cluster, lift, seed):
+    """A rigid noisy network of complete blocks (a chain of blocks of q + 3 points sharing
+    q + 1 points, each block complete), and a cluster of ``cluster`` points measured to each
+    other and to exactly one hinge of q points of it, ``lift`` off the hinge's hyperplane:
+    (problem, hinge, cluster indices).  Ranges +- 3e-3 around the true distances."""
+    rng = np.random.default_rng(seed)
+    blocks, size, n0 = 3, q + 3, 0
+    pts, pairs = [], set()
+    for b in range(blocks):
+        start = 0 if b == 0 else n0 - (q + 1)
+        new = size if b == 0 else size - (q + 1)
+        pts.extend(rng.uniform(0, 1, (new, q)) + np.r_[0.8 * b, np.zeros(q - 1)])
+        members = list(range(start, n0 + new))
+        n0 += new
+        pairs |= {(i, k) for i, k in combinations(members, 2)}
+    T = np.array(pts)
+    hinge = tuple(range(n0 - q, n0))
+    H = T[list(hinge)]
+    normal = np.linalg.svd(H[1:] - H[0])[2][-1]
+    centre = H.mean(axis=0)
+    add = [centre + lift * normal + 0.3 * rng.standard_normal(q) * np.r_[np.ones(q - 1), 0.3]
+           for _ in range(cluster)]
+    T = np.vstack([T, add])
+    n = len(T)
+    idx = list(range(n0, n))
+    pairs |= {(i, k) for i, k in combinations(idx, 2)}
+    pairs |= {(h, i) for h in hinge for i in idx}
+    lower, upper = np.zeros((n, n)), np.zeros((n, n))
+    measured = np.zeros((n, n), dtype=bool)
+    unknown = 4.0 * q
+    upper[:] = unknown ** 2
+    np.fill_diagonal(upper, 0.0)
+    for i, k in pairs:
+        d = float(np.linalg.norm(T[i] - T[k]))
+        lower[i, k] = lower[k, i] = max(d - 3e-3, 0.0) ** 2
+        upper[i, k] = upper[k, i] = (d + 3e-3) ** 2
+        measured[i, k] = measured[k, i] = True
+    p = Problem(labels=tuple(f"P{i}" for i in range(n)), dimension=q, lower=lower,
+                upper=upper, measured=measured, unknown_max=unknown, truth=T)
+    return p, hinge, tuple(idx)
+
+
+@pytest.mark.parametrize("q,cluster", [(2, 1), (2, 3), (3, 1), (3, 2)])
+def test_the_flip_of_a_cluster_on_a_hinge_is_found(q, cluster):
+    p, hinge, idx = hinged(q, cluster=cluster, lift=0.3, seed=q)
+    flips = find_flips(p.measured, q)
+    assert [(f.points, f.hinge) for f in flips] == [(idx, hinge)]
+    assert "flip" in flips[0].describe(p.labels)
+
+
+def test_an_orientation_sign_across_the_hinge_fixes_the_flip():
+    p, hinge, idx = hinged(2, cluster=1, lift=0.3, seed=2)
+    face, apexes = hinge, (idx[0], 0)  # the moving point and a point of the rest
+    signed = Orientation(face=face, apexes=apexes, sign=1)
+    assert find_flips(p.measured, 2, [signed]) == []
+    inside = Orientation(face=face, apexes=(0, 1), sign=1)  # one side only: still a flip
+    assert len(find_flips(p.measured, 2, [inside])) == 1
+
+
+@pytest.mark.parametrize("q", [2, 3])
+def test_flat_free_never_claims_a_simplex_that_flattens(q):
+    """Sound: boxes around a flat simplex (random, random widths) are never flat-free; and
+    a simplex well off flat with narrow ranges is (the proof has power)."""
+    rng = np.random.default_rng(10 + q)
+    for _ in range(60):
+        F = np.zeros((q + 1, q))
+        F[:, : q - 1] = rng.uniform(0, 1, (q + 1, q - 1))  # all in one hyperplane
+        s = ((F[:, None] - F[None]) ** 2).sum(-1)
+        lo = np.maximum(s - rng.uniform(0, 0.05, s.shape), 0.0)
+        hi = s + rng.uniform(0, 0.05, s.shape)
+        lo, hi = np.minimum(lo, lo.T), np.maximum(hi, hi.T)
+        np.fill_diagonal(lo, 0.0)
+        np.fill_diagonal(hi, 0.0)
+        assert not flat_free(lo, hi, np.arange(q + 1)[None]).any()
+    X = np.vstack([np.eye(q), np.zeros(q), ])  # a unit simplex corner: far from flat
+    s = ((X[:, None] - X[None]) ** 2).sum(-1)
+    assert flat_free(np.maximum(s - 1e-3, 0.0) * (1 - np.eye(q + 1)), s + 1e-3 * (1 - np.eye(q + 1)),
+                     np.arange(q + 1)[None]).all()
+
+
+def test_region_keys_tell_twins_apart_in_3d():
+    p, hinge, idx = hinged(3, cluster=1, lift=0.3, seed=3)
+    T = p.truth
+    Y = own_reflection(T, hinge, idx)
+    simp = np.array([list(hinge) + [idx[0]], list(hinge) + [0]])
+    assert region_key(T, simp) != region_key(Y, simp)
+    assert region_key(T, simp) == region_key(-T, simp)  # a reflection of the whole: the same
+
+
+def containing(result, C):
+    s = ((C[:, None] - C[None]) ** 2).sum(-1)
+    pad = 1e-9 * (1.0 + s)
+    return [j for j, S in enumerate(result.solutions)
+            if ((s >= S.lower - pad) & (s <= S.upper + pad)).all()]
+
+
+@pytest.mark.parametrize("q,cluster,seed", [(2, 1, 1), (2, 3, 2), (3, 1, 3), (3, 2, 5)])
+def test_the_truth_and_its_twin_are_distinct_solutions(q, cluster, seed, tmp_path):
+    p, hinge, idx = hinged(q, cluster=cluster, lift=0.3, seed=seed)
+    Y = own_reflection(p.truth, hinge, idx)
+    sY = ((Y[:, None] - Y[None]) ** 2).sum(-1)
+    assert np.all((sY >= p.lower) & (sY <= p.upper) | ~p.measured)  # the twin meets every range
+    r = solve(p, time_limit=60)
+    assert str(r.status) == "complete"
+    a, b = containing(r, p.truth), containing(r, Y)
+    assert a and b and any(i != j for i in a for j in b), (a, b, len(r.solutions))
+    assert len(r.solutions) >= 2
+    assert [(f.points, f.hinge) for f in r.ambiguities] == [(idx, hinge)]
+    s = summary(r)
+    assert s["ambiguities"][0]["points"] == [p.labels[i] for i in idx]
+    back = read_result(write_result(r, tmp_path / "r.h5"))
+    assert [(f.points, f.hinge) for f in back.ambiguities] == [(idx, hinge)]
+    assert [x.proof for x in back.solutions] == [x.proof for x in r.solutions]
+    assert count_phrase(summary(back)) == count_phrase(s)
+
+
+def test_a_count_is_a_claim():
+    """``N solutions`` only when each is proven; otherwise ``at least`` with the split."""
+    sol = lambda proof: {"proof": proof}  # noqa: E731
+    assert count_phrase({"solutions": [sol("unique"), sol("narrow")]}) == "2 solutions"
+    assert count_phrase({"solutions": [sol("narrow"), sol(None)]}) == (
+        "at least 2 solutions (1 proven single, 1 region that may hold more)")
+    assert count_phrase({"solutions": [sol(None)]}) == (
+        "at least 1 solution (0 proven single, 1 region that may hold more)")
