@@ -108,8 +108,8 @@ class BatchStop:
 
 def _row(path: str, **values) -> dict[str, Any]:
     row: dict[str, Any] = {"file": path, "problem": Path(path).stem, "status": None,
-                           "solutions": None, "boxes": None, "seconds": None,
-                           "result": None, "error": None}
+                           "solutions": None, "solutions_proven": None, "boxes": None,
+                           "seconds": None, "result": None, "error": None}
     row.update(values)
     return row
 
@@ -136,6 +136,7 @@ def solve_one(task: tuple) -> dict[str, Any]:
     except LocsolveError as err:
         return _row(path, status=str(Status.ERROR), error=str(err))
     return _row(path, status=str(r.status), solutions=len(r.solutions),
+                solutions_proven=sum(bool(s.proof) for s in r.solutions),
                 boxes=r.stats.boxes_total, seconds=time.perf_counter() - t0, result=str(out))
 
 

@@ -116,7 +116,12 @@ def panels(fig) -> list:
 
 def _headline(result, shown: int) -> str:
     p, k = result.problem, len(result.solutions)
-    head = f"{p.name}: {result.status}, {k} solution{'s' if k != 1 else ''}"
+    regions = sum(not s.proof for s in result.solutions)
+    count = f"{k} solution{'s' if k != 1 else ''}"
+    if regions:  # the count's claim, as the summary words it (report.count_phrase)
+        count = (f"at least {count} ({k - regions} proven single, {regions} region"
+                 f"{'s' if regions != 1 else ''} that may hold more)")
+    head = f"{p.name}: {result.status}, {count}"
     if shown != k:
         head += f" ({shown} shown)"
     if result.status == Status.INCOMPLETE:

@@ -93,6 +93,10 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                                      if np.isfinite(s.certified_radius) else None),
                 "proof": s.proof or None,
                 "single": bool(s.proof),
+                "spread": (None if getattr(s, "spread", None) is None
+                           else [float(x) for x in s.spread]),
+                "spread_frame": (None if getattr(s, "spread_frame", None) is None
+                                 else [p.labels[i] for i in s.spread_frame]),
             }
             for s in result.solutions
         ],
@@ -211,6 +215,7 @@ def render(s: dict[str, Any], console: Console) -> None:
             console.print(Text(f"not certified ({some}): {why or 'no reason recorded'}",
                                style="yellow"))
         _ambiguities(s, console)
+        _widest(s, console)
         q = s["dimension"]
         for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
             c = Table(title=f"solution {j}: coordinates", header_style="bold")
@@ -230,6 +235,23 @@ def render(s: dict[str, Any], console: Console) -> None:
                            + (s.get("file") or "PROBLEM.yaml"), style="bold"))
 
 
+def _widest(s: dict[str, Any], console: Console) -> None:
+    """For each region that may hold more (at most 8): its widest points, the most a point
+    can move between configurations of the box (``spread``), largest first."""
+    shown = 0
+    for j, sol in enumerate(s["solutions"], 1):
+        spread = sol.get("spread")
+        if sol.get("proof") or not spread or shown >= MAX_COORDINATE_TABLES:
+            continue
+        shown += 1
+        order = sorted(range(len(spread)), key=lambda i: -spread[i])[:6]
+        frame = sol.get("spread_frame") or ["?", "?"]
+        widest = ", ".join(f"{s['points'][i]} {spread[i]:.3g}" for i in order)
+        console.print(Text(f"region {j}, widest points: {widest} (how far each can move in "
+                           f"the box, {frame[0]} at the origin, {frame[1]} on +x)",
+                           style="yellow"))
+
+
 def _ambiguities(s: dict[str, Any], console: Console) -> None:
     """The flips of the measured graph, a line each (at most 8), and what they multiply to."""
     flips = s.get("ambiguities") or []
@@ -245,6 +267,16 @@ def _ambiguities(s: dict[str, Any], console: Console) -> None:
         console.print(f"  ... {len(flips) - MAX_COORDINATE_TABLES} more in --json")
 
 
+def _batch_count(row: dict[str, Any]) -> str:
+    """A batch row's count: ``3``, or ``>=3`` where some solution is a region that may hold
+    more (``solutions_proven`` below the count)."""
+    n = row.get("solutions")
+    if n is None:
+        return ""
+    proven = row.get("solutions_proven")
+    return f">={n}" if proven is not None and proven < n else str(n)
+
+
 def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:
     """The table of a batch solve: one row per file, named by the file's stem (its
     ``problem``, as in ``summary.json``)."""
@@ -254,7 +286,7 @@ def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) ->
     for row in rows:
         style = STATUS_STYLE.get(row["status"], "")
         t.add_row(row["problem"], f"[{style}]{row['status']}[/]",
-                  "" if row["solutions"] is None else str(row["solutions"]),
+                  _batch_count(row),
                   "" if row["boxes"] is None else str(row["boxes"]),
                   "" if row["seconds"] is None else f"{row['seconds']:.3f}",
                   row["result"] or row["error"] or "")

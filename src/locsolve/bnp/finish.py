@@ -19,6 +19,7 @@ from locsolve.bnp.result import Component, Result, Solution, Stats, Status, Tree
 from locsolve.bnp.certify import NO, UNIQUE, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
+from locsolve.bounds.newton import coordinate_box
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.bnp.gauge import gauge_solution
 from locsolve.bnp.local import region_key
@@ -301,9 +302,26 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
         problem.orientations if setup.options.orientation else ()))
     res = residual(X, problem.lower, problem.upper)
     signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
+    proof = _proof(setup, lo, hi, cert, continuum)
+    spread, frame = (None, None) if proof else _spread(setup, lo, hi)
     return Solution(lo, hi, X, res, signs, len(members), certified=cert.kind,
                     certified_reason=cert.reason, certified_radius=cert.radius,
-                    proof=_proof(setup, lo, hi, cert, continuum))
+                    proof=proof, spread=spread, spread_frame=frame)
+
+
+def _spread(setup: Setup, lo, hi) -> tuple[np.ndarray | None, tuple[int, int] | None]:
+    """Per point, the diameter of its coordinate enclosure over the box (squared units of
+    the problem) in the gauge frame of ``bounds.newton.coordinate_box`` (its points a at the
+    origin, b on the +x axis): a sound bound on how far each point can move between
+    configurations of a region; (None, None) where no frame can be fixed."""
+    if setup.dimension not in (2, 3):
+        return None, None
+    box = coordinate_box(lo / setup.scale, hi / setup.scale, setup.dimension)
+    if box is None:
+        return None, None
+    Xlo, Xhi, _, gauge = box
+    diameter = np.sqrt(((Xhi - Xlo) ** 2).sum(axis=1)) * np.sqrt(setup.scale)
+    return diameter, (int(gauge[0]), int(gauge[1]))
 
 
 def _proof(setup: Setup, lo, hi, cert: Certificate, continuum: str | None) -> str:

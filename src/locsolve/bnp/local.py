@@ -131,32 +131,43 @@ def replace_points(X: np.ndarray, bad: np.ndarray, lower: np.ndarray, upper: np.
         if len(faces) > subsets:  # a sample, not the lexicographic first (all with nb[0])
             pick = np.random.default_rng(int(i)).choice(len(faces), subsets, replace=False)
             faces = [faces[k] for k in np.sort(pick)]
-        cands = [X[i]] + [reflect(X, list(face), [i])[i] for face in faces]
-        best, score = X[i], np.inf
-        for x in cands:
-            x = _fit_point(x, X[nb], mid[i, nb], steps)
-            s = ((x - X[others]) ** 2).sum(axis=1)
-            width = np.maximum(upper[i, others] - lower[i, others], np.finfo(float).tiny)
-            miss = np.maximum(np.maximum(lower[i, others] - s, s - upper[i, others]), 0.0)
-            total = float(((miss / width) ** 2).sum())
-            if total < score:
-                best, score = x, total
-        X[i] = best
+        cands = np.array([X[i]] + [reflect(X, list(face), [i])[i] for face in faces])
+        x = _fit_points(cands, X[nb], mid[i, nb], steps)  # every candidate at once
+        s = ((x[:, None, :] - X[others][None]) ** 2).sum(axis=2)
+        width = np.maximum(upper[i, others] - lower[i, others], np.finfo(float).tiny)
+        miss = np.maximum(np.maximum(lower[i, others] - s, s - upper[i, others]), 0.0)
+        total = ((miss / width) ** 2).sum(axis=1)
+        total = np.where(np.isfinite(x).all(axis=1), total, np.inf)
+        k = int(np.argmin(total))
+        X[i] = x[k] if np.isfinite(total[k]) else X[i]
         placed[i] = True
     return X
 
 
-def _fit_point(x: np.ndarray, anchors: np.ndarray, target: np.ndarray, steps: int) -> np.ndarray:
-    """x moved by Gauss-Newton to squared distances ``target`` from ``anchors`` (k, q)."""
+def _fit_points(x: np.ndarray, anchors: np.ndarray, target: np.ndarray, steps: int
+                ) -> np.ndarray:
+    """Each row of x (c, q) moved by Gauss-Newton to squared distances ``target`` from
+    ``anchors`` (k, q), all rows at once (a c x q x q batch of normal equations, damped by
+    1e-9 of their trace as ``embed.damped_step``: a point with fewer than q anchors moves
+    nearly as the minimum-norm step would; one numpy call per step instead of c lstsq)."""
     if len(anchors) == 0:
         return x
+    q = x.shape[1]
     for _ in range(steps):
-        d = x - anchors
-        r = (d * d).sum(axis=1) - target
-        J = 2.0 * d
-        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        d = x[:, None, :] - anchors[None]  # (c, k, q)
+        r = (d * d).sum(axis=2) - target
+        N = 4.0 * np.einsum("ckp,ckr->cpr", d, d)
+        b = 2.0 * np.einsum("ckp,ck->cp", d, r)
+        lam = 1e-9 * np.trace(N, axis1=1, axis2=2) / q + np.finfo(float).tiny
+        N = N + lam[:, None, None] * np.eye(q)
+        with np.errstate(invalid="ignore", over="ignore"):
+            try:
+                step = -np.linalg.solve(N, b[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                break
+        step = np.where(np.isfinite(step), step, 0.0)
         x = x + step
-        if not np.isfinite(x).all() or np.abs(step).max() < 1e-12:
+        if np.abs(step).max() < 1e-12:
             break
     return x
 

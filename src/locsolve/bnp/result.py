@@ -66,6 +66,12 @@ class Solution:
     #: exactly one configuration in the box), "narrow" (every range within its solution
     #: width: one solution at the tolerance), or "" (a region that may hold more than one)
     proof: str = ""
+    #: for a region (no proof): per point, a sound bound on how far it can move between two
+    #: configurations of the box, the diameter of its coordinate enclosure with point
+    #: ``spread_frame[0]`` at the origin and ``spread_frame[1]`` on the +x axis
+    #: (``bounds.newton.coordinate_box``); None when not computed
+    spread: np.ndarray | None = None
+    spread_frame: tuple[int, int] | None = None
 
     @property
     def single(self) -> bool:

@@ -114,6 +114,14 @@ def _fill(f: h5py.File, result) -> None:
     # why each is one solution ("unique", "narrow"; "": a region that may hold more)
     g.create_dataset("proof", data=np.array([s.proof for s in sols], dtype=object),
                      shape=(k,), dtype=_STR)
+    # per point of a region: how far it can move in its box (NaN: not computed), and the
+    # two points that fix the frame of that bound (-1: none)
+    g.create_dataset("spread", data=np.array(
+        [np.full(n, np.nan) if s.spread is None else s.spread for s in sols],
+        dtype=float).reshape(k, n))
+    g.create_dataset("spread_frame", data=np.array(
+        [(-1, -1) if s.spread_frame is None else s.spread_frame for s in sols],
+        dtype=np.int64).reshape(k, 2))
     _write_ambiguities(f, result)
 
     st = result.stats
@@ -289,11 +297,16 @@ def _result(f) -> Result:
     radii = (s["certified_radius"][()] if "certified_radius" in s else np.full(k, np.nan))
     # files written before proofs: nothing recorded, so each is a region that may hold more
     proofs = [_text(x) for x in s["proof"][()]] if "proof" in s else [""] * k
+    spreads = s["spread"][()] if "spread" in s else np.full((k, problem.n), np.nan)
+    frames = s["spread_frame"][()] if "spread_frame" in s else np.full((k, 2), -1)
     solutions = [
         Solution(s["lower"][j], s["upper"][j], s["coordinates"][j], float(s["residual"][j]),
                  tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]),
                  certified=certified[j], certified_reason=reasons[j],
-                 certified_radius=float(radii[j]), proof=proofs[j])
+                 certified_radius=float(radii[j]), proof=proofs[j],
+                 spread=None if np.isnan(spreads[j]).all() else spreads[j],
+                 spread_frame=None if frames[j][0] < 0 else (int(frames[j][0]),
+                                                             int(frames[j][1])))
         for j in range(k)
     ]
     stats = Stats(**{k: int(f["stats"].attrs.get(k, 0)) for k in Stats.COUNTS},
