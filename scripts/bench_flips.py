@@ -35,7 +35,9 @@ from bench_scale import radius_for  # noqa: E402
 
 #: name: (dimension, points, mean degree, seed) (seeds found by scanning for the flips named)
 CASES = {
-    "3d-40-one-flip": (3, 40, 10.1, 10),
+    "3d-40-one-flip": (3, 40, 10.1, 23),
+    "3d-40-one-flip-b": (3, 40, 10.1, 16),
+    "3d-40-two-flips": (3, 40, 10.1, 10),
     "3d-40-near-flat": (3, 40, 10.1, 20),
     "2d-100-two-flips": (2, 100, 9.14, 9),
     "2d-100-point-and-cluster": (2, 100, 9.14, 5),

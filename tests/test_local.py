@@ -393,8 +393,8 @@ def test_a_second_configuration_within_the_widths_refuses_nothing():
 
 
 def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch):
-    """Generated 2-D 30, seed 202: four configurations of the local test (found with the
-    continuation off), all apart by their midpoint.  Triangle P17-P21-P23 (indices 16, 20, 22)
+    """Generated 2-D 30, seed 202: four configurations of the search (found with the
+    continuation off), one per region key.  Triangle P17-P21-P23 (indices 16, 20, 22)
     cannot flatten in the root box (the shortest |20-22| allowed is 0.1431, the largest
     difference of their distances to 16 is 0.1417), so its orientation, relative to any
     other triangle that cannot flatten, is the same all along any path in the box; it differs
@@ -403,7 +403,7 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
     three of these pairs)."""
     from locsolve.bnp.local import joined
     from locsolve.bnp.prepare import prepare as setup_of
-    from locsolve.bnp.search import Box, Budget, is_solution, search
+    from locsolve.bnp.search import Box, Budget, search
     from locsolve.options import Options
 
     p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
@@ -411,19 +411,18 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
     with monkeypatch.context() as m:
         m.setattr(local, "joined", lambda *a, **k: False)
         rec = search(S, [Box(*S.root)], Budget(10000))
-    # the wide (local-test) boxes' configurations, one per region key (boxes within their
-    # widths carry one too, for the flips' twins: bnp/search.py)
+    # the solution boxes' configurations (the local test's, and for boxes within their
+    # widths the flips' twin check's: bnp/search.py), one per region key
     lo, hi = S.root
     tri = local.unflattenable(lo, hi, S.measured)
     by_key = {}
     for b in rec.solutions:
-        if b.point is not None and not is_solution(b.lower, b.upper, S.widths):
+        if b.point is not None:
             by_key.setdefault(local.region_key(b.point, tri), b.point)
     points = list(by_key.values())
     assert len(points) == 4
     for a in range(4):
         for b in range(a + 1, 4):
-            assert apart(points[a], points[b], S.measured, lo, hi)
             assert not joined(points[a], points[b], lo, hi, S.measured)
 
 

@@ -176,22 +176,40 @@ def _crosses(o, moving: set[int], hinge: set[int]) -> bool:
 
 def flip_simplices(f: Flip, measured: np.ndarray, per_side: int = 3
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Two (k, dimension + 1) arrays of simplices ``hinge + (x,)`` that tell the flip's twins
-    apart: x a moving point, then x a point of the rest, up to ``per_side`` each, those with
-    most measured neighbours in the hinge first (their distances to the hinge are the
-    narrowest).  The flip reverses the orientation of the first kind and keeps the second's,
-    so where one of each cannot flatten the twins are in different regions (distance space
-    knows orientations only relative to each other)."""
+    """Two (k, dimension + 1) arrays of simplices that tell the flip's twins apart: first
+    those of the moving side (the reflection reverses their orientation), then those of the
+    rest (it keeps theirs).  Each side: the hinge with one of its points, those with most
+    measured neighbours in the hinge first, and measured cliques of ``dimension + 1`` of its
+    points and the hinge's (all their ranges narrow), nearest the hinge first; up to
+    ``per_side`` of each kind.  Where one of each side cannot flatten the twins are in
+    different regions (distance space knows orientations only relative to each other)."""
     measured = np.asarray(measured, dtype=bool)
     h = list(f.hinge)
     moving = set(f.points)
-    rest = [x for x in np.flatnonzero(measured[h].any(axis=0)) if x not in moving and x not in h]
+    rest = set(range(len(measured))) - moving - set(h)
+    return _side_simplices(measured, h, moving, per_side), _side_simplices(measured, h, rest,
+                                                                           per_side)
 
-    def pick(xs):
-        order = sorted((int(x) for x in xs), key=lambda x: (-int(measured[x, h].sum()), x))
-        return np.array([h + [x] for x in order[:per_side]], dtype=np.intp).reshape(-1, len(h) + 1)
 
-    return pick(f.points), pick(rest)
+def _side_simplices(measured: np.ndarray, hinge: list[int], side: set[int], per_side: int
+                    ) -> np.ndarray:
+    q1 = len(hinge) + 1
+    near = [int(x) for x in np.flatnonzero(measured[hinge].any(axis=0)) if x in side]
+    near.sort(key=lambda x: (-int(measured[x, hinge].sum()), x))
+    rows = [hinge + [x] for x in near[:per_side]]
+    # cliques of the side and the hinge, grown from the side's points nearest the hinge
+    allowed = side | set(hinge)
+    found: set[tuple[int, ...]] = set()
+    for x in near + sorted(side - set(near)):
+        if len(found) >= per_side:
+            break
+        nb = [y for y in np.flatnonzero(measured[x]) if y in allowed]
+        for c in combinations(nb, q1 - 1):
+            if all(measured[a, b] for a, b in combinations(c, 2)):
+                found.add(tuple(sorted((x,) + tuple(int(y) for y in c))))
+                break
+    rows.extend(list(c) for c in sorted(found)[:per_side])
+    return np.array(rows, dtype=np.intp).reshape(-1, q1)
 
 
 def simplices(flips: list[Flip], measured: np.ndarray, per_side: int = 3) -> np.ndarray:

@@ -52,15 +52,17 @@ def solve_components(problem: Problem, setup: Setup, *, progress=None,
     budget (what one component spends, the next cannot), and the one Result."""
     opts = setup.options
     comps = rigid_components(problem.measured, problem.dimension)
-    parts: list[Component] = []
+    done: dict[int, Component] = {}
     left = opts.max_boxes
-    for k, points in enumerate(comps):
+    # the smallest first: a large component that runs out of the budget (many flips, say)
+    # then leaves the small ones solved, not pending; reported in their own order
+    for k in sorted(range(len(comps)), key=lambda j: (len(comps[j]), j)):
+        points = comps[k]
         sub = subproblem(problem, points, k)
         if len(points) < problem.dimension + 1 or left <= 0:
             reason = None if len(points) < problem.dimension + 1 else "box budget reached"
-            parts.append(Component(tuple(points), Status.COMPLETE if reason is None else Status.INCOMPLETE,
-                                   [], Stats(),
-                                   stop_reason=reason, solved=False))
+            done[k] = Component(tuple(points), Status.COMPLETE if reason is None else Status.INCOMPLETE,
+                                [], Stats(), stop_reason=reason, solved=False)
             continue
         sub_setup = prepare(sub, replace(opts, components="off", max_boxes=left))
         sub_setup.deadline = setup.deadline  # one time limit for the whole solve
@@ -68,8 +70,8 @@ def solve_components(problem: Problem, setup: Setup, *, progress=None,
         rec = search(sub_setup, boxes, Budget.of(sub_setup, should_stop=should_stop))
         r = finish(sub, sub_setup, [rec])
         left -= r.stats.boxes_total
-        parts.append(Component(tuple(points), r.status, r.solutions, r.stats,
-                               stop_reason=r.stop_reason, infeasible_reason=r.infeasible_reason))
+        done[k] = Component(tuple(points), r.status, r.solutions, r.stats,
+                            stop_reason=r.stop_reason, infeasible_reason=r.infeasible_reason)
         if progress is not None:
-            progress(opts.max_boxes - left, 0, sum(len(c.solutions) for c in parts))
-    return finish_components(problem, setup, parts)
+            progress(opts.max_boxes - left, 0, sum(len(c.solutions) for c in done.values()))
+    return finish_components(problem, setup, [done[k] for k in range(len(comps))])

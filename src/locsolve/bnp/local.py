@@ -412,7 +412,7 @@ def _other_side(keys: np.ndarray | None, X: np.ndarray, Y: np.ndarray) -> bool:
 
 def twin_in_box(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                 flips: list[Flip], widths, stop=None
-                ) -> tuple[np.ndarray | None, tuple[int, int] | None]:
+                ) -> tuple[np.ndarray | None, tuple | None]:
     """``(X, pair)``: a configuration X of the box (:func:`feasible_point`, None when none
     was found) and, when the twin of X by one of ``flips`` (each proven in another region:
     :func:`twins_apart`) is also in the box once pulled into it, the pair on which the two
@@ -470,7 +470,7 @@ def _differ_most(SX: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
                  probes: int = PROBES, mirror: bool = True, flips: list[Flip] | None = None,
-                 stop=None) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
+                 stop=None) -> tuple[np.ndarray | None, bool, tuple | None]:
     """``(X, passed, pair)``: whether the box ``[lower, upper]`` passes the local solution test
     (module docstring), the configuration X inside it that the test found (None when it found
     none; the search visits first the half that holds it), and for a box refused with a reason

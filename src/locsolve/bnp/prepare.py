@@ -65,7 +65,7 @@ class Setup:
     graph: np.ndarray | None = None
 
     def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None
-                  ) -> tuple[np.ndarray | None, tuple[int, int] | None]:
+                  ) -> tuple[np.ndarray | None, tuple | None]:
         """For a box within its solution widths: ``(X, pair)``, a configuration X in the box
         (None when none was found or there are no flips) and, when the box also holds the
         twin of X by a flip proven in another region there (``local.twin_in_box``), the
@@ -106,7 +106,7 @@ class Setup:
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
     def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None
-                     ) -> tuple[np.ndarray | None, bool, tuple[int, int] | None]:
+                     ) -> tuple[np.ndarray | None, bool, tuple | None]:
         """``(X, passed, pair)`` of the local solution test of a box wider than its solution
         widths (:func:`locsolve.bnp.local.one_solution`; X in internal units, ``pair`` the
         range to bisect for a refused box, or None), ``(None, False, None)`` where the test
