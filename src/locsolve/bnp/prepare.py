@@ -61,7 +61,9 @@ class Setup:
     flips: tuple[Flip, ...] = ()
     #: (k, dimension + 1) the simplices that tell each flip's twins apart (flips.simplices)
     flip_simplices: np.ndarray | None = None
-    #: the measured pairs (n, n) where there are flips, else None
+    #: the measured pairs (n, n) where there are flips and every measured range is an
+    #: interval, else None (exact data's boxes are too narrow to hold two twins that a proof
+    #: could part: the twin check of narrow boxes would only cost)
     graph: np.ndarray | None = None
 
     def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None
@@ -241,4 +243,4 @@ def prepare(problem: Problem, options: Options) -> Setup:
                  newton_slow=newton_slow, rigidity=rig, tolerances=tolerances,
                  measured=problem.measured.copy() if local else None, flips=flips,
                  flip_simplices=simplices(list(flips), problem.measured) if flips else None,
-                 graph=problem.measured.copy() if flips else None)
+                 graph=problem.measured.copy() if flips and interval else None)
