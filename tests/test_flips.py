@@ -184,3 +184,49 @@ def test_a_count_is_a_claim():
         "at least 2 solutions (1 proven single, 1 region that may hold more)")
     assert count_phrase({"solutions": [sol(None)]}) == (
         "at least 1 solution (0 proven single, 1 region that may hold more)")
+
+
+def test_a_regions_spread_bounds_how_far_its_points_move():
+    """Generated 2-D 30, seed 202 (four regions: two wide ones): configurations of a region's
+    box (its coordinates, and others pulled into the box from perturbed starts), put in the
+    frame the spread names, differ point by point by at most the spread."""
+    from locsolve.bounds.newton import coordinate_box
+    from locsolve.embed import pull, residual
+    from locsolve.generate import network
+    from test_newton import _gauge
+
+    p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
+    r = solve(p, time_limit=60)
+    regions = [s for s in r.solutions if not s.proof]
+    assert regions and all(s.spread is not None for s in regions)
+    rng = np.random.default_rng(5)
+    moved = 0
+    for s in regions:
+        lo, hi = np.maximum(s.lower, p.lower), np.minimum(s.upper, p.upper)
+        gauge = coordinate_box(s.lower, s.upper, 2)[3]
+        assert tuple(gauge[:2]) == s.spread_frame
+        X = np.asarray(s.coordinates)
+        ZX, _ = _gauge(X, gauge)
+        for _ in range(20):
+            Y = pull(X + 0.02 * rng.standard_normal(X.shape), lo, hi, margin=0.1, iterations=100)
+            if residual(Y, lo, hi) > 0:
+                continue
+            ZY, _ = _gauge(Y, gauge)
+            d = np.linalg.norm(ZX - ZY, axis=1)
+            assert (d <= s.spread * (1 + 1e-9) + 1e-12).all()
+            moved += 1
+    assert moved >= 10
+
+
+def test_a_narrow_box_that_holds_proven_twins_is_split(monkeypatch):
+    """The hinged 2-D network with a 3-point cluster: its twins differ by less than the
+    solution width on every pair, so the root box is one solution box by the widths alone;
+    the twins' simplices cannot flatten, so the box is split: 2 solutions.  The control:
+    without the twin check of narrow boxes, 1."""
+    from locsolve.bnp.prepare import Setup
+
+    p, hinge, idx = hinged(2, cluster=3, lift=0.3, seed=2)
+    r = solve(p, time_limit=60)
+    assert len(r.solutions) == 2 and all(s.proof == "narrow" for s in r.solutions)
+    monkeypatch.setattr(Setup, "twin_pair", lambda self, lo, hi, stop=None: (None, None))
+    assert len(solve(p, time_limit=60).solutions) == 1
