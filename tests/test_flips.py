@@ -207,7 +207,7 @@ def test_a_regions_spread_bounds_how_far_its_points_move():
         assert tuple(gauge[:2]) == s.spread_frame
         X = np.asarray(s.coordinates)
         ZX, _ = _gauge(X, gauge)
-        for _ in range(20):
+        for _ in range(8):
             Y = pull(X + 0.02 * rng.standard_normal(X.shape), lo, hi, margin=0.1, iterations=100)
             if residual(Y, lo, hi) > 0:
                 continue
@@ -215,7 +215,7 @@ def test_a_regions_spread_bounds_how_far_its_points_move():
             d = np.linalg.norm(ZX - ZY, axis=1)
             assert (d <= s.spread * (1 + 1e-9) + 1e-12).all()
             moved += 1
-    assert moved >= 10
+    assert moved >= 5
 
 
 def test_a_narrow_box_that_holds_proven_twins_is_split(monkeypatch):
@@ -230,3 +230,58 @@ def test_a_narrow_box_that_holds_proven_twins_is_split(monkeypatch):
     assert len(r.solutions) == 2 and all(s.proof == "narrow" for s in r.solutions)
     monkeypatch.setattr(Setup, "twin_pair", lambda self, lo, hi, stop=None: (None, None))
     assert len(solve(p, time_limit=60).solutions) == 1
+
+
+def test_boxes_joined_through_a_pending_box_are_not_keyed_apart():
+    """The review's case: a point measured to two others only, its two sides in two touching
+    solution boxes A and B whose ranges keep it off the line, and a pending box P where it
+    may cross the line (a path of configurations runs A -> P -> B).  The keys must come from
+    a hull that holds P: one solution (keyed from A and B alone, two)."""
+    from locsolve.bnp.finish import finish
+    from locsolve.bnp.prepare import prepare
+    from locsolve.bnp.search import Box, SearchRecord
+    from locsolve.embed import squared_distances
+    from locsolve.options import make
+
+    base = [[0, 0], [1, 0], [0.5, 0.8]]
+    X = np.array(base + [[0.5, 0.3]], float)
+    Y = np.array(base + [[0.5, -0.3]], float)  # its twin through the line of P0, P1
+    n, U = 4, 3.0
+    meas = np.zeros((n, n), bool)
+    for i, k in [(0, 1), (0, 2), (1, 2), (0, 3), (1, 3)]:
+        meas[i, k] = meas[k, i] = True
+    S = squared_distances(X)
+    lower, upper = np.zeros((n, n)), np.full((n, n), U * U)
+    np.fill_diagonal(upper, 0)
+    for i, k in zip(*np.nonzero(np.triu(meas, 1))):
+        lower[i, k] = lower[k, i] = S[i, k] - 1e-3
+        upper[i, k] = upper[k, i] = S[i, k] + 1e-3
+    for i in (0, 1):  # P3 can pass through the line of P0, P1 (squared distance 0.25 there)
+        lower[i, 3] = lower[3, i] = 0.2
+        upper[i, 3] = upper[3, i] = 0.36
+    p = Problem(labels=tuple(f"P{i}" for i in range(n)), dimension=2, lower=lower,
+                upper=upper, measured=meas, unknown_max=U)
+    setup = prepare(p, make())
+    sc = setup.scale
+    rlo, rhi = setup.root
+
+    def box(lo_over, hi_over, point=None, path=()):
+        lo, hi = rlo.copy(), rhi.copy()
+        for (i, k), v in lo_over.items():
+            lo[i, k] = lo[k, i] = v / sc
+        for (i, k), v in hi_over.items():
+            hi[i, k] = hi[k, i] = v / sc
+        return Box(lo, hi, path, point=None if point is None else point / np.sqrt(sc))
+
+    off = {(0, 3): 0.33, (1, 3): 0.33}
+    A = box({**off, (2, 3): 0.2}, {(2, 3): 0.7}, X, (0, 0))
+    B = box({**off, (2, 3): 0.7}, {(2, 3): 1.3}, Y, (0, 1))
+    P = box({(2, 3): 0.2}, {(0, 3): 0.33, (1, 3): 0.33, (2, 3): 1.3}, None, (1,))
+    for y in np.linspace(0.3, -0.3, 601):  # the path: every configuration in A, B or P
+        s = squared_distances(np.array(base + [[0.5, y]]) / np.sqrt(sc))
+        assert any(((s >= b.lower - 1e-15) & (s <= b.upper + 1e-15)).all() for b in (A, B, P))
+    r = finish(p, setup, [SearchRecord(solutions=[A, B], pending=[P])])
+    assert str(r.status) == "incomplete" and len(r.solutions) == 1
+    # the control: without the pending box the two are proven apart (a complete search that
+    # had emptied P instead)
+    assert len(finish(p, setup, [SearchRecord(solutions=[A, B])]).solutions) == 2

@@ -128,15 +128,17 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
 
     slack = np.maximum(opts.merge_slack * setup.widths, MERGE_FLOOR)
     labels = touching_groups(sol, slack)
-    keys = group_keys(setup, sol, labels)
-    labels = split_by_key(labels, keys)
+    # the hulls that key regions: of touching solution boxes, and of the pending boxes that
+    # join them (a path between two solution boxes may run through an unexplored one, where
+    # a simplex may flatten: the review's case, two boxes keyed apart through a pending one)
+    both = touching_groups(sol + pending, slack) if pending else labels
+    keys = group_keys(setup, sol, both, pending)
+    labels = split_by_key(labels, keys)  # each group of ``labels`` lies in one of ``both``
     continuum = _continuum(problem, setup, sol, labels, incomplete=status == Status.INCOMPLETE)
     continuous = continuum is not None
     if continuous and pending:
         # a continuum whose search stopped: pieces separated only by unexplored (pending)
         # boxes may be one region, so they are not reported as isolated solutions
-        both = touching_groups(sol + pending, slack)
-        keys = group_keys(setup, sol, both, pending)
         labels = split_by_key(both[:len(sol)], keys)
         _, labels = np.unique(labels, return_inverse=True)
 
