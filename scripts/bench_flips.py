@@ -84,7 +84,7 @@ def one(name: str, time_limit: float) -> dict:
     return {"case": name, "dim": q, "n": n, "seed": seed, "pairs": int(p.measured.sum() // 2),
             "flips": [{"points": list(f.points), "hinge": list(f.hinge)} for f in flips],
             "flip_seconds": t_flips, "status": str(r.status), "solutions": len(r.solutions),
-            "proven": sum(bool(s.proof) for s in r.solutions), "boxes": r.stats.boxes_total,
+            "proven": sum(s.single for s in r.solutions), "boxes": r.stats.boxes_total,
             "seconds": seconds, "twins_in": where, "distinct": distinct}
 
 

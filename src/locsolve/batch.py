@@ -136,7 +136,7 @@ def solve_one(task: tuple) -> dict[str, Any]:
     except LocsolveError as err:
         return _row(path, status=str(Status.ERROR), error=str(err))
     return _row(path, status=str(r.status), solutions=len(r.solutions),
-                solutions_proven=sum(bool(s.proof) for s in r.solutions),
+                solutions_proven=sum(s.single for s in r.solutions),
                 boxes=r.stats.boxes_total, seconds=time.perf_counter() - t0, result=str(out))
 
 

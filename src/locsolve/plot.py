@@ -116,7 +116,7 @@ def panels(fig) -> list:
 
 def _headline(result, shown: int) -> str:
     p, k = result.problem, len(result.solutions)
-    regions = sum(not s.proof for s in result.solutions)
+    regions = sum(not s.single for s in result.solutions)
     count = f"{k} solution{'s' if k != 1 else ''}"
     if regions:  # the count's claim, as the summary words it (report.count_phrase)
         count = (f"at least {count} ({k - regions} proven single, {regions} region"

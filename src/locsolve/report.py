@@ -92,7 +92,7 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                 "certified_radius": (float(s.certified_radius)
                                      if np.isfinite(s.certified_radius) else None),
                 "proof": s.proof or None,
-                "single": bool(s.proof),
+                "single": s.single,
                 "spread": (None if getattr(s, "spread", None) is None
                            else [float(x) for x in s.spread]),
                 "spread_frame": (None if getattr(s, "spread_frame", None) is None
@@ -100,7 +100,7 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
             }
             for s in result.solutions
         ],
-        "solutions_proven": sum(bool(s.proof) for s in result.solutions),
+        "solutions_proven": sum(s.single for s in result.solutions),
         "ambiguities": [{"points": [p.labels[i] for i in f.points],
                          "hinge": [p.labels[i] for i in f.hinge],
                          "text": f.describe(p.labels)}

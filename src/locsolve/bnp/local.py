@@ -207,9 +207,7 @@ def flat_free(lower: np.ndarray, upper: np.ndarray, simplex: np.ndarray) -> np.n
     if q == 1:
         return lower[S[:, 0], S[:, 1]] > 0.0
     if q == 2:
-        tri = unflattenable(lower, upper, np.ones_like(lower, dtype=bool), rows=S)
-        keep = {tuple(t) for t in tri.tolist()}
-        return np.array([tuple(t) in keep for t in S.tolist()], dtype=bool)
+        return _triangle_flat_free(lower, upper, S)
     for r, pts in enumerate(S):
         sub = np.ix_(pts, pts)
         out[r] = _no_realization(lower[sub], upper[sub], q - 1)
@@ -356,26 +354,27 @@ def _segment_inside(A: np.ndarray, B: np.ndarray, lower: np.ndarray, upper: np.n
     return bool(np.all(low - slack >= L) and np.all(ends + slack <= H))
 
 
-def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray, *,
-                  rows: np.ndarray | None = None) -> np.ndarray:
+def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) -> np.ndarray:
     """(T, 3) triangles ``(i, j, k)`` of a point i and two of its measured neighbours whose
-    three distance ranges (the square roots of ``[lower, upper]``) admit no flat triangle: no
-    distance can be the sum of the other two (a side that may be 0 is flat too, since the
-    other two ranges then overlap).  Along any path of configurations in the box each keeps
-    its orientation.  ``rows``: these triangles (T, 3) instead of every point's with two of
-    its measured neighbours."""
-    if rows is None:
-        parts = []
-        for i in range(len(lower)):
-            nb = np.flatnonzero(measured[i])
-            if len(nb) >= 2:
-                j, k = np.array(list(combinations(nb, 2))).T
-                parts.append(np.stack([np.full_like(j, i), j, k], axis=1))
-        rows = np.concatenate(parts) if parts else np.zeros((0, 3), dtype=np.intp)
-    if len(rows) == 0:
+    three distance ranges admit no flat triangle (:func:`_triangle_flat_free`).  Along any
+    path of configurations in the box each keeps its orientation."""
+    parts = []
+    for i in range(len(lower)):
+        nb = np.flatnonzero(measured[i])
+        if len(nb) >= 2:
+            j, k = np.array(list(combinations(nb, 2))).T
+            parts.append(np.stack([np.full_like(j, i), j, k], axis=1))
+    if not parts:
         return np.zeros((0, 3), dtype=np.intp)
-    tri = np.asarray(rows, dtype=np.intp)
-    i, j, k = tri.T
+    tri = np.concatenate(parts)
+    return tri[_triangle_flat_free(lower, upper, tri)]
+
+
+def _triangle_flat_free(lower: np.ndarray, upper: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """(T,) bool: the triangles (T, 3) whose three distance ranges (the square roots of
+    ``[lower, upper]``) admit no flat triangle: no distance can be the sum of the other two
+    (a side that may be 0 is flat too, since the other two ranges then overlap)."""
+    i, j, k = np.asarray(tri, dtype=np.intp).T
     dl, dh = np.sqrt(np.maximum(lower, 0.0)), np.sqrt(np.maximum(upper, 0.0))
     pad = 1e-12 * (1.0 + dh.max())  # rounding: a near-touch counts as flat
 
@@ -384,7 +383,7 @@ def unflattenable(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray, *,
 
     ij, ik, jk = (i, j), (i, k), (j, k)
     flat = may_equal_sum(jk, ij, ik) | may_equal_sum(ij, ik, jk) | may_equal_sum(ik, ij, jk)
-    return tri[~flat]
+    return ~flat
 
 
 def twin_keys(f: Flip, lower: np.ndarray, upper: np.ndarray, measured: np.ndarray
