@@ -285,3 +285,36 @@ def test_boxes_joined_through_a_pending_box_are_not_keyed_apart():
     # the control: without the pending box the two are proven apart (a complete search that
     # had emptied P instead)
     assert len(finish(p, setup, [SearchRecord(solutions=[A, B])]).solutions) == 2
+
+
+def test_a_network_solved_by_components_reports_their_flips():
+    """Two copies of a hinged network, unconnected (solved by components): each component
+    has its flip and its two solutions; the result names both flips in the problem's labels,
+    in the JSON summary and in the rendered summary."""
+    import io
+
+    from rich.console import Console
+
+    from locsolve.report import render
+
+    p1, hinge, idx = hinged(2, cluster=1, lift=0.3, seed=1)
+    m = p1.n
+    n = 2 * m
+    lower, upper = np.zeros((n, n)), np.full((n, n), (2 * p1.unknown_max) ** 2)
+    np.fill_diagonal(upper, 0.0)
+    measured = np.zeros((n, n), dtype=bool)
+    for off in (0, m):
+        part = slice(off, off + m)
+        lower[part, part], upper[part, part] = p1.lower, p1.upper
+        measured[part, part] = p1.measured
+    p = Problem(labels=tuple(f"Q{i}" for i in range(n)), dimension=2, lower=lower,
+                upper=upper, measured=measured, unknown_max=2 * p1.unknown_max)
+    r = solve(p, components="on", time_limit=60)
+    assert [len(c.solutions) for c in r.components if c.solved] == [2, 2]
+    want = [(idx, hinge), (tuple(i + m for i in idx), tuple(h + m for h in hinge))]
+    assert [(f.points, f.hinge) for f in r.ambiguities] == want
+    s = summary(r)
+    assert [a["points"] for a in s["ambiguities"]] == [[f"Q{i}" for i in pts] for pts, _ in want]
+    out = io.StringIO()
+    render(s, Console(file=out, width=200))
+    assert f"Q{idx[0] + m} flips through the line of" in out.getvalue()

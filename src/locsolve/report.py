@@ -183,6 +183,8 @@ def render(s: dict[str, Any], console: Console) -> None:
                   str(st["boxes_internal"]), str(st["boxes_pending"]), str(st["reductions"]),
                   f"{st['seconds']:.3f}")
     console.print(boxes)
+    if not nsol:  # solved by components: their flips
+        _ambiguities(s, console)
 
     if nsol:
         t = Table(title="solutions", header_style="bold")

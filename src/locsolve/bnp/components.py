@@ -20,6 +20,7 @@ from locsolve.bnp.finish import finish, finish_components
 from locsolve.bnp.prepare import Setup, prepare
 from locsolve.bnp.result import Component, Result, Stats, Status
 from locsolve.bnp.search import Box, Budget, search
+from locsolve.flips import Flip
 from locsolve.graph import rigid_components
 from locsolve.problem import Orientation, Problem
 
@@ -53,6 +54,7 @@ def solve_components(problem: Problem, setup: Setup, *, progress=None,
     opts = setup.options
     comps = rigid_components(problem.measured, problem.dimension)
     done: dict[int, Component] = {}
+    flips: dict[int, list[Flip]] = {}
     left = opts.max_boxes
     # the smallest first: a large component that runs out of the budget (many flips, say)
     # then leaves the small ones solved, not pending; reported in their own order
@@ -72,6 +74,10 @@ def solve_components(problem: Problem, setup: Setup, *, progress=None,
         left -= r.stats.boxes_total
         done[k] = Component(tuple(points), r.status, r.solutions, r.stats,
                             stop_reason=r.stop_reason, infeasible_reason=r.infeasible_reason)
+        # the component's flips, in the problem's indices
+        flips[k] = [Flip(points=tuple(points[i] for i in f.points),
+                         hinge=tuple(points[i] for i in f.hinge)) for f in r.ambiguities]
         if progress is not None:
             progress(opts.max_boxes - left, 0, sum(len(c.solutions) for c in done.values()))
-    return finish_components(problem, setup, [done[k] for k in range(len(comps))])
+    return finish_components(problem, setup, [done[k] for k in range(len(comps))],
+                             [f for k in range(len(comps)) for f in flips.get(k, [])])

@@ -171,10 +171,12 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
     )
 
 
-def finish_components(problem: Problem, setup: Setup, parts: list[Component]) -> Result:
+def finish_components(problem: Problem, setup: Setup, parts: list[Component],
+                      flips: list | None = None) -> Result:
     """The result of a network solved by its rigid components (:mod:`locsolve.bnp.components`):
     no isolated solution of the whole (its components move against each other), the
-    components with their own solutions, and which points they determine."""
+    components with their own solutions, which points they determine, and the components'
+    flips (``flips``, in the problem's indices)."""
     stats = Stats()
     for c in parts:
         stats.add(c.stats)
@@ -208,7 +210,7 @@ def finish_components(problem: Problem, setup: Setup, parts: list[Component]) ->
                   stop_reason=stop_reason, infeasible_reason=infeasible_reason,
                   looks_continuous=status != Status.INFEASIBLE,
                   continuum=continuum if status != Status.INFEASIBLE else None,
-                  tolerance=setup.tolerance, components=parts)
+                  tolerance=setup.tolerance, components=parts, ambiguities=list(flips or []))
 
 
 def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarray, *,
