@@ -15,6 +15,7 @@ import functools
 from locsolve.bnp import local, prepare
 from locsolve.bnp.local import apart, feasible_point, first_order_widths, mirrors, one_solution
 from locsolve.embed import kabsch, pull, refine, squared_distances
+from locsolve.flips import find_flips
 from locsolve.generate import framework, network
 from locsolve.io.hdf5 import read_result, write_result
 from reference import first_order_widths_loop
@@ -380,7 +381,8 @@ def test_a_second_configuration_within_the_widths_refuses_nothing():
     lower, upper = np.minimum(la, lb), np.maximum(ua, ub)
     gap = float(np.abs(SA - SB).max())
     kw = dict(q=2, measured=p.measured, data_lower=p.lower, data_upper=p.upper, factor=1e6)
-    assert local.twins_apart(local.point_flips(p.measured, 2)[0], lower, upper, p.measured)
+    (flip,) = find_flips(p.measured, 2)  # X, measured to two points only
+    assert local.twins_apart(flip, lower, upper, p.measured)
     for probes, mirror in ((0, True), (2, False)):
         accepted = one_solution(lower, upper, **kw, widths=1.01 * gap, probes=probes,
                                 mirror=mirror)[1]

@@ -89,15 +89,14 @@ def group_keys(setup: Setup, sol: list[Box], labels: np.ndarray, extra: list[Box
     (the unflattenable triangles of 2-D and the flips' simplices, flips.py).  ``labels``
     may also cover ``extra`` boxes after ``sol`` (pending ones), which widen the hulls."""
     keys: list = [None] * len(sol)
+    boxes = list(sol) + list(extra)
     for g in np.unique(labels):
-        group = np.flatnonzero(labels == g)  # ``labels`` may cover more boxes (pending ones)
+        group = np.flatnonzero(labels == g)
         members = [j for j in group if j < len(sol) and sol[j].point is not None]
         if len(members) < 2:
             continue
-        lo = np.min([sol[j].lower if j < len(sol) else extra[j - len(sol)].lower
-                     for j in group], axis=0)
-        hi = np.max([sol[j].upper if j < len(sol) else extra[j - len(sol)].upper
-                     for j in group], axis=0)
+        lo = np.min([boxes[j].lower for j in group], axis=0)
+        hi = np.max([boxes[j].upper for j in group], axis=0)
         simplex = setup.key_simplices(lo, hi)
         if len(simplex):
             for j in members:

@@ -23,7 +23,7 @@ import numpy as np
 
 from locsolve.embed import (cholesky_embed, kabsch, orientation_determinants, pull, refine,
                             reflect, residual, squared_distances)
-from locsolve.flips import Flip, flip_simplices
+from locsolve.flips import Flip, find_flips, flip_simplices
 from locsolve.graph import edges, required_rank, rigidity_matrix
 
 #: pairs of a box probed for a second configuration (:func:`one_solution`)
@@ -172,18 +172,20 @@ def _fit_points(x: np.ndarray, anchors: np.ndarray, target: np.ndarray, steps: i
     return x
 
 
-def point_flips(measured: np.ndarray, q: int) -> list[Flip]:
-    """The flips of the points of exactly q measured neighbours (through their hyperplane)."""
-    return [Flip(points=(int(i),), hinge=tuple(int(j) for j in np.flatnonzero(measured[i])))
-            for i in np.flatnonzero(measured.sum(axis=1) == q)]
-
-
 def mirrors(X: np.ndarray, measured: np.ndarray, flips: list[Flip] | None = None):
     """X with the points of each flip reflected through its hinge's hyperplane (default: the
-    points of exactly q measured neighbours through their line or plane, :func:`point_flips`):
-    every measured distance is kept."""
-    for f in (point_flips(measured, X.shape[1]) if flips is None else flips):
+    flips of the measured graph, :func:`locsolve.flips.find_flips`): every measured distance
+    is kept."""
+    for f in (find_flips(measured, X.shape[1]) if flips is None else flips):
         yield reflect(X, list(f.hinge), list(f.points))
+
+
+def _twins_in_box(X, lower, upper, measured, flips, stop):
+    """``(flip, Y)`` for each flip whose twin of X, pulled into the box, is inside it."""
+    for f, Y in zip(flips, mirrors(X, measured, flips)):
+        Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
+        if residual(Y, lower, upper) == 0.0:
+            yield f, Y
 
 
 #: boxes a flatness test may bisect (:func:`flat_free`; a flattenable simplex uses them all)
@@ -393,8 +395,18 @@ def twin_keys(f: Flip, lower: np.ndarray, upper: np.ndarray, measured: np.ndarra
     reverses the first's orientation and keeps the second's, so configurations whose
     :func:`region_key` of the two differ are in different regions of the box."""
     moving, rest = flip_simplices(f, measured)
-    a, b = moving[flat_free(lower, upper, moving)], rest[flat_free(lower, upper, rest)]
-    return np.stack([a[0], b[0]]) if len(a) and len(b) else None
+    a = _first_flat_free(lower, upper, moving)
+    b = None if a is None else _first_flat_free(lower, upper, rest)
+    return None if b is None else np.stack([a, b])
+
+
+def _first_flat_free(lower, upper, rows: np.ndarray) -> np.ndarray | None:
+    """The first of ``rows`` that cannot flatten in the box (each 3-D test is a small branch
+    and prune: the rest are not tried), or None."""
+    for row in rows:
+        if flat_free(lower, upper, row[None])[0]:
+            return row
+    return None
 
 
 def twins_apart(f: Flip, lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) -> bool:
@@ -424,10 +436,8 @@ def twin_in_box(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.nd
     iu = np.triu_indices(n, 1)
     w = widths[iu] if isinstance(widths, np.ndarray) else widths
     SX = squared_distances(X)
-    for f, Y in zip(flips, mirrors(X, measured, flips)):
-        Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
-        if residual(Y, lower, upper) == 0.0 and _other_side(
-                twin_keys(f, lower, upper, measured), X, Y):
+    for f, Y in _twins_in_box(X, lower, upper, measured, flips, stop):
+        if _other_side(twin_keys(f, lower, upper, measured), X, Y):
             return X, _differ_most(SX, Y, iu, w)
     return X, None
 
@@ -520,11 +530,8 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     # proven in another region (:func:`twin_keys`) refuses it even within the widths (no two
     # configurations a proof separates are one solution); an unproven one as before
     # (:func:`_second`: not within the widths, apart, and not joined by a path)
-    flips = point_flips(measured, q) if flips is None else flips
-    for f, Y in zip(flips, mirrors(X, measured, flips) if mirror else ()):
-        Y = pull(Y, lower, upper, margin=0.1, iterations=PROBE_ITERATIONS, stop=stop)
-        if residual(Y, lower, upper) > 0.0:
-            continue
+    flips = find_flips(measured, q) if flips is None else flips
+    for f, Y in (_twins_in_box(X, lower, upper, measured, flips, stop) if mirror else ()):
         if _other_side(twin_keys(f, lower, upper, measured), X, Y) or second(Y):
             return X, False, _differ_most(SX, Y, iu, w)
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
