@@ -38,9 +38,15 @@ def test_a_generated_network_round_trips_through_a_table(tmp_path, delimiter):
     order = [q.labels.index(label) for label in p.labels]
     assert sorted(q.labels) == sorted(p.labels)
     ix = np.ix_(order, order)
-    assert np.array_equal(q.measured[ix], p.measured)
+    # the anchors are data: their pairs are measured too, with the distance of their positions
+    among = np.zeros_like(p.measured)
+    among[np.ix_([0, 1, 2], [0, 1, 2])] = True
+    np.fill_diagonal(among, False)
+    assert np.array_equal(q.measured[ix], p.measured | among)
+    d2 = ((p.truth[:, None] - p.truth[None]) ** 2).sum(-1)
+    assert (q.lower[ix][among] <= d2[among]).all() and (d2[among] <= q.upper[ix][among]).all()
     # the ranges are distances squared as the loader squares a range: within rounding
-    m = p.measured
+    m = p.measured & ~among
     assert np.allclose(q.lower[ix][m], p.lower[m], rtol=1e-14, atol=0)
     assert np.allclose(q.upper[ix][m], p.upper[m], rtol=1e-14, atol=0)
     assert q.anchors.keys() == {q.index(p.labels[i]) for i in (0, 1, 2)}

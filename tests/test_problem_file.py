@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from cases import CASES, Case
 import locsolve.io
 from locsolve import errors
+from locsolve.anchors import conflicts
 from locsolve.io import dump_problem, load_problem, loads_problem, write_problem
 from locsolve.problem import Bearing, Direction, Orientation, Problem, check_problem, problems_equal
 
@@ -373,6 +374,23 @@ def problems(draw) -> Problem:
     coordinate = st.floats(-1e3, 1e3, allow_nan=False)
     anchors = {i: np.array([draw(coordinate) for _ in range(q)])
                for i in draw(st.sets(st.integers(0, n - 1)))}
+    anchor_sigma = {i: draw(st.floats(0, 1)) for i in anchors if draw(st.booleans())}
+    sd = None
+    if draw(st.booleans()) and measured.any():
+        sd = np.where(measured, draw(st.floats(0, 1)), np.nan)
+    sigma_factor = draw(st.sampled_from([3.0, 1.0, 2.5]))
+    # a measured pair between anchors must meet their distance (else the file is refused)
+    probe = Problem(labels=labels, dimension=q, lower=lower, upper=upper, measured=measured,
+                    unknown_max=unknown_max, anchors=anchors, anchor_sigma=anchor_sigma,
+                    sigma_factor=sigma_factor)
+    for i, k, _, _ in conflicts(probe):
+        measured[i, k] = measured[k, i] = False
+        lower[i, k] = lower[k, i] = 0.0
+        upper[i, k] = upper[k, i] = unknown_max * unknown_max
+        if sd is not None:
+            sd[i, k] = sd[k, i] = np.nan
+    if sd is not None and np.isnan(sd).all():
+        sd = None
     truth = None
     if draw(st.booleans()):
         truth = np.full((n, q), np.nan)
@@ -393,7 +411,8 @@ def problems(draw) -> Problem:
                    name=draw(st.sampled_from(["p", "yes", "a: b", "x\ny"])),
                    description=draw(st.text(max_size=30)),
                    orientations=tuple(orientations), directions=directions, bearings=bearings,
-                   anchors=anchors, truth=truth, solver=solver, expect=expect)
+                   anchors=anchors, truth=truth, solver=solver, expect=expect,
+                   anchor_sigma=anchor_sigma, sigma=sd, sigma_factor=sigma_factor)
 
 
 @settings(derandomize=True, max_examples=150, deadline=None)

@@ -71,8 +71,21 @@ class Problem:
     orientations: tuple[Orientation, ...] = ()
     directions: tuple[Direction, ...] = ()
     bearings: tuple[Bearing, ...] = ()
-    #: index -> coordinates (length ``dimension``)
+    #: index -> coordinates (length ``dimension``): data (:mod:`locsolve.anchors` folds the
+    #: distances among them into ``lower``/``upper``), and the frame of every result
     anchors: dict[int, np.ndarray] = field(default_factory=dict)
+    #: index -> standard deviation of an anchor's position (each anchor lies within
+    #: ``sigma_factor`` of them of its coordinates); anchors not listed are exact
+    anchor_sigma: dict[int, float] = field(default_factory=dict)
+    #: (n, n) standard deviation of each measured distance (distance units; NaN where not
+    #: given: the range's half-width over ``sigma_factor``); None when no range gives one
+    sigma: np.ndarray | None = None
+    #: ranges are the measured value +- this many standard deviations (the best estimate's
+    #: weights, and the reach of an anchor's sigma)
+    sigma_factor: float = 3.0
+    #: (n, n) pairs measured only because both ends are anchors (folded by
+    #: :func:`locsolve.anchors.fold`; the writer leaves them out); None before folding
+    anchor_pairs: np.ndarray | None = field(default=None, compare=False)
     #: (n, dimension) ground truth, NaN rows for points without truth; None when absent
     truth: np.ndarray | None = None
     solver: dict[str, Any] = field(default_factory=dict)
@@ -146,6 +159,15 @@ def check_problem(problem: Problem) -> None:
     for i, row in problem.anchors.items():
         if not 0 <= i < n or np.shape(row) != (q,):
             raise ValueError(f"anchor {i} must be a point index with {q} coordinates")
+    for i, s in problem.anchor_sigma.items():
+        if i not in problem.anchors or not (math.isfinite(s) and s >= 0):
+            raise ValueError(f"anchor_sigma {i} must be of an anchor, finite and >= 0")
+    if not (math.isfinite(problem.sigma_factor) and problem.sigma_factor > 0):
+        raise ValueError("sigma_factor must be finite and > 0")
+    if problem.sigma is not None:
+        sig = np.asarray(problem.sigma)
+        if sig.shape != (n, n) or (sig[~np.isnan(sig)] < 0).any():
+            raise ValueError(f"sigma must have shape ({n}, {n}) and be >= 0 or NaN")
     if problem.truth is not None:
         truth = np.asarray(problem.truth)
         if truth.shape != (n, q):
@@ -163,7 +185,14 @@ def _arrays_equal(a: Any, b: Any) -> bool:
 
 
 def problems_equal(a: Problem, b: Problem) -> bool:
-    """True when two problems hold the same data (``source_text`` and ``path`` are ignored)."""
+    """True when two problems hold the same data (``source_text`` and ``path`` are ignored;
+    the anchors' pairs compared folded, as a file holds them: :func:`locsolve.anchors.fold`)."""
+    from locsolve.anchors import fold
+
+    try:
+        a, b = fold(a), fold(b)
+    except ValueError:
+        pass
     return (
         a.labels == b.labels and a.dimension == b.dimension and a.name == b.name
         and a.description == b.description and a.unknown_max == b.unknown_max
@@ -174,5 +203,7 @@ def problems_equal(a: Problem, b: Problem) -> bool:
         and tuple(a.bearings) == tuple(b.bearings)
         and a.anchors.keys() == b.anchors.keys()
         and all(_arrays_equal(a.anchors[i], b.anchors[i]) for i in a.anchors)
+        and a.anchor_sigma == b.anchor_sigma and a.sigma_factor == b.sigma_factor
+        and _arrays_equal(a.sigma, b.sigma)
         and a.solver == b.solver and a.expect == b.expect
     )

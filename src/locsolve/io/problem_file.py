@@ -43,7 +43,7 @@ MAX_DIMENSION = 1000
 
 TOP_KEYS = ("locsolve", "name", "description", "dimension", "points", "unknown_max",
             "distances", "squared_matrix", "orientations", "directions", "bearings",
-            "anchors", "truth", "solver", "expect")
+            "anchors", "truth", "solver", "expect", "sigma_factor")
 
 
 # --- reading the file ------------------------------------------------------------------
@@ -207,8 +207,9 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
             r.fail(errors.ConflictingKeysError, top["squared_matrix"][0], "squared_matrix",
                    "give distances either as a list or as squared_matrix, not both")
         sections.squared_matrix(r, matrix_node, matrix_field, n, unknown_max, lower, upper, measured)
-    elif r.optional_section(distances):
-        sections.distance_list(r, distances, index, labels, lower, upper, measured)
+    sigma = np.full((n, n), np.nan)
+    if not r.optional_section(matrix_node) and r.optional_section(distances):
+        sections.distance_list(r, distances, index, labels, lower, upper, measured, sigma)
 
     problem = Problem(
         labels=tuple(labels), dimension=dimension, lower=lower, upper=upper, measured=measured,
@@ -217,7 +218,10 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
               else _default_name(shown)),
         description=r.string(get["description"], "description") if "description" in get else "",
         source_text=text, path=shown if keep_path else None,
+        sigma=sigma if not np.isnan(sigma).all() else None,
     )
+    if "sigma_factor" in get:
+        problem.sigma_factor = r.number(get["sigma_factor"], "sigma_factor", positive=True)
     if r.optional_section(get.get("orientations")):
         problem.orientations = sections.orientations(r, get["orientations"], index, labels, dimension)
     if r.optional_section(get.get("directions")):
@@ -225,8 +229,9 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
     if r.optional_section(get.get("bearings")):
         problem.bearings = sections.bearings(r, get["bearings"], index, labels, dimension)
     if r.optional_section(get.get("anchors")):
-        problem.anchors = {i: row for i, row in
-                           sections.coordinates(r, get["anchors"], "anchors", index, labels, dimension)}
+        problem.anchor_sigma = {}
+        problem.anchors = {i: row for i, row in sections.coordinates(
+            r, get["anchors"], "anchors", index, labels, dimension, sigma=problem.anchor_sigma)}
     if r.optional_section(get.get("truth")):
         truth = np.full((n, dimension), np.nan)
         for i, row in sections.coordinates(r, get["truth"], "truth", index, labels, dimension):
@@ -253,7 +258,25 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
     unknown = ~problem.measured & ~np.eye(n, dtype=bool)
     problem.upper[unknown] = unknown_max * unknown_max
     problem.lower[unknown] = 0.0
-    return problem
+    return _fold_anchors(r, problem, get)
+
+
+def _fold_anchors(r: Reader, problem: Problem, get: dict) -> Problem:
+    """The problem with the anchors' distances folded in (:func:`locsolve.anchors.fold`); a
+    measured pair the anchors contradict is an error at the later anchor's line."""
+    from locsolve.anchors import conflicts, fold
+
+    bad = conflicts(problem)
+    if bad:
+        i, k, lo, hi = bad[0]
+        labels = problem.labels
+        node = next(key for key, _ in r.mapping(get["anchors"], "anchors").values()
+                    if key.value == labels[k])
+        r.fail(errors.InvalidValueError, node, f"anchors.{labels[k]}",
+               f"{labels[i]}-{labels[k]} is measured [{math.sqrt(problem.lower[i, k]):.6g}, "
+               f"{math.sqrt(problem.upper[i, k]):.6g}] but the anchors put them "
+               f"[{math.sqrt(lo):.6g}, {math.sqrt(hi):.6g}] apart")
+    return fold(problem)
 
 
 def _default_name(shown: str) -> str:

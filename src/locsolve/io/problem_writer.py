@@ -72,6 +72,9 @@ def _floats(values: Any) -> _Flow:
 def dump_problem(problem: Problem) -> str:
     """Canonical YAML for ``problem``; ``loads_problem(dump_problem(p))`` equals ``p``."""
     check_problem(problem)
+    from locsolve.anchors import fold
+
+    problem = fold(problem)  # canonical: the anchors' pairs as a file reads them back
     labels = list(problem.labels)
     doc: dict[str, Any] = {"locsolve": 1, "name": problem.name}
     if problem.description:
@@ -79,11 +82,18 @@ def dump_problem(problem: Problem) -> str:
     doc["dimension"] = int(problem.dimension)
     doc["points"] = _Flow(labels)
     doc["unknown_max"] = float(problem.unknown_max)
-    doc["distances"] = [
-        _FlowMap(pair=_Flow([labels[i], labels[k]]),
-                 squared=_floats([problem.lower[i, k], problem.upper[i, k]]))
-        for i, k in problem.measured_pairs()
-    ]
+    if problem.sigma_factor != 3.0:
+        doc["sigma_factor"] = float(problem.sigma_factor)
+    added = problem.anchor_pairs
+    doc["distances"] = []
+    for i, k in problem.measured_pairs():
+        if added is not None and added[i, k]:
+            continue  # folded from the anchors: they come back from the anchors
+        entry = _FlowMap(pair=_Flow([labels[i], labels[k]]),
+                         squared=_floats([problem.lower[i, k], problem.upper[i, k]]))
+        if problem.sigma is not None and not np.isnan(problem.sigma[i, k]):
+            entry["sigma"] = float(problem.sigma[i, k])
+        doc["distances"].append(entry)
     if problem.orientations:
         doc["orientations"] = [
             _FlowMap(face=_Flow(labels[i] for i in o.face),
@@ -110,7 +120,11 @@ def dump_problem(problem: Problem) -> str:
                 entry["sigma"] = float(b.sigma)
             doc["bearings"].append(entry)
     if problem.anchors:
-        doc["anchors"] = {labels[i]: _floats(problem.anchors[i]) for i in sorted(problem.anchors)}
+        doc["anchors"] = {
+            labels[i]: (_FlowMap(at=_floats(problem.anchors[i]),
+                                 sigma=float(problem.anchor_sigma[i]))
+                        if i in problem.anchor_sigma else _floats(problem.anchors[i]))
+            for i in sorted(problem.anchors)}
     if problem.truth is not None:
         doc["truth"] = {labels[i]: _floats(row) for i, row in enumerate(np.asarray(problem.truth))
                         if not np.isnan(row).all()}

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from yaml.nodes import Node, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from locsolve import errors
 from locsolve.bnp.result import Status
@@ -18,7 +18,7 @@ from locsolve.io.nodes import Reader, join, kind, short
 from locsolve.options import SPECS
 from locsolve.problem import SIGN_WORDS, Bearing, Direction, Orientation
 
-DISTANCE_KEYS = ("pair", "squared", "range", "value", "tolerance", "error")
+DISTANCE_KEYS = ("pair", "squared", "range", "value", "tolerance", "error", "sigma")
 #: text of a sign in a file -> sign: its word or, quoted, its number ("+1", "-1", "0")
 SIGN_OF_TEXT = {text: sign for sign, word in SIGN_WORDS.items()
                 for text in (word, f"{sign:+d}" if sign else "0")}
@@ -98,7 +98,10 @@ def _percent(r: Reader, node: Node, field: str) -> float:
 
 
 def distance_list(r: Reader, node: Node, index: dict[str, int], labels: list[str],
-                   lower: np.ndarray, upper: np.ndarray, measured: np.ndarray) -> None:
+                   lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
+                   sigma: np.ndarray | None = None) -> None:
+    """Fill the measured ranges (and ``sigma``, the standard deviation an entry gives, when
+    an array is passed) from a ``distances`` list."""
     seen: dict[tuple[int, int], Node] = {}
     for j, entry in enumerate(_entries(r, node, "distances")):
         field = join("distances", j)
@@ -145,6 +148,9 @@ def distance_list(r: Reader, node: Node, index: dict[str, int], labels: list[str
         lower[i, k] = lower[k, i] = lo
         upper[i, k] = upper[k, i] = hi
         measured[i, k] = measured[k, i] = True
+        if "sigma" in keys and sigma is not None:
+            sigma[i, k] = sigma[k, i] = r.number(
+                keys["sigma"][1], join(field, "sigma"), negative_error=errors.NegativeDistanceError)
 
 
 def _matrix(r: Reader, node: Node, field: str, n: int) -> list[list[tuple[float | None, Node]]]:
@@ -336,11 +342,21 @@ def bearings(r: Reader, node: Node, index: dict[str, int], labels: list[str],
 
 
 def coordinates(r: Reader, node: Node, field: str, index: dict[str, int], labels: list[str],
-                 dimension: int) -> list[tuple[int, np.ndarray]]:
+                 dimension: int, *, sigma: dict[int, float] | None = None
+                 ) -> list[tuple[int, np.ndarray]]:
+    """``(index, coordinates)`` of a mapping of labels to coordinate lists; with ``sigma`` (a
+    dict to fill) an entry may also be ``{at: [..], sigma: s}`` (an anchor's uncertainty)."""
     out = []
     for label, (key_node, value_node) in r.mapping(node, field).items():
         sub = join(field, label)
         i = _point(r, key_node, sub, index, labels)
+        if sigma is not None and isinstance(value_node, MappingNode):
+            keys = r.mapping(value_node, sub, allowed=("at", "sigma"), required=("at",))
+            if "sigma" in keys:
+                sigma[i] = r.number(keys["sigma"][1], join(sub, "sigma"),
+                                    negative_error=errors.NegativeDistanceError)
+            value_node = keys["at"][1]
+            sub = join(sub, "at")
         if not isinstance(value_node, SequenceNode):
             r.fail(errors.WrongTypeError, value_node, sub,
                    f"expected a list of {dimension} coordinates, got {kind(value_node)}")

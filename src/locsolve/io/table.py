@@ -156,8 +156,9 @@ def _number(cell: _Cell, path: str, column: str, *, negative=True) -> float:
 
 
 def read_measurements(path: str, *, k: float | None = None):
-    """Point labels (in order of first appearance) and ``{(i, k): (lo, hi, line)}``: distance
-    ranges, repeated pairs intersected (see the module docstring)."""
+    """Point labels (in order of first appearance), ``{(i, k): (lo, hi, line)}``: distance
+    ranges, repeated pairs intersected (see the module docstring), and ``{(i, k): sigma}``
+    for the pairs a sigma column gives (repeated pairs: the combined standard deviation)."""
     header, rows, header_line = read_rows(path)
     names = set(header)
     if names not in MEASUREMENT_FORMS:
@@ -175,6 +176,8 @@ def read_measurements(path: str, *, k: float | None = None):
     labels: list[str] = []
     index: dict[str, int] = {}
     ranges: dict[tuple[int, int], tuple[float, float, int]] = {}
+    #: standard deviations given by a sigma column (repeated pairs: the combined one)
+    sigmas: dict[tuple[int, int], float] = {}
     for row in rows:
         ends = []
         for col in ("a", "b"):
@@ -195,6 +198,11 @@ def read_measurements(path: str, *, k: float | None = None):
             s = _number(row["sigma"], path, "sigma", negative=False) if (
                 "sigma" in names and row["sigma"].text) else 0.0
             lo, hi = max(0.0, d - k * s), d + k * s
+            if "sigma" in names and row["sigma"].text:
+                key = (min(ends), max(ends))
+                old = sigmas.get(key)
+                sigmas[key] = s if old is None or s == 0 or old == 0 else (
+                    min(s, old) if min(s, old) == 0 else (s ** -2 + old ** -2) ** -0.5)
         else:
             lo = _number(row["lower"], path, "lower", negative=False)
             hi = _number(row["upper"], path, "upper", negative=False)
@@ -223,25 +231,29 @@ def read_measurements(path: str, *, k: float | None = None):
     if not ranges:
         raise errors.EmptyFileError("no measurements below the header", path=path,
                                     line=header_line, column=1, field="file")
-    return labels, ranges
+    return labels, ranges, sigmas
 
 
 def axis_names(dimension: int) -> list[str]:
     return ["x", "y", "z"][:dimension] if dimension <= 3 else [f"x{i + 1}" for i in range(dimension)]
 
 
-def read_anchors(path: str, dimension: int, index: dict[str, int]) -> dict[int, np.ndarray]:
-    """``{point index: coordinates}`` from an anchors table (``name`` and the axes)."""
+def read_anchors(path: str, dimension: int, index: dict[str, int]
+                 ) -> tuple[dict[int, np.ndarray], dict[int, float], dict[int, int]]:
+    """``{point index: coordinates}``, ``{point index: sigma}`` (an optional ``sigma``
+    column: the standard deviation of the position) and ``{point index: line}`` from an
+    anchors table (``name``, the axes and ``sigma``)."""
     header, rows, _ = read_rows(path)
     want = ["name"] + axis_names(dimension)
-    if set(header) != set(want):
+    if set(header) - {"sigma"} != set(want):
         extra = [header[c] for c in header if c not in want]
         at = extra[0] if extra else next(iter(header.values()))
         raise errors.TableHeaderError(
-            f"the columns of a {dimension}-D anchors table are {', '.join(want)} (got "
+            f"the columns of a {dimension}-D anchors table are {', '.join(want)}[, sigma] (got "
             + ", ".join(c.text for c in header.values()) + ")",
             path=path, line=at.line, column=at.column, field="header")
     anchors: dict[int, np.ndarray] = {}
+    sigma: dict[int, float] = {}
     lines: dict[int, int] = {}
     for row in rows:
         c = row["name"]
@@ -255,8 +267,10 @@ def read_anchors(path: str, dimension: int, index: dict[str, int]) -> dict[int, 
                                             f"{lines[i]})", path=path, line=c.line,
                                             column=c.column, field="name")
         anchors[i] = np.array([_number(row[a], path, a) for a in axis_names(dimension)])
+        if "sigma" in header and row["sigma"].text:
+            sigma[i] = _number(row["sigma"], path, "sigma", negative=False)
         lines[i] = c.line
-    return anchors
+    return anchors, sigma, lines
 
 
 def table_problem(measurements: str | os.PathLike, *, dimension: int,
@@ -268,7 +282,7 @@ def table_problem(measurements: str | os.PathLike, *, dimension: int,
     path = os.fspath(measurements)
     if sigma is not None and not (math.isfinite(sigma) and sigma > 0):
         raise errors.OptionError(f"must be a finite number > 0, got {sigma!r}", option="--sigma")
-    labels, ranges = read_measurements(path, k=sigma)
+    labels, ranges, sigmas = read_measurements(path, k=sigma)
     n = len(labels)
     unknown_max = float(sum(hi for _, hi, _ in ranges.values()))
     if not math.isfinite(unknown_max * unknown_max):
@@ -282,11 +296,30 @@ def table_problem(measurements: str | os.PathLike, *, dimension: int,
         upper[i, k] = upper[k, i] = hi * hi
         measured[i, k] = measured[k, i] = True
     index = {label: i for i, label in enumerate(labels)}
-    fixed = read_anchors(os.fspath(anchors), dimension, index) if anchors is not None else {}
+    fixed, fixed_sigma, lines = (read_anchors(os.fspath(anchors), dimension, index)
+                                 if anchors is not None else ({}, {}, {}))
     source = Path(path).name + (f" and {Path(anchors).name}" if anchors is not None else "")
-    return Problem(labels=tuple(labels), dimension=dimension, lower=lower, upper=upper,
-                   measured=measured, unknown_max=unknown_max, name=name or Path(path).stem,
-                   description=f"converted from {source} by locsolve convert"
-                   + (f" (ranges distance +- {sigma or DEFAULT_K:g} sigma)"
-                      if sigma is not None else ""),
-                   anchors=fixed)
+    sd = None
+    if sigmas:
+        sd = np.full((n, n), np.nan)
+        for (i, k), s in sigmas.items():
+            sd[i, k] = sd[k, i] = s
+    problem = Problem(labels=tuple(labels), dimension=dimension, lower=lower, upper=upper,
+                      measured=measured, unknown_max=unknown_max, name=name or Path(path).stem,
+                      description=f"converted from {source} by locsolve convert"
+                      + (f" (ranges distance +- {sigma or DEFAULT_K:g} sigma)"
+                         if sigma is not None else ""),
+                      anchors=fixed, anchor_sigma=fixed_sigma, sigma=sd,
+                      sigma_factor=sigma or DEFAULT_K)
+    from locsolve.anchors import conflicts, fold
+
+    bad = conflicts(problem)
+    if bad:
+        i, k, lo, hi = bad[0]
+        line = ranges[(min(i, k), max(i, k))][2]
+        raise errors.DisjointRangesError(
+            f"pair {labels[i]}-{labels[k]}: the range of line {line} "
+            f"[{math.sqrt(problem.lower[i, k]):g}, {math.sqrt(problem.upper[i, k]):g}] misses "
+            f"what the anchors allow [{math.sqrt(lo):g}, {math.sqrt(hi):g}]",
+            path=os.fspath(anchors), line=lines[k], column=1, field="name")
+    return fold(problem)
