@@ -97,6 +97,12 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                            else [float(x) for x in s.spread]),
                 "spread_frame": (None if getattr(s, "spread_frame", None) is None
                                  else [p.labels[i] for i in s.spread_frame]),
+                "estimate": _rows(getattr(s, "estimate", None)),
+                "estimate_cost": _finite(getattr(s, "estimate_cost", float("nan"))),
+                "radius": _values(getattr(s, "radius", None)),
+                "radius_inner": _values(getattr(s, "radius_inner", None)),
+                "radius_frame": (None if getattr(s, "radius_frame", None) is None
+                                 else [p.labels[i] for i in s.radius_frame]),
             }
             for s in result.solutions
         ],
@@ -111,6 +117,20 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
         "stats": result.stats.as_dict(),
         "components": _components(result),
     }
+
+
+def _rows(X) -> list | None:
+    return None if X is None else np.asarray(X, dtype=float).tolist()
+
+
+def _values(v) -> list | None:
+    return None if v is None else [_finite(x) for x in np.asarray(v, dtype=float)]
+
+
+def _finite(x: float) -> float | None:
+    """JSON has no NaN or infinity: None stands for "not computed" or unbounded."""
+    x = float(x)
+    return x if np.isfinite(x) else None
 
 
 def _components(result) -> list[dict[str, Any]] | None:
@@ -219,13 +239,29 @@ def render(s: dict[str, Any], console: Console) -> None:
         _ambiguities(s, console)
         _widest(s, console)
         q = s["dimension"]
+        axes = list("xyzw"[:q]) if q <= 4 else [f"x{i}" for i in range(q)]
         for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
-            c = Table(title=f"solution {j}: coordinates", header_style="bold")
+            _uncertainty(s, j, sol, console)
+            est, radius = sol.get("estimate"), sol.get("radius")
+            title = (f"solution {j}: best estimate (± a sound bound on the distance to any "
+                     "configuration of the solution)" if est is not None
+                     else f"solution {j}: coordinates")
+            c = Table(title=title, header_style="bold")
             c.add_column("point")
-            for axis in "xyzw"[:q] if q <= 4 else [f"x{i}" for i in range(q)]:
+            for axis in axes:
                 c.add_column(axis, justify="right")
-            for label, xyz in zip(s["points"], sol["coordinates"]):
-                c.add_row(label, *[fixed(v) for v in xyz])
+            if est is not None:
+                c.add_column("±", justify="right")
+                for axis in axes:
+                    c.add_column(f"feasible {axis}", justify="right", style="dim")
+            rows = est if est is not None else sol["coordinates"]
+            for i, (label, xyz) in enumerate(zip(s["points"], rows)):
+                cells = [fixed(v) for v in xyz]
+                if est is not None:
+                    r = radius[i] if radius is not None else None
+                    cells.append("?" if r is None else f"{r:.3g}")
+                    cells += [fixed(v) for v in sol["coordinates"][i]]
+                c.add_row(label, *cells)
             console.print(c)
         if nsol > MAX_COORDINATE_TABLES:
             console.print(f"... coordinates of the other {nsol - MAX_COORDINATE_TABLES} "
@@ -235,6 +271,21 @@ def render(s: dict[str, Any], console: Console) -> None:
     if s["status"] == Status.INFEASIBLE:
         console.print(Text("which measurements cannot all be true: locsolve diagnose "
                            + (s.get("file") or "PROBLEM.yaml"), style="bold"))
+
+
+def _uncertainty(s: dict[str, Any], j: int, sol: dict[str, Any], console: Console) -> None:
+    """The least certain points of a solution first: ``P08 ± 9.8, R3 ± 0.41, ...`` (the
+    sound outer bound ``radius``, in its frame)."""
+    radius = sol.get("radius")
+    if not radius:
+        return
+    big = [r if r is not None else np.inf for r in radius]
+    order = sorted(range(len(big)), key=lambda i: -big[i])[:8]
+    frame = sol.get("radius_frame")
+    where = ("the anchors' frame" if frame == [] else
+             f"{frame[0]} at the origin, {frame[1]} on +x" if frame else "its frame")
+    text = ", ".join(f"{s['points'][i]} ± {big[i]:.3g}" for i in order)
+    console.print(Text(f"solution {j}, least certain points: {text} ({where})"))
 
 
 def _widest(s: dict[str, Any], console: Console) -> None:

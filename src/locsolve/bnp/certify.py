@@ -563,14 +563,39 @@ def _sign_terms(X, signs):
     return g, G
 
 
-def _pull(X, lo, hi, *, margin, signs=(), iterations=200):
+def _pair_normal(n, q, iu, ju, g, r):
+    """``(J^T J, J^T r)`` of the pair rows ``J[p, i] = g[p], J[p, j] = -g[p]`` (a row per
+    pair, nonzero on the coordinates of its two points), assembled block by block: the
+    dense Jacobian's product costs pairs x (n q)^2, this pairs x q^2."""
+    m = n * q
+    B = np.einsum("pa,pb->pab", g, g).reshape(len(iu), q * q)  # (pairs, q*q)
+    a = np.arange(q)
+    ca, cb = np.repeat(a, q), np.tile(a, q)  # the q*q components (a, b) of a block
+    ri, rj = iu[:, None] * q + ca, ju[:, None] * q + ca  # rows of the blocks' entries
+    ci, cj = iu[:, None] * q + cb, ju[:, None] * q + cb
+    flat = np.concatenate([ri * m + ci, rj * m + cj, ri * m + cj, rj * m + ci], axis=None)
+    N = np.bincount(flat, weights=np.concatenate([B, B, -B, -B], axis=None), minlength=m * m)
+    gr = g * r[:, None]
+    rows = np.concatenate([iu[:, None] * q + a, ju[:, None] * q + a], axis=None)
+    rhs = np.bincount(rows, weights=np.concatenate([gr, -gr], axis=None), minlength=m)
+    return N.reshape(m, m), rhs
+
+
+def _pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None):
     """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths (the
     squared distances projected onto them, the configuration re-fitted) and of the required
     orientation signs (``-sigma det_1 det_2`` pushed above a small positive value), until the
     configuration is safely inside the ranges themselves (a millionth of a width clear) with
-    every sign held."""
+    every sign held.  ``fixed`` (n bools): points that do not move (exact anchors in place);
+    the pairs between two of them are left to the final check."""
     n, q = X.shape
     iu, ju = np.triu_indices(n, 1)
+    if fixed is not None and fixed.any():
+        keep = ~(fixed[iu] & fixed[ju])
+        iu, ju = iu[keep], ju[keep]
+        free = np.repeat(~fixed, q)  # the coordinates that move, in (n * q) order
+    else:
+        free = None
     L, H = lo[iu, ju], hi[iu, ju]
     w = H - L
     tlo, thi = L + margin * w, H - margin * w
@@ -581,7 +606,6 @@ def _pull(X, lo, hi, *, margin, signs=(), iterations=200):
     # units comparable to the range rows (a move of d changes s by about 2 size d)
     kappa = 20.0 * size / max(float(np.median(w)), TINY)
     want, safe = 1e-4 * size, 1e-8 * size
-    rows = np.arange(len(iu))
     for _ in range(iterations):
         d = X[iu] - X[ju]
         s = np.einsum("pk,pk->p", d, d)
@@ -594,21 +618,24 @@ def _pull(X, lo, hi, *, margin, signs=(), iterations=200):
         if ((s > safe_lo) & (s < safe_hi)).all() and (dist > safe).all():
             break
         r = sw * (s - np.clip(s, tlo, thi))
-        J = np.zeros((len(iu), n, q))
-        J[rows, iu] = 2.0 * d * sw[:, None]
-        J[rows, ju] = -2.0 * d * sw[:, None]
-        J = J.reshape(len(iu), n * q)
+        N, rhs = _pair_normal(n, q, iu, ju, 2.0 * d * sw[:, None], r)
         bad = dist < want
         if bad.any():
-            r = np.concatenate([r, kappa * (dist[bad] - want)])
-            J = np.concatenate([J, kappa * (G[bad].reshape(int(bad.sum()), n * q)
-                                            / gn[bad, None])])
-        N = J.T @ J
-        lam = 1e-9 * float(np.trace(N)) / (n * q) + TINY
+            Js = kappa * (G[bad].reshape(int(bad.sum()), n * q) / gn[bad, None])
+            N += Js.T @ Js
+            rhs += Js.T @ (kappa * (dist[bad] - want))
+        if free is not None:
+            N, rhs = N[np.ix_(free, free)], rhs[free]
+        m = N.shape[0]
+        lam = 1e-9 * float(np.trace(N)) / m + TINY
         try:
-            step = np.linalg.solve(N + lam * np.eye(n * q), -(J.T @ r))
+            step = np.linalg.solve(N + lam * np.eye(m), -rhs)
         except np.linalg.LinAlgError:
             break
+        if free is not None:
+            full = np.zeros(n * q)
+            full[free] = step
+            step = full
         X = X + step.reshape(n, q)
         if not np.isfinite(X).all():
             break
@@ -637,7 +664,7 @@ def _standing(X, lo, hi, signs):
     return bad, over
 
 
-def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8):
+def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8, fixed=None):
     """Greedy local search over the discrete flips that continuous steps cannot make: an apex
     of a violated sign (alone, or with the points joined to it by narrow ranges on its side:
     a flap) reflected through its face, then pulled back into the ranges; the best of the
@@ -658,29 +685,35 @@ def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8):
             for apex in apexes:
                 for moved in ([apex], _flap(X, face, apex, narrow)):
                     Y = _pull(reflect(X, face, moved), lo, hi, margin=margin, signs=signs,
-                              iterations=50)
+                              iterations=50, fixed=fixed)
                     st = _standing(Y, lo, hi, signs)
                     if st < (found[0] if found else best):
                         found = (st, Y)
         if found is None:
             break
         best, X = found
-    return _pull(X, lo, hi, margin=margin, signs=signs)
+    return _pull(X, lo, hi, margin=margin, signs=signs, fixed=fixed)
 
 
-def _witness(candidates, lo, hi, checks: _Checks, finish, late=lambda: False):
+def _witness(candidates, lo, hi, checks: _Checks, finish, late=lambda: False, place=None):
     """The first configuration pulled from ``candidates`` into [lo, hi] (with flips for the
     orientation signs) that provably meets ``checks`` (after ``finish``, the alignment to
-    anchors), or None."""
+    anchors), or None.  ``place = (fixed, positions)``: each candidate is first moved onto
+    the exact anchors (their rows set to their coordinates), which stay there."""
+    fixed = None
     for X0 in candidates:
         if X0 is None or not np.isfinite(X0).all():
             continue
+        if place is not None:
+            fixed, positions = place
+            X0 = _align(X0, {int(i): positions[i] for i in np.flatnonzero(fixed)})[0].copy()
+            X0[fixed] = positions[fixed]
         for margin in MARGINS:
-            X = _pull(X0, lo, hi, margin=margin, signs=checks.signs)
+            X = _pull(X0, lo, hi, margin=margin, signs=checks.signs, fixed=fixed)
             if _point_meets(finish(X), checks):
                 return finish(X)
             if checks.signs and not late():
-                X = _flips(X, lo, hi, checks.signs, margin=margin, late=late)
+                X = _flips(X, lo, hi, checks.signs, margin=margin, late=late, fixed=fixed)
                 if _point_meets(finish(X), checks):
                     return finish(X)
             if late():
@@ -728,7 +761,21 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
     k = n * q - q * (q + 1) // 2
     anchors = problem.anchors
 
+    # exact anchors in place: the witness keeps them at their coordinates (the pairs among
+    # them, met by construction, would otherwise dominate the pull) and is in their frame
+    exact_anchors = [i for i in anchors if not problem.anchor_sigma.get(i)]
+    place = None
+    if len(exact_anchors) >= 2:
+        fixed = np.zeros(n, dtype=bool)
+        fixed[exact_anchors] = True
+        positions = np.zeros((n, q))
+        for i in exact_anchors:
+            positions[i] = anchors[i]
+        place = (fixed, positions)
+
     def finish(X):
+        if place is not None:
+            return X
         return _align(X, anchors)[0]  # a witness: proved where it ends up
 
     if not exact.any():
@@ -753,7 +800,7 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
                     yield embed_box(slo, shi, q, input_lower=problem.lower,
                                     input_upper=problem.upper)[0]
 
-        X = _witness(candidates(), T_lo, T_hi, checks, finish, late)
+        X = _witness(candidates(), T_lo, T_hi, checks, finish, late, place)
         if X is None:
             tried = f"{len(members)} member boxes" + (
                 f", up to {budget} sub-boxes" if subboxes is not None else "")

@@ -72,6 +72,21 @@ class Solution:
     #: (``bounds.newton.coordinate_box``); None when not computed
     spread: np.ndarray | None = None
     spread_frame: tuple[int, int] | None = None
+    #: the best estimate (``locsolve.estimate``): the maximum-likelihood configuration of
+    #: this solution under the ranges (weighted least squares with each range's sigma), in
+    #: the frame of ``coordinates``; None when not computed
+    estimate: np.ndarray | None = None
+    #: its weighted least-squares cost (``locsolve.estimate.cost``)
+    estimate_cost: float = float("nan")
+    #: per point, a sound outer bound on how far it can be from ``estimate`` over the
+    #: solution's box (``locsolve.uncertainty``), in the frame ``radius_frame`` names
+    radius: np.ndarray | None = None
+    #: per point, how far sampled configurations of the box were found from the estimate (an
+    #: inner bound: the point can be at least that far); None when not sampled
+    radius_inner: np.ndarray | None = None
+    #: the frame of ``radius``: () the anchors' frame; else the points that fix it (the first
+    #: at the origin, the second on the +x axis, the third on the +y side)
+    radius_frame: tuple[int, ...] | None = None
 
     @property
     def single(self) -> bool:

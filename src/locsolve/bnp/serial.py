@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from locsolve.anchors import fold
 from locsolve.bnp import components
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
@@ -19,6 +20,7 @@ def solve(problem: Problem, *, progress=None, should_stop=None, **options) -> Re
     box; ``should_stop()`` (an interrupt) is polled before every reduction sweep: when it
     returns True the search ends, incomplete, with the boxes it has not finished pending.
     """
+    problem = fold(problem)  # anchors are data (a problem built in code is not folded yet)
     setup = prepare(problem, Options.from_problem(problem, **options))
     if components.applies(problem, setup):
         return components.solve_components(problem, setup, progress=progress,

@@ -10,6 +10,7 @@ solve.
 
 from __future__ import annotations
 
+from locsolve.anchors import fold
 from locsolve.bnp import components
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
@@ -27,6 +28,7 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
                 **options) -> Result:
     """Solve ``problem`` on executor ``ex``, in about ``parts`` independent subtrees at a time
     (default: 4 per worker)."""
+    problem = fold(problem)  # anchors are data (a problem built in code is not folded yet)
     setup = prepare(problem, Options.from_problem(problem, **options))
     if components.applies(problem, setup):  # components are small: solved in this process
         return components.solve_components(problem, setup, progress=progress,

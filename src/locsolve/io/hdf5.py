@@ -122,6 +122,21 @@ def _fill(f: h5py.File, result) -> None:
     g.create_dataset("spread_frame", data=np.array(
         [(-1, -1) if s.spread_frame is None else s.spread_frame for s in sols],
         dtype=np.int64).reshape(k, 2))
+    # the best estimate and each point's uncertainty (locsolve/estimate.py,
+    # locsolve/uncertainty.py): additions within format_version 1, NaN where not computed
+    def stack(name, shape):
+        return np.array([np.full(shape, np.nan) if getattr(s, name, None) is None
+                         else getattr(s, name) for s in sols], dtype=float).reshape(k, *shape)
+
+    g.create_dataset("estimate", data=stack("estimate", (n, q)))
+    g.create_dataset("estimate_cost", data=np.array(
+        [getattr(s, "estimate_cost", np.nan) for s in sols], dtype=float).reshape(k))
+    g.create_dataset("radius", data=stack("radius", (n,)))
+    g.create_dataset("radius_inner", data=stack("radius_inner", (n,)))
+    # the frame of the radius: -2 the anchors' frame, else up to three points (-1: none)
+    g.create_dataset("radius_frame", data=np.array(
+        [_frame_row(getattr(s, "radius_frame", None)) for s in sols],
+        dtype=np.int64).reshape(k, 3))
     _write_ambiguities(f, result)
 
     st = result.stats
@@ -193,6 +208,26 @@ def read_result(path: str | os.PathLike) -> Result:
 def _box(g) -> tuple[np.ndarray, np.ndarray] | None:
     lo, hi = g["lower"][()], g["upper"][()]
     return None if np.isnan(lo).all() else (lo, hi)
+
+
+def _frame_row(frame) -> list[int]:
+    if frame is None:
+        return [-1, -1, -1]
+    if len(frame) == 0:
+        return [-2, -1, -1]
+    return (list(frame) + [-1, -1, -1])[:3]
+
+
+def _frame_of(row) -> tuple[int, ...] | None:
+    if row[0] == -2:
+        return ()
+    if row[0] < 0:
+        return None
+    return tuple(int(x) for x in row if x >= 0)
+
+
+def _nan_none(a):
+    return None if np.isnan(a).all() else a
 
 
 def _problem(f) -> Problem:
@@ -299,6 +334,12 @@ def _result(f) -> Result:
     proofs = [_text(x) for x in s["proof"][()]] if "proof" in s else [""] * k
     spreads = s["spread"][()] if "spread" in s else np.full((k, problem.n), np.nan)
     frames = s["spread_frame"][()] if "spread_frame" in s else np.full((k, 2), -1)
+    q = problem.dimension
+    estimates = s["estimate"][()] if "estimate" in s else np.full((k, problem.n, q), np.nan)
+    costs = s["estimate_cost"][()] if "estimate_cost" in s else np.full(k, np.nan)
+    outer = s["radius"][()] if "radius" in s else np.full((k, problem.n), np.nan)
+    inner = s["radius_inner"][()] if "radius_inner" in s else np.full((k, problem.n), np.nan)
+    rframes = s["radius_frame"][()] if "radius_frame" in s else np.full((k, 3), -1)
     solutions = [
         Solution(s["lower"][j], s["upper"][j], s["coordinates"][j], float(s["residual"][j]),
                  tuple(int(x) for x in s["signs"][j]), int(s["boxes"][j]),
@@ -306,7 +347,10 @@ def _result(f) -> Result:
                  certified_radius=float(radii[j]), proof=proofs[j],
                  spread=None if np.isnan(spreads[j]).all() else spreads[j],
                  spread_frame=None if frames[j][0] < 0 else (int(frames[j][0]),
-                                                             int(frames[j][1])))
+                                                             int(frames[j][1])),
+                 estimate=_nan_none(estimates[j]), estimate_cost=float(costs[j]),
+                 radius=None if np.isnan(outer[j]).all() else outer[j],
+                 radius_inner=_nan_none(inner[j]), radius_frame=_frame_of(rframes[j]))
         for j in range(k)
     ]
     stats = Stats(**{k: int(f["stats"].attrs.get(k, 0)) for k in Stats.COUNTS},

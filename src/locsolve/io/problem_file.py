@@ -108,9 +108,12 @@ def load_problem(path: str | os.PathLike[str]) -> Problem:
 def as_problem(problem_or_path: Problem | str | os.PathLike[str]) -> Problem:
     """``problem_or_path`` itself when it is a :class:`Problem`, else the problem file it
     names, loaded with :func:`load_problem` (so its errors are the loader's, one line each).
-    What every public entry point calls on its problem argument."""
+    What every public entry point calls on its problem argument; a problem built in code has
+    its anchors folded in as a loaded one has (:func:`locsolve.anchors.fold`)."""
     if isinstance(problem_or_path, Problem):
-        return problem_or_path
+        from locsolve.anchors import fold
+
+        return fold(problem_or_path)
     if isinstance(problem_or_path, (str, os.PathLike)):
         return load_problem(problem_or_path)
     raise TypeError("expected a locsolve Problem or the path of a problem file, not "

@@ -1,7 +1,7 @@
 """bnp: the branch-and-prune solver (Porta et al. 2016) as a compared method: every solution.
 
-:func:`estimate` calls :func:`locsolve.bnp.solve` and returns the coordinates of every
-solution it isolates (frame ``solutions``: each set up to a rigid transform, so the metrics
+:func:`estimate` calls :func:`locsolve.bnp.solve` and returns the best estimate (else the
+coordinates) of every solution it isolates (frame ``solutions``: each set up to a rigid transform, so the metrics
 align each one with a rigid transform with reflection and keep the best-matching one).
 
 Budget: ``max_boxes`` and ``time_limit`` default to :data:`DEFAULTS`, so that one call in
@@ -87,5 +87,8 @@ def estimate(
     if result.infeasible_reason:
         info["infeasible_reason"] = result.infeasible_reason
     reason = result.stop_reason or result.infeasible_reason or ""
-    coordinates = [np.array(s.coordinates, dtype=np.float64) for s in result.solutions]
+    # each solution's best estimate (locsolve/estimate.py) where it has one: what the
+    # summary presents first; else its feasible configuration
+    coordinates = [np.array(s.coordinates if s.estimate is None else s.estimate,
+                            dtype=np.float64) for s in result.solutions]
     return Estimate(coordinates, SOLUTIONS, info, reason=f"{result.status}: {reason}" if reason else "")
