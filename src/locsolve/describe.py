@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from locsolve.anchors import frame_fixed
 from locsolve.graph import connected_components, rigidity
 from locsolve.io import as_problem
 from locsolve.problem import SIGN_WORDS, Problem
@@ -65,6 +66,11 @@ def describe(problem: Problem | str, *, seed: int = 0) -> dict[str, Any]:
         "directions": len(problem.directions),
         "bearings": len(problem.bearings),
         "anchors": [labels[i] for i in sorted(problem.anchors)],
+        # whether the anchors fix the frame, mirror included (dimension + 1 in general position)
+        "anchors_fix_frame": frame_fixed(problem),
+        # measured pairs that only the anchors' coordinates give (locsolve/anchors.py)
+        "anchor_pairs": (0 if problem.anchor_pairs is None
+                         else int(np.triu(problem.anchor_pairs, 1).sum())),
         "truth": truth_labels,
         "truth_violation": truth_violation(problem),
         "graph": {

@@ -81,6 +81,9 @@ class Constraint:
         d = self.describe(problem)
         if d["kind"] == "distance":
             lo, hi = d["range"]
+            if all(i in problem.anchors for i in self.pair):  # data from the anchors' places
+                return (f"anchors {d['pair'][0]}-{d['pair'][1]} (their coordinates: "
+                        f"[{lo:.6g}, {hi:.6g}] apart)")
             return f"distance {d['pair'][0]}-{d['pair'][1]} (measured [{lo:.6g}, {hi:.6g}])"
         return (f"orientation {d['index']}: apexes {', '.join(d['apexes'])} {d['sign']} about "
                 f"face {', '.join(d['face'])}")

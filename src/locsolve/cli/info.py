@@ -45,7 +45,15 @@ def render(description: dict[str, Any], console: Console) -> None:
     facts.add_row("orientations", str(len(s["orientations"])))
     facts.add_row("directions", str(s["directions"]))
     facts.add_row("bearings", str(s["bearings"]))
-    facts.add_row("anchors", Text(", ".join(s["anchors"]) if s["anchors"] else "none"))
+    anchors = "none"
+    if s["anchors"]:
+        q = s["dimension"]
+        anchors = ", ".join(s["anchors"]) + (
+            " (they fix the frame, mirror included" if s.get("anchors_fix_frame") else
+            f" (they do not fix the frame: {q + 1} in general position would")
+        anchors += (f"; {s['anchor_pairs']} pairs measured by their coordinates)"
+                    if s.get("anchor_pairs") else ")")
+    facts.add_row("anchors", Text(anchors))
     if s["truth"] is None:
         facts.add_row("truth", "none")
     else:
