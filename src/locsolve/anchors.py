@@ -100,3 +100,34 @@ def frame_fixed(problem: Problem) -> bool:
     Y = Y - Y.mean(axis=0)
     s = np.linalg.svd(Y, compute_uv=False)
     return bool(s[-1] > 1e-9 * max(s[0], 1e-300)) if len(s) == q else False
+
+
+def trilaterate(problem: Problem, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    """A configuration placed point by point from the anchors (linear least squares on the
+    differences of squared distances, each anchor's row weighted by one over its range's
+    width; the midpoint of each distance range): a start for the best estimate that does
+    not depend on an embedding of the whole box.  None with fewer than ``dimension + 1``
+    anchors in general position."""
+    if not frame_fixed(problem):
+        return None
+    idx = np.array(sorted(problem.anchors))
+    Y = np.array([problem.anchors[i] for i in idx], dtype=float)  # (a, q)
+    d = 0.5 * (np.sqrt(np.maximum(lower[:, idx], 0.0)) + np.sqrt(np.maximum(upper[:, idx], 0.0)))
+    w = 1.0 / np.maximum(np.sqrt(np.maximum(upper[:, idx], 0.0))
+                         - np.sqrt(np.maximum(lower[:, idx], 0.0)), 1e-9 * (1.0 + d))
+    # |x - y_a|^2 = d_a^2 minus the same for the best anchor b of each point: linear in x
+    b = np.argmax(w, axis=1)  # (n,)
+    A = 2.0 * (Y[None, :, :] - Y[b][:, None, :])  # (n, a, q)
+    rhs = (d[np.arange(len(b)), b][:, None] ** 2 - d ** 2
+           + (Y ** 2).sum(axis=1)[None, :] - (Y[b] ** 2).sum(axis=1)[:, None])  # (n, a)
+    W = np.minimum(w, w[np.arange(len(b)), b][:, None])
+    W[np.arange(len(b)), b] = 0.0
+    N = np.einsum("na,naq,nar->nqr", W ** 2, A, A)
+    g = np.einsum("na,naq,na->nq", W ** 2, A, rhs)
+    N += 1e-12 * np.trace(N, axis1=1, axis2=2)[:, None, None] * np.eye(problem.dimension)
+    try:
+        X = np.linalg.solve(N, g[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return None
+    X[idx] = Y
+    return X if np.isfinite(X).all() else None
