@@ -172,3 +172,29 @@ def test_executors_take_items_only_when_a_worker_is_free(tmp_path):
         first = next(it)
         assert len(taken) <= 3 and first[0] in (0, 1)  # two handed out, a third once one came
         it.close()
+
+
+def test_solve_batch_takes_a_folder_and_refuses_one_without_problem_files(tmp_path):
+    from locsolve.batch import problem_files
+    from locsolve.errors import FileAccessError
+    from locsolve.run import problem_paths, solve_batch
+
+    probs = tmp_path / "probs"
+    probs.mkdir()
+    for stem in ("z", "y"):
+        (probs / f"{stem}.yml").write_text((PROBLEMS / "robots6.yaml").read_text())
+    (probs / "x.txt").write_text("")
+    assert problem_paths([probs]) == ([str(probs / "y.yml"), str(probs / "z.yml")], True)
+    assert problem_paths([PROBLEMS / "robots6.yaml"]) == ([str(PROBLEMS / "robots6.yaml")],
+                                                           False)
+    # files are left to the loader (a batch row), unless checked as regress does
+    assert problem_files([tmp_path / "missing.yaml"]) == [str(tmp_path / "missing.yaml")]
+    with pytest.raises(FileAccessError, match="no such file"):
+        problem_files([tmp_path / "missing.yaml"], check=True)
+    batch = solve_batch([probs], tmp_path / "out", jobs=1)
+    assert [r["problem"] for r in batch.rows] == ["y", "z"]
+    assert sorted(os.listdir(tmp_path / "out")) == ["summary.json", "y.h5", "z.h5"]
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileAccessError, match="folder holds no problem files"):
+        solve_batch([tmp_path / "empty"], tmp_path / "out2", jobs=1)
+    assert not (tmp_path / "out2").exists()

@@ -108,6 +108,86 @@ def test_folder_given_as_problem(tmp_path):
     assert res.exit_code == 2 and "folder" in res.output
 
 
+def _three_problems(folder: Path) -> None:
+    folder.mkdir()
+    for stem in ("b", "a", "c"):
+        (folder / f"{stem}.yaml").write_text((PROBLEMS / "robots6.yaml").read_text())
+    (folder / "notes.txt").write_text("not a problem\n")
+    (folder / "sub").mkdir()  # not searched
+    (folder / "sub" / "d.yaml").write_text((PROBLEMS / "robots6.yaml").read_text())
+
+
+def test_a_folder_is_a_batch_of_its_problem_files(tmp_path):
+    _three_problems(tmp_path / "probs")
+    res = run(["solve", "probs/", "-o", "out/", "--jobs", "2"], tmp_path)
+    assert res.exit_code == 0, res.output
+    assert sorted(os.listdir(tmp_path / "out")) == ["a.h5", "b.h5", "c.h5", "summary.json"]
+    rows = json.loads((tmp_path / "out" / "summary.json").read_text())["rows"]
+    assert [r["problem"] for r in rows] == ["a", "b", "c"]  # sorted
+    assert [(r["status"], r["solutions"]) for r in rows] == [("complete", 1)] * 3
+    assert read_result(tmp_path / "out" / "b.h5").status == "complete"
+
+
+def test_a_folder_of_one_file_is_still_a_batch(tmp_path):
+    (tmp_path / "one").mkdir()
+    (tmp_path / "one" / "r.yaml").write_text((PROBLEMS / "robots6.yaml").read_text())
+    res = run(["solve", "one", "-q"], tmp_path)  # no -o: the current folder
+    assert res.exit_code == 0, res.output
+    assert sorted(os.listdir(tmp_path)) == ["one", "r.h5", "summary.json"]
+
+
+def test_a_folder_and_a_file_together(tmp_path):
+    _three_problems(tmp_path / "probs")
+    res = run(["solve", "probs", str(PROBLEMS / "line5.yaml"), "-o", "out", "--json", "-"],
+              tmp_path)
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.output)["rows"]
+    assert [r["problem"] for r in rows] == ["a", "b", "c", "line5"]
+    assert sorted(os.listdir(tmp_path / "out")) == ["a.h5", "b.h5", "c.h5", "line5.h5",
+                                                     "summary.json"]
+
+
+@pytest.mark.parametrize("extra", [[], [str(PROBLEMS / "robots6.yaml")]])
+def test_a_folder_without_problem_files_exit_2_one_line_nothing_written(tmp_path, extra):
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "readme.txt").write_text("no problems here\n")
+    for folder in ("empty", "other"):
+        res = run(["solve", *extra, folder + "/", "-o", "out"], tmp_path)
+        assert res.exit_code == 2
+        lines = [x for x in res.output.splitlines() if x.strip()]
+        assert lines == [f"{folder}/: file: folder holds no problem files (*.yaml, *.yml)"]
+        assert sorted(os.listdir(tmp_path)) == ["empty", "other"]  # no out/, no result
+
+
+def test_a_folder_with_plot_is_refused(tmp_path):
+    _three_problems(tmp_path / "probs")
+    res = run(["solve", "probs", "--plot", "x.png"], tmp_path)
+    assert res.exit_code == 2 and "--plot" in res.output
+    assert sorted(os.listdir(tmp_path)) == ["probs"]
+
+
+def test_help_shows_a_folder_example():
+    res = CliRunner().invoke(main, ["solve", "--help"])
+    assert "PROBLEM|DIR..." in res.output and "locsolve solve probs/ -o out" in res.output
+
+
+def test_a_point_never_measured_is_solved_by_components(tmp_path):
+    f = tmp_path / "four.yaml"
+    f.write_text("locsolve: 1\ndimension: 2\npoints: [P1, P2, P3, P4]\nunknown_max: 10\n"
+                 "distances:\n  - {pair: [P1, P2], value: 3, error: 0.1%}\n"
+                 "  - {pair: [P2, P3], value: 4, error: 0.1%}\n"
+                 "  - {pair: [P1, P3], value: 5, error: 0.1%}\n")
+    res = run(["solve", str(f), "--json", "s.json"], tmp_path)
+    assert res.exit_code == 0, res.output
+    assert "not determined: P4" in res.output
+    assert "runs to its budget" not in res.output  # no warning of a search that cannot end
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert data["status"] == "complete" and data["stats"]["boxes_total"] < 100
+    comps = [c for c in data["components"] if c["solved"]]
+    assert [c["points"] for c in comps] == [["P1", "P2", "P3"]]
+
+
 def test_budget_gives_incomplete_with_pending(tmp_path):
     f = tmp_path / "fourbar.yaml"
     f.write_text("locsolve: 1\ndimension: 2\npoints: [A, B, C, D]\nunknown_max: 10\ndistances:\n"

@@ -131,6 +131,7 @@ def test_rigid_and_small_networks_are_not_split():
     assert len(solve(p, max_boxes=30, components="on").components) == 4
     p, _ = two_bodies(0, 2, 1e-3)
     assert solve(p, max_boxes=30).components is not None
+    assert solve(p, max_boxes=30, components="off").components is None
 
 
 def test_an_infeasible_component_makes_the_network_infeasible():
@@ -139,6 +140,99 @@ def test_an_infeasible_component_makes_the_network_infeasible():
     lo = p.lower.copy()
     lo[8, 9] = lo[9, 8] = hi[8, 9] = hi[9, 8] = 4 * s[8, 9] + 1.0  # breaks body 2
     p = Problem(p.labels, 2, lo, hi, p.measured, p.unknown_max)
-    r = solve(p, components="on", max_boxes=200)
-    assert r.status == "infeasible"
-    assert re.match(r"component \d+ \(p7, p8", r.infeasible_reason), r.infeasible_reason
+    # bound smoothing of the whole sees this one: infeasible as a whole, not split
+    for components in ("on", "auto"):
+        r = solve(p, components=components, max_boxes=200)
+        assert r.status == "infeasible" and r.components is None
+        assert "p8-p9" in r.infeasible_reason, r.infeasible_reason
+    # a conflict only a component's search finds (a planar K4 of unit distances: every
+    # triangle inequality holds) beside a triangle and a point measured to nothing
+    k4 = [(a, b) for a in range(4) for b in range(a + 1, 4)]
+    m = graph(8, k4 + [(4, 5), (5, 6), (4, 6)])
+    s = np.where(m, 1.0, 0.0)
+    p = Problem(tuple(f"p{i}" for i in range(8)), 2, s, np.where(m, 1.0, 100.0) * (1 - np.eye(8)),
+                m, 10.0)
+    r = solve(p, max_boxes=200)  # auto: not connected, so split
+    assert r.status == "infeasible" and r.components is not None
+    assert re.match(r"component 1 \(p0, p1, p2, p3\)", r.infeasible_reason), r.infeasible_reason
+
+
+def test_a_smoothing_conflict_in_a_component_too_small_to_solve():
+    # 3-D: a triangle (fewer than 4 points: not solved on its own) breaking the triangle
+    # inequality, and a point measured to nothing: infeasible, not "complete"
+    m = graph(4, TRIANGLE)
+    s = np.zeros((4, 4))
+    for (a, b), v in zip(TRIANGLE, (1.0, 1.0, 9.0)):
+        s[a, b] = s[b, a] = v
+    p = Problem(("A", "B", "C", "D"), 3, s, np.where(m, s, 100.0) * (1 - np.eye(4)), m, 10.0)
+    for components in ("auto", "on", "off"):
+        r = solve(p, components=components)
+        assert r.status == "infeasible" and "bound smoothing" in r.infeasible_reason
+
+
+def four_points_one_never_measured():
+    """P1, P2, P3 a 3-4-5 triangle measured with ranges, P4 measured to nothing (2-D)."""
+    X = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 4.0], [1.0, 1.0]])
+    s = squared_distances(X)
+    m = graph(4, TRIANGLE)
+    lo = np.where(m, s - 0.01, 0.0)
+    hi = np.where(m, s + 0.01, 100.0) * (1 - np.eye(4))
+    return Problem(("P1", "P2", "P3", "P4"), 2, lo, hi, m, 10.0, truth=X), s
+
+
+def test_a_point_never_measured_is_split_off_by_default():
+    # the search of the whole ran 28 s to its 100 000-box budget (the issue's case)
+    import time
+
+    p, s = four_points_one_never_measured()
+    start = time.perf_counter()
+    r = solve(p)
+    assert time.perf_counter() - start < 5.0
+    assert r.status == "complete" and r.components is not None
+    assert r.stats.boxes_total < 100
+    solved = [c for c in r.components if c.solved]
+    assert [c.points for c in solved] == [(0, 1, 2)]
+    assert len(solved[0].solutions) == 1 and solved[0].status == "complete"
+    assert inside(s[:3, :3], solved[0].solutions[0].lower, solved[0].solutions[0].upper)
+    assert r.determined() == [True, True, True, False]
+    assert "not determined: P4" in r.continuum
+    assert summary(r)["components"] is not None
+    # off, when asked: the search of the whole, as before
+    off = solve(p, components="off", max_boxes=300)
+    assert off.components is None and off.status == "incomplete"
+
+
+def test_two_networks_no_range_ties_are_split_by_default():
+    # two rigid bodies and nothing between them, 13 points or fewer: auto splits them
+    k4 = [(a, b) for a in range(4) for b in range(a + 1, 4)]
+    X = np.array([[0, 0], [2, 0], [2, 1.5], [0.3, 1.8],
+                  [5, 5], [6.5, 5.2], [6, 7], [4.8, 6.4]], dtype=float)
+    s = squared_distances(X)
+    m = graph(8, k4 + [(a + 4, b + 4) for a, b in k4])
+    lo = np.where(m, s * 0.999, 0.0)
+    hi = np.where(m, s * 1.001, 100.0) * (1 - np.eye(8))
+    p = Problem(tuple(f"q{i}" for i in range(8)), 2, lo, hi, m, 10.0, truth=X)
+    r = solve(p)
+    assert r.status == "complete" and r.components is not None
+    assert [c.points for c in r.components] == [(0, 1, 2, 3), (4, 5, 6, 7)]
+    for c in r.components:
+        idx = np.array(c.points)
+        assert c.solved and c.status == "complete" and len(c.solutions) == 1
+        assert inside(s[np.ix_(idx, idx)], c.solutions[0].lower, c.solutions[0].upper)
+    assert r.determined() == [True] * 8
+    # a connected flexible network of as few points keeps the search of the whole (the
+    # four-bar above); --components off keeps it for this one too
+    assert solve(p, components="off", max_boxes=50).components is None
+
+
+def test_anchors_tie_a_point_measured_only_through_them():
+    # P4 is measured to nothing but is an anchor beside P1 and P2: the anchors' distances
+    # (locsolve.anchors.fold, in solve) connect it, so the network is rigid and not split
+    X = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 4.0], [1.0, 1.0]])
+    s = squared_distances(X)
+    m = graph(4, [(0, 2), (1, 2)])
+    p = Problem(("P1", "P2", "P3", "P4"), 2, np.where(m, s - 0.01, 0.0),
+                np.where(m, s + 0.01, 100.0) * (1 - np.eye(4)), m, 10.0,
+                anchors={0: X[0], 1: X[1], 3: X[3]})
+    r = solve(p)
+    assert r.components is None and r.status == "complete" and r.solutions

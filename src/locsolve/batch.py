@@ -1,4 +1,5 @@
-"""Many problem files, one result each, on any executor (``locsolve solve FILES... -o DIR``).
+"""Many problem files, one result each, on any executor (``locsolve solve FILES... -o DIR``;
+a folder stands for its problem files, :func:`problem_files`, as for ``locsolve regress``).
 
 A batch stops in two steps (:class:`BatchStop`): *drained*, it starts no more files and lets
 the running solves go on to their end; *halted*, the running solves also stop, within one
@@ -18,10 +19,46 @@ from typing import Any, Callable
 
 from locsolve.bnp.limits import check_size
 from locsolve.bnp.result import Status
-from locsolve.errors import LocsolveError
+from locsolve.errors import (FileAccessError, LocsolveError, MissingFileError,
+                             NotAFileError)
 from locsolve.io import load_problem
 from locsolve.options import Options
 
+#: suffixes of the problem files a folder stands for
+SUFFIXES = (".yaml", ".yml")
+
+
+def problem_files(paths, *, error: type[LocsolveError] = FileAccessError,
+                  check: bool = False) -> list[str]:
+    """The problem files that ``paths`` stand for: files as given, each folder its problem
+    files (``*.yaml``, ``*.yml``; sorted, not recursively), in the order of ``paths``.
+
+    A folder that holds none, or no paths at all, raises ``error`` (one line, before anything
+    runs or is written).  ``check``: a path that does not exist or is not a regular file
+    raises too (:class:`MissingFileError`, :class:`NotAFileError`); else it is left as given,
+    for the loader to report (in a batch: that file's row).
+    """
+    out: list[str] = []
+    for raw in paths:
+        path = os.fspath(raw)
+        if os.path.isdir(path):
+            found = sorted(str(p) for p in Path(path).iterdir()
+                           if p.suffix in SUFFIXES and p.is_file())
+            if not found:
+                raise error("folder holds no problem files (*.yaml, *.yml)", path=path,
+                            field="file")
+            out.extend(found)
+        elif check and not os.path.exists(path):
+            raise MissingFileError("no such file or folder", path=path, line=1, column=1,
+                                   field="file")
+        elif check and not os.path.isfile(path):
+            raise NotAFileError("not a regular file", path=path, line=1, column=1,
+                                field="file")
+        else:
+            out.append(path)
+    if not out:
+        raise error("no problem files given", field="file")
+    return out
 
 
 def load_checked(path: str, options: dict[str, Any], *, force: bool = False):

@@ -58,7 +58,9 @@ class Options:
     components: str = _opt(
         "auto", "choice", "Solve a network that is not rigid (or not connected) as its rigid "
         "components, each on its own, and report which points they determine: on, off, or "
-        "auto (on above auto_axes_above points).", cli=True, choices=("auto", "on", "off"))
+        "auto (on above auto_axes_above points, and whenever the measured pairs are not "
+        "connected: a point measured to nothing, or parts no range ties together).", cli=True,
+        choices=("auto", "on", "off"))
     seed: int = _opt(0, "nonnegative", "Seed of the order in which sweeps take the first-level "
                      "axes when axes_per_sweep limits them.", cli=True)
     newton: bool = _opt(True, "flag", "Krawczyk (interval Newton) steps where projection "
@@ -151,10 +153,16 @@ class Options:
         2, "count", "axes_per_sweep auto: that subset is this many times n axes per sweep "
         "(the cost of a sweep then grows as n^3 rather than n^5 in 2-D).")
 
-    def split_components(self, n: int) -> bool:
-        """Whether a network of ``n`` points that is not rigid is solved by components."""
+    def split_components(self, n: int, connected: bool = True) -> bool:
+        """Whether a network of ``n`` points that is not rigid is solved by components.
+
+        auto splits above auto_axes_above points, and a network whose measured pairs are not
+        ``connected`` whatever its size: nothing ties its parts' placements together, so a
+        search of the whole covers their free motions against each other with boxes and runs
+        to its budget.  A small connected flexible network (a four-bar) keeps the search of
+        the whole, which traces its flex."""
         return self.components == "on" or (self.components == "auto"
-                                            and n > self.auto_axes_above)
+                                            and (n > self.auto_axes_above or not connected))
 
     def pivot_count(self, n: int) -> int | None:
         """Pivots of Algorithm 1 per combination for ``n`` points (None: all of them)."""

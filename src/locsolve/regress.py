@@ -25,12 +25,12 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from locsolve.errors import LocsolveError, MissingFileError, NotAFileError, RegressInputError
+from locsolve.batch import problem_files as batch_problem_files
+from locsolve.errors import LocsolveError, RegressInputError
 from locsolve.io.problem_file import load_problem
 from locsolve.problem import Problem
 from locsolve.bnp.prepare import problem_scale
@@ -42,8 +42,6 @@ SOLVER_CHECKS = ("status", "solutions", "max_empty_boxes", "max_boxes", "truth_i
                  "certified")
 #: slack of the truth-in-box test, relative to the largest measured squared distance
 TRUTH_SLACK = 1e-9
-#: suffixes of the problem files a folder stands for
-SUFFIXES = (".yaml", ".yml")
 
 
 @dataclass
@@ -67,28 +65,10 @@ class Row:
 
 
 def problem_files(paths: Iterable[str | os.PathLike]) -> list[str]:
-    """The problem files that ``paths`` stand for: files as given, folders expanded (sorted)."""
-    out: list[str] = []
-    for raw in paths:
-        path = os.fspath(raw)
-        if os.path.isdir(path):
-            found = sorted(str(p) for p in Path(path).iterdir()
-                           if p.suffix in SUFFIXES and p.is_file())
-            if not found:
-                raise RegressInputError("folder holds no problem files (*.yaml, *.yml)",
-                                        path=path, field="file")
-            out.extend(found)
-        elif os.path.exists(path):
-            if not os.path.isfile(path):
-                raise NotAFileError("not a regular file", path=path, line=1, column=1,
-                                    field="file")
-            out.append(path)
-        else:
-            raise MissingFileError("no such file or folder", path=path, line=1, column=1,
-                                   field="file")
-    if not out:
-        raise RegressInputError("no problem files given", field="file")
-    return out
+    """The problem files that ``paths`` stand for: files as given, folders expanded (sorted),
+    as ``locsolve solve`` takes them (:func:`locsolve.batch.problem_files`); a missing path or
+    one that is not a regular file is refused here, before anything runs."""
+    return batch_problem_files(paths, error=RegressInputError, check=True)
 
 
 def check_expectations(problem: Problem, path: str) -> None:

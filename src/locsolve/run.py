@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from locsolve.bnp import solve as serial_solve
-from locsolve.batch import load_checked
+from locsolve.batch import load_checked, problem_files
 from locsolve.bnp.result import Result, Status
 from locsolve.errors import OutputError
 from locsolve.io import load_problem
@@ -98,17 +98,33 @@ class Interrupts:
             signal.signal(sig, old)
 
 
+def problem_paths(paths) -> tuple[list[str], bool]:
+    """The problem files ``locsolve solve`` runs for ``paths`` (each folder its ``*.yaml`` and
+    ``*.yml`` files, sorted: :func:`locsolve.batch.problem_files`) and whether they are a
+    batch: several files, or any folder (even of one file).  A folder without problem files
+    raises :class:`~locsolve.errors.FileAccessError` (one line, exit 2, nothing written);
+    other files are left to the loader."""
+    paths = [str(p) for p in paths]
+    files = problem_files(paths)
+    return files, len(files) > 1 or any(Path(p).is_dir() for p in paths)
+
+
 def default_output(problem_path: str | Path, output: str | Path | None) -> Path:
     """Where one problem's result goes: ``output``, else PROBLEM-STEM.h5 in this folder."""
     return Path(output) if output else Path.cwd() / (Path(problem_path).stem + ".h5")
 
 
-def flex_warning(problem) -> str | None:
-    """What to tell a user whose measured pairs are not rigid, or None."""
+def flex_warning(problem, options: Options | None = None) -> str | None:
+    """What to tell a user whose measured pairs are not rigid, or None: also None when the
+    solve with ``options`` goes by rigid components (:func:`locsolve.bnp.components.wanted`),
+    which ends, its summary saying which points they determine."""
+    from locsolve.bnp import components
     from locsolve.graph import rigidity
 
     r = rigidity(problem.measured, problem.dimension)
     if r.rank >= r.required:
+        return None
+    if options is not None and components.wanted(problem, options, r):
         return None
     return (f"{problem.path or problem.name}: the measured pairs are not rigid in "
             f"{problem.dimension}-D (rigidity rank {r.rank} of {r.required}): expect a "
@@ -128,8 +144,8 @@ def solve_file(path: str, output: str | Path | None = None, options: dict[str, A
     out = default_output(path, output)
     check_writable(out, "-o", hint=None if output else
                    "the default is PROBLEM-STEM.h5 in the current folder: give -o FILE")
-    problem, _ = load_checked(path, options, force=force)
-    if warn is not None and (text := flex_warning(problem)):
+    problem, resolved = load_checked(path, options, force=force)
+    if warn is not None and (text := flex_warning(problem, resolved)):
         warn(text)
     if (jobs and jobs > 1) or scheduler:
         from locsolve.bnp.split import split_solve
@@ -175,6 +191,8 @@ def solve_batch(paths, output: str | Path | None = None, options: dict[str, Any]
                 notify: Callable[[str], None] | None = None) -> BatchRun:
     """Solve several problem files, one result each in the folder ``output`` (made when
     missing) plus its ``summary.json``, on ``jobs`` processes or a dask ``scheduler``.
+    ``paths``: files and folders (each its problem files, :func:`problem_paths`; a folder
+    without any is refused before the output folder is made).
 
     SIGINT and SIGTERM stop the batch as :class:`Interrupts` says (once: the running solves
     finish; twice, or SIGTERM: they stop and write what they found; three times: abandoned):
@@ -185,6 +203,7 @@ def solve_batch(paths, output: str | Path | None = None, options: dict[str, Any]
     from locsolve.batch import BatchStop, solve_files, write_summary
     from locsolve.executors import executor
 
+    paths, _ = problem_paths(paths)
     out_dir = batch_folder(output)
     with BatchStop() as stop, Interrupts(stop, notify=notify) as signals, \
             executor(jobs, scheduler) as ex:

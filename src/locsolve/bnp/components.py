@@ -8,6 +8,12 @@ their own rigid motion, so each is solved on its own as a problem of its points,
 and the orientation signs, anchors and truth among them; the result lists them and says which
 points they determine.  Components of fewer than dimension + 1 points (a lone measured pair
 in 2-D, a triangle hinged on others in 3-D counts) are their ranges only and are not solved.
+
+When (:func:`wanted`): ``components`` on, or auto with more than auto_axes_above points, or
+auto with measured pairs that are not connected (a point measured to nothing, two networks no
+range ties together), whatever the size: a search of the whole would cover the parts' free
+placement against each other with boxes until its budget.  A problem whose bound smoothing
+already fails is infeasible as a whole and not split.
 """
 
 from __future__ import annotations
@@ -21,14 +27,26 @@ from locsolve.bnp.prepare import Setup, prepare
 from locsolve.bnp.result import Component, Result, Stats, Status
 from locsolve.bnp.search import Box, Budget, search
 from locsolve.flips import Flip
-from locsolve.graph import rigid_components
+from locsolve.graph import Rigidity, is_connected, rigid_components
+from locsolve.options import Options
 from locsolve.problem import Orientation, Problem
 
 
+def wanted(problem: Problem, options: Options, rig: Rigidity | None) -> bool:
+    """Whether ``problem`` (its anchors folded) is solved by components: its measured pairs
+    are not rigid (``rig``) and the options ask for it
+    (:meth:`~locsolve.options.Options.split_components`: by default above auto_axes_above
+    points, or when the measured pairs are not connected)."""
+    if rig is None or rig.rigid or problem.n <= 2:
+        return False
+    return options.split_components(problem.n, is_connected(problem.measured))
+
+
 def applies(problem: Problem, setup: Setup) -> bool:
-    """Solve by components: the options ask for it and the measured pairs are not rigid."""
-    return (setup.options.split_components(problem.n) and setup.rigidity is not None
-            and not setup.rigidity.rigid and problem.n > 2)
+    """Solve by components: :func:`wanted` with the setup's options and rigidity, unless
+    bound smoothing of the whole already proved it infeasible (no root box: a conflict a
+    component too small to be solved, or spread over several, would not show)."""
+    return setup.root is not None and wanted(problem, setup.options, setup.rigidity)
 
 
 def subproblem(problem: Problem, points: list[int], k: int) -> Problem:

@@ -1,7 +1,9 @@
-"""``locsolve solve PROBLEM``: every solution, written to an HDF5 result file.
+"""``locsolve solve PROBLEM...``: every solution, written to an HDF5 result file.
 
-Parses and prints; loading, dispatch, signals and writing are :mod:`locsolve.run`'s, the batch
-is :mod:`locsolve.batch`'s, and the solver flags come from :mod:`locsolve.options`.
+A folder stands for its problem files (``*.yaml``, ``*.yml``, sorted), as for ``locsolve
+regress``; several files, or any folder, make a batch.  Parses and prints; loading, dispatch,
+signals and writing are :mod:`locsolve.run`'s, the batch is :mod:`locsolve.batch`'s, and the
+solver flags come from :mod:`locsolve.options`.
 """
 
 from __future__ import annotations
@@ -34,20 +36,25 @@ Examples:
   locsolve solve problems/octahedral.yaml --projection interval   # the ablation
   locsolve solve problems/network-12.yaml --jobs 2      # one problem over two workers
   locsolve solve problems/*.yaml -o out --jobs 2        # one result each + out/summary.json
+  locsolve solve probs/ -o out --jobs 2                 # every *.yaml in probs/, a batch
   locsolve solve problems/*.yaml -o out --scheduler local   # on a dask LocalCluster
   locsolve solve problems/octahedral.yaml --plot octa.png   # and a picture of the 6 modes
 
 \b
 Options given here override the problem file's solver: section.
+A folder stands for its *.yaml and *.yml files (sorted, not its subfolders); one with none
+is refused before any work.
 Exit status: 0 for complete, incomplete and infeasible results; 2 for bad input;
 130 / 143 after Ctrl-C / SIGTERM (the partial result is written, status incomplete).
 Several files: Ctrl-C once lets the running solves finish and starts no more; twice (or
 SIGTERM) stops them, each writing what it found (incomplete); three times abandons them.""",
 )
-@click.argument("problems", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=str))
+@click.argument("problems", nargs=-1, required=True, metavar="PROBLEM|DIR...",
+                type=click.Path(dir_okay=True, path_type=str))
 @click.option("-o", "--output", type=click.Path(path_type=str),
-              help="Result file (HDF5) for one problem; a folder for several (default: the "
-                   "current folder; one PROBLEM-STEM.h5 each, plus summary.json).")
+              help="Result file (HDF5) for one problem; a folder for several or for a DIR "
+                   "(default: the current folder; one PROBLEM-STEM.h5 each, plus "
+                   "summary.json).")
 @click.option("-j", "--jobs", type=click.IntRange(min=1),
               help="Worker processes: for several files, one file each; for one file, its "
                    "search split over them (default: the number of cores for several files, "
@@ -69,14 +76,17 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, plot_out, force, qui
 
     Runs the branch-and-prune solver of Porta, Rull & Thomas (2016): bound smoothing,
     projection range reduction, bisection, Cholesky embedding of every solution box.
-    Several files are solved in parallel (--jobs, --scheduler), one result each.
+    Several files, or a folder of them (DIR: its *.yaml files), are solved in parallel
+    (--jobs, --scheduler), one result each.
     """
     options = solver_options(flags)
     check_writable(json_out, "--json")
+    files, several = run.problem_paths(problems)
+    several = several or bool(output and Path(output).is_dir())
     if plot_out:
-        _check_plot(plot_out, len(problems) > 1 or bool(output and Path(output).is_dir()))
-    if len(problems) > 1 or (output and Path(output).is_dir()):
-        return _batch(ctx, problems, output, jobs, scheduler, dict(options, force=force),
+        _check_plot(plot_out, several)
+    if several:
+        return _batch(ctx, files, output, jobs, scheduler, dict(options, force=force),
                       json_out, quiet)
     err = console(stderr=True)
     warn = None if quiet else (lambda text: click.echo("warning: " + text, err=True))
