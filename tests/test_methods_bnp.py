@@ -100,8 +100,12 @@ def test_flexible_graph_is_not_applicable_unless_asked():
     assert result.status == "not_applicable" and "not rigid" in result.reason
     assert result.info["required_rank"] > result.info["rigidity_rank"]
     assert result.info["seconds"] < 1.0
-    forced = run("bnp", problem, rigid_only=False, max_boxes=30)
+    # searched whole, the continuum runs to the budget
+    forced = run("bnp", problem, rigid_only=False, max_boxes=30, components="off")
     assert forced.status == "ok" and forced.info["status"] == "incomplete"
+    # by default a disconnected graph (two parts no range joins) is solved by components
+    parts = run("bnp", problem, rigid_only=False, max_boxes=30)
+    assert parts.status == "ok" and parts.info["status"] == "complete"
 
 
 def test_does_not_modify_the_problem():
