@@ -236,3 +236,33 @@ def test_anchors_tie_a_point_measured_only_through_them():
                 anchors={0: X[0], 1: X[1], 3: X[3]})
     r = solve(p)
     assert r.components is None and r.status == "complete" and r.solutions
+
+
+def test_a_result_by_components_says_so_in_its_count_and_batch_row(tmp_path):
+    """Issue 23: a problem solved by rigid components is not "0 solutions"."""
+    from locsolve.batch import solve_one
+    from locsolve.report import _batch_count, count_phrase, summary
+
+    text = """\
+locsolve: 1
+dimension: 2
+points: [A, B, C, D, E, F, G]
+unknown_max: 20
+distances:
+  - {pair: [A, B], value: 3}
+  - {pair: [B, C], value: 4}
+  - {pair: [A, C], value: 5}
+  - {pair: [D, E], value: 3}
+  - {pair: [E, F], value: 4}
+  - {pair: [D, F], value: 5}
+  - {pair: [C, D], value: 2}
+"""
+    path = tmp_path / "two.yaml"
+    path.write_text(text, encoding="utf-8")
+    from locsolve.io import load_problem
+    import locsolve
+
+    r = locsolve.solve(load_problem(path), components="on")
+    assert count_phrase(summary(r)) == "2 rigid components, 1 solution each; G not determined"
+    row = solve_one((str(path), tmp_path / "two.h5", {"components": "on"}))
+    assert row["components"] == [1, 1] and _batch_count(row) == "2 parts: 1+1"

@@ -150,11 +150,33 @@ def count_phrase(s: dict[str, Any]) -> str:
     proven one (``proof``), else ``at least 3 solutions (1 proven single, 2 regions that
     may hold more)``."""
     sols = s["solutions"]
+    comps = s.get("components")
+    if comps is not None and not sols:
+        return components_phrase(s)
     regions = sum(not x.get("proof") for x in sols)
     if not regions:
         return plural(len(sols), "solution")
     return (f"at least {plural(len(sols), 'solution')} ({len(sols) - regions} proven single, "
             f"{plural(regions, 'region')} that may hold more)")
+
+
+def components_phrase(s: dict[str, Any]) -> str:
+    """What a result solved by rigid components holds: ``2 rigid components, 1 solution
+    each; L09 not determined`` (each solved component's count; the points in no solved
+    component, which move freely against the rest)."""
+    solved = [c for c in s["components"] if c["solved"]]
+    counts = sorted({c["solutions"] for c in solved})
+    if len(counts) == 1:
+        each = plural(counts[0], "solution") + (" each" if len(solved) > 1 else "")
+    else:
+        each = "solutions " + ", ".join(str(c["solutions"]) for c in solved)
+    text = f"{plural(len(solved), 'rigid component')}, {each}"
+    inside = {p for c in solved for p in c["points"]}
+    loose = [p for p in s["points"] if p not in inside]
+    if loose:
+        shown = ", ".join(loose[:6]) + (f" and {len(loose) - 6} more" if len(loose) > 6 else "")
+        text += f"; {shown} not determined"
+    return text
 
 
 def render(s: dict[str, Any], console: Console) -> None:
@@ -326,6 +348,9 @@ def _batch_count(row: dict[str, Any]) -> str:
     n = row.get("solutions")
     if n is None:
         return ""
+    parts = row.get("components")
+    if parts and not n:  # solved by rigid components: each one's count
+        return f"{len(parts)} parts: " + "+".join(map(str, parts))
     proven = row.get("solutions_proven")
     return f">={n}" if proven is not None and proven < n else str(n)
 
