@@ -18,7 +18,7 @@ from locsolve.batch import load_checked, problem_files
 from locsolve.bnp.result import Result, Status
 from locsolve.errors import OutputError
 from locsolve.io import load_problem
-from locsolve.io.atomic import check_folder, check_writable
+from locsolve.io.atomic import check_distinct, check_folder, check_writable
 from locsolve.io.hdf5 import write_result
 from locsolve.options import Options
 
@@ -144,6 +144,7 @@ def solve_file(path: str, output: str | Path | None = None, options: dict[str, A
     out = default_output(path, output)
     check_writable(out, "-o", hint=None if output else
                    "the default is PROBLEM-STEM.h5 in the current folder: give -o FILE")
+    check_distinct({"-o": out}, inputs=[path])
     problem, resolved = load_checked(path, options, force=force)
     if warn is not None and (text := flex_warning(problem, resolved)):
         warn(text)

@@ -12,7 +12,7 @@ from rich.text import Text
 
 from locsolve import compare as lib
 from locsolve.cli.common import load
-from locsolve.io.atomic import check_writable, write_text
+from locsolve.io.atomic import check_distinct, check_writable, write_text
 from locsolve.methods import METHODS
 
 
@@ -153,6 +153,7 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     noise_angle = lib.parse_levels(noise_angle_text, "--noise-angle")
     check_writable(json_out, "--json")
     check_writable(plot_out, "--plot")
+    check_distinct({"--json": json_out, "--plot": plot_out})
     if plot_out:
         lib.plot_format(plot_out)
         lib.require_matplotlib()

@@ -7,7 +7,7 @@ import click
 
 from locsolve.cli.validate import ok_line
 from locsolve.io import write_problem
-from locsolve.io.atomic import check_writable
+from locsolve.io.atomic import check_distinct, check_writable
 from locsolve.io.problem_file import MAX_DIMENSION
 from locsolve.io.table import table_problem
 
@@ -37,6 +37,7 @@ Exit status: 0 written; 2 for a malformed line (FILE:LINE:COL: column: what), no
 def convert(measurements, anchors, dimension, k, output):
     """Turn a table of measured distances (CSV or TSV) into a problem file (version 1)."""
     check_writable(output, "-o")
+    check_distinct({"-o": output}, inputs=[measurements, anchors])
     problem = table_problem(measurements, dimension=dimension, anchors=anchors, sigma=k)
     write_problem(problem, output, option="-o")
     click.echo("wrote " + ok_line(output, problem).replace(": ok (", " (", 1))

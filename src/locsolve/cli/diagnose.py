@@ -12,7 +12,7 @@ from locsolve import diagnose as lib
 from locsolve.cli.common import load
 from locsolve.cli.validate import ok_line
 from locsolve.io import write_problem
-from locsolve.io.atomic import check_writable, write_text
+from locsolve.io.atomic import check_distinct, check_writable, write_text
 from locsolve.report import console, plural
 
 
@@ -95,6 +95,7 @@ def diagnose(problem, max_drop, output, json_out, max_boxes, time_limit, jobs, s
     """
     check_writable(output, "-o")
     check_writable(json_out, "--json")
+    check_distinct({"-o": output, "--json": json_out}, inputs=[problem])
     p = load(problem)
     from locsolve.executors import executor
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from locsolve import plot as lib
-from locsolve.io.atomic import check_writable
+from locsolve.io.atomic import check_distinct, check_writable
 from locsolve.io.hdf5 import read_result
 
 
@@ -38,6 +38,7 @@ def plot(result: str, output: str | None, solutions_text: str | None) -> None:
     option = "-o"
     lib.figure_format(out, option)
     check_writable(out, option, hint=None if output else "the default output; give -o")
+    check_distinct({option: out}, inputs=[result])
     lib.require_matplotlib()
     data = read_result(result)
     chosen = lib.parse_solutions(solutions_text, len(data.solutions))

@@ -15,7 +15,7 @@ import click
 
 from locsolve import run
 from locsolve.cli.common import say_now, solver_flags, solver_options
-from locsolve.io.atomic import check_writable, write_text
+from locsolve.io.atomic import check_distinct, check_writable, write_text
 from locsolve.report import SearchProgress, console, render, render_batch, summary
 
 
@@ -83,6 +83,8 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, plot_out, force, qui
     check_writable(json_out, "--json")
     files, several = run.problem_paths(problems)
     several = several or bool(output and Path(output).is_dir())
+    check_distinct({"-o": None if several else output, "--json": json_out, "--plot": plot_out},
+                   inputs=files)
     if plot_out:
         _check_plot(plot_out, several)
     if several:

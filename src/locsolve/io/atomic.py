@@ -12,11 +12,36 @@ Every output of locsolve goes through here, so every output fails the same way:
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 from locsolve.errors import OutputError
+
+
+#: suffixes of a result file: a batch's -o with one of these is a file name, not a folder
+RESULT_SUFFIXES = (".h5", ".hdf5")
+
+
+def check_distinct(paths: dict[str, object], inputs=()) -> None:
+    """Refuse, before any work, two outputs on one path (``{option: path}``; None and "-"
+    skipped) or an output on one of the ``inputs``: the second write would destroy the first
+    (or the input).  Raises :class:`OutputError` naming the path and both options."""
+    seen: dict[str, str] = {}
+    for option, path in paths.items():
+        if path is None or str(path) == "-":
+            continue
+        key = os.path.realpath(os.fspath(path))
+        if key in seen:
+            raise OutputError(f"is also the path of {seen[key]}; give each output its own "
+                              "file", path=os.fspath(path), field=option)
+        seen[key] = option
+        for given in inputs:
+            if given is not None and os.path.exists(given) and os.path.exists(path) and \
+                    os.path.samefile(given, path):
+                raise OutputError("is an input file; the output would replace it",
+                                  path=os.fspath(path), field=option)
 
 
 def _cannot_write(err: OSError, target: Path, option: str | None) -> OutputError:
@@ -35,16 +60,22 @@ def atomic_path(target: str | os.PathLike, option: str | None = None):
     An :class:`OSError` while creating, writing or renaming the temporary becomes an
     :class:`OutputError` (``TARGET: OPTION: cannot write: ...``); ``option`` names the flag
     the path came from (None: no flag, e.g. a library call)."""
-    target = Path(target)
+    shown = Path(target)
+    # through a symbolic link: the file it points to is replaced, the link kept
+    target = Path(os.path.realpath(shown)) if shown.is_symlink() else shown
     folder = target.parent if str(target.parent) else Path(".")
+    try:
+        mode = stat.S_IMODE(os.stat(target).st_mode)  # a replaced file keeps its mode
+    except OSError:
+        mode = 0o644
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
     except OSError as err:
-        raise _cannot_write(err, target, option) from err
+        raise _cannot_write(err, shown, option) from err
     os.close(fd)
     try:
         yield tmp
-        os.chmod(tmp, 0o644)
+        os.chmod(tmp, mode)
         os.replace(tmp, target)
     except BaseException as err:
         try:
@@ -52,7 +83,7 @@ def atomic_path(target: str | os.PathLike, option: str | None = None):
         except OSError:
             pass
         if isinstance(err, OSError):
-            raise _cannot_write(err, target, option) from err
+            raise _cannot_write(err, shown, option) from err
         raise
 
 
@@ -85,6 +116,8 @@ def check_writable(path: str | os.PathLike | None, option: str, *, hint: str | N
         raise refuse("is a folder; give a file name")
     if p.exists() and not p.is_file():
         raise refuse("is not a regular file (the result replaces it)")
+    if p.exists() and not os.stat(p).st_mode & 0o222:  # refused for every user, root too
+        raise refuse("cannot write: the file is read-only")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise refuse(f"cannot write here: no folder {parent}")
@@ -102,6 +135,9 @@ def check_folder(path: str | os.PathLike, option: str, *, hint: str | None = Non
 
     if p.exists() and not p.is_dir():
         raise refuse("is a file; several problems need a folder")
+    if not p.exists() and p.suffix.lower() in RESULT_SUFFIXES:
+        raise refuse(f"names a {p.suffix} file; several problems need a folder (one result "
+                     "each)")
     if p.is_dir():
         if not _writable_folder(p):
             raise refuse("cannot write here: the folder is not writable")

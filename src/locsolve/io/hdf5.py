@@ -233,8 +233,10 @@ def _nan_none(a):
 def _problem(f) -> Problem:
     g = f["problem"]
     source = _text(g["source"][()])
-    if source:
-        return loads_problem(source)
+    if source:  # a file without a name key is named by its stem, which the text lacks
+        p = loads_problem(source)
+        p.name = _text(f.attrs.get("problem_name", p.name))
+        return p
     labels = tuple(_text(x) for x in g["points"][()])
     lower, upper, measured = g["lower"][()], g["upper"][()], g["measured"][()]
     free = ~measured & ~np.eye(len(labels), dtype=bool)

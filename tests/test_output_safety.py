@@ -1,0 +1,96 @@
+"""Outputs never destroy inputs or each other (issue 24, items 1-3, 7, 8): an output on an input
+or two outputs on one path are refused before any work; a read-only result is refused, a
+replaced one keeps its mode, a symbolic link is written through; a batch's -o that names a
+.h5 file is refused; a problem without a name keeps its file's stem in show."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import stat
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from locsolve.cli import main
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+
+
+def cli(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def refused(res, start: str, what: str) -> None:
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(start) and what in lines[0], lines
+
+
+@pytest.fixture
+def r6(tmp_path):
+    path = tmp_path / "r6.yaml"
+    shutil.copy(PROBLEMS / "robots6.yaml", path)
+    return path
+
+
+def test_an_output_on_an_input_is_refused_and_the_input_kept(r6, tmp_path):
+    before = r6.read_bytes()
+    refused(cli("solve", r6, "-o", r6), f"{r6}: -o: is an input file", "replace it")
+    table = tmp_path / "self.csv"
+    shutil.copy(PROBLEMS / "uwb-ranges.csv", table)
+    refused(cli("convert", table, "--dimension", "2", "-o", table), f"{table}: -o:",
+            "input file")
+    refused(cli("diagnose", r6, "-o", r6), f"{r6}: -o:", "input file")
+    assert r6.read_bytes() == before and table.read_bytes() == (
+        PROBLEMS / "uwb-ranges.csv").read_bytes()
+
+
+def test_two_outputs_on_one_path_are_refused(r6, tmp_path):
+    same = tmp_path / "same.json"
+    refused(cli("solve", r6, "-o", same, "--json", same), f"{same}: --json:",
+            "also the path of -o")
+    png = tmp_path / "same.png"
+    refused(cli("solve", r6, "-o", png, "--plot", png), f"{png}: --plot:", "also the path")
+    assert not same.exists() and not png.exists()
+
+
+def test_a_read_only_result_is_refused_and_a_replaced_one_keeps_its_mode(r6, tmp_path):
+    out = tmp_path / "ro.h5"
+    assert cli("solve", r6, "-o", out, "-q").exit_code == 0
+    os.chmod(out, 0o444)
+    before = out.read_bytes()
+    refused(cli("solve", r6, "-o", out, "-q"), f"{out}: -o:", "read-only")
+    assert out.read_bytes() == before
+    os.chmod(out, 0o600)
+    assert cli("solve", r6, "-o", out, "-q").exit_code == 0
+    assert stat.S_IMODE(os.stat(out).st_mode) == 0o600
+
+
+def test_a_symbolic_link_is_written_through(r6, tmp_path):
+    target, link = tmp_path / "real.h5", tmp_path / "link.h5"
+    link.symlink_to(target.name)
+    assert cli("solve", r6, "-o", link, "-q").exit_code == 0
+    assert link.is_symlink() and target.is_file()
+    assert cli("show", link).exit_code == 0
+
+
+def test_a_batch_output_named_like_a_result_file_is_refused(r6, tmp_path):
+    other = tmp_path / "line5.yaml"
+    shutil.copy(PROBLEMS / "line5.yaml", other)
+    out = tmp_path / "two.h5"
+    refused(cli("solve", r6, other, "-o", out), f"{out}: -o:", "need a folder")
+    assert not out.exists()
+
+
+def test_a_problem_without_a_name_keeps_its_stem_in_show(tmp_path):
+    text = (PROBLEMS / "robots6.yaml").read_text(encoding="utf-8")
+    lines = [line for line in text.splitlines() if not line.startswith("name:")]
+    path = tmp_path / "noname.yaml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out = tmp_path / "noname.h5"
+    res = cli("solve", path, "-o", out)
+    assert res.exit_code == 0 and res.stdout.startswith("noname: ")
+    shown = cli("show", out)
+    assert shown.stdout.startswith("noname: ")
