@@ -122,8 +122,8 @@ def keep_only(problem: Problem, cons: list[Constraint], kept: Iterable[int],
         else:
             signs.append(problem.orientations[c.index])
     sub = replace(problem, lower=lower, upper=upper, measured=measured,
-                  orientations=tuple(signs), anchors={}, truth=None, expect={},
-                  source_text="", path=None)
+                  orientations=tuple(signs), anchors={}, anchor_sigma={}, anchor_pairs=None,
+                  truth=None, expect={}, source_text="", path=None)
     if points is None:
         return sub
     idx = sorted(set(points))
@@ -132,7 +132,9 @@ def keep_only(problem: Problem, cons: list[Constraint], kept: Iterable[int],
     from locsolve.problem import Orientation
 
     return replace(sub, labels=tuple(problem.labels[i] for i in idx), lower=lower[ix],
-                   upper=upper[ix], measured=measured[ix], orientations=tuple(
+                   upper=upper[ix], measured=measured[ix],
+                   sigma=None if problem.sigma is None else np.asarray(problem.sigma)[ix],
+                   orientations=tuple(
                        Orientation(tuple(remap[i] for i in o.face),
                                    tuple(remap[i] for i in o.apexes), o.sign)
                        for o in signs))
@@ -458,7 +460,9 @@ class Diagnosis:
         signs = tuple(o for j, o in enumerate(p.orientations) if j not in gone)
         names = "; ".join(self.constraints[j].text(p) for j in sorted(drop))
         text = f"removed by locsolve diagnose: {names}"
-        return replace(sub, orientations=signs, anchors=p.anchors, truth=p.truth,
+        return replace(sub, orientations=signs, anchors=p.anchors, anchor_sigma=p.anchor_sigma,
+                       anchor_pairs=p.anchor_pairs,
+                       truth=p.truth,
                        name=f"{p.name}-repaired",
                        description=(p.description + "; " if p.description else "") + text)
 

@@ -62,7 +62,13 @@ def subproblem(problem: Problem, points: list[int], k: int) -> Problem:
                    problem.lower[np.ix_(idx, idx)], problem.upper[np.ix_(idx, idx)],
                    problem.measured[np.ix_(idx, idx)], problem.unknown_max,
                    name=f"{problem.name} component {k + 1}", orientations=orientations,
-                   anchors=anchors, truth=truth)
+                   anchors=anchors, truth=truth,
+                   anchor_sigma={where[i]: s for i, s in problem.anchor_sigma.items()
+                                 if i in where},
+                   sigma=None if problem.sigma is None else problem.sigma[np.ix_(idx, idx)],
+                   sigma_factor=problem.sigma_factor,
+                   anchor_pairs=(None if problem.anchor_pairs is None
+                                 else problem.anchor_pairs[np.ix_(idx, idx)]))
 
 
 def solve_components(problem: Problem, setup: Setup, *, progress=None,
