@@ -94,3 +94,17 @@ def test_a_problem_without_a_name_keeps_its_stem_in_show(tmp_path):
     assert res.exit_code == 0 and res.stdout.startswith("noname: ")
     shown = cli("show", out)
     assert shown.stdout.startswith("noname: ")
+
+
+def test_info_piped_lists_a_few_labels_not_every_one(tmp_path):
+    """Issue 24, item 12: a 150-point file padded every line of info to 809 characters."""
+    from locsolve import generate
+    from locsolve.io import write_problem
+
+    path = tmp_path / "net150.yaml"
+    write_problem(generate.network(150, 2, radius=0.2, seed=1), path)
+    res = cli("info", path)
+    assert res.exit_code == 0
+    widths = [len(line) for line in res.stdout.splitlines()]
+    assert max(widths) < 200, max(widths)
+    assert "more in --json" in res.stdout

@@ -16,6 +16,19 @@ from locsolve.describe import describe
 from locsolve.report import plural
 
 
+
+#: labels listed in a line of the facts (the rest: --json); a line as wide as 3000 labels pads
+#: every row of the table to its width
+SHOWN_LABELS = 16
+
+
+def _some(labels: list[str]) -> str:
+    """The first :data:`SHOWN_LABELS` labels, then how many more (all of them are in --json)."""
+    if len(labels) <= SHOWN_LABELS:
+        return ", ".join(labels)
+    return (", ".join(labels[:SHOWN_LABELS - 1]) + f", ... {labels[-1]} "
+            f"({len(labels) - SHOWN_LABELS} more in --json)")
+
 def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
@@ -39,7 +52,7 @@ def render(description: dict[str, Any], console: Console) -> None:
     facts.add_column(style="bold")
     facts.add_column()
     facts.add_row("dimension", str(s["dimension"]))
-    facts.add_row("points", Text(f"{len(s['points'])}: " + ", ".join(s["points"])))
+    facts.add_row("points", Text(f"{len(s['points'])}: " + _some(s["points"])))
     facts.add_row("pairs", f"{pairs['total']}: {pairs['measured']} measured, "
                            f"{pairs['unknown']} unknown (distance in [0, {_fmt(s['unknown_max'])}])")
     facts.add_row("orientations", str(len(s["orientations"])))
@@ -48,7 +61,7 @@ def render(description: dict[str, Any], console: Console) -> None:
     anchors = "none"
     if s["anchors"]:
         q = s["dimension"]
-        anchors = ", ".join(s["anchors"]) + (
+        anchors = _some(s["anchors"]) + (
             " (they fix the frame, mirror included" if s.get("anchors_fix_frame") else
             f" (they do not fix the frame: {q + 1} in general position would")
         anchors += (f"; {s['anchor_pairs']} pairs measured by their coordinates)"
