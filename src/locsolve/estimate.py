@@ -1,0 +1,589 @@
+"""The best estimate of one solution: the maximum-likelihood configuration under the ranges.
+
+A measured range ``[l, u]`` (squared) is read as a distance ``v = (sqrt l + sqrt u) / 2``
+measured with a Gaussian error of standard deviation sigma: the problem's ``sigma`` where
+given, else the range's half-width over ``sigma_factor`` (:func:`range_sigma`).  The estimate
+minimizes the weighted least-squares cost (:func:`cost`)
+
+    sum_pairs ((|x_i - x_k| - v_ik) / sigma_ik)^2 + sum_anchors |x_i - at_i|^2 / sigma_i^2
+
+by Levenberg-Marquardt (Marquardt 1963, with Nielsen's damping update, Madsen et al. 2004,
+Sec. 3.2) from each start, in the normal equations ``J^T J`` assembled from the pair rows (2q
+entries a row: the dense Jacobian is never formed).  Exact anchors are not variables; exact
+pairs (sigma 0) are constraints, held by a weight far above every range's.  The solution
+box ``[lower, upper]`` (every pair, measured or not) is kept by a penalty on the distance
+outside the box shrunk by :data:`MARGIN` of its width, raised tenfold until the fit is inside;
+a fit that flips an orientation sign of the problem is refused (the start itself or another
+start's fit is taken).  Without anchors the frame is free: the result is moved onto the
+first start (Kabsch), so it is drawn in that start's frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from locsolve.embed import align_to_anchors, kabsch, realized_signs
+from locsolve.problem import Problem
+
+#: the fit keeps every pair inside its box shrunk by this fraction of the box's width (in
+#: distance units), so that a finite penalty puts it inside the box itself
+MARGIN = 1e-3
+#: a configuration is inside a box when every squared distance is within this much of the
+#: pair's range, relative to the problem's scale (the largest measured squared distance)
+INSIDE_RTOL = 1e-9
+#: an exact pair (sigma 0) is fitted with this fraction of the smallest positive sigma
+EXACT_WEIGHT = 1e-4
+#: the penalty on leaving the box (relative to a typical range's weight): from this weight,
+#: times ten while outside, at most the last
+PENALTY_FIRST, PENALTY_LAST = 1.0, 1e12
+#: Levenberg-Marquardt steps of a fit, and of each raise of the penalty
+MAX_ITERATIONS, PENALTY_ITERATIONS = 200, 30
+#: a fit stops when a step gains less than STOP_RTOL of the cost, or the last STALL_STEPS
+#: steps less than STALL_RTOL (a crawl along a curved valley)
+STOP_RTOL = 1e-10
+STALL_STEPS, STALL_RTOL = 10, 1e-6
+#: above this many unknown coordinates each step is solved by preconditioned conjugate
+#: gradients instead of a dense factorization ((nq)^3 costs about a second at 3000)
+DENSE_LIMIT = 1500
+#: conjugate gradients stop at this residual relative to the right-hand side (an inexact
+#: step is still a descent step; the gain ratio judges it)
+CG_RTOL = 1e-6
+#: trilaterations of a point to escape a local minimum: from this many of its most precise
+#: neighbours, for at most this many rounds per start
+RESEAT_NEIGHBOURS, RESEAT_ROUNDS = 5, 3
+
+
+@dataclass
+class EstimateResult:
+    """The best estimate of one solution."""
+
+    coordinates: np.ndarray  # (n, q)
+    cost: float  # :func:`cost` of the coordinates
+    inside: bool  # within the solution box on every pair (to INSIDE_RTOL)
+    iterations: int  # Levenberg-Marquardt steps of the fit returned (0: a start itself)
+
+
+def range_sigma(problem: Problem) -> np.ndarray:
+    """(n, n) standard deviation of each measured distance: ``problem.sigma`` where finite,
+    else the range's half-width over ``sigma_factor`` (distance units); NaN where unmeasured."""
+    lo = np.sqrt(np.maximum(problem.lower, 0.0))
+    hi = np.sqrt(np.maximum(problem.upper, 0.0))
+    out = (hi - lo) / 2.0 / problem.sigma_factor
+    if problem.sigma is not None:
+        given = np.asarray(problem.sigma, dtype=np.float64)
+        out = np.where(np.isfinite(given), given, out)
+    return np.where(problem.measured, out, np.nan)
+
+
+def range_value(problem: Problem) -> np.ndarray:
+    """(n, n) measured distance of each pair: the midpoint of its range in distance units."""
+    return 0.5 * (np.sqrt(np.maximum(problem.lower, 0.0)) + np.sqrt(np.maximum(problem.upper, 0.0)))
+
+
+def exact_anchors(problem: Problem) -> list[int]:
+    """Anchors without a sigma (or sigma 0): fixed at their coordinates."""
+    return sorted(i for i in problem.anchors if not problem.anchor_sigma.get(i, 0.0) > 0)
+
+
+@dataclass
+class _Terms:
+    """The least-squares terms of a problem: pair rows and anchor priors."""
+
+    iu: np.ndarray
+    ju: np.ndarray
+    value: np.ndarray
+    sigma: np.ndarray  # 0 for exact pairs
+    prior: np.ndarray  # anchors with a sigma
+    prior_at: np.ndarray  # (len(prior), q)
+    prior_sigma: np.ndarray
+    fixed: np.ndarray  # (n,) bool: exact anchors
+
+
+def _terms(problem: Problem) -> _Terms:
+    """Which pairs carry the cost: measured, not between two exact anchors, and not a pair the
+    anchors' fold added between two anchors (their positions carry it, through the prior)."""
+    n, q = problem.n, problem.dimension
+    sig = range_sigma(problem)
+    val = range_value(problem)
+    fixed = np.zeros(n, dtype=bool)
+    fixed[exact_anchors(problem)] = True
+    is_anchor = np.zeros(n, dtype=bool)
+    is_anchor[list(problem.anchors)] = True
+    iu, ju = np.nonzero(np.triu(problem.measured, 1))
+    keep = ~(fixed[iu] & fixed[ju])
+    if problem.anchor_pairs is not None:
+        keep &= ~(is_anchor[iu] & is_anchor[ju] & problem.anchor_pairs[iu, ju])
+    keep &= np.isfinite(sig[iu, ju])
+    iu, ju = iu[keep], ju[keep]
+    prior = np.array(sorted(i for i in problem.anchors if problem.anchor_sigma.get(i, 0.0) > 0),
+                     dtype=np.intp)
+    at = np.array([problem.anchors[i] for i in prior], dtype=np.float64).reshape(len(prior), q)
+    psig = np.array([problem.anchor_sigma[i] for i in prior], dtype=np.float64)
+    return _Terms(iu, ju, val[iu, ju], sig[iu, ju], prior, at, psig, fixed)
+
+
+def cost(problem: Problem, X: np.ndarray) -> float:
+    """The weighted least-squares cost of X: pairs with sigma > 0 (see :func:`_terms`) and
+    the priors of anchors with a sigma.  Exact pairs are constraints, not terms."""
+    t = _terms(problem)
+    X = np.asarray(X, dtype=np.float64)
+    use = t.sigma > 0
+    d = np.linalg.norm(X[t.iu[use]] - X[t.ju[use]], axis=1)
+    total = float((((d - t.value[use]) / t.sigma[use]) ** 2).sum())
+    if len(t.prior):
+        total += float(((((X[t.prior] - t.prior_at) ** 2).sum(axis=1)) / t.prior_sigma ** 2).sum())
+    return total
+
+
+def _scale(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray | None = None) -> float:
+    """The problem's scale: its largest measured squared distance (the largest of the box
+    without measured pairs)."""
+    iu, ju = np.triu_indices(lower.shape[0], 1)
+    vals = upper[iu, ju] if measured is None or not measured[iu, ju].any() else \
+        upper[iu, ju][measured[iu, ju]]
+    return max(float(vals.max()) if vals.size else 0.0, np.finfo(float).tiny)
+
+
+def inside_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, scale: float) -> bool:
+    """Whether every squared distance of X lies in [lower, upper] to INSIDE_RTOL * scale."""
+    n = X.shape[0]
+    iu, ju = np.triu_indices(n, 1)
+    d = X[iu] - X[ju]
+    s = np.einsum("pk,pk->p", d, d)
+    tol = INSIDE_RTOL * scale
+    return bool(((s >= lower[iu, ju] - tol) & (s <= upper[iu, ju] + tol)).all())
+
+
+class _Fit:
+    """One least-squares problem: pair rows ``(|x_i - x_j| - v) / sigma``, priors
+    ``(x_i - at) / sigma_i`` and the penalty on leaving the box; the variables are the rows of
+    the points not fixed."""
+
+    def __init__(self, n, q, iu, ju, value, weight, prior, prior_at, prior_weight, fixed,
+                 box=None):
+        self.n, self.q = n, q
+        self.var = np.full(n + 1, -1, dtype=np.intp)  # point -> variable row (n: "none")
+        free = np.flatnonzero(~fixed)
+        self.var[free] = np.arange(len(free))
+        self.free = free
+        self.nf = len(free)
+        self.iu, self.ju, self.value, self.weight = iu, ju, value, weight
+        self.prior, self.prior_at, self.prior_weight = prior, prior_at, prior_weight
+        self.mu = 0.0
+        self.box = None
+        if box is not None:
+            lower, upper = box
+            pu, pv = np.triu_indices(n, 1)
+            keep = ~(fixed[pu] & fixed[pv])
+            pu, pv = pu[keep], pv[keep]
+            a = np.sqrt(np.maximum(lower[pu, pv], 0.0))
+            b = np.sqrt(np.maximum(upper[pu, pv], 0.0))
+            w = b - a
+            self.box = (pu, pv, a + MARGIN * w, b - MARGIN * w)
+        #: the last configuration every box pair was measured at, and the box pairs sorted by
+        #: their slack there (how far inside the shrunk box): a pair whose slack is at least
+        #: twice the largest move of a point since cannot be outside
+        self._base = None
+
+    def _box_pairs(self, X):
+        """Indices of the box pairs that may be outside at X (all of them, and a new base,
+        when the points moved too far for the slack to rule out most)."""
+        pu, pv, a, b = self.box
+        if self._base is not None:
+            X0, order, slack = self._base
+            move = 2.0 * float(np.sqrt(((X - X0) ** 2).sum(axis=1)).max()) * (1.0 + 1e-9)
+            k = int(np.searchsorted(slack, move, side="right"))
+            if k <= len(order) // 8:
+                return order[:k]
+        e = X[pu] - X[pv]
+        de = np.sqrt(np.einsum("pk,pk->p", e, e))
+        slack = np.minimum(de - a, b - de)
+        order = np.argsort(slack, kind="stable")
+        self._base = (X.copy(), order, slack[order])
+        return None
+
+    def rows(self, X, *, jacobian=True):
+        """Residuals of X and, with ``jacobian``, the rows (vi, vj, G): +G at variable vi,
+        -G at vj (-1: a fixed point).  Returns (r, vi, vj, G) with the prior rows apart."""
+        d = X[self.iu] - X[self.ju]
+        dist = np.sqrt(np.einsum("pk,pk->p", d, d))
+        r = self.weight * (dist - self.value)
+        parts_r, parts = [r], []
+        if jacobian:
+            unit = d / np.where(dist > 0, dist, 1.0)[:, None]
+            parts.append((self.iu, self.ju, self.weight[:, None] * unit))
+        if self.box is not None and self.mu > 0:
+            pu, pv, a, b = self.box
+            sub = self._box_pairs(X)
+            if sub is not None:
+                pu, pv, a, b = pu[sub], pv[sub], a[sub], b[sub]
+            e = X[pu] - X[pv]
+            de = np.sqrt(np.einsum("pk,pk->p", e, e))
+            viol = de - np.clip(de, a, b)
+            on = np.flatnonzero(viol)
+            w = np.sqrt(self.mu) * self.penalty_weight
+            parts_r.append(w * viol[on])
+            if jacobian:
+                unit = e[on] / np.where(de[on] > 0, de[on], 1.0)[:, None]
+                parts.append((pu[on], pv[on], w * unit))
+        r = np.concatenate(parts_r)
+        pr = (self.prior_weight[:, None] * (X[self.prior] - self.prior_at)).ravel()
+        r = np.concatenate([r, pr])
+        if not jacobian:
+            return r
+        vi = np.concatenate([self.var[p[0]] for p in parts])
+        vj = np.concatenate([self.var[p[1]] for p in parts])
+        G = np.concatenate([p[2] for p in parts])
+        return r, vi, vj, G
+
+    def system(self, X):
+        """``(cost, g, parts, blocks)`` at X: ``g = J^T r`` (nf, q), the pair rows ``parts``
+        (vi, vj, G, prior weights) that :meth:`dense` and :meth:`product` build ``J^T J`` from,
+        and its diagonal blocks (nf, q, q)."""
+        r, vi, vj, G = self.rows(X)
+        q, nf = self.q, self.nf
+        m = len(vi)
+        rp = r[:m]
+        out = np.zeros((nf + 1, q))
+        vi_, vj_ = np.where(vi < 0, nf, vi), np.where(vj < 0, nf, vj)
+        for k in range(q):
+            out[:, k] = (np.bincount(vi_, G[:, k] * rp, minlength=nf + 1)
+                         - np.bincount(vj_, G[:, k] * rp, minlength=nf + 1))
+        prior_var = self.var[self.prior]
+        w2 = self.prior_weight ** 2
+        if len(self.prior):
+            pr = r[m:].reshape(len(self.prior), q)
+            np.add.at(out, np.where(prior_var < 0, nf, prior_var), self.prior_weight[:, None] * pr)
+        g = out[:nf]
+        outer = G[:, :, None] * G[:, None, :]
+        blocks = np.zeros((nf + 1, q, q))
+        np.add.at(blocks, vi_, outer)
+        np.add.at(blocks, vj_, outer)
+        if len(self.prior):
+            np.add.at(blocks, np.where(prior_var < 0, nf, prior_var), w2[:, None, None] * np.eye(q))
+        blocks = blocks[:nf]
+        pw = np.zeros(nf + 1)
+        np.add.at(pw, np.where(prior_var < 0, nf, prior_var), w2)
+        pw = pw[:nf]
+        return float(r @ r), g, (vi_, vj_, G, pw), blocks
+
+    def dense(self, parts, blocks):
+        """J^T J as a dense (nf q, nf q) matrix, summed by bincount over the pair rows."""
+        vi, vj, G, _ = parts
+        q, nf = self.q, self.nf
+        N = nf * q
+        both = (vi < nf) & (vj < nf)
+        a, b, Gb = vi[both], vj[both], G[both]
+        outer = -(Gb[:, :, None] * Gb[:, None, :])
+        k = np.arange(q)
+        rows = a[:, None, None] * q + k[None, :, None]
+        cols = b[:, None, None] * q + k[None, None, :]
+        flat = np.concatenate([(rows * N + cols).ravel(), (cols.transpose(0, 2, 1) * N
+                                                           + rows.transpose(0, 2, 1)).ravel()])
+        A = np.bincount(flat, np.concatenate([outer.ravel(), outer.ravel()]),
+                        minlength=N * N).astype(np.float64).reshape(N, N)
+        for p in range(q):  # the diagonal blocks
+            for s in range(q):
+                A[np.arange(nf) * q + p, np.arange(nf) * q + s] += blocks[:, p, s]
+        return A
+
+    def product(self, parts, h):
+        """``J^T J h`` for h (nf, q), from the pair rows (no matrix)."""
+        vi, vj, G, pw = parts
+        q, nf = self.q, self.nf
+        hp = np.vstack([h, np.zeros((1, q))])
+        t = np.einsum("pk,pk->p", G, hp[vi] - hp[vj])
+        out = np.empty((nf + 1, q))
+        for k in range(q):
+            out[:, k] = (np.bincount(vi, G[:, k] * t, minlength=nf + 1)
+                         - np.bincount(vj, G[:, k] * t, minlength=nf + 1))
+        return out[:nf] + pw[:, None] * h
+
+    def cost(self, X) -> float:
+        r = self.rows(X, jacobian=False)
+        return float(r @ r)
+
+
+def _damping(blocks: np.ndarray) -> np.ndarray:
+    """Marquardt's scaling D: the diagonal of J^T J (nf, q), floored so that a coordinate no
+    row moves still has a step of bounded size."""
+    diag = np.einsum("ikk->ik", blocks).copy()
+    return np.maximum(diag, 1e-12 * max(float(diag.max(initial=0.0)), np.finfo(float).tiny))
+
+
+def _step(fit: _Fit, parts, blocks, diag, g, lam, A=None):
+    """The Levenberg-Marquardt step ``-(J^T J + lam D)^-1 g``: dense LU below DENSE_LIMIT
+    unknowns (A given), else conjugate gradients preconditioned by the diagonal blocks."""
+    nf, q = fit.nf, fit.q
+    if A is not None:
+        M = A + np.diag(lam * diag.ravel())
+        try:
+            return np.linalg.solve(M, -g.ravel()).reshape(nf, q)
+        except np.linalg.LinAlgError:
+            return None
+    eye = np.eye(q)
+    P = blocks + (lam + 1e-12) * diag[:, :, None] * eye
+    try:
+        Pinv = np.linalg.inv(P)
+    except np.linalg.LinAlgError:
+        return None
+    b = -g
+    x = np.zeros_like(b)
+    r = b.copy()
+    z = np.einsum("ikl,il->ik", Pinv, r)
+    p = z.copy()
+    rz = float((r * z).sum())
+    stop = CG_RTOL * float(np.sqrt((b * b).sum()))
+    for _ in range(max(50, 2 * nf * q)):
+        Ap = fit.product(parts, p) + lam * diag * p
+        pAp = float((p * Ap).sum())
+        if not pAp > 0:
+            break
+        alpha = rz / pAp
+        x += alpha * p
+        r -= alpha * Ap
+        if float(np.sqrt((r * r).sum())) <= stop:
+            break
+        z = np.einsum("ikl,il->ik", Pinv, r)
+        rz_new = float((r * z).sum())
+        p = z + (rz_new / rz) * p
+        rz = rz_new
+    return x
+
+
+def _levenberg_marquardt(fit: _Fit, X: np.ndarray, max_iterations: int):
+    """Minimize ``fit.cost`` from X (Nielsen's damping update); returns (X, steps)."""
+    X = X.copy()
+    lam, nu = 1e-3, 2.0
+    steps = 0
+    size = max(float(np.abs(X).max()), 1.0)
+
+    def linearize(X):
+        cost, g, parts, blocks = fit.system(X)
+        A = fit.dense(parts, blocks) if fit.nf * fit.q <= DENSE_LIMIT else None
+        return cost, g, parts, blocks, _damping(blocks), A
+
+    cost, g, parts, blocks, diag, A = linearize(X)
+    history = [cost]
+    while steps < max_iterations and fit.nf and cost > 0:
+        steps += 1
+        h = _step(fit, parts, blocks, diag, g, lam, A)
+        if h is None or not np.isfinite(h).all():
+            break
+        Y = X.copy()
+        Y[fit.free] += h
+        new = fit.cost(Y)
+        # the linear model's decrease: -h.g + lam h.D h (h solves (J^T J + lam D) h = -g)
+        predicted = float(-(h * g).sum() + lam * (diag * h * h).sum())
+        rho = (cost - new) / predicted if predicted > 0 else -1.0
+        if rho > 0 and np.isfinite(new):
+            small = cost - new <= STOP_RTOL * cost
+            history.append(new)
+            # a crawl: the last STALL_STEPS accepted steps gained less than STALL_RTOL
+            small |= (len(history) > STALL_STEPS
+                      and history[-1 - STALL_STEPS] - new <= STALL_RTOL * new)
+            X = Y
+            cost, g, parts, blocks, diag, A = linearize(X)
+            lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+            nu = 2.0
+            if small or float(np.abs(h).max()) <= 1e-14 * size:
+                break
+        else:
+            lam *= nu
+            nu *= 2.0
+            if lam > 1e16:
+                break
+    return X, steps
+
+
+def _neighbours(fit: _Fit):
+    """Each point's pair rows as padded tables (n, K): the other point (-1: padding), the
+    measured distance and the weight (0: padding)."""
+    n = fit.n
+    src = np.concatenate([fit.iu, fit.ju])
+    dst = np.concatenate([fit.ju, fit.iu])
+    val = np.concatenate([fit.value, fit.value])
+    w = np.concatenate([fit.weight, fit.weight])
+    order = np.lexsort((-w, src))  # by point, the most precise rows first
+    src, dst, val, w = src[order], dst[order], val[order], w[order]
+    counts = np.bincount(src, minlength=n)
+    K = max(int(counts.max(initial=0)), 1)
+    slot = np.arange(len(src)) - np.repeat(np.cumsum(counts) - counts, counts)
+    nb = np.full((n, K), -1, dtype=np.intp)
+    nv, nw = np.zeros((n, K)), np.zeros((n, K))
+    nb[src, slot], nv[src, slot], nw[src, slot] = dst, val, w
+    return nb, nv, nw
+
+
+def _point_costs(X, nb, nv, nw, Y):
+    """Cost of the pair rows of each point i placed at Y[i, c] (n, C, q), the others where
+    X puts them: (n, C)."""
+    other = X[np.maximum(nb, 0)]  # (n, K, q)
+    d = np.linalg.norm(Y[:, :, None, :] - other[:, None, :, :], axis=-1)  # (n, C, K)
+    return ((nw[:, None, :] * (d - nv[:, None, :])) ** 2).sum(axis=-1)
+
+
+def _trilaterations(X, nb, nv, q, m=RESEAT_NEIGHBOURS):
+    """Candidate places of each point: where the spheres of its m most precise neighbours
+    (radius the measured distance) meet, q at a time, both mirror sides (n, C, q); NaN where
+    fewer neighbours or a degenerate choice."""
+    n, K = nb.shape
+    m = min(m, K)
+    if m < q:
+        return np.full((n, 0, q), np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        choice = np.array(list(combinations(range(m), q)), dtype=np.intp)  # (P, q)
+        c = X[np.maximum(nb[:, choice], 0)]  # (n, P, q, q): the centres
+        r = nv[:, choice]
+        bad = (nb[:, choice] < 0).any(axis=-1)
+        e1 = c[:, :, 1] - c[:, :, 0]
+        d = np.linalg.norm(e1, axis=-1)
+        e1 = e1 / d[..., None]
+        x = (r[..., 0] ** 2 - r[..., 1] ** 2 + d ** 2) / (2 * d)
+        if q == 2:
+            e2 = np.stack([-e1[..., 1], e1[..., 0]], axis=-1)
+            h = np.sqrt(np.maximum(r[..., 0] ** 2 - x ** 2, 0.0))
+            base = c[:, :, 0] + x[..., None] * e1
+        else:
+            v = c[:, :, 2] - c[:, :, 0]
+            i = np.einsum("npk,npk->np", e1, v)
+            e2 = v - i[..., None] * e1
+            j = np.linalg.norm(e2, axis=-1)
+            e2 = e2 / j[..., None]
+            y = (r[..., 0] ** 2 - r[..., 2] ** 2 + i ** 2 + j ** 2) / (2 * j) - i * x / j
+            h = np.sqrt(np.maximum(r[..., 0] ** 2 - x ** 2 - y ** 2, 0.0))
+            base = c[:, :, 0] + x[..., None] * e1 + y[..., None] * e2
+            e2 = np.cross(e1, e2)
+        out = np.concatenate([base + h[..., None] * e2, base - h[..., None] * e2], axis=1)
+    bad = np.concatenate([bad, bad], axis=1) | ~np.isfinite(out).all(axis=-1)
+    out[bad] = np.nan
+    return out
+
+
+def _reseat(fit: _Fit, X: np.ndarray, tables) -> np.ndarray | None:
+    """X with each free point moved to the best of its trilaterations where that lowers its
+    own rows' cost by more than 1 (a local minimum of the whole is often one point on the
+    wrong side of its neighbours); None when no point moves."""
+    nb, nv, nw = tables
+    cand = _trilaterations(X, nb, nv, fit.q)
+    if cand.shape[1] == 0:
+        return None
+    here = _point_costs(X, nb, nv, nw, X[:, None, :])[:, 0]
+    with np.errstate(invalid="ignore"):
+        there = _point_costs(X, nb, nv, nw, np.nan_to_num(cand, nan=0.0))
+    there[np.isnan(cand).any(axis=-1)] = np.inf
+    best = np.argmin(there, axis=1)
+    gain = here - there[np.arange(fit.n), best]
+    move = np.zeros(fit.n, dtype=bool)
+    move[fit.free] = gain[fit.free] > 1.0
+    move[fit.prior] = False  # an anchor's prior holds it: not a trilateration's
+    if not move.any():
+        return None
+    Y = X.copy()
+    Y[move] = cand[move, best[move]]
+    return Y
+
+
+def _signs_kept(problem: Problem, X: np.ndarray) -> bool:
+    """Whether X realizes every nonzero orientation sign of the problem."""
+    os_ = [o for o in problem.orientations if o.sign != 0]
+    if not os_:
+        return True
+    got = realized_signs(X, [o.face for o in os_], [o.apexes for o in os_])
+    return bool(np.array_equal(got, [o.sign for o in os_]))
+
+
+def fit_model(problem: Problem, lower=None, upper=None, value: np.ndarray | None = None) -> _Fit:
+    """The fit of a problem's terms (``value`` (P,) replaces the pairs' measured distances:
+    random targets for sampling), with the penalty of the box ``[lower, upper]`` when given."""
+    t = _terms(problem)
+    scale = _scale(problem.lower, problem.upper, problem.measured)
+    positive = t.sigma[t.sigma > 0]
+    floor = EXACT_WEIGHT * (float(positive.min()) if positive.size else np.sqrt(scale))
+    sigma = np.where(t.sigma > 0, t.sigma, floor)
+    fit = _Fit(problem.n, problem.dimension, t.iu, t.ju, t.value if value is None else value,
+               1.0 / sigma, t.prior, t.prior_at, 1.0 / t.prior_sigma, t.fixed,
+               box=None if lower is None else (lower, upper))
+    # the penalty's unit: a typical range's sigma
+    fit.penalty_weight = 1.0 / (float(np.median(positive)) if positive.size else np.sqrt(scale))
+    return fit
+
+
+def constrained_fit(problem: Problem, fit: _Fit, start: np.ndarray, lower, upper, scale, *,
+                    iterations: int = MAX_ITERATIONS, penalty: float = PENALTY_FIRST,
+                    raise_by: float = 10.0, penalty_iterations: int = PENALTY_ITERATIONS):
+    """Fit from ``start`` (exact anchors put in place) under the box penalty, from weight
+    ``penalty`` raised by ``raise_by`` while the fit is outside the box (the penalty is 0
+    inside the shrunk box: where the optimum is inside, it is the optimum).  Returns
+    (X, steps, inside)."""
+    X = np.array(start, dtype=np.float64)
+    for i in exact_anchors(problem):
+        X[i] = problem.anchors[i]
+    fit.mu = penalty
+    X, steps = _levenberg_marquardt(fit, X, iterations)
+    inside = inside_box(X, lower, upper, scale)
+    while not inside and fit.mu * raise_by <= PENALTY_LAST:
+        fit.mu *= raise_by
+        X, more = _levenberg_marquardt(fit, X, penalty_iterations)
+        steps += more
+        inside = inside_box(X, lower, upper, scale)
+    return X, steps, inside
+
+
+def _escape(problem, fit, X, steps, inside, lower, upper, scale):
+    """Rounds of :func:`_reseat` and a new fit, each kept when it lowers the cost without
+    leaving the box or flipping a sign."""
+    tables = _neighbours(fit)
+    best = cost(problem, X)
+    for _ in range(RESEAT_ROUNDS):
+        Y = _reseat(fit, X, tables)
+        if Y is None:
+            break
+        Y, more, ins = constrained_fit(problem, fit, Y, lower, upper, scale)
+        steps += more
+        c = cost(problem, Y)
+        if not (c < best and (ins or not inside) and _signs_kept(problem, Y)):
+            break
+        X, best, inside = Y, c, ins
+    return X, steps, inside
+
+
+def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray
+                  ) -> EstimateResult:
+    """The maximum-likelihood configuration of the solution box ``[lower, upper]``: the best
+    of the Levenberg-Marquardt fits from each of ``starts`` and of the starts themselves,
+    inside the box first, keeping every nonzero orientation sign (a fit that flips one is
+    dropped).  In the anchors' frame (each start is aligned to the anchors first), or without
+    anchors in the first start's."""
+    starts = [np.asarray(s, dtype=np.float64) for s in starts]
+    if not starts:
+        raise ValueError("best_estimate needs at least one start")
+    scale = _scale(lower, upper, problem.measured)
+    fit = fit_model(problem, lower, upper)
+    candidates = []  # (outside, cost, order, steps, X)
+
+    def frame(Y):
+        if problem.anchors:
+            return Y
+        R, t = kabsch(Y, starts[0])  # the frame is free: the first start's
+        return Y @ R + t
+
+    for order, start in enumerate(starts):
+        start = align_to_anchors(start, problem.anchors) if len(problem.anchors) > 1 else start
+        X, steps, inside = constrained_fit(problem, fit, start, lower, upper, scale)
+        X, steps, inside = _escape(problem, fit, X, steps, inside, lower, upper, scale)
+        for Y, k, ins in ((X, steps, inside), (start, 0, None)):
+            if not np.isfinite(Y).all() or not _signs_kept(problem, Y):
+                continue
+            if ins is None:
+                ins = inside_box(Y, lower, upper, scale)
+            Y = frame(Y)
+            candidates.append((not ins, cost(problem, Y), order, k, Y))
+    if not candidates:
+        Y = starts[0]
+        return EstimateResult(Y.copy(), cost(problem, Y), inside_box(Y, lower, upper, scale), 0)
+    outside, c, _, k, Y = min(candidates, key=lambda c: c[:3])
+    return EstimateResult(np.array(Y, dtype=np.float64), c, not outside, k)

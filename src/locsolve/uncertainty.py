@@ -1,0 +1,392 @@
+"""Each point's uncertainty over one solution: how far it can be from the estimate.
+
+Outer bound (sound): :func:`enclosure` boxes the coordinates of every configuration whose
+squared distances lie in the solution box ``[lower, upper]`` (every pair) and whose fixed
+points (the anchors) lie within reach of their coordinates.  It starts from the anchors: a
+point at squared distance at most ``U_ic`` from anchor ``c`` lies in the cube
+``c +- (sqrt(U_ic) + reach_c)``.  Then sweeps contract it:
+
+* :func:`sweep`: HC4-revise (Benhamou et al. 1999) of every pair constraint
+  ``sum_k (x_ik - x_jk)^2 in [L_ij, U_ij]``: forward, the interval of each squared difference;
+  backward, each difference from the range less the others, its sign kept where the boxes
+  decide it, and each point's box from the other's.  A Jacobi sweep (every pair from the
+  boxes at its start, so the result does not depend on an order), vectorized over all pairs;
+* :func:`cell_sweep`: HC4 sees the annulus around a point only through its bounding box, so
+  a point ranged by three anchors keeps the box of their squares.  Each point's box is cut
+  into cells and the cells some pair of its rules out against the other point's box are
+  dropped (the measured pairs and the anchors, :func:`neighbour_table`).
+
+Sweeps repeat until the boxes shrink by less than :data:`GAIN` (or :data:`SWEEPS`).  Every
+operation is rounded outward by one ulp (``np.nextafter``: a correctly rounded result is
+within half an ulp of the exact one), so no configuration is ever cut off.  :func:`radius` is
+the distance from a point to the farthest corner of its box.  Local consistency is what it is:
+a point is pinned once enough of its neighbours are (the trilateration order from the anchors);
+a network rigid only as a whole keeps wide boxes (its radii then say "not bounded better",
+which is sound, not "uncertain by that much").
+
+Without anchors the frame is free and the boxes would be unbounded: :func:`gauge_radius` uses
+the gauge-fixed coordinate box of :func:`locsolve.bounds.newton.coordinate_box` (point a at the
+origin, b on the +x axis, c, d on the positive side of the last axes).
+
+Inner bound (sampled): :func:`sampled_radius` moves the estimate along directions of the fit's
+Gaussian approximation as far as it stays a configuration of the box: how far each point was
+seen to go.
+"""
+
+from __future__ import annotations
+
+from itertools import product
+
+import numpy as np
+
+from locsolve.problem import Problem
+
+#: sweeps of the contraction stop when the total width of the boxes shrinks by less than this
+GAIN = 0.01
+#: and after this many sweeps at most
+SWEEPS = 100
+#: elements of one block of the (rows, n, q) arrays of a sweep (memory: a few tens of MB)
+BLOCK = 1 << 18
+#: the sampled directions: the damping of J^T J (relative to its diagonal: the frame of a
+#: problem without anchors is free), and the bisections of the last step out to the box
+SAMPLE_DAMPING, SAMPLE_BISECTIONS = 1e-9, 10
+#: cells per axis of a point's box in :func:`cell_sweep`, by dimension
+GRID = {1: 16, 2: 8, 3: 4}
+#: each point's cells are tested against the fixed points and its this many narrowest pairs
+NEIGHBOURS = 24
+
+
+def _dn(x):
+    return np.nextafter(x, -np.inf)
+
+
+def _up(x):
+    return np.nextafter(x, np.inf)
+
+
+def initial_boxes(lower, upper, q: int, fixed: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Each point's box from the fixed points alone: the intersection over fixed c of
+    ``c +- (sqrt(U_ic) + reach_c)``, and for a fixed point also ``c +- reach_c``; unbounded
+    without fixed points."""
+    n = lower.shape[0]
+    Xlo, Xhi = np.full((n, q), -np.inf), np.full((n, q), np.inf)
+    if not fixed:
+        return Xlo, Xhi
+    idx = np.array(sorted(fixed), dtype=np.intp)
+    C = np.array([np.asarray(fixed[i][0], dtype=np.float64) for i in idx]).reshape(len(idx), q)
+    R = np.array([float(fixed[i][1]) for i in idx])
+    reach = _up(_up(np.sqrt(np.maximum(upper[:, idx], 0.0))) + R)  # (n, f)
+    Xlo = _dn(C[None, :, :] - reach[:, :, None]).max(axis=1)
+    Xhi = _up(C[None, :, :] + reach[:, :, None]).min(axis=1)
+    Xlo[idx] = np.maximum(Xlo[idx], _dn(C - R[:, None]))
+    Xhi[idx] = np.minimum(Xhi[idx], _up(C + R[:, None]))
+    return Xlo, Xhi
+
+
+def _revise(alo, ahi, blo, bhi, L, U):
+    """HC4-revise of ``sum_k (a_k - b_k)^2 in [L, U]`` for points a in [alo, ahi] and b in
+    [blo, bhi] (arrays (..., q), L, U (...)): the new box of a, rounded outward."""
+    q = alo.shape[-1]
+    # forward: d = a - b, s_k = d_k^2
+    dlo, dhi = _dn(alo - bhi), _up(ahi - blo)
+    slo = np.where(dlo > 0, dlo * dlo, np.where(dhi < 0, dhi * dhi, 0.0))
+    slo = np.maximum(_dn(slo), 0.0)
+    shi = _up(np.maximum(dlo * dlo, dhi * dhi))
+    new_lo, new_hi = np.empty(dlo.shape), np.empty(dlo.shape)
+    for k in range(q):
+        others = [m for m in range(q) if m != k]
+        rest_lo, rest_hi = np.zeros_like(L), np.zeros_like(U)
+        for m in others:  # summed in the order of the coordinates, rounded outward
+            rest_lo = _dn(rest_lo + slo[..., m])
+            rest_hi = _up(rest_hi + shi[..., m])
+        # backward: s_k in [L - sum_others hi, U - sum_others lo], and |d_k| = sqrt(s_k)
+        s_lo = np.maximum(slo[..., k], _dn(L - rest_hi))
+        s_hi = np.minimum(shi[..., k], _up(U - rest_lo))
+        r_lo = np.maximum(_dn(np.sqrt(np.maximum(s_lo, 0.0))), 0.0)
+        r_hi = _up(np.sqrt(np.maximum(s_hi, 0.0)))
+        # d_k in [dlo, dhi] and in [r_lo, r_hi] or [-r_hi, -r_lo]: the hull of both parts
+        plo, phi = np.maximum(dlo[..., k], r_lo), np.minimum(dhi[..., k], r_hi)
+        mlo, mhi = np.maximum(dlo[..., k], -r_hi), np.minimum(dhi[..., k], -r_lo)
+        pe, me = plo > phi, mlo > mhi
+        lo = np.where(me, plo, np.where(pe, mlo, np.minimum(plo, mlo)))
+        hi = np.where(me, phi, np.where(pe, mhi, np.maximum(phi, mhi)))
+        empty = (pe & me) | (s_lo > s_hi)  # no configuration: the box is kept as it was
+        lo = np.where(empty, dlo[..., k], lo)
+        hi = np.where(empty, dhi[..., k], hi)
+        # a = b + d
+        new_lo[..., k] = _dn(blo[..., k] + lo)
+        new_hi[..., k] = _up(bhi[..., k] + hi)
+    return new_lo, new_hi
+
+
+def sweep(Xlo, Xhi, lower, upper) -> tuple[np.ndarray, np.ndarray]:
+    """One Jacobi sweep: every pair contracts both its points' boxes from the boxes given, and
+    each point keeps the intersection of what all its pairs allow (vectorized in blocks of
+    rows over every pair; the diagonal skipped)."""
+    n, q = Xlo.shape
+    out_lo, out_hi = Xlo.copy(), Xhi.copy()
+    rows = max(1, BLOCK // max(n * q, 1))
+    for a in range(0, n, rows):
+        I = np.arange(a, min(n, a + rows))
+        lo, hi = _revise(Xlo[I, None, :], Xhi[I, None, :], Xlo[None, :, :], Xhi[None, :, :],
+                         lower[I], upper[I])
+        lo[np.arange(len(I)), I] = -np.inf
+        hi[np.arange(len(I)), I] = np.inf
+        out_lo[I] = np.maximum(out_lo[I], lo.max(axis=1))
+        out_hi[I] = np.minimum(out_hi[I], hi.min(axis=1))
+    return out_lo, out_hi
+
+
+def neighbour_table(lower, upper, fixed, count: int = NEIGHBOURS) -> np.ndarray:
+    """(n, K) the pairs :func:`cell_sweep` tests each point's cells against (-1: padding):
+    the fixed points and the ``count`` narrowest ranges of the point (in distance units: the
+    measured pairs, as a rule)."""
+    n = lower.shape[0]
+    width = np.sqrt(np.maximum(upper, 0.0)) - np.sqrt(np.maximum(lower, 0.0))
+    np.fill_diagonal(width, np.inf)
+    idx = np.array(sorted(fixed), dtype=np.intp)
+    width[:, idx] = -np.inf  # first: the fixed points
+    width[idx, idx] = np.inf
+    K = min(n - 1, count + len(idx))
+    table = np.argsort(width, axis=1, kind="stable")[:, :K].astype(np.intp)
+    taken = np.take_along_axis(width, table, axis=1)
+    return np.where(np.isinf(taken) & (taken > 0), -1, table)
+
+
+def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int):
+    """Each point's box cut into ``grid^q`` cells, a cell dropped when a pair of the table
+    rules it out against the other point's box (their least squared distance above the
+    range, or their largest below it), the box shrunk to the hull of the cells left: the
+    intersection of annuli that boxes alone (HC4) do not see.  Sound: the cells cover the
+    box exactly (shared float edges) and the distances are rounded outward."""
+    n, q = Xlo.shape
+    K = table.shape[1]
+    frac = np.arange(grid + 1) / grid
+    edges = Xlo[:, :, None] + (Xhi - Xlo)[:, :, None] * frac  # (n, q, G + 1)
+    edges = np.minimum(np.maximum(edges, Xlo[:, :, None]), Xhi[:, :, None])  # monotone, in
+    edges[:, :, 0], edges[:, :, -1] = Xlo, Xhi
+    cells = np.array(list(product(range(grid), repeat=q)), dtype=np.intp)  # (C, q)
+    axis = np.arange(q)
+    out_lo, out_hi = Xlo.copy(), Xhi.copy()
+    rows = max(1, BLOCK // max(K * len(cells) * q, 1))
+    for a in range(0, n, rows):
+        I = np.arange(a, min(n, a + rows))
+        clo = edges[I][:, axis, cells]  # (b, C, q)
+        chi = edges[I][:, axis, cells + 1]
+        J = table[I]
+        pad = J < 0
+        Jc = np.maximum(J, 0)
+        blo, bhi = Xlo[Jc], Xhi[Jc]  # (b, K, q)
+        L = np.where(pad, 0.0, lower[I[:, None], Jc])
+        U = np.where(pad, np.inf, upper[I[:, None], Jc])
+        dlo = _dn(clo[:, None, :, :] - bhi[:, :, None, :])  # (b, K, C, q)
+        dhi = _up(chi[:, None, :, :] - blo[:, :, None, :])
+        near = np.where(dlo > 0, dlo * dlo, np.where(dhi < 0, dhi * dhi, 0.0))
+        near = np.maximum(_dn(near), 0.0)
+        far = _up(np.maximum(dlo * dlo, dhi * dhi))
+        s_lo, s_hi = near[..., 0], far[..., 0]
+        for k in range(1, q):
+            s_lo, s_hi = _dn(s_lo + near[..., k]), _up(s_hi + far[..., k])
+        ok = ((s_lo <= U[:, :, None]) & (s_hi >= L[:, :, None])).all(axis=1)  # (b, C)
+        some = ok.any(axis=1)  # none left: no configuration; the box is kept
+        lo = np.where(ok[:, :, None], clo, np.inf).min(axis=1)
+        hi = np.where(ok[:, :, None], chi, -np.inf).max(axis=1)
+        out_lo[I] = np.where(some[:, None], np.maximum(out_lo[I], lo), out_lo[I])
+        out_hi[I] = np.where(some[:, None], np.minimum(out_hi[I], hi), out_hi[I])
+    return out_lo, out_hi
+
+
+def enclosure(lower, upper, q: int, fixed: dict, *, sweeps: int = SWEEPS, gain: float = GAIN,
+              grid: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(Xlo, Xhi)`` (n, q): boxes that hold every configuration with squared distances in
+    ``[lower, upper]`` (all pairs) and each fixed point ``i`` within ``fixed[i] = (center,
+    reach)`` of its center (see the module docstring); unbounded without fixed points."""
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    Xlo, Xhi = initial_boxes(lower, upper, q, fixed)
+    if not fixed:
+        return Xlo, Xhi
+    width = float((Xhi - Xlo).sum())
+    grid = GRID[q] if grid is None else grid
+    table = neighbour_table(lower, upper, fixed) if grid else None
+    for _ in range(sweeps):
+        Xlo, Xhi = sweep(Xlo, Xhi, lower, upper)
+        if grid:
+            Xlo, Xhi = cell_sweep(Xlo, Xhi, lower, upper, table, grid)
+        new = float((Xhi - Xlo).sum())
+        if not new < (1.0 - gain) * width:
+            break
+        width = new
+    return Xlo, Xhi
+
+
+def radius(Xlo, Xhi, X) -> np.ndarray:
+    """(n,) the distance from each X[i] to the farthest corner of its box, rounded up: a
+    sound bound on how far the point can be from X[i] (inf for an unbounded box)."""
+    X = np.asarray(X, dtype=np.float64)
+    e = np.maximum(_up(X - Xlo), _up(Xhi - X))
+    e = np.maximum(e, 0.0)
+    total = np.zeros(X.shape[0])
+    for k in range(X.shape[1]):
+        total = _up(total + _up(e[:, k] * e[:, k]))
+    return _up(np.sqrt(total))
+
+
+def gauge_frame(X, frame) -> list[np.ndarray]:
+    """X moved into the gauge frame of the points ``frame`` of
+    :func:`locsolve.bounds.newton.coordinate_box`: a at the origin, b on +x; in 2-D c at
+    y > 0; in 3-D c in the xy-plane at y > 0 and d at z > 0.  A frame without its last point
+    (2-D (a, b), 3-D (a, b, c)) leaves the last sign open: both mirror images are returned."""
+    X = np.asarray(X, dtype=np.float64)
+    q = X.shape[1]
+    a, b = frame[0], frame[1]
+    Y = X - X[a]
+    e1 = Y[b] / np.linalg.norm(Y[b])
+    if q == 2:
+        axes = np.array([e1, [-e1[1], e1[0]]]).T
+    else:
+        v = Y[frame[2]] - (Y[frame[2]] @ e1) * e1
+        e2 = v / np.linalg.norm(v)
+        axes = np.array([e1, e2, np.cross(e1, e2)]).T
+    Z = Y @ axes
+    if len(frame) < q + 1:
+        M = Z.copy()
+        M[:, -1] = -M[:, -1]
+        return [Z, M]
+    if Z[frame[q], -1] < 0:
+        Z[:, -1] = -Z[:, -1]
+    return [Z]
+
+
+def gauge_box(lower, upper, q: int):
+    """``(Xlo, Xhi, frame)``: the coordinate box of :func:`coordinate_box` in problem units
+    (rounded outward) and the points that fix its frame (a, b, c[, d]; the last left out where
+    no point could take its role: that sign is open), or None where no frame can be fixed."""
+    from locsolve.bounds.newton import coordinate_box
+
+    n = lower.shape[0]
+    if n < 2:
+        return None
+    iu, ju = np.triu_indices(n, 1)
+    scale = float(np.max(upper[iu, ju]))
+    if not scale > 0:
+        return None
+    # internal units, as the solver has them (the largest squared distance 1), rounded out
+    box = coordinate_box(np.maximum(_dn(lower / scale), 0.0), _up(upper / scale), q)
+    if box is None:
+        return None
+    Xlo, Xhi, _, frame = box
+    big, small = _up(np.sqrt(scale)), _dn(np.sqrt(scale))
+    Xlo = _dn(Xlo * np.where(Xlo < 0, big, small))
+    Xhi = _up(Xhi * np.where(Xhi > 0, big, small))
+    return Xlo, Xhi, tuple(int(i) for i in frame if i is not None)
+
+
+def gauge_radius(lower, upper, q: int, X):
+    """Without anchors: ``(radius (n,), frame)``: each point's radius (:func:`radius`) about
+    X moved into the gauge frame of :func:`locsolve.bounds.newton.coordinate_box`, the points
+    that fix it (:func:`gauge_box`; where the last sign is open, the worse of both mirror
+    images of X); None where no frame can be fixed."""
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    box = gauge_box(lower, upper, q)
+    if box is None:
+        return None
+    Xlo, Xhi, frame = box
+    r = np.max([radius(Xlo, Xhi, Z) for Z in gauge_frame(X, frame)], axis=0)
+    return r, frame
+
+
+def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
+                   samples: int = 32, *, frame=None) -> np.ndarray:
+    """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
+    estimate over configurations of the box; 0 where none was found.
+
+    Each sample is a direction of motion from the estimate in the metric of the fit's
+    ``J^T J`` there (one factorization serves every sample): half are draws of the fit's
+    Gaussian approximation (covariance ``(J^T J)^-1``), half push one random point in a random
+    direction (``(J^T J)^-1 e``).  Along it the configuration goes as far as it stays a
+    configuration of the box (doubling, then bisection): every pair in ``[lower, upper]``
+    with no tolerance, the anchors within reach and the orientation signs kept.  In the
+    anchors' frame; without anchors in the gauge frame of :func:`gauge_radius` (``frame``: its
+    points; found from the box when None)."""
+    from locsolve.anchors import reach
+    from locsolve.estimate import DENSE_LIMIT, _damping, _signs_kept, _step, fit_model
+
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    E = np.asarray(estimate, dtype=np.float64)
+    n, q = E.shape
+    out = np.zeros(n)
+    if not problem.anchors:
+        if frame is None:
+            box = gauge_box(lower, upper, q)
+            if box is None:
+                return out
+            frame = box[2]
+        views = gauge_frame(E, frame)
+    fit = fit_model(problem)
+    if fit.nf == 0 or samples <= 0:
+        return out
+    _, _, parts, blocks = fit.system(E)
+    diag = _damping(blocks)
+    N = fit.nf * q
+    iu, ju = np.triu_indices(n, 1)
+    L, U = lower[iu, ju], upper[iu, ju]
+    reaches = [(i, reach(problem, i)) for i in problem.anchors]
+
+    def meets(Y):
+        d = Y[iu] - Y[ju]
+        s = np.einsum("pk,pk->p", d, d)
+        return (bool(((s >= L) & (s <= U)).all()) and _signs_kept(problem, Y)
+                and all(np.linalg.norm(Y[i] - problem.anchors[i]) <= r for i, r in reaches))
+
+    # the directions (N, samples)
+    pushes = samples - samples // 2
+    RHS = np.zeros((N, pushes))
+    who = rng.choice(fit.nf, size=pushes)
+    e = rng.normal(size=(pushes, q))
+    for k in range(pushes):
+        RHS[who[k] * q:(who[k] + 1) * q, k] = e[k] / np.linalg.norm(e[k])
+    A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
+    if A is not None:
+        A = A + np.diag(SAMPLE_DAMPING * diag.ravel())
+        try:
+            C = np.linalg.cholesky(A)  # A = C C^T: C^-T z is a draw of N(0, A^-1)
+            D = np.linalg.solve(A, RHS)
+            draws = np.linalg.solve(C.T, rng.normal(size=(N, samples // 2)))
+        except np.linalg.LinAlgError:
+            return out
+        D = np.hstack([D, draws])
+    else:  # conjugate gradients, pushes only
+        D = np.column_stack([_step(fit, parts, blocks, diag, -RHS[:, k].reshape(-1, q),
+                                   SAMPLE_DAMPING).ravel() for k in range(pushes)])
+    size = float(np.sqrt(max(float(U.max(initial=0.0)), np.finfo(float).tiny)))
+    for k in range(D.shape[1]):
+        h = D[:, k].reshape(-1, q)
+        top = float(np.abs(h).max())
+        if not (np.isfinite(h).all() and top > 0):
+            continue
+
+        def at(alpha, h=h):
+            Y = E.copy()
+            Y[fit.free] += alpha * h
+            return Y
+
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        lo, hi = 0.0, sign * 1e-6 * size / top  # a first step of a millionth of the scale
+        while abs(hi) * top < size and meets(at(hi)):
+            lo, hi = hi, 2.0 * hi
+        for _ in range(SAMPLE_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if meets(at(mid)) else (lo, mid)
+        if lo == 0.0:
+            continue
+        Y = at(lo)
+        if problem.anchors:
+            d = np.linalg.norm(Y - E, axis=1)
+        else:  # both in the gauge frame: the nearer of the estimate's mirror images
+            Z = gauge_frame(Y, frame)[0]
+            d = np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0)
+        out = np.maximum(out, d)
+    return out
