@@ -31,6 +31,11 @@ def cli(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
+def shown(sol) -> np.ndarray:
+    """What a panel draws: the best estimate, else the coordinates."""
+    return sol.coordinates if sol.estimate is None else sol.estimate
+
+
 def one_line(result, prefix: str) -> str:
     assert result.exit_code == 2, (result.output, result.exception)
     assert result.stdout == ""
@@ -64,7 +69,7 @@ def test_every_kind_of_result_plots_with_one_panel_per_solution(results, name, t
     q = data.problem.dimension
     for ax in panels[:len(data.solutions)]:
         j = ax._locsolve_solution
-        assert np.allclose(drawn_points(ax, q), data.solutions[j].coordinates, atol=1e-12)
+        assert np.allclose(drawn_points(ax, q), shown(data.solutions[j]), atol=1e-12)
         assert ax.get_title().startswith(f"solution {j + 1}: ")
     head = fig._suptitle.get_text()
     assert head.startswith(f"{data.problem.name}: {data.status}")
@@ -102,7 +107,7 @@ def test_selected_solutions_titles_and_the_3d_and_1d_panels(results):
 def test_edges_are_the_measured_pairs(results):
     data = read_result(results["robots6-free"])
     ax = lib.panels(lib.figure(data, solutions=[4]))[0]
-    X = data.solutions[4].coordinates
+    X = shown(data.solutions[4])
     (edges,) = [c for c in ax.collections if type(c).__name__ == "LineCollection"]
     drawn = {tuple(sorted(map(tuple, np.round(seg, 9)))) for seg in edges.get_segments()}
     want = {tuple(sorted(map(tuple, np.round(X[[a, b]], 9))))
@@ -234,3 +239,45 @@ def test_compare_plot_has_a_panel_per_file_percentile_bars_and_a_title(tmp_path,
         assert lo == pytest.approx(np.percentile(mine, 16)) and lo >= 0
         assert hi == pytest.approx(np.percentile(mine, 84))
     del generate
+
+
+def test_a_result_by_components_draws_each_solved_component(tmp_path):
+    """Issue 23: not "no solution found" when the rigid components have solutions."""
+    text = """\
+locsolve: 1
+name: two
+dimension: 2
+points: [A, B, C, D, E, F, G]
+unknown_max: 20
+distances:
+  - {pair: [A, B], value: 3}
+  - {pair: [B, C], value: 4}
+  - {pair: [A, C], value: 5}
+  - {pair: [D, E], value: 3}
+  - {pair: [E, F], value: 4}
+  - {pair: [D, F], value: 5}
+  - {pair: [C, D], value: 2}
+"""
+    path = tmp_path / "two.yaml"
+    path.write_text(text, encoding="utf-8")
+    r = solve(load_problem(path), components="on")
+    write_result(r, tmp_path / "two.h5")
+    fig = lib.figure(read_result(tmp_path / "two.h5"))
+    panels = lib.panels(fig)
+    assert len(panels) == 2
+    assert [ax.get_title() for ax in panels] == ["component 1: 3 points, complete",
+                                                 "component 2: 3 points, complete"]
+    assert "2 rigid components, 1 solution each; G not determined" in " ".join(
+        fig._suptitle.get_text().split())
+    for ax, c in zip(panels, [c for c in r.components if c.solved and c.solutions]):
+        s = c.solutions[0]
+        assert np.allclose(drawn_points(ax, 2), shown(s), atol=1e-12)
+
+
+def test_interval_solutions_draw_each_points_radius(results):
+    data = read_result(results["robots6-free"])
+    s = data.solutions[0]
+    assert s.estimate is not None and s.radius is not None
+    ax = lib.panels(lib.figure(data, solutions=[0]))[0]
+    (discs,) = [c for c in ax.collections if c.get_gid() == "radius"]
+    assert len(discs.get_paths()) == int(np.isfinite(s.radius).sum())

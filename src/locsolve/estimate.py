@@ -432,7 +432,7 @@ def _trilaterations(X, nb, nv, q, m=RESEAT_NEIGHBOURS):
     fewer neighbours or a degenerate choice."""
     n, K = nb.shape
     m = min(m, K)
-    if m < q:
+    if m < q or q not in (2, 3):  # the sphere meetings are written out for 2-D and 3-D
         return np.full((n, 0, q), np.nan)
     with np.errstate(invalid="ignore", divide="ignore"):
         choice = np.array(list(combinations(range(m), q)), dtype=np.intp)  # (P, q)

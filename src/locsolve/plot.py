@@ -116,6 +116,10 @@ def panels(fig) -> list:
 
 def _headline(result, shown: int) -> str:
     p, k = result.problem, len(result.solutions)
+    if not k and _parts(result):  # solved by rigid components: the summary's count
+        from locsolve.report import components_phrase, summary
+
+        return f"{p.name}: {result.status}, {components_phrase(summary(result))}"
     regions = sum(not s.single for s in result.solutions)
     count = f"{k} solution{'s' if k != 1 else ''}"
     if regions:  # the count's claim, as the summary words it (report.count_phrase)
@@ -152,6 +156,9 @@ def figure(result, *, solutions: Sequence[int] | None = None, title: str | None 
     fig = Figure(figsize=(width, PANEL[1] * rows + head), dpi=100)
     FigureCanvasAgg(fig)
     fig.suptitle(headline if title is None else f"{title}\n{headline}", fontsize=11)
+    parts = _parts(result) if not result.solutions else []
+    if parts:  # solved by rigid components: a panel per solved one, in its own frame
+        return _component_figure(result, parts, title, headline)
     if not chosen:
         ax = fig.add_subplot(1, 1, 1)
         ax._locsolve_panel = True
@@ -172,18 +179,82 @@ def figure(result, *, solutions: Sequence[int] | None = None, title: str | None 
         ax = fig.add_subplot(rows, cols, slot + 1, **({"projection": "3d"} if q == 3 else {}))
         ax._locsolve_panel = True
         ax._locsolve_solution = j
-        X = np.asarray(s.coordinates, dtype=np.float64)
+        # the best estimate first (the summary's), with each point's radius as a disc
+        X = np.asarray(s.coordinates if s.estimate is None else s.estimate, dtype=np.float64)
         cloud = _cloud(p, s, j) if interval else None
         _draw(ax, p, X, cloud)
+        if s.estimate is not None and s.radius is not None and q == 2:
+            _discs(ax, X, s.radius)
         kind = s.certified
+        what = "best estimate ± radius" if s.estimate is not None else "coordinates"
         ax.set_title(f"solution {j + 1}: {'certified ' + kind if kind != 'no' else 'not certified'}"
-                     f"\nresidual {s.residual:.2g}, {s.boxes} box{'es' if s.boxes != 1 else ''}",
-                     fontsize=9)
+                     f"\n{what}; residual {s.residual:.2g}, "
+                     f"{s.boxes} box{'es' if s.boxes != 1 else ''}", fontsize=9)
     # fixed margins, not tight_layout: that draws the whole figure once more
     height = fig.get_figheight()
     fig.subplots_adjust(left=0.06 / cols * 4 if q != 3 else 0.01, right=0.98, bottom=0.35 / height,
                         top=1 - (head + 0.45) / height, wspace=0.3 if q != 3 else 0.05,
                         hspace=0.55 * 3.4 / PANEL[1])
+    return fig
+
+
+def _discs(ax, X: np.ndarray, radius) -> None:
+    """Each point's uncertainty (a sound outer bound on its distance from the estimate) as an
+    unfilled circle around it (gid "radius"); unbounded ones are left out."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    r = np.asarray(radius, dtype=float)
+    ok = np.isfinite(r)
+    circles = PatchCollection([Circle(tuple(X[i]), r[i]) for i in np.flatnonzero(ok)],
+                              facecolors="none", edgecolors=[f"C{i % 10}" for i in
+                                                             np.flatnonzero(ok)],
+                              linewidths=0.8, linestyles="--", alpha=0.7, zorder=2)
+    circles.set_gid("radius")
+    ax.add_collection(circles)
+
+
+def _parts(result) -> list:
+    """The solved rigid components with a solution, of a result solved by components."""
+    return [c for c in (getattr(result, "components", None) or [])
+            if c.solved and c.solutions][:COLUMNS * 2]
+
+
+def _component_figure(result, parts, title, headline):
+    """One panel per solved rigid component (its first solution, in its own frame)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from locsolve.bnp.components import subproblem
+
+    p = result.problem
+    q = p.dimension
+    count = len(parts)
+    cols = min(COLUMNS, count)
+    rows = math.ceil(count / cols)
+    width = max(PANEL[0] * cols, 5.0)
+    head = 0.35 + 0.2 * headline.count("\n") + (0.2 if title else 0)
+    fig = Figure(figsize=(width, PANEL[1] * rows + head), dpi=100)
+    FigureCanvasAgg(fig)
+    fig.suptitle(headline if title is None else f"{title}\n{headline}", fontsize=11)
+    if q == 3:
+        import mpl_toolkits.mplot3d  # noqa: F401 - registers the 3d projection
+    for slot, c in enumerate(parts):
+        sub = subproblem(p, list(c.points), slot)
+        s = c.solutions[0]
+        ax = fig.add_subplot(rows, cols, slot + 1, **({"projection": "3d"} if q == 3 else {}))
+        ax._locsolve_panel = True
+        X = np.asarray(s.coordinates if s.estimate is None else s.estimate, dtype=np.float64)
+        _draw(ax, sub, X, None)
+        if s.estimate is not None and s.radius is not None and q == 2:
+            _discs(ax, X, s.radius)
+        more = f" (1 of {len(c.solutions)})" if len(c.solutions) > 1 else ""
+        ax.set_title(f"component {slot + 1}: {len(c.points)} points, {c.status}{more}",
+                     fontsize=9)
+    height = fig.get_figheight()
+    fig.subplots_adjust(left=0.06 / cols * 4 if q != 3 else 0.01, right=0.98,
+                        bottom=0.35 / height, top=1 - (head + 0.45) / height,
+                        wspace=0.3 if q != 3 else 0.05, hspace=0.55 * 3.4 / PANEL[1])
     return fig
 
 

@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from locsolve.anchors import trilaterate
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
 from locsolve.bnp.certify import NO, UNIQUE, Certificate, certify
@@ -25,6 +26,10 @@ from locsolve.bnp.gauge import gauge_solution
 from locsolve.bnp.local import region_key
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
+
+#: the inner radius (sampled configurations of a solution box: a few fits each) is drawn up to
+#: this many points (3-D campaign of 92 points: 3.4 s of a 7 s solve)
+INNER_POINTS = 60
 
 
 def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
@@ -284,6 +289,15 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
                 X, res = Y, r2
             if res == 0:
                 break
+    # with anchors fixing the frame: the estimate from a placement by the anchors alone, a
+    # configuration of the box when it meets it (no embedding of the whole box needed)
+    est = None
+    if res > 0 and (T := trilaterate(problem, lo, hi)) is not None:
+        est = _estimate(problem, setup, lo, hi, [T])
+        if est is not None and est.inside:
+            r2 = residual(est.coordinates, problem.lower, problem.upper)
+            if r2 < res:
+                X, res = est.coordinates, r2
     if res > 0:
         Y, r2 = embed(lo, hi)
         if r2 < res:
@@ -297,7 +311,11 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
                 X, res = Y, r2
             if res == 0:
                 break
-    cert = _certificate(problem, setup, members, lo, hi, X, continuum)
+    # the best estimate first: a configuration inside the box is the certificate's best start
+    if est is None or X is not est.coordinates:
+        est = _estimate(problem, setup, lo, hi, [X] + ([] if est is None else [est.coordinates]))
+    first = est.coordinates if est is not None and est.inside else X
+    cert = _certificate(problem, setup, members, lo, hi, first, continuum)
     if cert.coordinates is not None:
         X = cert.coordinates
     # one frame for every solution (locsolve/bnp/gauge.py), the certificate carried along
@@ -307,9 +325,53 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
     proof = _proof(setup, lo, hi, cert, continuum)
     spread, frame = (None, None) if proof else _spread(setup, lo, hi)
-    return Solution(lo, hi, X, res, signs, len(members), certified=cert.kind,
-                    certified_reason=cert.reason, certified_radius=cert.radius,
-                    proof=proof, spread=spread, spread_frame=frame)
+    sol = Solution(lo, hi, X, res, signs, len(members), certified=cert.kind,
+                   certified_reason=cert.reason, certified_radius=cert.radius,
+                   proof=proof, spread=spread, spread_frame=frame)
+    if est is not None:
+        _uncertain(problem, setup, sol, est)
+    return sol
+
+
+def _estimate(problem: Problem, setup: Setup, lo, hi, starts):
+    """The best estimate of the solution box (:func:`locsolve.estimate.best_estimate`) from
+    ``starts`` (configurations; None entries skipped), or None past the time limit or
+    without a start."""
+    starts = [X for X in starts if X is not None and np.isfinite(X).all()]
+    if not starts or (setup.deadline is not None and time.time() > setup.deadline):
+        return None
+    from locsolve.estimate import best_estimate
+
+    return best_estimate(problem, starts, lo, hi)
+
+
+def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
+    """The estimate in the frame of the solution's coordinates, and each point's radius: in
+    the anchors' frame with anchors (:func:`locsolve.uncertainty.enclosure`), else in the
+    gauge frame of :func:`locsolve.uncertainty.gauge_radius`."""
+    from locsolve import uncertainty
+    from locsolve.anchors import reach
+    from locsolve.embed import kabsch
+
+    E = np.asarray(est.coordinates, dtype=float)
+    if not problem.anchors:  # the gauge moved the coordinates: the estimate follows
+        R, t = kabsch(E, sol.coordinates)
+        E = E @ R + t
+    sol.estimate, sol.estimate_cost = E, float(est.cost)
+    q = problem.dimension
+    if problem.anchors:
+        fixed = {i: (np.asarray(x, dtype=float), reach(problem, i))
+                 for i, x in problem.anchors.items()}
+        Xlo, Xhi = uncertainty.enclosure(sol.lower, sol.upper, q, fixed)
+        sol.radius, sol.radius_frame = uncertainty.radius(Xlo, Xhi, E), ()
+    else:
+        found = uncertainty.gauge_radius(sol.lower, sol.upper, q, E)
+        if found is not None:
+            sol.radius, sol.radius_frame = found[0], tuple(int(i) for i in found[1])
+    if sol.radius is not None and problem.n <= INNER_POINTS and (
+            setup.deadline is None or time.time() < setup.deadline):
+        rng = np.random.default_rng(setup.options.seed)
+        sol.radius_inner = uncertainty.sampled_radius(problem, sol.lower, sol.upper, E, rng)
 
 
 def _spread(setup: Setup, lo, hi) -> tuple[np.ndarray | None, tuple[int, int] | None]:
