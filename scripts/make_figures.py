@@ -1,5 +1,7 @@
 """Make the README's pictures: docs/robots6-free.png (the eight solutions of the six robots
-without their signs) and docs/octahedral.png (the octahedral manipulator's six modes).
+without their signs), docs/octahedral.png (the octahedral manipulator's six modes) and
+docs/campaign.png (the README's campaign: ``locsolve generate campaign --seed 1 --csv``, then
+``convert``).
 
 Each is what ``locsolve solve PROBLEM -o RESULT.h5 && locsolve plot RESULT.h5 -o FIGURE`` makes::
 
@@ -28,7 +30,17 @@ def main(argv: list[str] | None = None) -> int:
     from locsolve.cli import main as locsolve
 
     with tempfile.TemporaryDirectory() as tmp:
-        for problem, figure in FIGURES:
+        folder = Path(tmp) / "campaign"
+        snap = Path(tmp) / "snap.yaml"  # the README's campaign, by its commands
+        for command in (["generate", "campaign", "--seed", "1", "--csv", str(folder)],
+                        ["convert", str(folder / "ranges.csv"), "--anchors",
+                         str(folder / "anchors.csv"), "--dimension", "2", "-o", str(snap)]):
+            try:
+                locsolve(command, standalone_mode=False)
+            except SystemExit as stop:
+                if stop.code:
+                    return int(stop.code)
+        for problem, figure in FIGURES + ((str(snap), "docs/campaign.png"),):
             result = Path(tmp) / (Path(problem).stem + ".h5")
             target = args.out / figure
             target.parent.mkdir(parents=True, exist_ok=True)

@@ -84,6 +84,12 @@ def test_truth_inside_some_solution_box(q):
         held = [inside(s, sol.lower, sol.upper, 1e-7) for sol in r.solutions]
         if r.status == "incomplete":
             held += [inside(s, t.lower, t.upper, 1e-7) for t in r.tree if t.kind == "pending"]
+        if r.components is not None:  # a disconnected graph, solved by its components:
+            # the truth of each solved one in one of its solutions
+            solved = [c for c in r.components if c.solved]
+            held = [bool(solved) and all(any(
+                inside(s[np.ix_(c.points, c.points)], sol.lower, sol.upper, 1e-7)
+                for sol in c.solutions) or c.status == "incomplete" for c in solved)]
         assert any(held), f"truth lost (q={q}, seed {seed})"
     assert outcomes["complete"] > 0
 

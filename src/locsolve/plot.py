@@ -42,6 +42,8 @@ CLOUD_SEED = 0
 COLUMNS = 4
 #: inches per panel
 PANEL = (3.6, 3.4)
+#: above this many points a panel grows (to 2.5 times at 150) and only anchors are labelled
+MANY_POINTS = 40
 
 
 def figure_format(path: str | os.PathLike, option: str) -> str:
@@ -150,10 +152,11 @@ def figure(result, *, solutions: Sequence[int] | None = None, title: str | None 
     count = max(len(chosen), 1)
     cols = 3 if count in (5, 6, 9) else min(COLUMNS, count)
     rows = math.ceil(count / cols)
-    width = max(PANEL[0] * cols, 5.0)
+    grow = 1.0 if p.n <= MANY_POINTS else min(1.0 + (p.n - MANY_POINTS) / 73.0, 2.5)
+    width = max(PANEL[0] * grow * cols, 5.0)
     headline = _wrap(_headline(result, len(chosen)), int(width * 11))
     head = 0.35 + 0.2 * headline.count("\n") + (0.2 if title else 0)
-    fig = Figure(figsize=(width, PANEL[1] * rows + head), dpi=100)
+    fig = Figure(figsize=(width, PANEL[1] * grow * rows + head), dpi=100)
     FigureCanvasAgg(fig)
     fig.suptitle(headline if title is None else f"{title}\n{headline}", fontsize=11)
     parts = _parts(result) if not result.solutions else []
@@ -333,8 +336,10 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
     elif q == 2:
         from matplotlib.collections import LineCollection
 
+        many = len(pairs) > 4 * MANY_POINTS  # a dense graph: the edges as a light web
         ax.add_collection(LineCollection([P[[a, b]] for a, b in pairs], colors="0.55",
-                                         linewidths=1, zorder=1))
+                                         linewidths=0.4 if many else 1,
+                                         alpha=0.35 if many else 1.0, zorder=1))
     else:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
@@ -390,6 +395,8 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
     size = float(np.ptp(P, axis=0).max()) if n > 1 else 1.0
     size = size if size > 0 else 1.0
     for i, label in enumerate(p.labels):
+        if n > MANY_POINTS and i not in p.anchors:
+            continue  # many points: the anchors named, the rest by colour
         if q == 3:
             ax.text(P[i, 0], P[i, 1], P[i, 2] + 0.03 * size, label, fontsize=8)
         else:

@@ -265,23 +265,28 @@ def render(s: dict[str, Any], console: Console) -> None:
         for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
             _uncertainty(s, j, sol, console)
             est, radius = sol.get("estimate"), sol.get("radius")
-            title = (f"solution {j}: best estimate (± a sound bound on the distance to any "
-                     "configuration of the solution)" if est is not None
+            # ±: a sound bound on the point's distance from the estimate over the solution
+            title = (f"solution {j}: best estimate ± radius" if est is not None
                      else f"solution {j}: coordinates")
             c = Table(title=title, header_style="bold")
             c.add_column("point")
             for axis in axes:
                 c.add_column(axis, justify="right")
+            # the feasible configuration beside the estimate, where the two differ (the
+            # certificate starts from the estimate and often proves it)
+            apart = est is not None and float(np.max(np.abs(
+                np.asarray(est) - np.asarray(sol["coordinates"])), initial=0.0)) > 1e-9
             if est is not None:
                 c.add_column("±", justify="right")
+            if apart:
                 for axis in axes:
                     c.add_column(f"feasible {axis}", justify="right", style="dim")
             rows = est if est is not None else sol["coordinates"]
             for i, (label, xyz) in enumerate(zip(s["points"], rows)):
                 cells = [fixed(v) for v in xyz]
                 if est is not None:
-                    r = radius[i] if radius is not None else None
-                    cells.append("?" if r is None else f"{r:.3g}")
+                    cells.append(_pm(radius[i] if radius is not None else None))
+                if apart:
                     cells += [fixed(v) for v in sol["coordinates"][i]]
                 c.add_row(label, *cells)
             console.print(c)
@@ -295,6 +300,16 @@ def render(s: dict[str, Any], console: Console) -> None:
                            + (s.get("file") or "PROBLEM.yaml"), style="bold"))
 
 
+def _pm(r: float | None) -> str:
+    """A radius as the summary shows it: 3 digits, 0 for the rounding an exact anchor keeps,
+    ``inf`` for an unbounded point, ``?`` where none was computed."""
+    if r is None:
+        return "?"
+    if r < 1e-12:
+        return "0"
+    return f"{r:.3g}"
+
+
 def _uncertainty(s: dict[str, Any], j: int, sol: dict[str, Any], console: Console) -> None:
     """The least certain points of a solution first: ``P08 ± 9.8, R3 ± 0.41, ...`` (the
     sound outer bound ``radius``, in its frame)."""
@@ -306,7 +321,7 @@ def _uncertainty(s: dict[str, Any], j: int, sol: dict[str, Any], console: Consol
     frame = sol.get("radius_frame")
     where = ("the anchors' frame" if frame == [] else
              f"{frame[0]} at the origin, {frame[1]} on +x" if frame else "its frame")
-    text = ", ".join(f"{s['points'][i]} ± {big[i]:.3g}" for i in order)
+    text = ", ".join(f"{s['points'][i]} ± {_pm(big[i])}" for i in order)
     console.print(Text(f"solution {j}, least certain points: {text} ({where})"))
 
 
