@@ -472,7 +472,9 @@ def test_a_probe_joined_by_a_path_refuses_nothing(monkeypatch):
     from locsolve.graph import rigid_components
     from locsolve.options import Options
 
-    p = network(200, 2, radius=0.1024304471844337, noise_distance=1e-3, seed=0)
+    # the plain Gaussian noise this case was drawn with (generate truncates it now)
+    p = network(200, 2, radius=0.1024304471844337, noise_distance=1e-3, seed=0,
+                noise="untruncated")
     big = max(rigid_components(p.measured, 2), key=len)
     assert len(big) == 49
     sub = components.subproblem(p, big, 0)

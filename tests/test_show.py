@@ -40,7 +40,7 @@ def test_show_prints_the_summary_of_solve(written):
     res = invoke("show", path)
     assert res.exit_code == 0, res.output
     assert "robots6-free: complete — 8 solutions" in res.output
-    assert "solution 8: coordinates" in res.output
+    assert "solution 8: best estimate ± radius" in res.output
     st = result.stats
     counts = [st.boxes_total, st.boxes_solution, st.boxes_empty, st.boxes_internal, 0]
     assert re.search(r"│\s+" + r"\s+│\s+".join(map(str, counts)) + r"\s+│", res.output)
