@@ -15,6 +15,23 @@ MARK = "»"
 HEAD = "locsolve: 1\ndimension: 2\npoints: [A, B, C, D]\n"
 HEAD3 = "locsolve: 1\ndimension: 3\npoints: [A, B, C, D, E]\n"
 ONE_DISTANCE = "distances:\n  - {pair: [A, B], value: 3}\n"
+#: two 3-4-5 triangles joined by one pair, and a point never measured: solved by components,
+#: two of three points each, G not determined (issue 23)
+TWO_TRIANGLES = """\
+locsolve: 1
+name: two
+dimension: 2
+points: [A, B, C, D, E, F, G]
+unknown_max: 20
+distances:
+  - {pair: [A, B], value: 3}
+  - {pair: [B, C], value: 4}
+  - {pair: [A, C], value: 5}
+  - {pair: [D, E], value: 3}
+  - {pair: [E, F], value: 4}
+  - {pair: [D, F], value: 5}
+  - {pair: [C, D], value: 2}
+"""
 
 
 @dataclass(frozen=True)

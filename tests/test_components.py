@@ -243,22 +243,10 @@ def test_a_result_by_components_says_so_in_its_count_and_batch_row(tmp_path):
     from locsolve.batch import solve_one
     from locsolve.report import _batch_count, count_phrase, summary
 
-    text = """\
-locsolve: 1
-dimension: 2
-points: [A, B, C, D, E, F, G]
-unknown_max: 20
-distances:
-  - {pair: [A, B], value: 3}
-  - {pair: [B, C], value: 4}
-  - {pair: [A, C], value: 5}
-  - {pair: [D, E], value: 3}
-  - {pair: [E, F], value: 4}
-  - {pair: [D, F], value: 5}
-  - {pair: [C, D], value: 2}
-"""
+    from cases import TWO_TRIANGLES
+
     path = tmp_path / "two.yaml"
-    path.write_text(text, encoding="utf-8")
+    path.write_text(TWO_TRIANGLES, encoding="utf-8")
     from locsolve.io import load_problem
     import locsolve
 

@@ -243,23 +243,10 @@ def test_compare_plot_has_a_panel_per_file_percentile_bars_and_a_title(tmp_path,
 
 def test_a_result_by_components_draws_each_solved_component(tmp_path):
     """Issue 23: not "no solution found" when the rigid components have solutions."""
-    text = """\
-locsolve: 1
-name: two
-dimension: 2
-points: [A, B, C, D, E, F, G]
-unknown_max: 20
-distances:
-  - {pair: [A, B], value: 3}
-  - {pair: [B, C], value: 4}
-  - {pair: [A, C], value: 5}
-  - {pair: [D, E], value: 3}
-  - {pair: [E, F], value: 4}
-  - {pair: [D, F], value: 5}
-  - {pair: [C, D], value: 2}
-"""
+    from cases import TWO_TRIANGLES
+
     path = tmp_path / "two.yaml"
-    path.write_text(text, encoding="utf-8")
+    path.write_text(TWO_TRIANGLES, encoding="utf-8")
     r = solve(load_problem(path), components="on")
     write_result(r, tmp_path / "two.h5")
     fig = lib.figure(read_result(tmp_path / "two.h5"))

@@ -15,6 +15,29 @@ from locsolve.io.atomic import check_distinct, check_folder, check_writable
 from locsolve.report import plural
 
 
+def _noise_options(unit: str, scale_of: str):
+    """--noise, --outliers and --outlier-scale, as every generator takes them (``unit``: the
+    scale's metavar, ``scale_of``: what its default is a fraction of)."""
+    def add(f):
+        for option in reversed((
+            click.option("--noise", type=click.Choice(lib.NOISE_MODELS), default="truncated",
+                         show_default=True,
+                         help="truncated: the Gaussian noise redrawn beyond 3 sigma, so the "
+                              "truth meets every range; untruncated: the plain Gaussian (the "
+                              "description says so)."),
+            click.option("--outliers", type=click.FloatRange(0, 1), default=0.0,
+                         show_default=True, metavar="FRACTION",
+                         help="Fraction of the ranges misread by a heavy-tailed (Laplace) "
+                              "error beyond 3 sigma; the description names them."),
+            click.option("--outlier-scale", type=click.FloatRange(min=0, min_open=True),
+                         metavar=unit,
+                         help=f"Scale of the outliers' Laplace error (default "
+                              f"{lib.OUTLIER_SCALE:g} x {scale_of})."))):
+            f = option(f)
+        return f
+    return add
+
+
 @click.group(epilog="""\b
 Examples:
   locsolve generate network --nodes 6 --dim 2 --seed 1 -o net6.yaml
@@ -49,15 +72,7 @@ Examples:
 @click.option("--directions", is_flag=True, help="A common-frame direction per measured pair (2-D or 3-D).")
 @click.option("--noise-distance", type=click.FloatRange(min=0), default=0.0, show_default=True,
               help="Standard deviation of the distance noise; ranges are value +- 3 sigma (0: exact).")
-@click.option("--noise", type=click.Choice(lib.NOISE_MODELS), default="truncated", show_default=True,
-              help="truncated: the Gaussian noise redrawn beyond 3 sigma, so the truth meets every "
-                   "range; untruncated: the plain Gaussian (the description says so).")
-@click.option("--outliers", type=click.FloatRange(0, 1), default=0.0, show_default=True,
-              metavar="FRACTION",
-              help="Fraction of the ranges misread by a heavy-tailed (Laplace) error beyond 3 sigma; "
-                   "the description names them.")
-@click.option("--outlier-scale", type=click.FloatRange(min=0, min_open=True), metavar="LENGTH",
-              help=f"Scale of the outliers' Laplace error (default {lib.OUTLIER_SCALE:g} x --square).")
+@_noise_options("LENGTH", "--square")
 @click.option("--noise-angle", type=click.FloatRange(min=0), default=0.0, show_default=True,
               help="Standard deviation of the direction and bearing noise (radians).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
@@ -144,16 +159,7 @@ truth.csv (name,x,y[,z]), the tables locsolve convert reads back into this probl
               "range's is uniform in between, its range read +- 3 sigma.")
 @click.option("--anchor-sigma", type=click.FloatRange(min=0), metavar="METRES",
               help="Standard deviation of the landmarks' surveyed positions (default: exact).")
-@click.option("--noise", type=click.Choice(lib.NOISE_MODELS), default="truncated", show_default=True,
-              help="truncated: the Gaussian redrawn beyond 3 sigma, so the truth meets every "
-                   "range; untruncated: the plain Gaussian (the description says so).")
-@click.option("--outliers", type=click.FloatRange(0, 1), default=0.0, show_default=True,
-              metavar="FRACTION",
-              help="Fraction of the ranges misread by a heavy-tailed (Laplace) error beyond 3 sigma; "
-                   "the description names them.")
-@click.option("--outlier-scale", type=click.FloatRange(min=0, min_open=True), metavar="METRES",
-              help=f"Scale of the outliers' Laplace error (default {lib.OUTLIER_SCALE:g} x the "
-                   "longest side).")
+@_noise_options("METRES", "the longest side")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed of numpy.random.default_rng for everything drawn.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str),
