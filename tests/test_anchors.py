@@ -151,3 +151,39 @@ def test_anchored_networks_are_solved_in_the_anchors_frame(q):
             assert any((s.lower <= d2 * (1 + 1e-9) + 1e-12).all()
                        and (d2 <= s.upper * (1 + 1e-9) + 1e-12).all() for s in r.solutions)
     assert found >= 2
+
+
+def test_exact_distances_between_anchors_beside_ranges_are_certified_feasible():
+    """Issue 23, item 5: a tag among 8 fixed anchors, the 28 anchor distances given as exact
+    values beside +-3 sigma ranges to the tag: each snapshot is certified feasible (the exact
+    pairs are the anchors' own: met with the anchors in place), not refused for a singular
+    Jacobian; the tag's estimate is near its truth."""
+    import locsolve
+    from locsolve.io import loads_problem
+
+    rng = np.random.default_rng(23)
+    A = np.array([[0, 0, 0], [8, 0, 0], [8, 6, 0], [0, 6, 0], [0, 0, 3], [8, 0, 3], [8, 6, 3],
+                  [0, 6, 3]], dtype=float)
+    names = [f"A{i + 1}" for i in range(8)]
+    for snapshot in range(5):
+        tag = rng.uniform([1, 1, 0.5], [7, 5, 2.5])
+        lines = ["locsolve: 1", "dimension: 3", f"points: [{', '.join(names)}, T]",
+                 "distances:"]
+        for i in range(8):
+            for k in range(i + 1, 8):
+                lines.append(f"  - {{pair: [{names[i]}, {names[k]}], "
+                             f"value: {float(np.linalg.norm(A[i] - A[k]))!r}}}")
+        for i in range(8):
+            d = float(np.linalg.norm(A[i] - tag) + np.clip(rng.normal(0, 0.05), -0.15, 0.15))
+            lines.append(f"  - {{pair: [{names[i]}, T], value: {d!r}, tolerance: 0.15, "
+                         "sigma: 0.05}")
+        lines.append("anchors:")
+        lines += [f"  {names[i]}: {[float(x) for x in A[i]]}" for i in range(8)]
+        p = loads_problem("\n".join(lines) + "\n")
+        r = locsolve.solve(p)
+        assert r.status == "complete" and len(r.solutions) == 1
+        s = r.solutions[0]
+        assert s.certified == "feasible", s.certified_reason
+        assert np.linalg.norm(s.estimate[8] - tag) < 0.2
+        assert np.allclose(s.estimate[:8], A, atol=1e-9)
+        assert np.linalg.norm(s.estimate[8] - tag) <= s.radius[8]
