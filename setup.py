@@ -1,9 +1,10 @@
-"""Build of the compiled sweep kernel (everything else is in pyproject.toml).
+"""Build of the compiled kernels: the sweep (``bounds/_sweep.c``) and the cut vertices of many
+graphs at once (``_cuts.c``, for ``flips.hinges``); everything else is in pyproject.toml.
 
 The kernel must compute bitwise what the numpy pipeline computes: no fused multiply-add and no
-reassociation (``-ffp-contract=off``, never ``-ffast-math``).  It is optional: where no C
+reassociation (``-ffp-contract=off``, never ``-ffast-math``).  Both are optional: where no C
 compiler is found, the install goes on and locsolve runs the numpy pipeline
-(``locsolve.bounds.kernel``).
+(``locsolve.bounds.kernel``) and the Python search (``locsolve.flips.cut_vertices``).
 """
 
 import sys
@@ -13,4 +14,5 @@ from setuptools import Extension, setup
 args = [] if sys.platform == "win32" else ["-ffp-contract=off", "-fno-fast-math", "-fno-math-errno"]
 
 setup(ext_modules=[Extension("locsolve.bounds._sweep", ["src/locsolve/bounds/_sweep.c"],
-                             extra_compile_args=args, optional=True)])
+                             extra_compile_args=args, optional=True),
+                   Extension("locsolve._cuts", ["src/locsolve/_cuts.c"], optional=True)])

@@ -318,3 +318,22 @@ def test_a_network_solved_by_components_reports_their_flips():
     out = io.StringIO()
     render(s, Console(file=out, width=200))
     assert f"Q{idx[0] + m} flips through the line of" in out.getvalue()
+
+
+def test_the_compiled_cut_table_is_the_python_search():
+    """_cuts.c runs flips.cut_vertices for many removed sets: the same sets on random graphs
+    (sparse and dense, disconnected too), with 0, 1 and 2 points removed."""
+    from locsolve import flips
+
+    assert flips._compiled() is not None, "the _cuts extension was not built"
+    rng = np.random.default_rng(31)
+    for trial in range(40):
+        n = int(rng.integers(3, 40))
+        m = rng.uniform(size=(n, n)) < rng.uniform(0.05, 0.5)
+        m = np.triu(m, 1)
+        m = m | m.T
+        adj = flips._neighbours(m)
+        for k in (0, 1, 2):
+            seeds = [tuple(int(x) for x in rng.choice(n, size=k, replace=False))
+                     for _ in range(12)]
+            assert flips.cut_table(adj, seeds) == flips.cut_table(adj, seeds, compiled=False)

@@ -132,10 +132,36 @@ def hinges(measured: np.ndarray, dimension: int) -> list[tuple[int, ...]]:
         seeds = [tuple(int(x) for x in c) for c in combinations(range(n), q - 1)
                  if all(two[a, b] for a, b in combinations(c, 2))]
     found: set[tuple[int, ...]] = set()
-    for seed in seeds:
-        for v in cut_vertices(adj, set(seed)):
+    for seed, cuts in zip(seeds, cut_table(adj, seeds)):
+        for v in cuts:
             found.add(tuple(sorted(seed + (v,))))
     return sorted(found)
+
+
+def _compiled():
+    """The compiled :func:`cut_table` (``_cuts.c``), or None where it was not built."""
+    try:
+        from locsolve import _cuts
+    except ImportError:
+        return None
+    return _cuts
+
+
+def cut_table(adj: list[list[int]], seeds, *, compiled: bool = True) -> list[list[int]]:
+    """For each set of points in ``seeds``, the cut vertices of the graph ``adj`` without them
+    (:func:`cut_vertices` of each, sorted): in C where ``_cuts.c`` was built (3-D asks for one
+    search per pair of points, seconds of Python at 100 points), else in Python."""
+    kernel = _compiled() if compiled else None
+    if kernel is None or not seeds:
+        return [sorted(cut_vertices(adj, set(seed))) for seed in seeds]
+    n = len(adj)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    indptr[1:] = np.cumsum([len(a) for a in adj])
+    indices = np.array([w for a in adj for w in a], dtype=np.int64)
+    table = np.array(seeds, dtype=np.int64).reshape(len(seeds), -1)
+    out = np.zeros((len(seeds), n), dtype=np.uint8)
+    kernel.cut_table(indptr, indices, np.ascontiguousarray(table), out)
+    return [np.flatnonzero(row).tolist() for row in out]
 
 
 def find_flips(measured: np.ndarray, dimension: int, orientations=()) -> list[Flip]:
