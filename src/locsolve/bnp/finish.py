@@ -30,6 +30,9 @@ from locsolve.problem import Problem
 #: the inner radius (sampled configurations of a solution box: a few fits each) is drawn up to
 #: this many points (3-D campaign of 92 points: 3.4 s of a 7 s solve)
 INNER_POINTS = 60
+#: and from this many sampled directions (robots6-free: the median inner radius of 8 is within
+#: 0.01 of 32's, at a quarter of the 57 ms)
+INNER_SAMPLES = 8
 
 
 def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
@@ -371,7 +374,9 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
     if sol.radius is not None and problem.n <= INNER_POINTS and (
             setup.deadline is None or time.time() < setup.deadline):
         rng = np.random.default_rng(setup.options.seed)
-        sol.radius_inner = uncertainty.sampled_radius(problem, sol.lower, sol.upper, E, rng)
+        sol.radius_inner = uncertainty.sampled_radius(
+            problem, sol.lower, sol.upper, E, rng, samples=INNER_SAMPLES,
+            frame=sol.radius_frame or None)
 
 
 def _spread(setup: Setup, lo, hi) -> tuple[np.ndarray | None, tuple[int, int] | None]:
