@@ -254,3 +254,24 @@ def test_a_result_by_components_says_so_in_its_count_and_batch_row(tmp_path):
     assert count_phrase(summary(r)) == "2 rigid components, 1 solution each; G not determined"
     row = solve_one((str(path), tmp_path / "two.h5", {"components": "on"}))
     assert row["components"] == [1, 1] and _batch_count(row) == "2 parts: 1+1"
+
+
+def test_compare_scores_a_solve_by_components_component_by_component(tmp_path):
+    """Issue 23, item 4: bnp on a network solved by components is scored, not 'nothing'."""
+    from cases import TWO_TRIANGLES
+
+    from locsolve.evaluate import evaluate
+    from locsolve.io import loads_problem
+    from locsolve.methods import run
+
+    truth = ("truth:\n  A: [0, 0]\n  B: [3, 0]\n  C: [3, 4]\n  D: [10, 10]\n  E: [13, 10]\n"
+             "  F: [13, 14]\n  G: [5, 5]\n")
+    p = loads_problem(TWO_TRIANGLES + truth)
+    est = run("bnp", p)
+    assert est.status == "ok" and len(est.info["components"]) == 2
+    row = evaluate(p, est)
+    assert row["components"] == 2 and row["solutions"] == 2
+    assert row["rmse"] < 1e-9 and row["in_range"] == 1.0
+    # a wrong component is seen: move one triangle's truth out of shape
+    bad = loads_problem(TWO_TRIANGLES + truth.replace("F: [13, 14]", "F: [14, 14]"))
+    assert evaluate(bad, run("bnp", bad))["rmse"] > 0.1

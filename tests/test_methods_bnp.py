@@ -94,18 +94,29 @@ def test_infeasible_ranges_are_an_answer_without_coordinates():
 
 
 def test_flexible_graph_is_not_applicable_unless_asked():
-    # a sparse random geometric graph: not rigid in 2-D, so the solutions form a continuum
-    problem = generate.network(8, 2, radius=0.35, seed=2)
+    # a connected four-bar: not rigid in 2-D, not split (12 points or fewer), so the solutions
+    # form a continuum
+    from locsolve.io import load_problem
+
+    root = Path(__file__).resolve().parent.parent
+    problem = load_problem(root / "problems" / "fourbar-flex.yaml")
     result = run("bnp", problem)
     assert result.status == "not_applicable" and "not rigid" in result.reason
     assert result.info["required_rank"] > result.info["rigidity_rank"]
     assert result.info["seconds"] < 1.0
+    forced = run("bnp", problem, rigid_only=False, max_boxes=30)
+    assert forced.status == "ok" and forced.info["status"] == "incomplete"
+
+
+def test_a_disconnected_graph_is_solved_and_scored_by_components():
+    # a sparse random geometric graph of two parts no range joins: split by default
+    problem = generate.network(8, 2, radius=0.35, seed=2)
+    parts = run("bnp", problem, max_boxes=30)
+    assert parts.status == "ok" and parts.info["status"] == "complete"
+    assert parts.info["components"]
     # searched whole, the continuum runs to the budget
     forced = run("bnp", problem, rigid_only=False, max_boxes=30, components="off")
     assert forced.status == "ok" and forced.info["status"] == "incomplete"
-    # by default a disconnected graph (two parts no range joins) is solved by components
-    parts = run("bnp", problem, rigid_only=False, max_boxes=30)
-    assert parts.status == "ok" and parts.info["status"] == "complete"
 
 
 def test_does_not_modify_the_problem():

@@ -110,6 +110,8 @@ def evaluate(problem: Problem | str, estimate: Any) -> dict[str, Any]:
         "solutions": len(sets),
         "status": estimate.status,
     }
+    if not sets and estimate.status == "ok" and estimate.info.get("components"):
+        return _by_components(problem, estimate, row)
     if not sets:
         return row
     if problem.truth is not None and _truth_rows(np.asarray(problem.truth)).any():
@@ -118,4 +120,33 @@ def evaluate(problem: Problem | str, estimate: Any) -> dict[str, Any]:
     signs = [orientation_ok(x, problem) for x in sets]
     row["in_range"] = None if ranges[0] is None else min(ranges)
     row["orientation_ok"] = None if signs[0] is None else min(signs)
+    return row
+
+
+def _by_components(problem: Problem, estimate: Any, row: dict[str, Any]) -> dict[str, Any]:
+    """The figures of a solve by rigid components (``estimate.info["components"]``: each
+    solved one's points and coordinate sets, in its own frame): rmse pooled over the
+    components' points (each component aligned on its own, its best-matching set), in_range
+    and orientation_ok the worst set's over the pairs and signs inside a component;
+    ``solutions`` the sum of the components' counts, ``components`` how many."""
+    from locsolve.bnp.components import subproblem
+
+    parts = estimate.info["components"]
+    row.update(solutions=sum(len(c["coordinates"]) for c in parts), components=len(parts))
+    truth = None if problem.truth is None else np.asarray(problem.truth, dtype=np.float64)
+    squares, count, ranges, signs = 0.0, 0, [], []
+    for k, c in enumerate(parts):
+        sub = subproblem(problem, c["points"], k)
+        sets = c["coordinates"]
+        if truth is not None:
+            t = truth[c["points"]]
+            rows = _truth_rows(t)
+            if rows.sum() > sub.dimension:
+                squares += rmse(sets, t, estimate.frame) ** 2 * int(rows.sum())
+                count += int(rows.sum())
+        ranges += [r for r in (in_range(x, sub) for x in sets) if r is not None]
+        signs += [g for g in (orientation_ok(x, sub) for x in sets) if g is not None]
+    row["rmse"] = float(np.sqrt(squares / count)) if count else None
+    row["in_range"] = min(ranges) if ranges else None
+    row["orientation_ok"] = min(signs) if signs else None
     return row

@@ -61,7 +61,13 @@ def estimate(
     """
     if rigid_only:
         r = rigidity(problem.measured, problem.dimension)
-        if not r.rigid:
+        from locsolve.bnp.components import wanted
+        from locsolve.options import Options
+
+        # a network the solve splits into rigid components is scored component by component
+        split = wanted(problem, Options.from_problem(problem, **{
+            k: v for k, v in options.items() if k == "components" and v is not None}), r)
+        if not r.rigid and not split:
             return Estimate.not_applicable(
                 SOLUTIONS,
                 f"bnp needs a rigid measurement graph: it is not rigid in {problem.dimension}-D "
@@ -89,6 +95,14 @@ def estimate(
     reason = result.stop_reason or result.infeasible_reason or ""
     # each solution's best estimate (locsolve/estimate.py) where it has one: what the
     # summary presents first; else its feasible configuration
-    coordinates = [np.array(s.coordinates if s.estimate is None else s.estimate,
-                            dtype=np.float64) for s in result.solutions]
+    coordinates = [_shown(s) for s in result.solutions]
+    if result.components is not None:  # each solved component's, in its own frame
+        info["components"] = [{"points": list(c.points),
+                               "coordinates": [_shown(s) for s in c.solutions]}
+                              for c in result.components if c.solved and c.solutions]
     return Estimate(coordinates, SOLUTIONS, info, reason=f"{result.status}: {reason}" if reason else "")
+
+
+def _shown(solution) -> np.ndarray:
+    return np.array(solution.coordinates if solution.estimate is None else solution.estimate,
+                    dtype=np.float64)
