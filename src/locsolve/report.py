@@ -141,7 +141,11 @@ def _components(result) -> list[dict[str, Any]] | None:
     labels = result.problem.labels
     return [{"points": [labels[i] for i in c.points], "status": str(c.status),
              "solved": bool(c.solved), "solutions": len(c.solutions),
-             "boxes": int(c.stats.boxes_total), "stop_reason": c.stop_reason}
+             "boxes": int(c.stats.boxes_total), "stop_reason": c.stop_reason,
+             # each solution of the component, in its own frame (the order of its points)
+             "coordinates": [np.asarray(x.coordinates).tolist() for x in c.solutions],
+             "estimate": [_rows(getattr(x, "estimate", None)) for x in c.solutions],
+             "radius": [_values(getattr(x, "radius", None)) for x in c.solutions]}
             for c in comps]
 
 
