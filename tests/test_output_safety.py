@@ -108,3 +108,12 @@ def test_info_piped_lists_a_few_labels_not_every_one(tmp_path):
     widths = [len(line) for line in res.stdout.splitlines()]
     assert max(widths) < 200, max(widths)
     assert "more in --json" in res.stdout
+
+
+@pytest.mark.parametrize("flag", ["--noise-distance", "--square"])
+def test_a_nan_option_of_generate_is_named_as_such(flag, tmp_path):
+    """Issue 24, item 9: "--noise-distance nan" said "nan: above 1e+100"."""
+    out = tmp_path / "n.yaml"
+    res = cli("generate", "network", "--nodes", "5", "--dim", "2", flag, "nan", "-o", out)
+    refused(res, f"{flag}: must be a finite number, got nan", "")
+    assert not out.exists()

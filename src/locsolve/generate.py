@@ -102,6 +102,10 @@ def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction:
         raise OptionError(f"{orient_fraction:g} of the {orientation_choices(nodes, dim):,} "
                           f"(face, apex pair) choices of {nodes} points in {dim}-D is "
                           f"{count:,} signs: at most {MAX_ORIENTATIONS:,}", option="--orient-fraction")
+    for value, flag in ((square, "--square"), (noise_distance, "--noise-distance"),
+                        (orient_fraction, "--orient-fraction")):
+        if not math.isfinite(value):  # before the limits: "nan: above 1e+100" misleads
+            raise OptionError(f"must be a finite number, got {value}", option=flag)
     if not square * math.sqrt(dim) <= MAX_SPAN:
         raise OptionError(f"{square:g}: the diagonal of the {dim}-D box is above {MAX_SPAN:g} "
                           "(squared distances would overflow)", option="--square")
