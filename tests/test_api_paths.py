@@ -86,3 +86,24 @@ def test_generate_draw_and_redraw():
 
 def test_describe(path):
     assert describe(path) == describe(load_problem(ROBOTS6))
+
+
+@pytest.mark.parametrize("call, line", [
+    (lambda: locsolve.solve(ROBOTS6, tolerance=float("nan")),
+     "tolerance: must be a finite number, got nan"),
+    (lambda: locsolve.solve(ROBOTS6, max_boxes=0), "max_boxes: must be at least 1, got 0"),
+    (lambda: generate.network(nodes=10, dim=2, noise_distance=float("nan")),
+     "noise_distance: must be a finite number, got nan"),
+    (lambda: compare.compare([ROBOTS6], methods="mds,nope"), "methods: unknown method 'nope'"),
+])
+def test_an_option_error_from_python_names_the_parameter_not_the_flag(call, line):
+    """Issue 24, item 10: the library's errors name its parameters; the command line (which
+    prints OptionError.cli_line) names its flags (tests/test_messages.py and the CLI tests)."""
+    from locsolve.errors import OptionError
+
+    with pytest.raises(OptionError) as caught:
+        call()
+    assert str(caught.value).startswith(line)
+    assert "--" not in str(caught.value)
+    name, rest = line.split(":", 1)
+    assert caught.value.cli_line().startswith("--" + name.replace("_", "-") + ":" + rest)

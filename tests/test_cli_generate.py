@@ -145,9 +145,9 @@ def test_the_limits_are_those_of_the_library(monkeypatch):
 
     assert generate.MAX_NODES == MAX_POINTS
     monkeypatch.setattr(np.random, "default_rng", None)
-    with pytest.raises(OptionError, match="^--nodes: "):
+    with pytest.raises(OptionError, match="^nodes: "):
         generate.network(10**6, 2)
-    with pytest.raises(OptionError, match="^--orient-fraction: "):
+    with pytest.raises(OptionError, match="^orient_fraction: "):
         generate.network(200, 3, orient_fraction=0.01)
 
 
@@ -380,7 +380,7 @@ def test_campaign_help_has_examples():
     (["--room", "wide"], "--room: 'wide': the sides in metres, e.g. 15x8"),
     (["--room", "15x0"], "--room: 15x0: each side above 0"),
     (["--poses", "50"], "--poses: 12 landmarks + 4 robots x 50 poses is 212 points: at most 200"),
-    (["--sigma-min", "0.3"], "--sigma-max: 0.2: must be at least --sigma-min (0.3)"),
+    (["--sigma-min", "0.3"], "--sigma-max: 0.2: must be at least the smallest sigma (0.3)"),
 ])
 def test_campaign_bad_options_are_one_line_and_write_nothing(tmp_path, args, prefix):
     path, folder = tmp_path / "x.yaml", tmp_path / "snap"

@@ -257,7 +257,7 @@ def test_unknown_method_is_a_usage_error(tmp_path):
 
 
 def test_trials_need_truth():
-    one_error_line(cli("compare", ROBOTS6, "--trials", "2"), f"{ROBOTS6}: truth: --trials draws new measurements")
+    one_error_line(cli("compare", ROBOTS6, "--trials", "2"), f"{ROBOTS6}: truth: trials draw new measurements")
 
 
 def test_noise_levels_need_trials_and_must_be_numbers(scenario):

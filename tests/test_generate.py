@@ -167,7 +167,7 @@ def test_untruncated_noise_is_the_plain_gaussian_and_says_so():
     a = generate.network(40, 3, radius=0.6, noise_distance=0.002, seed=2)
     b = generate.network(40, 3, radius=0.6, noise_distance=0.002, noise="untruncated", seed=2)
     np.testing.assert_array_equal(a.lower, b.lower)
-    with pytest.raises(generate.OptionError, match="^--noise: "):
+    with pytest.raises(generate.OptionError, match="^noise: "):
         generate.network(5, 2, noise_distance=0.1, noise="clipped")
 
 
@@ -431,4 +431,6 @@ def test_campaign_refuses_what_it_cannot_do():
                          ({"step": 0}, "--step")]:
         with pytest.raises(Err) as caught:
             generate.campaign(**kwargs)
-        assert str(caught.value).startswith(flag + ": "), (kwargs, str(caught.value))
+        # the parameter from Python, the flag on the command line (issue 24, item 10)
+        assert str(caught.value).startswith(flag[2:].replace("-", "_") + ": "), kwargs
+        assert caught.value.cli_line().startswith(flag + ": "), (kwargs, str(caught.value))

@@ -85,7 +85,7 @@ def test_a_bad_flag_is_one_line_naming_it_and_nothing_is_written(tmp_path, flag,
 
 def test_the_library_checks_options_the_same_way():
     problem = loads_problem(TRIANGLE)
-    with pytest.raises(OptionError, match=r"^--tolerance: must be a finite number"):
+    with pytest.raises(OptionError, match=r"^tolerance: must be a finite number"):
         solve(problem, tolerance=float("nan"))
     with pytest.raises(OptionError, match="unknown solver option"):
         solve(problem, tolerence=1.0)

@@ -66,9 +66,9 @@ def parse_methods(text: str | Iterable[str] | None) -> list[str]:
     for item in items:
         name = item.strip()
         if not name:
-            raise CompareError("empty method name in the list", option="--methods")
+            raise CompareError("empty method name in the list", option="methods")
         if name not in METHODS:
-            raise CompareError(f"unknown method {name!r}; choose from {', '.join(METHODS)}", option="--methods")
+            raise CompareError(f"unknown method {name!r}; choose from {', '.join(METHODS)}", option="methods")
         if name not in names:
             names.append(name)
     return names
@@ -106,7 +106,7 @@ def check_scenarios(problems: Sequence[Problem | str]) -> None:
         if truth is None or not np.isfinite(np.asarray(truth, dtype=np.float64)).all():
             what = "no truth" if truth is None else "truth for only some points"
             raise LocsolveError(
-                f"--trials draws new measurements around the truth, and this problem has {what}",
+                f"trials draw new measurements around the truth, and this problem has {what}",
                 path=label(problem), field="truth")
 
 
@@ -173,13 +173,14 @@ def compare(
     methods = parse_methods(methods)
     unknown = set(options or {}) - set(METHODS)
     if unknown:
-        raise CompareError(f"options for unknown method(s) {', '.join(sorted(unknown))}", option="--methods")
+        raise CompareError(f"options for unknown method(s) {', '.join(sorted(unknown))}", option="methods")
     options = {name: dict((options or {}).get(name, {})) for name in methods}
     rows: list[dict[str, Any]] = []
     if trials is None:
         if noise_distance is not None or noise_angle is not None:
-            raise CompareError("noise levels need --trials (without it the files' measurements are used)",
-                               option="--noise-distance" if noise_distance is not None else "--noise-angle")
+            raise CompareError("noise levels need a number of trials (without them the files' "
+                               "measurements are used)",
+                               option="noise_distance" if noise_distance is not None else "noise_angle")
         for done, problem in enumerate(problems, 1):
             for name in methods:
                 estimate = run(name, problem, rng=np.random.default_rng([seed]), **options[name])
@@ -189,7 +190,7 @@ def compare(
         return rows
 
     if trials < 1:
-        raise CompareError(f"the number of trials must be at least 1, not {trials}", option="--trials")
+        raise CompareError(f"the number of trials must be at least 1, not {trials}", option="trials")
     check_scenarios(problems)
     sigmas_d = tuple(noise_distance) if noise_distance is not None else DEFAULT_NOISE_DISTANCE
     sigmas_a = tuple(noise_angle) if noise_angle is not None else DEFAULT_NOISE_ANGLE

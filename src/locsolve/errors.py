@@ -221,18 +221,29 @@ class DisjointRangesError(TableError):
 
 
 class OptionError(LocsolveError):
-    """A solver or command option with a bad value: ``--option: what is wrong``.
+    """A solver or command option with a bad value: ``option: what is wrong``.
 
-    The option, not a file, is where the mistake is, so the message has no path slot.
+    The option, not a file, is where the mistake is, so the message has no path slot.  The
+    library names the parameter (``tolerance: must be a finite number, got nan``); the command
+    line prints :attr:`flag` in its place (``--tolerance: ...``).
     """
 
     def __init__(self, message: str, *, option: str) -> None:
         super().__init__(message, field=option)
         self.option = option
 
+    @property
+    def flag(self) -> str:
+        """The command line's spelling of the option: ``noise_distance`` -> ``--noise-distance``
+        (an option named as a flag already, ``-o``, stays)."""
+        return self.option if self.option.startswith("-") else "--" + self.option.replace("_", "-")
+
+    def cli_line(self) -> str:
+        """The error as the command line prints it, naming the flag."""
+        return f"{self.flag}: {self.message}"
+
     def __str__(self) -> str:
-        flag = self.option if self.option.startswith("-") else "--" + self.option.replace("_", "-")
-        return f"{flag}: {self.message}"
+        return f"{self.option}: {self.message}"
 
 
 class OutputError(LocsolveError):

@@ -116,7 +116,7 @@ class Dask:
             from distributed import Client, LocalCluster
         except ImportError:
             raise ExecutorError("needs dask.distributed: pip install 'locsolve[dask]'",
-                                option="--scheduler") from None
+                                option="scheduler") from None
         self._cluster = None
         try:
             if address == "local":
@@ -133,7 +133,7 @@ class Dask:
             if self._cluster is not None:
                 self._cluster.close()
             raise ExecutorError(f"cannot reach the dask scheduler at {address}: {err}",
-                                option="--scheduler") from None
+                                option="scheduler") from None
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     def _slots(self) -> int:
@@ -194,7 +194,7 @@ def executor(jobs: int | None = None, scheduler: str | None = None):
     if scheduler:
         ex = Dask(scheduler, local_workers=jobs or 2)
     elif jobs is not None and jobs < 1:
-        raise ExecutorError(f"must be at least 1, got {jobs}", option="--jobs")
+        raise ExecutorError(f"must be at least 1, got {jobs}", option="jobs")
     elif (jobs or default_jobs()) == 1:
         ex = Serial()
     else:

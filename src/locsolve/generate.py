@@ -93,25 +93,25 @@ def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction:
     naming the option."""
     if nodes > MAX_NODES:
         raise OptionError(f"{nodes:,} nodes: at most {MAX_NODES}, the most points the solver "
-                          "takes (locsolve.bnp.limits.MAX_POINTS)", option="--nodes")
+                          "takes (locsolve.bnp.limits.MAX_POINTS)", option="nodes")
     if dim > MAX_DIMENSION:
         raise OptionError(f"dimension {dim:,}: at most {MAX_DIMENSION}, the most a problem file "
-                          "may have", option="--dim")
+                          "may have", option="dim")
     count = round(orient_fraction * orientation_choices(nodes, dim))
     if count > MAX_ORIENTATIONS:
         raise OptionError(f"{orient_fraction:g} of the {orientation_choices(nodes, dim):,} "
                           f"(face, apex pair) choices of {nodes} points in {dim}-D is "
-                          f"{count:,} signs: at most {MAX_ORIENTATIONS:,}", option="--orient-fraction")
-    for value, flag in ((square, "--square"), (noise_distance, "--noise-distance"),
-                        (orient_fraction, "--orient-fraction")):
+                          f"{count:,} signs: at most {MAX_ORIENTATIONS:,}", option="orient_fraction")
+    for value, flag in ((square, "square"), (noise_distance, "noise_distance"),
+                        (orient_fraction, "orient_fraction")):
         if not math.isfinite(value):  # before the limits: "nan: above 1e+100" misleads
             raise OptionError(f"must be a finite number, got {value}", option=flag)
     if not square * math.sqrt(dim) <= MAX_SPAN:
         raise OptionError(f"{square:g}: the diagonal of the {dim}-D box is above {MAX_SPAN:g} "
-                          "(squared distances would overflow)", option="--square")
+                          "(squared distances would overflow)", option="square")
     if not noise_distance <= MAX_SPAN:
         raise OptionError(f"{noise_distance:g}: above {MAX_SPAN:g} (squared distances would "
-                          "overflow)", option="--noise-distance")
+                          "overflow)", option="noise_distance")
 
 
 #: bits of a coordinate on the grid of exact data (squares and Gram products stay exact)
@@ -159,12 +159,12 @@ def check_noise(noise: str, outliers: float = 0.0, outlier_scale: float | None =
     """Refuse a noise model other than :data:`NOISE_MODELS`, an outlier fraction outside
     [0, 1] or a scale not in (0, :data:`MAX_SPAN`] (:class:`OptionError` naming the option)."""
     if noise not in NOISE_MODELS:
-        raise OptionError(f"{noise!r}: the noise is {' or '.join(NOISE_MODELS)}", option="--noise")
+        raise OptionError(f"{noise!r}: the noise is {' or '.join(NOISE_MODELS)}", option="noise")
     if not 0.0 <= outliers <= 1.0:
-        raise OptionError(f"{outliers:g}: a fraction of the ranges, in [0, 1]", option="--outliers")
+        raise OptionError(f"{outliers:g}: a fraction of the ranges, in [0, 1]", option="outliers")
     if outlier_scale is not None and not 0.0 < outlier_scale <= MAX_SPAN:
         raise OptionError(f"{outlier_scale:g}: must be above 0 and at most {MAX_SPAN:g}",
-                          option="--outlier-scale")
+                          option="outlier_scale")
 
 
 def noisy_reads(d: np.ndarray, sd, rng: np.random.Generator, *, noise: str = "truncated",
@@ -580,35 +580,35 @@ def check_campaign(*, dim: int, room, landmarks: int, robots: int, poses: int, r
     """Refuse options :func:`campaign` cannot honour, before anything is drawn
     (:class:`OptionError` naming the option)."""
     if dim not in ROOMS:
-        raise OptionError(f"dimension {dim}: a campaign is 2-D or 3-D", option="--dim")
+        raise OptionError(f"dimension {dim}: a campaign is 2-D or 3-D", option="dim")
     if len(room) != dim:
         raise OptionError(f"{len(room)} sides for a {dim}-D room: give {dim} (e.g. "
-                          f"{'x'.join(f'{v:g}' for v in ROOMS[dim])})", option="--room")
+                          f"{'x'.join(f'{v:g}' for v in ROOMS[dim])})", option="room")
     if not all(0 < v and v * math.sqrt(dim) <= MAX_SPAN for v in room):
         raise OptionError(f"{'x'.join(f'{v:g}' for v in room)}: each side above 0 and the "
-                          f"diagonal at most {MAX_SPAN:g}", option="--room")
+                          f"diagonal at most {MAX_SPAN:g}", option="room")
     if landmarks < dim + 1:
         raise OptionError(f"{landmarks} landmarks: at least {dim + 1} (each pose ranges "
-                          f"{dim + 1} of them)", option="--landmarks")
+                          f"{dim + 1} of them)", option="landmarks")
     if robots < 1:
-        raise OptionError(f"{robots} robots: at least 1", option="--robots")
+        raise OptionError(f"{robots} robots: at least 1", option="robots")
     if poses < 1:
-        raise OptionError(f"{poses} poses: at least 1", option="--poses")
+        raise OptionError(f"{poses} poses: at least 1", option="poses")
     total = landmarks + robots * poses
     if total > MAX_NODES:
         raise OptionError(f"{landmarks} landmarks + {robots} robots x {poses} poses is {total:,} "
                           f"points: at most {MAX_NODES}, the most points the solver takes",
-                          option="--poses")
-    for value, flag in ((radius, "--radius"), (step, "--step")):
+                          option="poses")
+    for value, flag in ((radius, "radius"), (step, "step")):
         if not 0 < value <= MAX_SPAN:
             raise OptionError(f"{value:g}: must be above 0 and at most {MAX_SPAN:g}", option=flag)
     if not 0 < sigma_min <= MAX_SPAN:
-        raise OptionError(f"{sigma_min:g}: must be above 0", option="--sigma-min")
+        raise OptionError(f"{sigma_min:g}: must be above 0", option="sigma_min")
     if not sigma_min <= sigma_max <= MAX_SPAN:
-        raise OptionError(f"{sigma_max:g}: must be at least --sigma-min ({sigma_min:g})",
-                          option="--sigma-max")
+        raise OptionError(f"{sigma_max:g}: must be at least the smallest sigma ({sigma_min:g})",
+                          option="sigma_max")
     if anchor_sigma is not None and not 0 <= anchor_sigma <= MAX_SPAN:
-        raise OptionError(f"{anchor_sigma:g}: must be at least 0", option="--anchor-sigma")
+        raise OptionError(f"{anchor_sigma:g}: must be at least 0", option="anchor_sigma")
     check_noise(noise, outliers, outlier_scale)
 
 

@@ -120,6 +120,8 @@ def debug_enabled(ctx: click.Context | None = None) -> bool:
 
 def error_line(err: BaseException, debug: bool = False) -> str:
     """The one line printed for an error (``debug``: --debug was given, so no hint to give it)."""
+    if isinstance(err, OptionError):  # the library names the parameter, here the flag
+        return err.cli_line()
     if isinstance(err, LocsolveError):
         return str(err)
     text = str(err).replace("\n", " ").strip()

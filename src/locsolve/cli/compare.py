@@ -149,8 +149,8 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     measured ranges and of signs the estimate satisfies (bnp: its worst solution).
     """
     methods = lib.parse_methods(methods_text)
-    noise_distance = lib.parse_levels(noise_distance_text, "--noise-distance")
-    noise_angle = lib.parse_levels(noise_angle_text, "--noise-angle")
+    noise_distance = lib.parse_levels(noise_distance_text, "noise_distance")
+    noise_angle = lib.parse_levels(noise_angle_text, "noise_angle")
     check_writable(json_out, "--json")
     check_writable(plot_out, "--plot")
     check_distinct({"--json": json_out, "--plot": plot_out})

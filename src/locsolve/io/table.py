@@ -171,7 +171,7 @@ def read_measurements(path: str, *, k: float | None = None):
             + ", ".join(c.text for c in header.values()) + ")",
             path=path, line=at.line, column=at.column, field="header")
     if "sigma" not in names and k is not None:
-        raise errors.OptionError("the table has no sigma column", option="--sigma")
+        raise errors.OptionError("the table has no sigma column", option="sigma")
     k = DEFAULT_K if k is None else k
     labels: list[str] = []
     index: dict[str, int] = {}
@@ -281,7 +281,7 @@ def table_problem(measurements: str | os.PathLike, *, dimension: int,
     ``unknown_max`` the sum of the measured upper distances (the format's default)."""
     path = os.fspath(measurements)
     if sigma is not None and not (math.isfinite(sigma) and sigma > 0):
-        raise errors.OptionError(f"must be a finite number > 0, got {sigma!r}", option="--sigma")
+        raise errors.OptionError(f"must be a finite number > 0, got {sigma!r}", option="sigma")
     labels, ranges, sigmas = read_measurements(path, k=sigma)
     n = len(labels)
     unknown_max = float(sum(hi for _, hi, _ in ranges.values()))
