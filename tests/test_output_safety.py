@@ -117,3 +117,24 @@ def test_a_nan_option_of_generate_is_named_as_such(flag, tmp_path):
     res = cli("generate", "network", "--nodes", "5", "--dim", "2", flag, "nan", "-o", out)
     refused(res, f"{flag}: must be a finite number, got nan", "")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", [
+    ["solve", "{r6}", "-o", "{d}/o.h5", "--plot", "{d}/o.png", "--json", "{d}/o.json"],
+    ["compare", "{r6}", "--methods", "mds", "--plot", "{d}/o.png", "--json", "{d}/o.json"],
+], ids=["solve", "compare"])
+def test_every_requested_file_is_written_when_stdout_closes_early(command, r6, tmp_path):
+    """Issue 24, item 6: `... --plot o.png --json o.json | head -1` wrote the .h5 and the .json
+    but not the picture; now every file is written before the first line is printed."""
+    import subprocess
+    import sys
+
+    args = [a.format(r6=r6, d=tmp_path) for a in command]
+    with subprocess.Popen([sys.executable, "-m", "locsolve", *args], stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE) as proc:
+        proc.stdout.close()  # as `| head -0`: the first print meets a closed pipe
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=120) in (0, 141), err
+    assert "Traceback" not in err
+    for name in ("o.png", "o.json") + (("o.h5",) if command[0] == "solve" else ()):
+        assert (tmp_path / name).stat().st_size > 0, name

@@ -39,7 +39,7 @@ def test_regress_over_the_corpus_passes(tmp_path):
     out = tmp_path / "rows.json"
     res = invoke("regress", PROBLEMS, "--json", out)
     assert res.exit_code == 0, res.output
-    rows = json.loads(out.read_text())
+    rows = json.loads(out.read_text())["rows"]  # one shape with compare and summary.json
     files = {Path(r["file"]).name for r in rows}
     assert files == {p.name for p in PROBLEMS.glob("*.yaml")}
     checked = {Path(r["file"]).name for r in rows if r["result"] == PASS}
@@ -100,7 +100,7 @@ def test_rmse_bound_below_the_error_fails(tmp_path):
         text, "expect:\n  rmse: {cdm: 0.001, cemds: 1.0}\n  methods: [mds]\n"))
     res = invoke("regress", path, "--json", "-")
     assert res.exit_code == 1
-    rows = {r["check"]: r for r in json.loads(res.output)}
+    rows = {r["check"]: r for r in json.loads(res.output)["rows"]}
     assert rows["rmse cdm"]["result"] == FAIL and rows["rmse cdm"]["got"] > 0.001
     assert rows["rmse cemds"]["result"] == PASS
     assert rows["runs mds"]["result"] == PASS and rows["runs mds"]["got"] == "ok"
@@ -165,3 +165,23 @@ def test_help_states_the_exit_statuses():
     text = " ".join(res.output.split())
     assert "0 when every check holds" in text and "1 when a check fails" in text
     assert "2 for a bad input file" in text
+
+
+def test_every_table_in_json_is_one_shape(tmp_path):
+    """Issue 24, item 11: regress --json, compare --json and a batch's summary.json (and its
+    --json) are all {"rows": [...]}, one object per table row."""
+    robots6 = str(PROBLEMS / "robots6.yaml")
+    docs = {}
+    res = invoke("regress", robots6, "--json", "-")
+    docs["regress"] = json.loads(res.output)
+    res = invoke("compare", robots6, "--methods", "mds", "--json", "-")
+    assert res.exit_code == 0, res.output
+    docs["compare"] = json.loads(res.output)
+    res = invoke("solve", robots6, str(PROBLEMS / "line5.yaml"), "-o", str(tmp_path / "out"),
+                 "--jobs", "1", "--json", str(tmp_path / "batch.json"), "-q")
+    assert res.exit_code == 0, res.output
+    docs["summary.json"] = json.loads((tmp_path / "out" / "summary.json").read_text())
+    docs["solve --json"] = json.loads((tmp_path / "batch.json").read_text())
+    for name, doc in docs.items():
+        assert isinstance(doc, dict) and list(doc) == ["rows"], name
+        assert doc["rows"] and all(isinstance(r, dict) for r in doc["rows"]), name

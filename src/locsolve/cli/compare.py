@@ -172,18 +172,19 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     else:
         rows = lib.compare(problems, methods, **arguments)
     document = json.dumps({"rows": rows}, indent=2, allow_nan=False)
+    # every requested file before anything is printed (a stdout closed early must not cost one)
+    if json_out and json_out != "-":
+        write_text(json_out, document + "\n", "--json")
+    kind = lib.plot(rows, plot_out) if plot_out else None
     if json_out == "-":
         click.echo(document)
-    else:
-        out = Console(highlight=False)
-        if not out.is_terminal:
-            out = Console(highlight=False, width=120)
-        render(lib.aggregate(rows), out, trials=trials, seed=seed)
-        if json_out:
-            write_text(json_out, document + "\n", "--json")
-            click.echo(f"wrote {len(rows)} rows to {json_out}")
+        return
+    out = Console(highlight=False)
+    if not out.is_terminal:
+        out = Console(highlight=False, width=120)
+    render(lib.aggregate(rows), out, trials=trials, seed=seed)
+    if json_out:
+        click.echo(f"wrote {len(rows)} rows to {json_out}")
     if plot_out:
-        kind = lib.plot(rows, plot_out)
-        if json_out != "-":
-            what = "mean RMSE per method" if kind == "bars" else "mean RMSE against noise, one line per method"
-            click.echo(f"wrote {plot_out} ({what})")
+        what = "mean RMSE per method" if kind == "bars" else "mean RMSE against noise, one line per method"
+        click.echo(f"wrote {plot_out} ({what})")

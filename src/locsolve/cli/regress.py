@@ -89,7 +89,7 @@ def regress(ctx: click.Context, paths: tuple[str, ...], json_out: str | None, qu
         rows = run_regress(paths or ("problems",))
     seconds = time.perf_counter() - start
     if json_out:
-        text = json.dumps([r.as_dict() for r in rows], indent=2, default=str)
+        text = json.dumps({"rows": [r.as_dict() for r in rows]}, indent=2, default=str)
         if json_out == "-":
             click.echo(text)
         else:

@@ -98,14 +98,19 @@ def solve(ctx, problems, output, jobs, scheduler, json_out, plot_out, force, qui
                                          scheduler=scheduler, should_stop=stop,
                                          progress=progress, warn=warn)
     data = summary(result, output=str(out))
-    _emit_json(data, json_out)
-    if not quiet and json_out != "-":
-        render(data, console())
+    # every requested file before anything is printed: a stdout closed early (| head -1)
+    # ends the command at the first print, and must not cost a file
+    if json_out != "-":
+        _emit_json(data, json_out)
     if plot_out:
         from locsolve import plot
 
         plot.write(result, plot_out, option="--plot")
-        if not quiet and json_out != "-":
+    if json_out == "-":
+        _emit_json(data, json_out)
+    elif not quiet:
+        render(data, console())
+        if plot_out:
             console().print(f"[dim]plotted: {plot_out}[/]")
     if stop.exit_status is not None:
         ctx.exit(stop.exit_status)
