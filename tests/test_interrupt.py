@@ -203,3 +203,70 @@ def test_sigint_during_batch_keeps_finished_results(tmp_path):
     assert data.status == "incomplete" and data.stats.boxes_pending > 0
     assert data.stop_reason == "interrupted by SIGINT"
     assert rows[2]["error"] == "not started: the batch was interrupted by SIGINT"
+
+
+@needs_proc
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_one_solve_split_over_workers_within_a_sweep(tmp_path, sig, code):
+    """Issue 24, item 4: Ctrl-C (to the process group, as a terminal sends it) or SIGTERM on
+    one problem split over two workers stops it as a serial solve stops: within a sweep, the
+    partial result written (incomplete, what the workers had pending kept as pending)."""
+    (tmp_path / "fourbar.yaml").write_text(FOUR_BAR)
+    run = Batch(["solve", "fourbar.yaml", "--jobs", "2", "--max-boxes", "100000000",
+                 "--tolerance", "1e-12"], tmp_path)
+    run.wait_for("two workers", lambda: len(run.workers()) == 2)
+    time.sleep(1.0)  # the workers are searching their shares
+    sent = time.monotonic()
+    run.ctrl_c(sig)
+    code_, out, err = run.finish(seconds=60)
+    took = time.monotonic() - sent
+    assert code_ == code, (out, err)
+    assert "Traceback" not in err
+    data = read_result(tmp_path / "fourbar.h5")
+    assert data.status == "incomplete" and "interrupted" in data.stop_reason
+    assert data.stats.boxes_pending > 0 and data.stats.boxes_total > 0
+    # before: still running 100 s after the signal; a sweep of the four-bar is microseconds,
+    # so what is left is the finish, the write and the start of two processes' shutdown
+    assert took < 30, took
+
+
+@needs_proc
+def test_a_split_solve_keeps_its_time_limit():
+    """Issue 24, item 5: the workers' searches share one deadline; the result says so."""
+    from locsolve.bnp.split import split_solve
+    from locsolve.executors import executor
+    from locsolve.io import load_problem
+
+    p = load_problem(str(Path(__file__).resolve().parent.parent / "problems" /
+                         "fourbar-flex.yaml"))
+    start = time.monotonic()
+    with executor(2) as ex:
+        r = split_solve(p, ex, tolerance=1e-9, max_boxes=100_000_000, time_limit=2.0)
+    took = time.monotonic() - start
+    assert r.status == "incomplete" and r.stop_reason == "time limit reached (2 s)"
+    assert r.stats.boxes_total > 0 and r.stats.boxes_pending > 0
+    # the limit, the workers' start and the finish: not the 2.4 x of before
+    assert took < 2.0 + 15, took
+
+
+def test_a_stop_flag_crosses_processes_and_fires_when_its_owner_is_gone(tmp_path):
+    """The flag the workers of a split solve poll: set in one process, seen in another; a
+    flag whose owner has died fires on its own, so no worker runs on for nobody."""
+    import pickle
+
+    from locsolve.executors import StopFlag
+
+    flag = StopFlag()
+    try:
+        copy = pickle.loads(pickle.dumps(flag))
+        assert copy() is None
+        flag.set("interrupted by SIGINT")
+        time.sleep(2 * StopFlag.EVERY)
+        assert copy() == "interrupted by SIGINT"
+    finally:
+        flag.close()
+    orphan = pickle.loads(pickle.dumps(StopFlag()))
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    orphan.owner = child.pid  # a process that has ended
+    assert orphan() == "interrupted: the solving process is gone"

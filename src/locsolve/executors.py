@@ -14,7 +14,11 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import shutil
 import signal
+import socket
+import tempfile
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable, Iterator
@@ -182,6 +186,72 @@ def dask_setup(worker) -> None:
         _ignore_signals()
     except ValueError:  # not the worker process's main thread: leave dask's handling
         pass
+
+
+class StopFlag:
+    """A stop that crosses processes on one machine: :meth:`set` in the process that decides
+    (a signal handler's thread, a watcher), polled as ``should_stop()`` by searches running in
+    workers before every reduction sweep (at most every :attr:`EVERY` seconds: a ``stat``).
+
+    It travels to the workers pickled (a file's path, the setter's process id and host); a
+    worker on the same host also stops when that process is gone (killed without a chance to
+    tell it), so no solve runs on for nobody.  On another host (a remote dask worker) the file
+    is not there and the flag never fires: the time limit and the box budget still hold.
+    """
+
+    #: seconds between two looks at the file
+    EVERY = 0.02
+
+    def __init__(self) -> None:
+        self.folder = tempfile.mkdtemp(prefix="locsolve-stop-")
+        self.path = os.path.join(self.folder, "stop")
+        self.owner = os.getpid()
+        self.host = socket.gethostname()
+        self._seen: str | None = None
+        self._next = 0.0
+
+    def set(self, reason: str) -> None:
+        """Tell every search polling this flag to stop, naming ``reason``."""
+        tmp = self.path + ".tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(reason)
+        os.replace(tmp, self.path)  # a reader sees the whole reason or no file
+        self._seen = reason
+
+    def __call__(self) -> str | None:
+        if self._seen is not None:
+            return self._seen
+        now = time.monotonic()
+        if now < self._next:
+            return None
+        self._next = now + self.EVERY
+        try:
+            with open(self.path, encoding="utf-8") as fh:
+                self._seen = fh.read() or "interrupted"
+        except FileNotFoundError:
+            if self.host == socket.gethostname() and not _alive(self.owner):
+                self._seen = "interrupted: the solving process is gone"
+        except OSError:
+            pass
+        return self._seen
+
+    def __getstate__(self) -> dict:
+        return {"folder": self.folder, "path": self.path, "owner": self.owner,
+                "host": self.host, "_seen": None, "_next": 0.0}
+
+    def close(self) -> None:
+        if os.getpid() == self.owner:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, not ours to signal
+        return True
+    return True
 
 
 def default_jobs() -> int:

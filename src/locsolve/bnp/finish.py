@@ -35,6 +35,13 @@ INNER_POINTS = 60
 INNER_SAMPLES = 8
 
 
+#: neighbours in the sweep order whose contact is tested for every box at once (a chain of
+#: boxes, as a flex leaves, touches only its next ones: 15 750 boxes in 0.2 s instead of 2.4 s)
+NEAR = 4
+#: boxes x n^2 entries compared at a time in those vectorized tests (memory: 8 bytes each)
+NEAR_BLOCK = 1 << 21
+
+
 def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     """Group label of each box: boxes that touch (within ``slack``), directly or in a chain,
     share a label; labels are numbered in order of first appearance.
@@ -42,14 +49,14 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     A sweep line over the pair with the widest spread of positions keeps it near-linear in the
     number of boxes: only boxes whose ranges overlap on that pair are compared, and only those
     not yet in the same group (a search that went deep in one spot leaves thousands of boxes
-    within the slack of each other: one group, found without comparing every pair).
+    within the slack of each other: one group, found without comparing every pair).  The
+    :data:`NEAR` next boxes in that order are compared for every box at once first.
     """
     k = len(boxes)
     if k == 0:
         return np.zeros(0, dtype=np.intp)
     L = np.array([b.lower for b in boxes])
     H = np.array([b.upper for b in boxes])
-    comp = np.arange(k)
     spread = L.max(axis=0) - L.min(axis=0)
     i, j = np.unravel_index(int(np.argmax(spread)), spread.shape)
     order = np.argsort(L[:, i, j], kind="stable")
@@ -57,18 +64,54 @@ def touching_groups(boxes: list[Box], slack: float | np.ndarray) -> np.ndarray:
     slack = np.asarray(slack, dtype=np.float64)
     reach = slack[i, j] if slack.ndim else slack
     stops = np.searchsorted(L[order, i, j], H[order, i, j] + reach, side="right")
-    for pos, a in enumerate(order):
-        cand = order[pos + 1:stops[pos]]
-        if cand.size == 0:
-            continue
+    at = np.arange(k)
+
+    def touch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return (np.all(L[a] <= H[b] + slack, axis=(1, 2))
+                & np.all(L[b] <= H[a] + slack, axis=(1, 2)))
+
+    # the near neighbours, vectorized: a union-find over the touching pairs
+    parent = list(range(k))
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    block = max(1, NEAR_BLOCK // max(1, L[0].size))
+    for d in range(1, NEAR + 1):
+        p = at[at + d < stops]
+        for s0 in range(0, len(p), block):
+            a, b = order[p[s0:s0 + block]], order[p[s0:s0 + block] + d]
+            hit = touch(a, b)
+            for x, y in zip(a[hit].tolist(), b[hit].tolist()):
+                rx, ry = find(x), find(y)
+                if rx != ry:
+                    parent[ry] = rx
+    comp = np.array([find(x) for x in range(k)], dtype=np.intp)
+    # each group's members, so that a merge relabels the smaller groups only
+    members: dict[int, list[int]] = {}
+    for x, r in enumerate(comp.tolist()):
+        if x != r:
+            members.setdefault(r, [r]).append(x)
+    # the farther ones, box by box
+    for pos in at[at + NEAR + 1 < stops].tolist():
+        a = order[pos]
+        cand = order[pos + NEAR + 1:stops[pos]]
         cand = cand[comp[cand] != comp[a]]
         if cand.size == 0:
             continue
-        touch = (np.all(L[a] <= H[cand] + slack, axis=(1, 2))
-                 & np.all(L[cand] <= H[a] + slack, axis=(1, 2)))
-        if touch.any():
-            merged = np.unique(np.append(comp[cand[touch]], comp[a]))
-            comp[np.isin(comp, merged)] = merged[0]
+        hit = (np.all(L[a] <= H[cand] + slack, axis=(1, 2))
+               & np.all(L[cand] <= H[a] + slack, axis=(1, 2)))
+        if hit.any():
+            groups = set(comp[cand[hit]].tolist()) | {int(comp[a])}
+            big = max(groups, key=lambda g: len(members.get(g, (g,))))
+            into = members.setdefault(big, [big])
+            for g in groups - {big}:
+                moved = members.pop(g, [g])
+                comp[moved] = big
+                into.extend(moved)
     first: dict[int, int] = {}
     return np.array([first.setdefault(int(r), len(first)) for r in comp], dtype=np.intp)
 

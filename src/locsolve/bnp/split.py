@@ -10,24 +10,63 @@ solve.
 
 from __future__ import annotations
 
+import threading
+from contextlib import contextmanager
+
 from locsolve.anchors import fold
 from locsolve.bnp import components
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
 from locsolve.bnp.result import Result
 from locsolve.bnp.search import Box, Budget, SearchRecord, search
+from locsolve.executors import StopFlag
 from locsolve.options import Options
 
 
 def _search_part(task):
-    setup, boxes, max_boxes = task
-    return search(setup, boxes, Budget.of(setup, max_boxes))
+    setup, boxes, max_boxes, stop = task
+    return search(setup, boxes, Budget.of(setup, max_boxes, should_stop=stop))
+
+
+#: seconds between two looks of the watcher at the caller's ``should_stop()``
+WATCH_EVERY = 0.05
+
+
+@contextmanager
+def _watching(should_stop):
+    """A :class:`~locsolve.executors.StopFlag` that the workers' searches poll, set as soon as
+    ``should_stop()`` (a signal, seen in this process) says so: a thread looks every
+    :data:`WATCH_EVERY` seconds, since this process may be waiting on the workers."""
+    flag = StopFlag()
+    done = threading.Event()
+
+    def watch() -> None:
+        while not done.wait(WATCH_EVERY):
+            stop = should_stop()
+            if stop:
+                flag.set(stop if isinstance(stop, str) else "interrupted")
+                return
+
+    watcher = threading.Thread(target=watch, name="locsolve-stop", daemon=True)
+    if should_stop is not None:
+        watcher.start()
+    try:
+        yield flag
+    finally:
+        done.set()
+        if watcher.is_alive():
+            watcher.join()
+        flag.close()
 
 
 def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_stop=None,
                 **options) -> Result:
     """Solve ``problem`` on executor ``ex``, in about ``parts`` independent subtrees at a time
-    (default: 4 per worker)."""
+    (default: 4 per worker).
+
+    ``should_stop()`` (a signal) is watched here and passed on to the workers' searches
+    (:func:`_watching`): they stop within one sweep and hand back their boxes, pending, as a
+    serial search does; the time limit's deadline is one clock for every process."""
     problem = fold(problem)  # anchors are data (a problem built in code is not folded yet)
     setup = prepare(problem, Options.from_problem(problem, **options))
     if components.applies(problem, setup):  # components are small: solved in this process
@@ -54,18 +93,28 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     # breadth first until there are enough open boxes to share out
     while frontier and len(frontier) < parts and left > 0 and stop_reason is None:
         take(search(setup, [frontier.pop(0)], Budget.of(setup, 1, should_stop=should_stop)))
-    while frontier and left > 0 and stop_reason is None:
-        stop = should_stop() if should_stop is not None else None
-        if stop:
-            stop_reason = stop if isinstance(stop, str) else "interrupted"
-            break
-        frontier.sort(key=lambda b: b.path)
-        k = min(parts, len(frontier), left)
-        groups = [frontier[j::k] for j in range(k)]
-        frontier = []
-        share = left // k
-        for _, record in ex.imap(_search_part, [(setup, g, share) for g in groups]):
-            take(record)
+    with _watching(should_stop) as flag:
+        while frontier and left > 0 and stop_reason is None:
+            frontier.sort(key=lambda b: b.path)
+            k = min(parts, len(frontier), left)
+            groups = [frontier[j::k] for j in range(k)]
+            frontier = []
+            share = left // k
+
+            def tasks():
+                for g in groups:
+                    if stop_reason is not None or flag() is not None:
+                        frontier.extend(g)  # not started: pending as they are
+                    else:
+                        yield setup, g, share, flag
+
+            handed = tasks()
+            for _, record in ex.imap(_search_part, handed):
+                take(record)
+            for _ in handed:  # (what imap did not take is pending, above)
+                pass
+            if stop_reason is None and (stop := flag()) is not None:
+                stop_reason = stop
     if frontier:
         records.append(SearchRecord(pending=frontier, stop_reason=stop_reason or (
             f"box budget reached ({setup.options.max_boxes} boxes)")))
