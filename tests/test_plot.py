@@ -268,3 +268,23 @@ def test_interval_solutions_draw_each_points_radius(results):
     ax = lib.panels(lib.figure(data, solutions=[0]))[0]
     (discs,) = [c for c in ax.collections if c.get_gid() == "radius"]
     assert len(discs.get_paths()) == int(np.isfinite(s.radius).sum())
+
+
+@pytest.mark.parametrize("name", ["infeasible-triangle", "infeasible-planar-k4"])
+def test_the_reason_of_an_infeasible_result_lies_inside_the_figure(name):
+    """Issue 24, item 13: the reason line ran off both edges of the figure (bound smoothing's
+    triangle: from x = 8 to 505 of 500 pixels); it is wrapped until it fits."""
+    r = solve(load_problem(str(PROBLEMS / f"{name}.yaml")))
+    assert r.status == "infeasible"
+    fig = lib.figure(r)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    texts = list(fig.texts) + [t for ax in fig.axes for t in ax.texts]
+    assert any(r.infeasible_reason.split()[0] in t.get_text() for t in texts)
+    for t in texts:
+        box = t.get_window_extent(renderer)
+        assert 0 <= box.x0 and box.x1 <= fig.bbox.width, (t.get_text(), box)
+        assert 0 <= box.y0 and box.y1 <= fig.bbox.height, (t.get_text(), box)
+    # every word of the reason is shown (wrapping only breaks lines)
+    assert " ".join(r.infeasible_reason.split()) in " ".join(
+        " ".join(t.get_text().split()) for t in texts)

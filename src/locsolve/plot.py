@@ -171,8 +171,9 @@ def figure(result, *, solutions: Sequence[int] | None = None, title: str | None 
             text = f"infeasible: no configuration fits\n{why}"
         else:
             text = f"no solution found before the search stopped\n{result.stop_reason or ''}"
-        ax.text(0.5, 0.5, _wrap(text, 70), ha="center", va="center", fontsize=10,
-                transform=ax.transAxes, color="firebrick")
+        shown = ax.text(0.5, 0.5, _wrap(text, 70), ha="center", va="center", fontsize=10,
+                        transform=ax.transAxes, color="firebrick")
+        _fit_width(fig, shown, text, 70)
         return fig
     if q == 3:
         import mpl_toolkits.mplot3d  # noqa: F401 - registers the 3d projection
@@ -265,6 +266,20 @@ def _wrap(text: str, width: int) -> str:
     import textwrap
 
     return "\n".join(textwrap.fill(line, width) for line in text.splitlines())
+
+
+def _fit_width(fig, shown, text: str, width: int, margin: float = 0.04) -> None:
+    """Wrap ``shown`` (a text of ``fig``) at fewer characters until it lies inside the figure,
+    ``margin`` of its width from each edge: a reason of symbols and labels is wider per
+    character than a guess from the font size."""
+    renderer = fig.canvas.get_renderer()
+    left, right = margin * fig.bbox.width, (1 - margin) * fig.bbox.width
+    while width > 20:
+        box = shown.get_window_extent(renderer)
+        if box.x0 >= left and box.x1 <= right:
+            return
+        width = int(width * 0.9)
+        shown.set_text(_wrap(text, width))
 
 
 def _fit_onto(Y: np.ndarray, X: np.ndarray) -> np.ndarray:
