@@ -110,6 +110,23 @@ class Pool:
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+def _probe(address: str) -> None:
+    """Refuse at once a ``tcp://HOST:PORT`` where nothing listens: the client would retry for
+    its whole timeout (10 s) before saying so.  Other addresses are left to the client."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        return
+    if parts.scheme != "tcp" or not host or not port:
+        return
+    with socket.create_connection((host, port), timeout=5):
+        pass
+
+
 class Dask:
     """A dask.distributed cluster: an address ``tcp://HOST:PORT`` or ``local``."""
 
@@ -132,6 +149,7 @@ class Dask:
                                              preload=["locsolve.executors"])
                 self._client = Client(self._cluster)
             else:
+                _probe(address)
                 self._client = Client(address, timeout="10s")
         except OSError as err:
             if self._cluster is not None:
