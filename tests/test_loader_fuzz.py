@@ -176,3 +176,46 @@ TOKENS = st.sampled_from(["locsolve: 1\n", "dimension: 2\n", "points: [A, B, C]\
 def test_token_soup_loads_or_raises_locsolve_errors(tokens):
     out = _load("".join(tokens))
     assert isinstance(out, (Problem, LocsolveError))
+
+
+def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch):
+    """The loader composes with libyaml where PyYAML has it and falls back to the pure-Python
+    composer for messages; both must read the same problem or raise the same line.  Seeded
+    random documents (text tokens, so malformed YAML too) and every file of problems/."""
+    from pathlib import Path
+
+    import locsolve.io.problem_file as problem_file
+    from locsolve.problem import problems_equal
+
+    if problem_file._FAST_LOADER is None:  # PyYAML without libyaml: one composer, nothing to compare
+        assert not hasattr(yaml, "CSafeLoader")
+        return
+
+    def both(text: str):
+        fast = _load(text)
+        monkeypatch.setattr(problem_file, "_FAST_LOADER", None)
+        pure = _load(text)
+        monkeypatch.undo()
+        if isinstance(fast, Problem) or isinstance(pure, Problem):
+            assert isinstance(fast, Problem) and isinstance(pure, Problem), (fast, pure)
+            assert problems_equal(fast, pure)
+        else:
+            assert str(fast) == str(pure)
+        return fast
+
+    seen: Counter = Counter()
+
+    @settings(derandomize=True, max_examples=300, deadline=None, database=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(DOCUMENT, st.booleans(), st.lists(TOKENS, max_size=8))
+    def check(doc, flow, tokens):
+        text = yaml.safe_dump(doc, default_flow_style=flow, allow_unicode=True, sort_keys=False)
+        seen[type(both(text)).__name__] += 1
+        seen[type(both("".join(tokens))).__name__] += 1
+
+    check()
+    assert seen["Problem"] >= 10 and len(seen) >= 6, seen
+    files = sorted((Path(__file__).parent.parent / "problems").glob("*.yaml"))
+    assert files
+    for path in files:
+        assert isinstance(both(path.read_text(encoding="utf-8")), Problem), path

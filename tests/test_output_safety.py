@@ -5,6 +5,7 @@ replaced one keeps its mode, a symbolic link is written through; a batch's -o th
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import stat
@@ -108,6 +109,44 @@ def test_info_piped_lists_a_few_labels_not_every_one(tmp_path):
     widths = [len(line) for line in res.stdout.splitlines()]
     assert max(widths) < 200, max(widths)
     assert "more in --json" in res.stdout
+    lines = res.stdout.splitlines()
+    start = next(j for j, line in enumerate(lines) if line.startswith("dimension"))
+    facts = lines[start:start + 10]  # dimension ... rigid: no padding to the widest value
+    assert facts[-1].startswith("rigid") and all(line == line.rstrip() for line in facts), facts
+
+
+def _grid(n: int) -> str:
+    """A 2-D problem file of n points on a line of unit steps (pairs i, i+1 and i, i+2):
+    generically rigid, n x 2 unknowns, 2n - 3 measured pairs."""
+    labels = [f"P{i}" for i in range(n)]
+    rows = [f"  - {{pair: [P{i}, P{k}], range: [{k - i - 0.01}, {k - i + 0.01}]}}"
+            for i in range(n) for k in (i + 1, i + 2) if k < n]
+    return ("locsolve: 1\ndimension: 2\npoints: [" + ", ".join(labels) + "]\ndistances:\n"
+            + "\n".join(rows) + "\n")
+
+
+def test_info_of_a_large_file_skips_the_rigidity_test_and_says_so(tmp_path, monkeypatch):
+    """Issue 24, item 12: info on 3000 points took 112 s (99 s the dense SVD of the rigidity
+    matrix, 13 s a rich table of 16 773 rows, 13 s the pure-Python YAML composer)."""
+    import locsolve.describe
+
+    path = tmp_path / "line.yaml"
+    path.write_text(_grid(300))
+    monkeypatch.setattr(locsolve.describe, "RIGIDITY_UNKNOWNS", 500)  # 600 unknowns: above
+    res = cli("info", path)
+    assert res.exit_code == 0, res.output
+    assert ("rigid         not tested: 600 unknowns, above 500: the rank test is a dense SVD of "
+            "the 597 x 600 rigidity matrix; --rigidity runs it") in res.stdout
+    assert "... 397 more measured pairs in --json" in res.stdout  # 200 rows shown
+    assert res.stdout.count("│") == 2 * 200
+    data = json.loads(cli("info", path, "--json").stdout)
+    assert data["graph"]["rigid"] is None and data["graph"]["rigidity_rank"] is None
+    assert len(data["distances"]) == 597 and "600 unknowns" in data["graph"]["rigidity_skipped"]
+    forced = json.loads(cli("info", path, "--json", "--rigidity").stdout)["graph"]
+    assert forced["rigid"] is True and forced["rigidity_rank"] == 597
+    assert forced["rigidity_skipped"] is None
+    small = json.loads(cli("info", path, "--json", "--no-rigidity").stdout)["graph"]
+    assert small["rigid"] is None
 
 
 @pytest.mark.parametrize("flag", ["--noise-distance", "--square"])

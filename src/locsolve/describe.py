@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from locsolve.anchors import frame_fixed
-from locsolve.graph import connected_components, rigidity
+from locsolve.graph import connected_components, required_rank, rigidity
 from locsolve.io import as_problem
 from locsolve.problem import SIGN_WORDS, Problem
 
@@ -29,16 +29,27 @@ def truth_violation(problem: Problem) -> float | None:
     return float(max(0.0, excess.max()))
 
 
-def describe(problem: Problem | str, *, seed: int = 0) -> dict[str, Any]:
+#: the rigidity rank test (a dense SVD of the m x q n rigidity matrix) runs by default up to
+#: this many unknowns q n: 2000 take about 2.4 s here, 6000 (3000 points in 2-D) 99 s
+RIGIDITY_UNKNOWNS = 2400
+
+
+def describe(problem: Problem | str, *, seed: int = 0, rigidity_test: bool | None = None
+             ) -> dict[str, Any]:
     """Counts, the measured ranges, orientations and the measurement graph of ``problem`` (a
-    problem or the path of its file)."""
+    problem or the path of its file).  ``rigidity_test``: run the rank test (True), skip it
+    (False) or run it up to :data:`RIGIDITY_UNKNOWNS` unknowns (None); a skipped test leaves
+    the graph's ``rigid``, ``rigidity_rank``, ``flexes`` and ``redundant_pairs`` None and says
+    why in ``rigidity_skipped``."""
     problem = as_problem(problem)
     labels = list(problem.labels)
     n, q = problem.n, problem.dimension
     measured = problem.measured_pairs()
     total = n * (n - 1) // 2
     components = connected_components(problem.measured)
-    rig = rigidity(problem.measured, q, seed=seed)
+    if rigidity_test is None:
+        rigidity_test = q * n <= RIGIDITY_UNKNOWNS
+    rig = rigidity(problem.measured, q, seed=seed) if rigidity_test else None
     truth_labels = None
     if problem.truth is not None:
         rows = ~np.isnan(np.asarray(problem.truth)).any(axis=1)
@@ -76,11 +87,14 @@ def describe(problem: Problem | str, *, seed: int = 0) -> dict[str, Any]:
         "graph": {
             "connected": len(components) <= 1,
             "components": [[labels[i] for i in c] for c in components],
-            "rigid": rig.rigid,
-            "rigidity_rank": rig.rank,
-            "required_rank": rig.required,
-            "flexes": rig.flexes,
-            "redundant_pairs": rig.redundant,
+            "rigid": rig.rigid if rig else None,
+            "rigidity_rank": rig.rank if rig else None,
+            "required_rank": required_rank(n, q),
+            "flexes": rig.flexes if rig else None,
+            "redundant_pairs": rig.redundant if rig else None,
+            "rigidity_skipped": None if rig else (
+                f"{q * n} unknowns, above {RIGIDITY_UNKNOWNS}: the rank test is a dense SVD "
+                f"of the {len(measured)} x {q * n} rigidity matrix"),
             "seed": seed,
         },
         "solver": dict(problem.solver),

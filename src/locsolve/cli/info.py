@@ -12,7 +12,7 @@ from rich.text import Text
 
 from locsolve import report
 from locsolve.cli.common import load
-from locsolve.describe import describe
+from locsolve.describe import RIGIDITY_UNKNOWNS, describe
 from locsolve.report import plural
 
 
@@ -28,6 +28,26 @@ def _some(labels: list[str]) -> str:
         return ", ".join(labels)
     return (", ".join(labels[:SHOWN_LABELS - 1]) + f", ... {labels[-1]} "
             f"({len(labels) - SHOWN_LABELS} more in --json)")
+
+#: rows of the measured pairs shown (the rest: --json); 16 773 rows took rich 13 s
+SHOWN_PAIRS = 200
+
+
+class _Facts:
+    """Label-value lines, the labels in a column: a rich grid would pad every line to the
+    widest value, which a pipe keeps as trailing blanks."""
+
+    def __init__(self) -> None:
+        self.rows: list[tuple[str, Text]] = []
+
+    def add_row(self, label: str, value: str | Text) -> None:
+        self.rows.append((label, value if isinstance(value, Text) else Text(value)))
+
+    def print(self, console: Console) -> None:
+        width = max((len(label) for label, _ in self.rows), default=0) + 2
+        for label, value in self.rows:
+            console.print(Text(label.ljust(width), style="bold") + value, soft_wrap=True)
+
 
 def _fmt(x: float) -> str:
     return f"{x:.6g}"
@@ -48,9 +68,7 @@ def render(description: dict[str, Any], console: Console) -> None:
         paragraphs = [" ".join(p.split()) for p in s["description"].split("\n\n")]
         console.print(Text("\n".join(p for p in paragraphs if p), style="italic"))
 
-    facts = Table.grid(padding=(0, 2))
-    facts.add_column(style="bold")
-    facts.add_column()
+    facts = _Facts()
     facts.add_row("dimension", str(s["dimension"]))
     facts.add_row("points", Text(f"{len(s['points'])}: " + _some(s["points"])))
     facts.add_row("pairs", f"{pairs['total']}: {pairs['measured']} measured, "
@@ -81,31 +99,37 @@ def render(description: dict[str, Any], console: Console) -> None:
         connected.append(f" ({plural(len(g['components']), 'component')}: " + "; ".join(
             ", ".join(c) for c in g["components"]) + ")")
     facts.add_row("connected", connected)
-    rigid = _yes(g["rigid"])
-    rigid.append(f" in {s['dimension']}-D (rigidity rank {g['rigidity_rank']} of "
-                 f"{g['required_rank']}", style="")
-    if g["flexes"]:
-        rigid.append(f"; {plural(g['flexes'], 'flex', 'flexes')}")
-    if g["redundant_pairs"]:
-        rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}")
-    rigid.append(f"; generic, seed {g['seed']})")
-    facts.add_row("rigid", rigid)
+    if g["rigid"] is None:
+        facts.add_row("rigid", Text(f"not tested: {g['rigidity_skipped']}; --rigidity runs it",
+                                    style="yellow"))
+    else:
+        rigid = _yes(g["rigid"])
+        rigid.append(f" in {s['dimension']}-D (rigidity rank {g['rigidity_rank']} of "
+                     f"{g['required_rank']}", style="")
+        if g["flexes"]:
+            rigid.append(f"; {plural(g['flexes'], 'flex', 'flexes')}")
+        if g["redundant_pairs"]:
+            rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}")
+        rigid.append(f"; generic, seed {g['seed']})")
+        facts.add_row("rigid", rigid)
     for section in ("solver", "expect"):
         if s[section]:
             facts.add_row(section, Text(", ".join(f"{k}={v}" for k, v in s[section].items())))
-    console.print(facts)
+    facts.print(console)
 
     if s["distances"]:
         table = Table(title="measured pairs", title_justify="left", show_edge=False)
         table.add_column("pair")
         table.add_column("distance", justify="right")
         table.add_column("squared distance", justify="right")
-        for d in s["distances"]:
+        for d in s["distances"][:SHOWN_PAIRS]:
             (lo, hi), (slo, shi) = d["range"], d["squared"]
             table.add_row(Text("-".join(d["pair"])),
                           _fmt(lo) if lo == hi else f"[{_fmt(lo)}, {_fmt(hi)}]",
                           _fmt(slo) if slo == shi else f"[{_fmt(slo)}, {_fmt(shi)}]")
         console.print(table)
+        if len(s["distances"]) > SHOWN_PAIRS:
+            console.print(f"... {len(s['distances']) - SHOWN_PAIRS} more measured pairs in --json")
     if s["orientations"]:
         table = Table(title="orientations (sigma_{F,i,k})", title_justify="left", show_edge=False)
         table.add_column("face F")
@@ -127,15 +151,19 @@ Examples:
 )
 @click.argument("file", metavar="FILE")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable JSON instead of tables.")
-def info(file: str, as_json: bool) -> None:
+@click.option("--rigidity/--no-rigidity", "rigidity_test", default=None,
+              help="Run (or skip) the rigidity rank test; by default it runs up to "
+                   f"{RIGIDITY_UNKNOWNS} unknowns (dimension x points).")
+def info(file: str, as_json: bool, rigidity_test: bool | None) -> None:
     """Summarize a problem file.
 
-    Shows the points, measured and unknown pairs with their ranges, orientation signs,
-    directions, bearings, anchors and truth, whether the measurement graph is connected, and
-    whether it is generically rigid in the problem's dimension (rank of the rigidity matrix at
-    a random realization drawn with numpy.random.default_rng(0)).
+    Shows the points, measured and unknown pairs with their ranges (the first 200 measured
+    pairs; all in --json), orientation signs, directions, bearings, anchors and truth, whether
+    the measurement graph is connected, and whether it is generically rigid in the problem's
+    dimension (rank of the rigidity matrix at a random realization drawn with
+    numpy.random.default_rng(0); a dense SVD, so skipped above a size unless --rigidity).
     """
-    description = describe(load(file))
+    description = describe(load(file), rigidity_test=rigidity_test)
     if as_json:
         click.echo(json.dumps(description, indent=2, allow_nan=False))
         return

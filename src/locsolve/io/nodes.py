@@ -134,7 +134,7 @@ class Reader:
                     return float(self._construct(node, field))
                 except OverflowError:
                     return math.inf
-            if node.tag == _STR and node.style is None:
+            if node.tag == _STR and not node.style:  # plain: None, or '' from libyaml
                 # PyYAML (YAML 1.1) reads 1e-3 as a string; accept what Python reads as a number
                 try:
                     return float(node.value)
@@ -151,7 +151,7 @@ class Reader:
                 as_float = math.nan
                 if node.tag == _FLOAT:
                     as_float = float(self._construct(node, field))
-                elif node.tag == _STR and node.style is None:
+                elif node.tag == _STR and not node.style:
                     try:
                         as_float = float(node.value)
                     except ValueError:

@@ -132,7 +132,25 @@ def loads_problem(text: str, path: str = "<string>") -> Problem:
     return _parse(text, path, keep_path=path != "<string>")
 
 
+#: libyaml's composer where PyYAML was built with it: ten times faster on a large file (3000
+#: points, 16 773 pairs: 13 s -> 1 s); errors are recomposed by the pure-Python one, whose
+#: messages and marks (the reader's position of a bad character) the tests pin
+_FAST_LOADER = getattr(yaml, "CSafeLoader", None)
+
+
 def _compose(text: str, shown: str) -> Node:
+    if _FAST_LOADER is not None:
+        try:
+            root = yaml.compose(text, Loader=_FAST_LOADER)
+        except yaml.YAMLError:
+            pass  # recomposed below for the message
+        else:
+            if root is not None:
+                return root
+    return _compose_pure(text, shown)
+
+
+def _compose_pure(text: str, shown: str) -> Node:
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
