@@ -249,9 +249,8 @@ def finish_components(problem: Problem, setup: Setup, parts: list[Component],
     free = [labels[i] for i in range(problem.n) if not any(i in c.points for c in parts if c.solved)]
     continuum = (f"a flex: the measured pairs are not rigid in {problem.dimension}-D (rigidity "
                  f"rank {r.rank} of {r.required}); solved as {len(parts)} rigid component"
-                 f"{'s' if len(parts) != 1 else ''} "
-                 f"({solved} of at least {problem.dimension + 1} points), each up to its own "
-                 "motion" + (f"; not determined: {', '.join(free[:8])}"
+                 f"{'s' if len(parts) != 1 else ''} of at least {problem.dimension + 1} points"
+                 f" ({solved} solved), each up to its own motion" + (f"; not determined: {', '.join(free[:8])}"
                               + (" ..." if len(free) > 8 else "") if free else ""))
     stats.seconds = time.perf_counter() - setup.started
     params = setup.parameters()
