@@ -25,7 +25,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from locsolve._threads import single_blas_thread  # noqa: E402
+from locsolve._threads import single_blas_thread
 
 single_blas_thread()
 

@@ -40,7 +40,8 @@ def bench(name: str, problem, calls: int, **options) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--nodes", type=int, default=6)
     parser.add_argument("--dim", type=int, default=2)
     parser.add_argument("--calls", type=int, default=2000)
@@ -59,7 +60,8 @@ def main() -> None:
         with_bearings = generate.network(args.nodes, 2, bearings=True, **common)
         cases += [("orient", with_bearings, {}), ("cdm", with_bearings, {})]
     rows = []
-    print(f"N = {args.nodes}, {args.dim}-D, {args.calls} calls each, numpy {np.__version__}, {platform.processor() or platform.machine()}")
+    print(f"N = {args.nodes}, {args.dim}-D, {args.calls} calls each, numpy {np.__version__}, "
+          f"{platform.processor() or platform.machine()}")
     print(f"{'method':<8} {'options / input':<22} {'median us':>10} {'p90 us':>8}")
     for name, problem, options in cases:
         row = bench(name, problem, args.calls, **options)
@@ -69,7 +71,8 @@ def main() -> None:
         print(f"{name:<8} {label:<22} {row['median_us']:>10.1f} {row['p90_us']:>8.1f}")
     if args.json:
         with open(args.json, "w") as out:
-            json.dump({"nodes": args.nodes, "dim": args.dim, "calls": args.calls, "rows": rows}, out, indent=2)
+            json.dump({"nodes": args.nodes, "dim": args.dim, "calls": args.calls, "rows": rows}, out,
+                      indent=2)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ of 10, 20 and 30 points of the earlier radius formula (*sparse*: 5.2, 8.2 and 9.
 each case the first seed from 0 whose network is connected and generically rigid), and one
 2-D network of 200 points at about 6 neighbours that is not rigid (solved by its
 components).  The radius is the one at which the exact fraction of pairs within it
-(:func:`near_fraction`) gives that many neighbours on average.  Points uniform in the unit square/cube, ranges value +- 3
+(:func:`near_fraction`) gives that many neighbours on average.  Points uniform in the unit \
+square/cube, ranges value +- 3
 sigma with sigma = 1e-3 (locsolve.generate.network), default options and a time limit.
 
 Each case runs in its own process (its peak memory is that process's maximum resident set).

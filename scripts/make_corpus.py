@@ -98,9 +98,9 @@ def chain(oriented: bool) -> Problem:
     k = n - 4
     if oriented:
         name = "trilateration3d-oriented"
-        what = (f"With one orientation sign per new point (face = its three parents, apexes = "
-                f"the new point and the point four places before it, signs from the truth) each "
-                f"mirror is fixed: one configuration.")
+        what = ("With one orientation sign per new point (face = its three parents, apexes = "
+                "the new point and the point four places before it, signs from the truth) each "
+                "mirror is fixed: one configuration.")
     else:
         name = "trilateration3d"
         what = (f"Without signs each new point has two mirror positions through the plane of "
@@ -150,7 +150,8 @@ def network(name: str) -> Problem:
     signs = generate.orientation_signs(truth, fraction, rng)
     description = (
         f"A random rigid planar network of {n} sensors in a {SQUARE:g} m square (seed {seed}, "
-        f"truth rounded to 1/{GRID} m, so that every squared distance is exact), grown by Henneberg steps: a triangle, then each node exact to "
+        f"truth rounded to 1/{GRID} m, so that every squared distance is exact), grown by Henneberg "
+        f"steps: a triangle, then each node exact to "
         f"two of its four nearest earlier nodes, plus {extra} extra pair(s); {len(signs)} "
         f"orientation signs taken from the truth for random (face, apexes) choices "
         f"(locsolve.generate.orientation_signs). Trilateration delivers all valid solutions and "

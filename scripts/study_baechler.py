@@ -88,7 +88,8 @@ def run_cell(sigma_d: float, sigma_alpha: float, cell: tuple[int, int], trials: 
         for label in errors:
             diff = errors[label] - errors["cdm"]
             methods[label]["minus_cdm_mean"] = float(diff.mean())
-            methods[label]["minus_cdm_sem"] = float(diff.std(ddof=1) / np.sqrt(trials)) if trials > 1 else None
+            methods[label]["minus_cdm_sem"] = (float(diff.std(ddof=1) / np.sqrt(trials)) if trials > 1
+                                               else None)
     out = {
         "sigma_d": sigma_d,
         "sigma_alpha": sigma_alpha,
@@ -107,7 +108,8 @@ def run_cell(sigma_d: float, sigma_alpha: float, cell: tuple[int, int], trials: 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--trials", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-variants", action="store_true", help="only mds, emds, cemds, cdm")
@@ -123,15 +125,18 @@ def main() -> None:
 
     labels = [label for label, *_ in rows]
     print(f"paper 002 Sec. 5, N = 6, {args.trials} trials per cell, seed {args.seed}: mean RMSE")
-    print(f"{'sigma_d':>7} {'sigma_a':>7} " + " ".join(f"{label:>12}" for label in labels) + "  cemds-cdm")
+    print(f"{'sigma_d':>7} {'sigma_a':>7} " + " ".join(f"{label:>12}" for label in labels)
+          + "  cemds-cdm")
     for cell in cells:
         values = " ".join(f"{cell['methods'][label]['rmse_mean']:>12.5f}" for label in labels)
-        print(f"{cell['sigma_d']:>7} {cell['sigma_alpha']:>7} {values}  {cell['cemds_minus_cdm_max_abs']:.1e}")
+        print(f"{cell['sigma_d']:>7} {cell['sigma_alpha']:>7} {values}  "
+              f"{cell['cemds_minus_cdm_max_abs']:.1e}")
     if "cdm" in labels:
         print("paired difference to cdm, mean (standard error) x 1e-4:")
         for cell in cells:
             print(f"{cell['sigma_d']:>7} {cell['sigma_alpha']:>7} " + " ".join(
-                f"{cell['methods'][label]['minus_cdm_mean'] * 1e4:>7.1f}({(cell['methods'][label]['minus_cdm_sem'] or 0) * 1e4:>4.1f})"
+                f"{cell['methods'][label]['minus_cdm_mean'] * 1e4:>7.1f}"
+                f"({(cell['methods'][label]['minus_cdm_sem'] or 0) * 1e4:>4.1f})"
                 for label in labels
             ))
     print("standard error of the mean, largest over cells: " + ", ".join(
@@ -150,7 +155,8 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as out:
             json.dump(
-                {"paper": "002", "nodes": 6, "trials": args.trials, "seed": args.seed, "seconds": elapsed, "cells": cells},
+                {"paper": "002", "nodes": 6, "trials": args.trials, "seed": args.seed, "seconds": elapsed,
+                 "cells": cells},
                 out,
                 indent=2,
             )

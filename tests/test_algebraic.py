@@ -28,7 +28,7 @@ def _tower():
     """Q(sqrt 2, sqrt 3, sqrt(1 + sqrt 2)): a nested root too."""
     T = Tower()
     r2 = T.sqrt(Fraction(2))
-    r3 = T.sqrt(Fraction(3))
+    _r3 = T.sqrt(Fraction(3))
     T.sqrt(T.add(Fraction(1), r2))
     assert len(T.g) == 3
     return T

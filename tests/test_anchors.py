@@ -165,7 +165,7 @@ def test_exact_distances_between_anchors_beside_ranges_are_certified_feasible():
     A = np.array([[0, 0, 0], [8, 0, 0], [8, 6, 0], [0, 6, 0], [0, 0, 3], [8, 0, 3], [8, 6, 3],
                   [0, 6, 3]], dtype=float)
     names = [f"A{i + 1}" for i in range(8)]
-    for snapshot in range(5):
+    for _snapshot in range(5):
         tag = rng.uniform([1, 1, 0.5], [7, 5, 2.5])
         lines = ["locsolve: 1", "dimension: 3", f"points: [{', '.join(names)}, T]",
                  "distances:"]

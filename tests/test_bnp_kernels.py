@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from locsolve.bounds.line import reduce_line
-from locsolve.bounds.projection import _t_h_monotone, _t_h_interval
+from locsolve.bounds.projection import _t_h_interval, _t_h_monotone
 from locsolve.bounds.smoothing import smooth
 from reference import reduce_line_loop, smooth_loop, t_h_grid
 

@@ -45,7 +45,8 @@ def test_robots6_one_solution_and_d3():
         # every D3 range overlaps ours, and ours is no more than twice as wide or half
         assert lo[i, k] <= b and a <= hi[i, k], (i, k)
         ratios[(i, k)] = (hi[i, k] - lo[i, k]) / (b - a)
-    print("width ratio ours / paper D3:", {f"s{i+1}{k+1}": round(float(v), 3) for (i, k), v in ratios.items()})
+    print("width ratio ours / paper D3:",
+          {f"s{i+1}{k+1}": round(float(v), 3) for (i, k), v in ratios.items()})
     assert all(0.5 <= v <= 2.0 for v in ratios.values()), ratios
     sol = r.solutions[0]
     assert sol.residual == 0.0

@@ -161,8 +161,8 @@ def test_an_interrupted_search_keeps_every_solution_in_its_boxes():
     poses = solve(p).solutions
     for after in (1, 2, 5, 17, 60):
         polls = []
-        record = search(setup, [Box(*setup.root)], Budget.of(setup, should_stop=lambda: (
-            polls.append(1) or len(polls) > after)))
+        record = search(setup, [Box(*setup.root)], Budget.of(
+            setup, should_stop=lambda polls=polls, after=after: polls.append(1) or len(polls) > after))
         r = finish(p, setup, [record])
         _consistent(r)
         boxes = [(b.lower * setup.scale, b.upper * setup.scale)

@@ -19,8 +19,8 @@ import pytest
 from locsolve import generate
 from locsolve.bnp import solve
 from locsolve.bnp.certify import FEASIBLE, NO, UNIQUE, certify
-from locsolve.io import load_problem
 from locsolve.embed import squared_distances
+from locsolve.io import load_problem
 from locsolve.problem import Orientation, Problem
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
@@ -278,7 +278,7 @@ def test_random_mixed_boxes(q):
     rng = np.random.default_rng(30 + q)
     feasible = 0
     trials = 30
-    for trial in range(trials):
+    for _trial in range(trials):
         n = int(rng.integers(q + 2, 9))
         X = rng.random((n, q))
         orientations = _signs(rng, X, 2) if n >= q + 2 else []

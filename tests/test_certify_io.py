@@ -56,7 +56,7 @@ def test_result_file_round_trip_and_layout(results, tmp_path):
         for a, b in zip(r.solutions, back.solutions):
             assert (a.certified, a.certified_reason) == (b.certified, b.certified_reason)
             assert (a.certified_radius == b.certified_radius
-                    or math.isnan(a.certified_radius) and math.isnan(b.certified_radius))
+                    or (math.isnan(a.certified_radius) and math.isnan(b.certified_radius)))
         with h5py.File(path, "r") as f:  # readable without locsolve
             k = len(r.solutions)
             assert f["solutions/certified"].shape == (k,)

@@ -97,7 +97,7 @@ def test_compiled_chosen_sweep_is_bitwise_numpy(q, monkeypatch):
     for seed in range(6):
         n = {2: 18, 3: 10}[q]
         p = network(n, q, radius=0.6, noise_distance=[0.0, 1e-3, 2e-2][seed % 3], seed=seed)
-        scale, lo, hi = root(p)
+        _scale, lo, hi = root(p)
         plan = make_plan(n, q, axes_per_sweep=n, pivots=2 + seed % 3, seed=seed)
         rng = np.random.default_rng(seed)
         for step in range(5):

@@ -72,7 +72,8 @@ def test_seed_decides_the_file(tmp_path):
     texts = []
     for name, seed in (("a", "1"), ("b", "1"), ("c", "2")):
         path = tmp_path / f"{name}.yaml"
-        assert cli("generate", "network", "--nodes", "6", "--dim", "2", "--seed", seed, "-o", str(path)).exit_code == 0
+        assert cli("generate", "network", "--nodes", "6", "--dim", "2", "--seed", seed,
+                   "-o", str(path)).exit_code == 0
         texts.append(path.read_bytes())
     assert texts[0] == texts[1] != texts[2]
 
@@ -85,7 +86,8 @@ def test_stdout_output_is_a_problem_file():
 
 def test_generated_scenario_works_with_compare_trials(tmp_path):
     path = tmp_path / "net.yaml"
-    assert cli("generate", "network", "--nodes", "6", "--dim", "2", "--bearings", "-o", str(path)).exit_code == 0
+    assert cli("generate", "network", "--nodes", "6", "--dim", "2", "--bearings",
+               "-o", str(path)).exit_code == 0
     result = cli("compare", str(path), "--methods", "orient,cdm", "--trials", "2", "--json", "-")
     assert result.exit_code == 0, result.output
     assert '"status": "ok"' in result.stdout and '"not_applicable"' not in result.stdout
@@ -103,14 +105,16 @@ def test_bad_combinations_are_one_line_and_write_nothing(tmp_path):
                    "--bearings: bearings are planar (2-D)")
     one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "4", "--directions", "-o", str(path)),
                    "--directions: directions are 2-D or 3-D")
-    one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "2", "-o", str(tmp_path / "no" / "x.yaml")),
+    one_error_line(cli("generate", "network", "--nodes", "6", "--dim", "2",
+                       "-o", str(tmp_path / "no" / "x.yaml")),
                    f"{tmp_path / 'no' / 'x.yaml'}: -o: cannot write here: no folder")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_usage_errors_exit_2():
     for args in (["--dim", "2", "-o", "x.yaml"], ["--nodes", "1", "--dim", "2", "-o", "x.yaml"],
-                 ["--nodes", "5", "--dim", "2"], ["--nodes", "5", "--dim", "2", "--orient-fraction", "2", "-o", "x"]):
+                 ["--nodes", "5", "--dim", "2"],
+                 ["--nodes", "5", "--dim", "2", "--orient-fraction", "2", "-o", "x"]):
         result = cli("generate", "network", *args)
         assert result.exit_code == 2 and "Error" in result.stderr, args
 

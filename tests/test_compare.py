@@ -116,7 +116,8 @@ def test_robots6_over_100_seeded_draws_bnp_always_inside_mds_never():
     problem = load_problem(ROBOTS6)
     mds_in, bnp_in, bnp_solutions = [], [], []
     for seed in range(100):
-        rows = by_method(lib.compare([problem], ["mds", "bnp"], seed=seed, options={"mds": {"sample": "random"}}))
+        rows = by_method(lib.compare([problem], ["mds", "bnp"], seed=seed,
+                                     options={"mds": {"sample": "random"}}))
         mds_in.append(rows["mds"][0]["in_range"])
         bnp_in.append(rows["bnp"][0]["in_range"])
         bnp_solutions.append(rows["bnp"][0]["solutions"])
@@ -196,7 +197,8 @@ def test_trials_draw_new_measurements_with_the_stated_noise(scenario):
     problem = load_problem(scenario)
     rows = lib.compare([problem], ["mds"], trials=2, noise_distance=[0.03], noise_angle=[0.0], seed=9)
     for trial in (0, 1):
-        drawn = generate.draw(problem, noise_distance=0.03, noise_angle=0.0, rng=np.random.default_rng([9, trial]))
+        drawn = generate.draw(problem, noise_distance=0.03, noise_angle=0.0,
+                              rng=np.random.default_rng([9, trial]))
         expected = run_method("mds", drawn.problem, distances=drawn.distances)
         from locsolve.evaluate import evaluate
 
@@ -235,7 +237,8 @@ def test_plot_kinds(tmp_path, scenario):
     # matplotlib comes with the test extra (pyproject.toml)
     problem = load_problem(scenario)
     bars = lib.compare([problem], ["mds", "cdm"], trials=2, noise_distance=[0.01])
-    lines = lib.compare([problem], ["mds", "cdm"], trials=2, noise_distance=[0.01, 0.03], noise_angle=[0.1, 0.2])
+    lines = lib.compare([problem], ["mds", "cdm"], trials=2, noise_distance=[0.01, 0.03],
+                        noise_angle=[0.1, 0.2])
     assert lib.plot(bars, str(tmp_path / "bars.png")) == "bars"
     assert lib.plot(lines, str(tmp_path / "lines.png")) == "lines"
     for name in ("bars.png", "lines.png"):
@@ -257,14 +260,19 @@ def test_unknown_method_is_a_usage_error(tmp_path):
 
 
 def test_trials_need_truth():
-    one_error_line(cli("compare", ROBOTS6, "--trials", "2"), f"{ROBOTS6}: truth: trials draw new measurements")
+    one_error_line(cli("compare", ROBOTS6, "--trials", "2"),
+                   f"{ROBOTS6}: truth: trials draw new measurements")
 
 
 def test_noise_levels_need_trials_and_must_be_numbers(scenario):
-    one_error_line(cli("compare", scenario, "--noise-distance", "0.1"), "--noise-distance: noise levels need --trials")
-    one_error_line(cli("compare", scenario, "--trials", "2", "--noise-angle", "0.1,abc"), "--noise-angle: not a number")
-    one_error_line(cli("compare", scenario, "--trials", "2", "--noise-distance", "-0.1"), "--noise-distance: a standard")
-    one_error_line(cli("compare", scenario, "--trials", "2", "--noise-distance", "nan"), "--noise-distance: a standard")
+    one_error_line(cli("compare", scenario, "--noise-distance", "0.1"),
+                   "--noise-distance: noise levels need --trials")
+    one_error_line(cli("compare", scenario, "--trials", "2", "--noise-angle", "0.1,abc"),
+                   "--noise-angle: not a number")
+    one_error_line(cli("compare", scenario, "--trials", "2", "--noise-distance", "-0.1"),
+                   "--noise-distance: a standard")
+    one_error_line(cli("compare", scenario, "--trials", "2", "--noise-distance", "nan"),
+                   "--noise-distance: a standard")
 
 
 def test_bad_problem_file_is_one_line(tmp_path):

@@ -240,15 +240,14 @@ def test_anchors_tie_a_point_measured_only_through_them():
 
 def test_a_result_by_components_says_so_in_its_count_and_batch_row(tmp_path):
     """Issue 23: a problem solved by rigid components is not "0 solutions"."""
+    from cases import TWO_TRIANGLES
     from locsolve.batch import solve_one
     from locsolve.report import _batch_count, count_phrase, summary
 
-    from cases import TWO_TRIANGLES
-
     path = tmp_path / "two.yaml"
     path.write_text(TWO_TRIANGLES, encoding="utf-8")
-    from locsolve.io import load_problem
     import locsolve
+    from locsolve.io import load_problem
 
     r = locsolve.solve(load_problem(path), components="on")
     assert count_phrase(summary(r)) == "2 rigid components, 1 solution each; G not determined"
@@ -259,7 +258,6 @@ def test_a_result_by_components_says_so_in_its_count_and_batch_row(tmp_path):
 def test_compare_scores_a_solve_by_components_component_by_component(tmp_path):
     """Issue 23, item 4: bnp on a network solved by components is scored, not 'nothing'."""
     from cases import TWO_TRIANGLES
-
     from locsolve.evaluate import evaluate
     from locsolve.io import loads_problem
     from locsolve.methods import run

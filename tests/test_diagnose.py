@@ -99,7 +99,7 @@ def test_a_feasible_problem_is_reported_feasible():
 
 
 def test_no_repair_within_max_drop_is_proven():
-    p, bad = corrupt(generate.network(12, 2, radius=0.6, noise_distance=0.002, seed=2), 2, 2)
+    p, _bad = corrupt(generate.network(12, 2, radius=0.6, noise_distance=0.002, seed=2), 2, 2)
     d = diagnose(p, max_drop=1)
     assert d.status == "no repair" and not d.repairs and not d.undecided
     assert d.subsolves > 1

@@ -5,9 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from locsolve import embed
+from locsolve import embed, generate
 from locsolve import evaluate as ev
-from locsolve import generate
 from locsolve.methods.base import Estimate
 from locsolve.problem import Orientation, Problem
 
@@ -160,7 +159,8 @@ def orientation_ok_loops(x, problem):
 @given(dim=st.integers(2, 3), n=st.integers(5, 9), seed=st.integers(0, 2**32 - 1))
 def test_vectorized_metrics_match_loops(dim, n, seed):
     rng = np.random.default_rng(seed)
-    problem = generate.network(n, dim, radius=0.8, orient_fraction=0.3, noise_distance=0.02, seed=int(seed % 1000))
+    problem = generate.network(n, dim, radius=0.8, orient_fraction=0.3, noise_distance=0.02,
+                               seed=int(seed % 1000))
     x = problem.truth + 0.05 * rng.standard_normal(problem.truth.shape)
     if problem.measured.any():
         assert ev.in_range(x, problem) == pytest.approx(in_range_loops(x, problem))

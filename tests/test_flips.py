@@ -225,7 +225,7 @@ def test_a_narrow_box_that_holds_proven_twins_is_split(monkeypatch):
     without the twin check of narrow boxes, 1."""
     from locsolve.bnp.prepare import Setup
 
-    p, hinge, idx = hinged(2, cluster=3, lift=0.3, seed=2)
+    p, _hinge, _idx = hinged(2, cluster=3, lift=0.3, seed=2)
     r = solve(p, time_limit=60)
     assert len(r.solutions) == 2 and all(s.proof == "narrow" for s in r.solutions)
     monkeypatch.setattr(Setup, "twin_pair", lambda self, lo, hi, stop=None: (None, None))
@@ -327,7 +327,7 @@ def test_the_compiled_cut_table_is_the_python_search():
 
     assert flips._compiled() is not None, "the _cuts extension was not built"
     rng = np.random.default_rng(31)
-    for trial in range(40):
+    for _trial in range(40):
         n = int(rng.integers(3, 40))
         m = rng.uniform(size=(n, n)) < rng.uniform(0.05, 0.5)
         m = np.triu(m, 1)

@@ -12,9 +12,9 @@ import pytest
 from click.testing import CliRunner
 
 from locsolve.bnp import solve
+from locsolve.bnp.gauge import carried_radius, roles, to_gauge
 from locsolve.cli import main
 from locsolve.embed import orientation_sign, squared_distances
-from locsolve.bnp.gauge import carried_radius, roles, to_gauge
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import read_result
 

@@ -6,13 +6,12 @@ inside a solution box."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
-from locsolve.bnp import solve
-import functools
-
-from locsolve.bnp import local, prepare
+from locsolve.bnp import local, prepare, solve
 from locsolve.bnp.local import apart, feasible_point, first_order_widths, mirrors, one_solution
 from locsolve.embed import kabsch, pull, refine, squared_distances
 from locsolve.flips import find_flips
@@ -435,7 +434,7 @@ def test_a_segment_inside_the_box_matches_dense_sampling():
     from locsolve.bnp.local import _segment_inside
 
     rng = np.random.default_rng(7)
-    for trial in range(40):
+    for _trial in range(40):
         A = rng.uniform(0, 1, (6, 2))
         B = A + rng.normal(0, 0.3, (6, 2))
         t = np.linspace(0.0, 1.0, 2001)[:, None, None]

@@ -57,7 +57,7 @@ def test_max_points_is_the_largest_size_within_the_limits():
             most = max_points(q, options)
             assert most <= MAX_POINTS
 
-            def work(n):
+            def work(n, q=q, options=options):
                 return sweep_entries(n, q, options.axes(n), options.pivot_count(n))
 
             assert all(work(n) <= MAX_SWEEP_ENTRIES for n in range(2, most + 1))

@@ -21,12 +21,14 @@ def problems():
     yield "sparse radius", generate.network(6, 2, radius=0.3, directions=True, bearings=True, seed=1)
     yield "4-D", generate.network(6, 4, seed=1)
     s = np.zeros((3, 3))
-    yield "nothing measured", Problem(("a", "b", "c"), 2, s, s + 4.0 - 4.0 * np.eye(3), np.zeros((3, 3), bool), 2.0)
+    yield "nothing measured", Problem(("a", "b", "c"), 2, s, s + 4.0 - 4.0 * np.eye(3),
+                                      np.zeros((3, 3), bool), 2.0)
 
 
 EXPECTED = {
     # name -> the problems on which the method applies (status "ok")
-    "mds": {"distances only 2-D", "distances only 3-D", "directions 2-D", "directions 3-D", "bearings 2-D", "4-D"},
+    "mds": {"distances only 2-D", "distances only 3-D", "directions 2-D", "directions 3-D", "bearings 2-D",
+            "4-D"},
     "emds": {"directions 2-D", "directions 3-D", "bearings 2-D"},
     "cemds": {"directions 2-D", "directions 3-D", "bearings 2-D"},
     "cdm": {"directions 2-D", "directions 3-D", "bearings 2-D"},
@@ -42,7 +44,8 @@ def test_status_on_every_kind_of_problem(name):
         assert result.info["seconds"] >= 0
         if label in EXPECTED[name]:
             assert result.status == "ok", (label, result.reason)
-            assert len(result.coordinates) == 1 and result.coordinates[0].shape == (problem.n, problem.dimension)
+            assert (len(result.coordinates) == 1
+                    and result.coordinates[0].shape == (problem.n, problem.dimension))
         else:
             assert result.status in ("not_applicable", "failed"), label
             assert result.coordinates == [] and result.reason

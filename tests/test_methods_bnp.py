@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from locsolve import generate
-from locsolve.options import Options
 from locsolve.evaluate import evaluate, in_range, orientation_ok, point_rmse
 from locsolve.io import load_problem, loads_problem
 from locsolve.methods import METHODS, bnp, run
+from locsolve.options import Options
 from locsolve.problem import Problem
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from locsolve import generate
 from locsolve.evaluate import rmse
 from locsolve.methods import cdm
-from locsolve.methods.edges import cdm_points, edge_vectors
 from locsolve.methods.base import distance_values
+from locsolve.methods.edges import cdm_points, edge_vectors
 from locsolve.problem import Direction, Problem
 
 
@@ -87,7 +87,8 @@ def test_cdm_equals_direct_least_squares_of_eq13(q, seed):
     pairs = set(zip(np.minimum(tail, head).tolist(), np.maximum(tail, head).tolist()))
     assert len(pairs) < n * (n - 1) // 2, "some pairs must be missing"
     assert len(pairs) < len(tail), "some pairs must be repeated"
-    np.testing.assert_allclose(cdm_points(n, tail, head, vectors), eq13_direct(n, tail, head, vectors), atol=1e-10)
+    np.testing.assert_allclose(cdm_points(n, tail, head, vectors), eq13_direct(n, tail, head, vectors),
+                               atol=1e-10)
 
 
 @settings(derandomize=True, max_examples=60, deadline=None)
@@ -101,7 +102,8 @@ def test_vectorized_algorithm1_matches_loops(n, q, extra, seed):
 
 def test_estimate_through_problem_with_repeated_and_missing_directions():
     # directions both ways (repeats) on a radius graph (missing pairs), with noise
-    problem = generate.network(8, 2, radius=0.7, directions="both", noise_distance=0.02, noise_angle=0.05, seed=4)
+    problem = generate.network(8, 2, radius=0.7, directions="both", noise_distance=0.02, noise_angle=0.05,
+                               seed=4)
     assert not problem.measured[~np.eye(8, dtype=bool)].all()
     result = cdm.estimate(problem)
     assert result.status == "ok" and result.frame == "common"

@@ -44,7 +44,8 @@ def test_complete_graph_triangles_span_the_cycle_space():
     m = cemds.triangle_constraints(n, i, k)
     assert m.shape[0] == 20 and np.linalg.matrix_rank(m) == 15 - 6 + 1  # M M^T is singular
     np.testing.assert_allclose(
-        cemds.constraint_projector(edges, "triangles"), cemds.constraint_projector(edges, "cycles"), atol=1e-12
+        cemds.constraint_projector(edges, "triangles"), cemds.constraint_projector(edges, "cycles"),
+        atol=1e-12
     )
 
 
@@ -111,11 +112,13 @@ def test_without_triangles_nothing_is_projected_yet_the_points_are_cdm():
 
 @pytest.mark.parametrize("seed", [1, 3])
 def test_coincides_with_cdm_on_sparse_graphs(seed):
-    problem = generate.network(9, 2, radius=0.5, directions=True, noise_distance=0.05, noise_angle=0.2, seed=seed)
+    problem = generate.network(9, 2, radius=0.5, directions=True, noise_distance=0.05, noise_angle=0.2,
+                               seed=seed)
     edges = edge_vectors(problem, distance_values(problem))
     # these graphs have a cycle that the triangles do not span
     rank = np.linalg.matrix_rank
-    assert rank(cemds.constraint_projector(edges, "triangles")) > rank(cemds.constraint_projector(edges, "cycles"))
+    assert (rank(cemds.constraint_projector(edges, "triangles"))
+            > rank(cemds.constraint_projector(edges, "cycles")))
     direct = cdm.estimate(problem)
     result = cemds.estimate(problem)
     assert direct.status == result.status == "ok"

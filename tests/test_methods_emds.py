@@ -64,7 +64,8 @@ def test_star_recovery_fails_when_a_point_is_not_adjacent_to_the_reference():
 def test_one_direction_per_edge_makes_emds_the_cdm_solution():
     # Omega = U U^T is exactly rank q, so eq. 6 returns the measured vectors up to an
     # orthogonal transform, which the Procrustes step removes
-    problem = generate.network(7, 2, radius=0.8, directions=True, noise_distance=0.05, noise_angle=0.2, seed=9)
+    problem = generate.network(7, 2, radius=0.8, directions=True, noise_distance=0.05, noise_angle=0.2,
+                               seed=9)
     a = emds.estimate(problem).coordinates[0]
     b = cdm.estimate(problem).coordinates[0]
     np.testing.assert_allclose(a, b, atol=1e-10)

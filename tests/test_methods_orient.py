@@ -48,7 +48,8 @@ def test_eq8_gives_the_relative_orientation_of_every_edge():
     x, frames = rng.uniform(size=(6, 2)), rng.uniform(-np.pi, np.pi, 6)
     rel = relative_orientations(bearing_problem(x, frames, complete(6), 0.0, rng))
     assert np.all(rel.tail < rel.head) and len(rel.tail) == 15
-    np.testing.assert_allclose(wrap(rel.y - (frames[rel.head] - frames[rel.tail]) + 1.0) - 1.0, 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrap(rel.y - (frames[rel.head] - frames[rel.tail]) + 1.0) - 1.0, 0.0,
+                               atol=1e-12)
 
 
 @settings(derandomize=True, max_examples=50, deadline=None)
@@ -90,7 +91,8 @@ def noisy_complete(n, sigma, seed):
 def test_converges_for_steps_inside_the_bound(fraction):
     _, rel, basis, _ = noisy_complete(8, 0.05, seed=1)
     kappa = fraction * step_bound(basis.cycles)
-    psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=kappa, max_iterations=100_000, finish="iterate")
+    psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=kappa, max_iterations=100_000,
+                                        finish="iterate")
     assert info["converged"] and info["cycle_error"] <= 1e-12 and info["iterations"] > 0
     assert np.abs(wrap(basis.cycles @ psi)).max() <= 1e-12
     # the default jumps to the limit of the same iteration once no proj can wrap any more
@@ -106,7 +108,8 @@ def test_limit_finish_after_wrapping_matches_the_iteration(seed):
     _, rel, basis, _ = noisy_complete(8, 1.2, seed=seed)
     assert np.linalg.norm(wrap(basis.cycles @ rel.y)) > np.pi
     kappa = 0.9 * step_bound(basis.cycles)
-    psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=kappa, finish="iterate", max_iterations=100_000)
+    psi, info = distribute_cycle_errors(rel.y, basis.cycles, step=kappa, finish="iterate",
+                                        max_iterations=100_000)
     limit, record = distribute_cycle_errors(rel.y, basis.cycles, step=kappa)
     assert info["converged"] and record["converged"] and record["iterations"] >= 1
     np.testing.assert_allclose(limit, psi, atol=1e-9)
@@ -119,7 +122,8 @@ def test_does_not_converge_beyond_the_linear_stability_limit():
     lam = np.linalg.eigvalsh(basis.cycles @ basis.cycles.T)[-1]
     assert step_bound(basis.cycles) < 2 / lam
     for finish in ("iterate", "limit"):
-        _, info = distribute_cycle_errors(rel.y, basis.cycles, step=1.2 * 2 / lam, max_iterations=2000, finish=finish)
+        _, info = distribute_cycle_errors(rel.y, basis.cycles, step=1.2 * 2 / lam, max_iterations=2000,
+                                          finish=finish)
         assert not info["converged"] and info["cycle_error"] > 1e-3
 
 
@@ -197,7 +201,7 @@ def test_cycle_distribution_improves_node_orientations_over_tree_integration():
     # distributing the cycle errors first averages it over all 45 edges
     raw = improved = 0.0
     for seed in range(20):
-        problem, rel, _, frames = noisy_complete(10, 0.05, seed=300 + seed)
+        problem, _rel, _, frames = noisy_complete(10, 0.05, seed=300 + seed)
         truth = frames - frames[0]
         tree = localize_orientations(problem, reference=0, max_iterations=0, finish="iterate")
         full = localize_orientations(problem, reference=0)
@@ -230,4 +234,5 @@ def test_automatic_bearings_path_equals_bearings_to_directions(name):
     explicit = METHODS[name].estimate(converted)
     assert automatic.frame == "relative" and explicit.frame == "common"  # the caller converted
     np.testing.assert_allclose(automatic.coordinates[0], explicit.coordinates[0], atol=1e-12)
-    np.testing.assert_allclose(orient.estimate(problem).coordinates[0], METHODS["cdm"].estimate(converted).coordinates[0], atol=1e-12)
+    np.testing.assert_allclose(orient.estimate(problem).coordinates[0],
+                               METHODS["cdm"].estimate(converted).coordinates[0], atol=1e-12)

@@ -100,7 +100,7 @@ def test_the_truth_survives_every_krawczyk_step(q, degenerate, exact):
 def test_krawczyk_is_quadratic_near_a_regular_solution():
     rng = np.random.default_rng(7)
     X = rng.random((6, 3))
-    lo, hi, s, _ = _box(rng, X, spread=1e-4, exact=True)
+    lo, hi, _s, _ = _box(rng, X, spread=1e-4, exact=True)
     step = krawczyk(lo, hi, 3, iterations=6)
     assert step is not None and not step.empty and step.inside
     assert (step.upper - step.lower).max() < 1e-9 < (hi - lo).max()

@@ -13,8 +13,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cases import CASES, Case
 import locsolve.io
+from cases import CASES, Case
 from locsolve import errors
 from locsolve.anchors import conflicts
 from locsolve.io import dump_problem, load_problem, loads_problem, write_problem

@@ -331,7 +331,7 @@ def cited_paths() -> set[str]:
     (``docs/...``, ``problems/*.yaml``; links too), and the files of the corpus table."""
     tops = "|".join(re.escape(p.name) for p in ROOT.iterdir()
                     if p.is_dir() and not p.name.startswith("."))
-    paths = set(re.findall(r"(?<![\w./-])((?:%s|shared)/[\w./*-]*[\w*])" % tops, README))
+    paths = set(re.findall(rf"(?<![\w./-])((?:{tops}|shared)/[\w./*-]*[\w*])", README))
     table = README.split("| file | what |", 1)[1].split("\n\n", 1)[0]
     for row in table.splitlines()[2:]:
         paths |= {f"problems/{name}" for name in re.findall(r"`([\w.-]+\.yaml)`", row.split("|")[1])}

@@ -126,7 +126,8 @@ def test_file_without_expect_is_skipped_not_failed(tmp_path):
 
 @pytest.mark.parametrize("case, text, message", [
     ("syntax", "locsolve: 1\ndimension: [2\n", "bad.yaml:"),
-    ("unknown method", LINE5.replace("truth_in_solution: true", "truth_in_solution: true\n  rmse: {magic: 1}"),
+    ("unknown method",
+     LINE5.replace("truth_in_solution: true", "truth_in_solution: true\n  rmse: {magic: 1}"),
      "expect.rmse: unknown method 'magic'"),
     ("rmse without truth", (PROBLEMS / "robots6.yaml").read_text().replace(
         "max_boxes: 1", "max_boxes: 1\n  rmse: {mds: 1}"), "expect.rmse needs a truth"),

@@ -24,7 +24,7 @@ from locsolve.bounds.smoothing import smooth
 from locsolve.embed import orientation_sign, squared_distances
 from locsolve.io import load_problem
 from locsolve.numerics import MIN_AXIS
-from locsolve.problem import Orientation, Problem
+from locsolve.problem import Orientation
 
 try:
     from locsolve.bounds import _sweep

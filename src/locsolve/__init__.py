@@ -33,4 +33,4 @@ def solve(problem, **options):
     return _solve(as_problem(problem), **options)
 
 
-__all__ = ["solve", "Problem", "Orientation", "Direction", "Bearing", "__version__"]
+__all__ = ["Bearing", "Direction", "Orientation", "Problem", "__version__", "solve"]

@@ -14,13 +14,13 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from locsolve.bnp.limits import check_size
 from locsolve.bnp.result import Status
-from locsolve.errors import (FileAccessError, LocsolveError, MissingFileError,
-                             NotAFileError)
+from locsolve.errors import FileAccessError, LocsolveError, MissingFileError, NotAFileError
 from locsolve.io import load_problem
 from locsolve.options import Options
 
@@ -136,7 +136,7 @@ class BatchStop:
     def close(self) -> None:
         shutil.rmtree(self._dir, ignore_errors=True)
 
-    def __enter__(self) -> "BatchStop":
+    def __enter__(self) -> BatchStop:
         return self
 
     def __exit__(self, *exc) -> None:

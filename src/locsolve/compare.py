@@ -33,26 +33,28 @@ import inspect
 import math
 import os
 from collections import Counter
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from locsolve import generate
 from locsolve.bnp.result import Status
-from locsolve.errors import CompareError, LocsolveError, OutputError
+from locsolve.errors import CompareError, LocsolveError
 from locsolve.evaluate import evaluate
+from locsolve.io import as_problems
+from locsolve.io.atomic import atomic_path
 from locsolve.methods import METHODS, run
 from locsolve.methods.base import NOT_APPLICABLE, OK
 from locsolve.problem import Problem
-from locsolve.io import as_problems
-from locsolve.io.atomic import atomic_path
 
 #: the metrics of a row, in table order
 METRICS = ("rmse", "in_range", "orientation_ok", "solutions", "seconds")
 #: row keys, in JSON order
 FIELDS = ("problem", "method", "trial", "noise_distance", "noise_angle", *METRICS, "status", "reason")
 
-#: noise levels of ``--trials`` when none is given: the lowest cell of Baechler et al. (2018) (sigma_d, sigma_alpha)
+#: noise levels of ``--trials`` when none is given: the lowest cell of Baechler et al. (2018)
+#: (sigma_d, sigma_alpha)
 DEFAULT_NOISE_DISTANCE = (0.01,)
 DEFAULT_NOISE_ANGLE = (0.108,)
 
@@ -207,7 +209,8 @@ def compare(
                         kwargs = dict(options[name])
                         if raw[name]:
                             kwargs.setdefault("distances", drawn.distances)
-                        estimate = run(name, drawn.problem, rng=np.random.default_rng([seed, trial, 1]), **kwargs)
+                        estimate = run(name, drawn.problem, rng=np.random.default_rng([seed, trial, 1]),
+                                       **kwargs)
                         rows.append(_row(drawn.problem, name, estimate, name=label(problem),
                                          trial=trial, noise_distance=sd, noise_angle=sa))
                     done += 1
@@ -385,10 +388,11 @@ def _panel(axes, rows, kind: str, sigmas_d, sigmas_a) -> None:
         styles = ["-", "--", ":", "-."]
         values = []
         for m_index, method in enumerate(shown):
-            curves = [[_rmse_stats(rows, method, **{along: v, **({other: level} if level is not None else {})})
+            curves = [[_rmse_stats(rows, method,
+                                   **{along: v, **({other: level} if level is not None else {})})
                        for v in x] for level in others]
-            means = [[c[0] for c in curve] for curve in curves]
-            if all(np.allclose(c, means[0], rtol=1e-12, atol=0, equal_nan=True) for c in means):
+            curve_means = [[c[0] for c in curve] for curve in curves]
+            if all(np.allclose(c, curve_means[0], rtol=1e-12, atol=0, equal_nan=True) for c in curve_means):
                 # the method ignores the other noise (e.g. mds and bnp the angle noise): one line
                 curves, levels = curves[:1], [None]
             else:

@@ -19,7 +19,7 @@ def truth_violation(problem: Problem) -> float | None:
     if problem.truth is None:
         return None
     truth = np.asarray(problem.truth, dtype=np.float64)
-    known = ~np.isnan(truth).any(axis=1)
+    known: np.ndarray = ~np.isnan(truth).any(axis=1)  # type: ignore[assignment]  # stubs: may be a scalar
     pairs = [(i, k) for i, k in problem.measured_pairs() if known[i] and known[k]]
     if not pairs:
         return None

@@ -34,8 +34,9 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -62,17 +63,21 @@ class Constraint:
 
     def points(self, problem: Problem) -> tuple[int, ...]:
         if self.kind == "pair":
+            assert self.pair is not None  # a "pair" constraint has its pair
             return self.pair
+        assert self.index is not None  # a "sign" constraint has its index
         o = problem.orientations[self.index]
         return tuple(o.face) + tuple(o.apexes)
 
     def describe(self, problem: Problem) -> dict[str, Any]:
         lab = problem.labels
         if self.kind == "pair":
+            assert self.pair is not None  # a "pair" constraint has its pair
             i, k = self.pair
             lo, hi = float(problem.lower[i, k]), float(problem.upper[i, k])
             return {"kind": "distance", "pair": [lab[i], lab[k]],
                     "range": [float(np.sqrt(lo)), float(np.sqrt(hi))], "squared": [lo, hi]}
+        assert self.index is not None  # a "sign" constraint has its index
         o = problem.orientations[self.index]
         return {"kind": "orientation", "index": self.index, "face": [lab[i] for i in o.face],
                 "apexes": [lab[i] for i in o.apexes], "sign": SIGN_WORDS[o.sign]}
@@ -81,6 +86,7 @@ class Constraint:
         d = self.describe(problem)
         if d["kind"] == "distance":
             lo, hi = d["range"]
+            assert self.pair is not None  # a distance is a "pair" constraint
             if all(i in problem.anchors for i in self.pair):  # data from the anchors' places
                 return (f"anchors {d['pair'][0]}-{d['pair'][1]} (their coordinates: "
                         f"[{lo:.6g}, {hi:.6g}] apart)")
@@ -115,11 +121,13 @@ def keep_only(problem: Problem, cons: list[Constraint], kept: Iterable[int],
         if j not in kept:
             continue
         if c.kind == "pair":
+            assert c.pair is not None  # a "pair" constraint has its pair
             i, k = c.pair
             lower[i, k] = lower[k, i] = problem.lower[i, k]
             upper[i, k] = upper[k, i] = problem.upper[i, k]
             measured[i, k] = measured[k, i] = True
         else:
+            assert c.index is not None  # a "sign" constraint has its index
             signs.append(problem.orientations[c.index])
     sub = replace(problem, lower=lower, upper=upper, measured=measured,
                   orientations=tuple(signs), anchors={}, anchor_sigma={}, anchor_pairs=None,
@@ -194,7 +202,8 @@ def refute(problem: Problem, *, scale: float | None = None, root: bool = True) -
 def witness(problem: Problem, seconds: float) -> Verdict | None:
     """A configuration meeting every range and sign, proved (``certify`` from the embedding
     of the smoothed box), or None."""
-    from locsolve.bnp.certify import FEASIBLE as CERT_FEASIBLE, UNIQUE, certify
+    from locsolve.bnp.certify import FEASIBLE as CERT_FEASIBLE
+    from locsolve.bnp.certify import UNIQUE, certify
     from locsolve.bnp.prepare import problem_scale
     from locsolve.bounds.smoothing import smooth
     from locsolve.embed import embed_box
@@ -269,7 +278,7 @@ class Checker:
         self.local = not ups or max(ups) <= square
 
     def points(self, kept: Iterable[int]) -> list[int]:
-        pts = set()
+        pts: set[int] = set()
         for j in kept:
             pts.update(self.cons[j].points(self.problem))
         if not self.local:
@@ -300,7 +309,8 @@ class Checker:
         v = decide(sub, self.budget)
         self.counts[f"local {v.how}"] = self.counts.get(f"local {v.how}", 0) + 1
         if v.conflict is not None:
-            v.conflict = tuple(pts[i] for i in v.conflict)
+            i, via, k = v.conflict
+            v.conflict = (pts[i], pts[via], pts[k])
         v.named = tuple(pts[i] for i in v.named)
         return v
 
@@ -310,7 +320,7 @@ class Checker:
         constraints just removed), then shrunk (QuickXplain, or a deletion filter)."""
         kept = set(kept)
         by_smoothing = verdict.conflict is not None
-        start = set(verdict.conflict) if by_smoothing else set(verdict.named) or set(near)
+        start = set(verdict.conflict) if verdict.conflict is not None else set(verdict.named) or set(near)
         pts = start or {i for j in kept for i in self.cons[j].points(self.problem)}
 
         def inside(p):

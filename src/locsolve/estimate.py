@@ -162,6 +162,9 @@ class _Fit:
     ``(x_i - at) / sigma_i`` and the penalty on leaving the box; the variables are the rows of
     the points not fixed."""
 
+    #: the penalty's unit (set by :func:`fit_model`)
+    penalty_weight: float
+
     def __init__(self, n, q, iu, ju, value, weight, prior, prior_at, prior_weight, fixed,
                  box=None):
         self.n, self.q = n, q
@@ -191,6 +194,7 @@ class _Fit:
     def _box_pairs(self, X):
         """Indices of the box pairs that may be outside at X (all of them, and a new base,
         when the points moved too far for the slack to rule out most)."""
+        assert self.box is not None  # only called by rows() with a box
         pu, pv, a, b = self.box
         if self._base is not None:
             X0, order, slack = self._base

@@ -16,7 +16,8 @@ rows serialize to plain JSON.  The time of a method call is measured by
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
@@ -118,8 +119,9 @@ def evaluate(problem: Problem | str, estimate: Any) -> dict[str, Any]:
         row["rmse"] = rmse(sets, np.asarray(problem.truth, dtype=np.float64), estimate.frame)
     ranges = [in_range(x, problem) for x in sets]
     signs = [orientation_ok(x, problem) for x in sets]
-    row["in_range"] = None if ranges[0] is None else min(ranges)
-    row["orientation_ok"] = None if signs[0] is None else min(signs)
+    # None for every set or for none (it depends on the problem alone)
+    row["in_range"] = None if ranges[0] is None else min(cast("list[float]", ranges))
+    row["orientation_ok"] = None if signs[0] is None else min(cast("list[float]", signs))
     return row
 
 

@@ -19,9 +19,10 @@ import signal
 import socket
 import tempfile
 import time
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any
 
 from locsolve.errors import ExecutorError
 
@@ -279,6 +280,7 @@ def default_jobs() -> int:
 @contextmanager
 def executor(jobs: int | None = None, scheduler: str | None = None):
     """``--jobs 1``: in-process; ``--jobs N``: N processes; ``--scheduler``: dask."""
+    ex: Serial | Pool | Dask
     if scheduler:
         ex = Dask(scheduler, local_workers=jobs or 2)
     elif jobs is not None and jobs < 1:

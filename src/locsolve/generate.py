@@ -313,11 +313,12 @@ def draw(
         v = x[pairs[:, 1]] - x[pairs[:, 0]]
         if q == 2:
             angle = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise_angle * rng.standard_normal(len(pairs)))
-            directions = tuple(Direction(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
+            directions = tuple(Direction(pair=tuple(p), angle=float(a), sigma=sigma)
+                               for p, a in zip(pairs.tolist(), angle))
         else:
-            noise = noise_angle * rng.standard_normal((len(pairs), 2))
-            azimuth = wrap(np.arctan2(v[:, 1], v[:, 0]) + noise[:, 0])
-            elevation = np.arcsin(np.clip(v[:, 2] / np.linalg.norm(v, axis=1), -1.0, 1.0)) + noise[:, 1]
+            jitter = noise_angle * rng.standard_normal((len(pairs), 2))
+            azimuth = wrap(np.arctan2(v[:, 1], v[:, 0]) + jitter[:, 0])
+            elevation = np.arcsin(np.clip(v[:, 2] / np.linalg.norm(v, axis=1), -1.0, 1.0)) + jitter[:, 1]
             directions = tuple(
                 Direction(pair=tuple(p), azimuth=float(a), elevation=float(e), sigma=sigma)
                 for p, a, e in zip(pairs.tolist(), azimuth, elevation)
@@ -325,12 +326,13 @@ def draw(
 
     bearings = problem.bearings
     if bearings:
-        frames = rng.uniform(-np.pi, np.pi, n)
+        frames: np.ndarray = rng.uniform(-np.pi, np.pi, n)  # type: ignore[assignment]  # stubs: n is Any
         pairs = np.array([b.pair for b in bearings], dtype=np.intp)
         v = x[pairs[:, 1]] - x[pairs[:, 0]]
         angle = np.arctan2(v[:, 1], v[:, 0]) - frames[pairs[:, 0]]
         angle = wrap(angle + noise_angle * rng.standard_normal(len(pairs)))
-        bearings = tuple(Bearing(pair=tuple(p), angle=float(a), sigma=sigma) for p, a in zip(pairs.tolist(), angle))
+        bearings = tuple(Bearing(pair=tuple(p), angle=float(a), sigma=sigma)
+                         for p, a in zip(pairs.tolist(), angle))
 
     new = replace(problem, lower=lower, upper=upper, directions=directions, bearings=bearings,
                   sigma=sigma_d, sigma_factor=RANGE_SIGMAS)
@@ -379,12 +381,12 @@ def orientation_signs(
                 chosen.append((face, apexes))
     if not chosen:
         return ()
-    face = np.array([c[0] for c in chosen], dtype=np.intp)
-    apexes = np.array([c[1] for c in chosen], dtype=np.intp)
-    sign = realized_signs(truth, face, apexes)
+    face_rows = np.array([c[0] for c in chosen], dtype=np.intp)
+    apex_rows = np.array([c[1] for c in chosen], dtype=np.intp)
+    sign = realized_signs(truth, face_rows, apex_rows)
     return tuple(
         Orientation(face=tuple(f), apexes=tuple(a), sign=int(s))
-        for f, a, s in zip(face.tolist(), apexes.tolist(), sign.tolist())
+        for f, a, s in zip(face_rows.tolist(), apex_rows.tolist(), sign.tolist())
         if s != 0
     )
 
@@ -402,7 +404,7 @@ def misread_text(names: list[str], scale: float) -> str:
             + ", ".join(names))
 
 
-def misread_pairs(problem: Problem | str) -> list[tuple[str, str]]:
+def misread_pairs(problem: Problem | str) -> list[tuple[str, ...]]:
     """The misread pairs a generated problem's description names (labels; [] for none)."""
     text = problem if isinstance(problem, str) else problem.description
     m = re.search(r"misread by Laplace outliers of scale [^:]*: (.*)$", text)
@@ -629,6 +631,7 @@ def landmark_positions(room, count: int, rng: np.random.Generator) -> np.ndarray
     space), then one uniform point in each of ``count - corners`` equal stretches of the walls'
     perimeter (stratified: spread around the room), at a uniform height in 3-D."""
     room = tuple(float(v) for v in room)
+    corners: list[tuple[float, ...]]
     if len(room) == 2:
         w, d = room
         corners = [(0, 0), (w, 0), (w, d), (0, d)]

@@ -8,8 +8,6 @@ outward or decides emptiness; none may ever cut off a true configuration (method
 
 from __future__ import annotations
 
-import numpy as np
-
 #: relative outward widening of every computed bound: a few hundred ulps of float64
 REL = 1e-12
 #: absolute outward widening of every computed bound (internal units): covers results near 0,

@@ -174,7 +174,7 @@ class Options:
         return int(value)
 
     @classmethod
-    def from_problem(cls, problem, **overrides) -> "Options":
+    def from_problem(cls, problem, **overrides) -> Options:
         """The problem's ``solver:`` section, overridden by ``overrides`` that are not None."""
         values = dict(problem.solver or {})
         values.update({k: v for k, v in overrides.items() if v is not None})

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Sequence
+from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
@@ -164,7 +165,7 @@ def figure(result, *, solutions: Sequence[int] | None = None, title: str | None 
         return _component_figure(result, parts, title, headline)
     if not chosen:
         ax = fig.add_subplot(1, 1, 1)
-        ax._locsolve_panel = True
+        cast(Any, ax)._locsolve_panel = True  # our tag on matplotlib's Axes (panels())
         ax.set_axis_off()
         if result.status == Status.INFEASIBLE:
             why = result.infeasible_reason or "no configuration fits"
@@ -181,8 +182,8 @@ def figure(result, *, solutions: Sequence[int] | None = None, title: str | None 
     for slot, j in enumerate(chosen):
         s = result.solutions[j]
         ax = fig.add_subplot(rows, cols, slot + 1, **({"projection": "3d"} if q == 3 else {}))
-        ax._locsolve_panel = True
-        ax._locsolve_solution = j
+        cast(Any, ax)._locsolve_panel = True  # our tags on matplotlib's Axes (panels())
+        cast(Any, ax)._locsolve_solution = j
         # the best estimate first (the summary's), with each point's radius as a disc
         X = np.asarray(s.coordinates if s.estimate is None else s.estimate, dtype=np.float64)
         cloud = _cloud(p, s, j) if interval else None
@@ -247,7 +248,7 @@ def _component_figure(result, parts, title, headline):
         sub = subproblem(p, list(c.points), slot)
         s = c.solutions[0]
         ax = fig.add_subplot(rows, cols, slot + 1, **({"projection": "3d"} if q == 3 else {}))
-        ax._locsolve_panel = True
+        cast(Any, ax)._locsolve_panel = True  # our tag on matplotlib's Axes (panels())
         X = np.asarray(s.coordinates if s.estimate is None else s.estimate, dtype=np.float64)
         _draw(ax, sub, X, None)
         if s.estimate is not None and s.radius is not None and q == 2:
@@ -303,7 +304,7 @@ def _cloud(problem, solution, index: int) -> np.ndarray | None:
     hi = np.minimum(solution.upper, problem.upper)
     if (lo > hi).any():
         return None
-    n, q = problem.n, problem.dimension
+    n, _q = problem.n, problem.dimension
     rng = np.random.default_rng([CLOUD_SEED, index])
     iu = np.triu_indices(n, 1)
     # targets for the measured pairs only, fitted from the solution itself: the fit stays on
@@ -363,14 +364,14 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
     _orientations(ax, p, X)
     if cloud is not None:
         C = cloud.reshape(-1, q)
-        colors = np.tile([f"C{i % 10}" for i in range(n)], len(cloud))
+        cloud_colors = np.tile([f"C{i % 10}" for i in range(n)], len(cloud))
         if q == 1:
-            ax.scatter(C[:, 0], np.zeros(len(C)), s=4, c=colors, alpha=0.25, zorder=2,
+            ax.scatter(C[:, 0], np.zeros(len(C)), s=4, c=cloud_colors, alpha=0.25, zorder=2,
                        linewidths=0)
         elif q == 2:
-            ax.scatter(C[:, 0], C[:, 1], s=4, c=colors, alpha=0.25, zorder=2, linewidths=0)
+            ax.scatter(C[:, 0], C[:, 1], s=4, c=cloud_colors, alpha=0.25, zorder=2, linewidths=0)
         else:
-            ax.scatter(C[:, 0], C[:, 1], C[:, 2], s=3, c=colors, alpha=0.25, linewidths=0)
+            ax.scatter(C[:, 0], C[:, 1], C[:, 2], s=3, c=cloud_colors, alpha=0.25, linewidths=0)
     if p.truth is not None:
         T = np.asarray(p.truth, dtype=np.float64)
         known = np.isfinite(T).all(axis=1)

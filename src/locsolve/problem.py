@@ -31,7 +31,7 @@ class Orientation:
     """
 
     face: tuple[int, ...]
-    apexes: tuple[int, int]
+    apexes: tuple[int, ...]  # two of them (check_problem); built from sequences
     sign: int
 
 

@@ -24,16 +24,17 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
 from locsolve.batch import problem_files as batch_problem_files
-from locsolve.errors import LocsolveError, RegressInputError
+from locsolve.bnp.prepare import problem_scale
+from locsolve.errors import RegressInputError
 from locsolve.io.problem_file import load_problem
 from locsolve.problem import Problem
-from locsolve.bnp.prepare import problem_scale
 
 PASS, FAIL, SKIP = "pass", "fail", "skip"
 
@@ -106,7 +107,7 @@ def load_all(files: Sequence[str]) -> list[Problem]:
 def truth_squared(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """Squared distances of the truth and the mask of pairs between points that have one."""
     x = np.asarray(problem.truth, dtype=np.float64)
-    known = np.isfinite(x).all(axis=1)
+    known: np.ndarray = np.isfinite(x).all(axis=1)  # type: ignore[assignment]  # stubs: may be a scalar
     x0 = np.where(known[:, None], x, 0.0)
     diff = x0[:, None, :] - x0[None, :, :]
     s = np.einsum("ijk,ijk->ij", diff, diff)
@@ -126,8 +127,8 @@ def truth_location(problem: Problem, solutions) -> tuple[int | None, str]:
         if worst <= slack:
             return j, f"inside solution {j}"
         if best is None or worst < best[0]:
-            i, k = np.unravel_index(int(np.argmax(over)), over.shape)
-            best = (worst, j, int(i), int(k))
+            i0, k0 = np.unravel_index(int(np.argmax(over)), over.shape)
+            best = (worst, j, int(i0), int(k0))
     if best is None:
         return None, "no solution box"
     worst, j, i, k = best
@@ -161,7 +162,7 @@ def _solver_rows(problem: Problem, base: dict[str, str]) -> list[Row]:
     start = time.perf_counter()
     try:
         result = solve(problem)
-    except Exception as err:  # noqa: BLE001 - a crash is a failed regression, not an abort
+    except Exception as err:
         seconds = time.perf_counter() - start
         what = str(err).replace("\n", " ") or type(err).__name__
         return [Row(**base, check=key, expected=_shown(expect[key]), got="solver error",
@@ -170,7 +171,8 @@ def _solver_rows(problem: Problem, base: dict[str, str]) -> list[Row]:
     seconds = time.perf_counter() - start
     st = result.stats
     detail = f"{st.boxes_total} box{'es' if st.boxes_total != 1 else ''}, {st.seconds:.2f} s"
-    rows = []
+    rows: list[Row] = []
+    got: Any  # the value each check reads (Row.got)
     for key in SOLVER_CHECKS:
         if key not in expect:
             continue
@@ -210,9 +212,10 @@ def _method_rows(problem: Problem, base: dict[str, str]) -> list[Row]:
         start = time.perf_counter()
         try:
             est = run(name, problem, rng=np.random.default_rng(seed))
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             est, error = None, f"{type(err).__name__}: {err}"
         else:
+            assert est is not None  # run() returned it
             error = "" if est.ok else f"{est.status}: {est.reason}"
         seconds = time.perf_counter() - start
         if name in bounds:
@@ -246,7 +249,7 @@ def check_problem(problem: Problem | str | os.PathLike, path: str | None = None)
         path = path or os.fspath(problem)
         problem = load_problem(problem)
         check_expectations(problem, path)
-    base = {"file": path or problem.path or "<problem>", "problem": problem.name}
+    base: dict[str, Any] = {"file": path or problem.path or "<problem>", "problem": problem.name}
     expect = problem.expect or {}
     if not expect:
         return [Row(**base, check="-", expected="-", got="no expect block", result=SKIP)]
@@ -310,6 +313,17 @@ def tally(rows: Sequence[Row]) -> dict[str, int]:
     }
 
 
-__all__ = ["Row", "run_regress", "check_problem", "problem_files", "load_all",
-           "truth_location", "all_passed", "tally", "PASS", "FAIL", "SKIP",
-           "RegressInputError"]
+__all__ = [
+    "FAIL",
+    "PASS",
+    "SKIP",
+    "RegressInputError",
+    "Row",
+    "all_passed",
+    "check_problem",
+    "load_all",
+    "problem_files",
+    "run_regress",
+    "tally",
+    "truth_location",
+]

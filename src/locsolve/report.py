@@ -6,7 +6,7 @@ from __future__ import annotations
 import errno
 import os
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from rich.console import Console
@@ -14,6 +14,9 @@ from rich.table import Table
 from rich.text import Text
 
 from locsolve.bnp.result import Status
+
+if TYPE_CHECKING:
+    from rich.progress import TaskID
 
 STATUS_STYLE = {Status.COMPLETE: "green", Status.INCOMPLETE: "yellow", Status.INFEASIBLE: "red",
                 Status.ERROR: "red", Status.INTERRUPTED: "yellow"}
@@ -243,6 +246,7 @@ def render(s: dict[str, Any], console: Console) -> None:
         if s["orientations"]:
             t.add_column("signs")
         for j, sol in enumerate(s["solutions"], 1):
+            row: list[str | Text]
             row = [str(j), f"{sol['residual']:.3g}", f"{sol['max_width']:.3g}", str(sol["boxes"]),
                    Text(sol.get("certified", "no"),
                         style="green" if sol.get("certified", "no") != "no" else "yellow"),
@@ -270,9 +274,9 @@ def render(s: dict[str, Any], console: Console) -> None:
             _uncertainty(s, j, sol, console)
             est, radius = sol.get("estimate"), sol.get("radius")
             # ±: a sound bound on the point's distance from the estimate over the solution
-            title = (f"solution {j}: best estimate ± radius" if est is not None
-                     else f"solution {j}: coordinates")
-            c = Table(title=title, header_style="bold")
+            heading = (f"solution {j}: best estimate ± radius" if est is not None
+                       else f"solution {j}: coordinates")
+            c = Table(title=heading, header_style="bold")
             c.add_column("point")
             for axis in axes:
                 c.add_column(axis, justify="right")
@@ -401,10 +405,10 @@ class SearchProgress:
 
             self._p = Progress(SpinnerColumn(), TextColumn("{task.description}"),
                                TimeElapsedColumn(), console=console, transient=True)
-        self._task = None
+        self._task: TaskID | None = None
         self._last = 0.0
 
-    def __enter__(self) -> "SearchProgress":
+    def __enter__(self) -> SearchProgress:
         if self._p is not None:
             self._p.__enter__()
             self._task = self._p.add_task("searching")
@@ -414,7 +418,7 @@ class SearchProgress:
         now = time.monotonic()
         if self._p is not None and now - self._last >= 0.1:
             self._last = now
-            self._p.update(self._task, description=(
+            self._p.update(cast("TaskID", self._task), description=(  # set by __enter__
                 f"boxes done {done}, pending {pending}, solution boxes {solutions}"))
 
     def __exit__(self, *exc) -> None:

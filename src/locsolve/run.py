@@ -9,21 +9,21 @@ what a signal does) is here, so scripts get the same behaviour.
 from __future__ import annotations
 
 import signal
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-from locsolve.bnp import solve as serial_solve
 from locsolve.batch import load_checked, problem_files
+from locsolve.bnp import solve as serial_solve
 from locsolve.bnp.result import Result, Status
 from locsolve.errors import OutputError
-from locsolve.io import load_problem
 from locsolve.io.atomic import check_distinct, check_folder, check_writable
 from locsolve.io.hdf5 import write_result
 from locsolve.options import Options
 
 #: exit status after SIGINT / SIGTERM (128 + signal number), after the partial result is written
-EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
+EXIT_SIGNAL: dict[int, int] = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 class Interrupts:
@@ -49,7 +49,7 @@ class Interrupts:
         self.notify = notify
         self._old: dict = {}
 
-    def __enter__(self) -> "Interrupts":
+    def __enter__(self) -> Interrupts:
         for sig in EXIT_SIGNAL:
             try:
                 self._old[sig] = signal.signal(sig, self._handle)

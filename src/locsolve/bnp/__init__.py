@@ -8,7 +8,7 @@ types (the problem-file reader, the result-file reader) do not load the solver.
 
 from locsolve.bnp.result import Result, Solution, Stats, Status
 
-__all__ = ["solve", "Options", "Result", "Solution", "Stats", "Status"]
+__all__ = ["Options", "Result", "Solution", "Stats", "Status", "solve"]
 
 
 def __getattr__(name):

@@ -122,7 +122,7 @@ class Tower:
         """The sign (-1, 0, +1) of the real number x, exactly."""
         if level(x) == 0:
             return (x > 0) - (x < 0)
-        k, a, b = x
+        _k, a, b = x
         sa, sb = self.sign(a), self.sign(b)
         if sa == sb or sb == 0:
             return sa

@@ -74,17 +74,16 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Sequence
 
 import numpy as np
 
 from locsolve.bnp.algebraic import exact_values, planar_witness, spatial_witness
 from locsolve.bnp.motion import moved_radius
 from locsolve.bounds.interval import widen
-from locsolve.bounds.newton import (_abs_mul, _mul_real_interval, _side, _signed,
-                                    coordinate_box)
+from locsolve.bounds.newton import _abs_mul, _mul_real_interval, _side, _signed, coordinate_box
 from locsolve.embed import embed_box, orientation_sign, reflect, squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS
 
@@ -154,6 +153,7 @@ def iv_sqdist(Xlo, Xhi, iu, ju):
         d = iv_sub((Xlo[iu, k], Xhi[iu, k]), (Xlo[ju, k], Xhi[ju, k]))
         t = iv_sqr(d)
         s = t if s is None else iv_add(s, t)
+    assert s is not None  # a box has at least one coordinate (dimension >= 1)
     return np.maximum(s[0], 0.0), s[1]  # a sum of squares: never below 0
 
 
@@ -981,7 +981,7 @@ def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
     point, b0 at rational coordinates when the squared length is a sum of two squares
     (``start``), else on the x axis (``None``)."""
     value = exact_values(checks)
-    out = []
+    out: list[tuple[int, int, tuple[Fraction, Fraction] | None]] = []
     for N, t, a0, b0 in sorted(_starts(value)):
         if len(out) >= 2 * starts_tried:
             break
@@ -998,7 +998,7 @@ def _triangles(checks: _Checks, n: int, tried: int = 3) -> list:
     (smallest sides first) from which placing each next point from three placed ones reaches
     every point."""
     value = exact_values(checks)
-    out = []
+    out: list[tuple[int, int, int]] = []
     for tri in sorted(itertools.combinations(range(n), 3),
                       key=lambda t: sum(value.get((a, b), math.inf)
                                         for a, b in itertools.combinations(t, 2))):

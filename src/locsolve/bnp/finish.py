@@ -4,26 +4,28 @@ The only place a Result is made.  The raw solution boxes of every record are put
 (that of a depth-first search taking the left half first, whatever order they were searched
 in), merged into solutions where they touch, and each solution takes a member's configuration
 from the local solution test or is embedded (Cholesky, Porta et al. 2016 Sec. 3), falling back
-on its members when the hull's embedding misses an input range.  Status, stop and infeasibility reasons and the flex verdict
+on its members when the hull's embedding misses an input range.  Status, stop and infeasibility
+reasons and the flex verdict
 follow from the union alone, so a serial solve and a split one agree.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
 from locsolve.anchors import trilaterate
+from locsolve.bnp.certify import NO, UNIQUE, Certificate, certify
+from locsolve.bnp.gauge import gauge_solution
+from locsolve.bnp.local import region_key
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
-from locsolve.bnp.certify import NO, UNIQUE, Certificate, certify
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.bounds.newton import coordinate_box
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
-from locsolve.bnp.gauge import gauge_solution
-from locsolve.bnp.local import region_key
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
 
@@ -132,7 +134,7 @@ def split_by_key(labels: np.ndarray, keys: list) -> np.ndarray:
                                       len(first)) for g, key in out], dtype=np.intp)
 
 
-def group_keys(setup: Setup, sol: list[Box], labels: np.ndarray, extra: list[Box] = ()
+def group_keys(setup: Setup, sol: list[Box], labels: np.ndarray, extra: Sequence[Box] = ()
                ) -> list:
     """The region key of each box with a configuration (``local.region_key``; None without
     one), from the simplices that cannot flatten in the hull of its touching group: any
@@ -151,7 +153,9 @@ def group_keys(setup: Setup, sol: list[Box], labels: np.ndarray, extra: list[Box
         simplex = setup.key_simplices(lo, hi)
         if len(simplex):
             for j in members:
-                keys[j] = region_key(sol[j].point, simplex)
+                point = sol[j].point
+                assert point is not None  # members have a configuration
+                keys[j] = region_key(point, simplex)
     return keys
 
 
@@ -169,6 +173,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
     pending = sorted((b for r in records for b in r.pending), key=by_path)
     stats.boxes_pending = len(pending)
     root = next((r for r in records if r.reduced is not None), None)
+    root_box = None if root is None else root.reduced  # not None: how root was chosen
 
     if pending:
         status = Status.INCOMPLETE
@@ -208,7 +213,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         solutions=solutions,
         stats=stats,
         smoothed=setup.smoothed,
-        reduced=None if root is None else (root.reduced[0] * scale, root.reduced[1] * scale),
+        reduced=None if root_box is None else (root_box[0] * scale, root_box[1] * scale),
         parameters=setup.parameters(),
         tree=_tree(records, pending, scale) if opts.save_tree else None,
         stop_reason=stop_reason,
@@ -245,13 +250,15 @@ def finish_components(problem: Problem, setup: Setup, parts: list[Component],
     else:
         status = Status.COMPLETE
     r = setup.rigidity
+    assert r is not None  # prepare() always sets it
     solved = sum(c.solved for c in parts)
     free = [labels[i] for i in range(problem.n) if not any(i in c.points for c in parts if c.solved)]
     continuum = (f"a flex: the measured pairs are not rigid in {problem.dimension}-D (rigidity "
                  f"rank {r.rank} of {r.required}); solved as {len(parts)} rigid component"
                  f"{'s' if len(parts) != 1 else ''} of at least {problem.dimension + 1} points"
-                 f" ({solved} solved), each up to its own motion" + (f"; not determined: {', '.join(free[:8])}"
-                              + (" ..." if len(free) > 8 else "") if free else ""))
+                 f" ({solved} solved), each up to its own motion"
+                 + (f"; not determined: {', '.join(free[:8])}" + (" ..." if len(free) > 8 else "")
+                    if free else ""))
     stats.seconds = time.perf_counter() - setup.started
     params = setup.parameters()
     params["rigid_components"] = len(parts)
@@ -269,7 +276,8 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
 
     Touching solution boxes alone are no evidence: one isolated solution can be cut into a few
     fragments.  A continuum shows as a group of many boxes, or of several boxes spanning many
-    tolerances (or many of its widest local-test boxes); with measured pairs that are not rigid, a few touching boxes (or a stopped search
+    tolerances (or many of its widest local-test boxes); with measured pairs that are not rigid,
+a few touching boxes (or a stopped search
     with many solution boxes) suffice, since a flex is what rigidity theory predicts.
     """
     if not sol:
@@ -296,6 +304,7 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
             or (incomplete and len(sol) >= opts.continuum_boxes)):
         return None
     r = setup.rigidity
+    assert r is not None  # prepare() always sets it
     if not r.rigid:
         if (counts >= opts.flex_boxes).any() or (incomplete and len(sol) >= opts.continuum_boxes):
             return (f"a flex: the measured pairs are not rigid in {problem.dimension}-D "

@@ -61,7 +61,7 @@ def frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(origin, B)``: the gauge maps a point x to ``(x - origin) @ B`` (B orthogonal, its
     columns the gauge's axes in the embedding's frame)."""
     X = np.asarray(X, dtype=np.float64)
-    n, q = X.shape
+    _n, q = X.shape
     chosen = roles(X)
     origin = X[chosen[0]].copy() if chosen else np.zeros(q)
     axes: list[np.ndarray] = []
@@ -125,7 +125,7 @@ def carried_radius(X: np.ndarray, Y: np.ndarray, radius: float) -> float:
     within the returned bound of the same rigid motion of Z (:func:`moved_radius`, plus the
     coordinates set to zero, each within that much of its exact value)."""
     X = np.asarray(X, dtype=np.float64)
-    n, q = X.shape
+    n, _q = X.shape
     if n == 0 or not np.isfinite(radius):
         return float(radius)
     origin, B = frame(X)
@@ -184,6 +184,7 @@ def gauge_solution(problem, lower, upper, X, cert, *, orientations=()):
             again = certify(problem, lower, upper, Y, orientations=orientations, budget=0)
             if again.kind != FEASIBLE or again.radius != 0:
                 return X, cert
+            assert again.coordinates is not None  # a feasible certificate has coordinates
             Y = again.coordinates
         else:
             cert = replace(cert, radius=carried_radius(X, Y, cert.radius))

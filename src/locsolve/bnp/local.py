@@ -21,8 +21,16 @@ from itertools import combinations
 
 import numpy as np
 
-from locsolve.embed import (cholesky_embed, kabsch, orientation_determinants, pull, refine,
-                            reflect, residual, squared_distances)
+from locsolve.embed import (
+    cholesky_embed,
+    kabsch,
+    orientation_determinants,
+    pull,
+    refine,
+    reflect,
+    residual,
+    squared_distances,
+)
 from locsolve.flips import Flip, find_flips, flip_simplices
 from locsolve.graph import edges, required_rank, rigidity_matrix
 
@@ -102,7 +110,7 @@ def _missed(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """(n,) the points of a pair whose squared distance misses its range."""
     s = squared_distances(X)
     miss = (s < lower) | (s > upper)
-    return miss.any(axis=1)
+    return miss.any(axis=1)  # type: ignore[return-value]  # numpy stubs: any(axis=) may be a scalar
 
 
 def replace_points(X: np.ndarray, bad: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -396,7 +404,9 @@ def twin_keys(f: Flip, lower: np.ndarray, upper: np.ndarray, measured: np.ndarra
     :func:`region_key` of the two differ are in different regions of the box."""
     moving, rest = flip_simplices(f, measured)
     a = _first_flat_free(lower, upper, moving)
-    b = None if a is None else _first_flat_free(lower, upper, rest)
+    if a is None:
+        return None
+    b = _first_flat_free(lower, upper, rest)
     return None if b is None else np.stack([a, b])
 
 

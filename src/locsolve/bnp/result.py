@@ -36,7 +36,7 @@ class Stats:
     COUNTS = ("boxes_total", "boxes_solution", "boxes_empty", "boxes_internal", "boxes_pending",
               "boxes_local", "reductions", "newton")
 
-    def add(self, other: "Stats") -> None:
+    def add(self, other: Stats) -> None:
         for key in self.COUNTS:
             setattr(self, key, getattr(self, key) + getattr(other, key))
 
@@ -125,7 +125,8 @@ class Result:
     status: Status
     solutions: list[Solution]
     stats: Stats
-    smoothed: tuple[np.ndarray, np.ndarray]
+    #: the smoothed root box; None only as read from a file whose box is NaN (hdf5._box)
+    smoothed: tuple[np.ndarray, np.ndarray] | None
     reduced: tuple[np.ndarray, np.ndarray] | None
     parameters: dict = field(default_factory=dict)
     tree: list[TreeNode] | None = None

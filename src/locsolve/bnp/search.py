@@ -5,7 +5,8 @@ Each box is contracted to a fixpoint (``bounds.contract``); an emptied box is dr
 whose every range is narrower than the tolerance (or that passes the local solution test,
 ``bnp/local.py``) is a solution box, and any other box is split
 at the midpoint (in distance) of its widest range, or of the range the local test refused it
-on; the half that holds the local test's configuration, if any, is searched first.  Boxes are named by their path from the root
+on; the half that holds the local test's configuration, if any, is searched first.  Boxes are
+named by their path from the root
 (0 = left half, 1 = right half), so records of searches of different subtrees, on any worker,
 fit together into one tree, put in path order (the order of a depth-first search that always
 takes the left half first) whatever order they were searched in.
@@ -14,8 +15,8 @@ takes the left half first) whatever order they were searched in.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -60,7 +61,7 @@ class Budget:
     progress: Callable[[int, int, int], None] | None = None
 
     @classmethod
-    def of(cls, setup: Setup, max_boxes: int | None = None, **callbacks) -> "Budget":
+    def of(cls, setup: Setup, max_boxes: int | None = None, **callbacks) -> Budget:
         """The setup's time limit, with ``max_boxes`` (default: the options' budget)."""
         opts = setup.options
         return cls(opts.max_boxes if max_boxes is None else max_boxes, setup.deadline,
@@ -102,6 +103,8 @@ def split(box: Box, widths: float | np.ndarray | None = None,
     pair has one width)."""
     lower, upper = box.lower, box.upper
     dl, dh = np.sqrt(lower), np.sqrt(upper)
+    i: int | np.integer
+    k: int | np.integer
     if pair is not None and dh[pair] > dl[pair]:
         i, k = pair
     else:
@@ -208,6 +211,7 @@ def _holds(box: Box, point: np.ndarray | None) -> bool:
     """Whether ``point``'s squared distance on the pair that made ``box`` is in its range."""
     if point is None:
         return False
+    assert box.split is not None  # a box made by split()
     i, k = box.split
     s = float(((point[i] - point[k]) ** 2).sum())
     return bool(box.lower[i, k] <= s <= box.upper[i, k])

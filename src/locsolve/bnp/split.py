@@ -94,21 +94,22 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     while frontier and len(frontier) < parts and left > 0 and stop_reason is None:
         take(search(setup, [frontier.pop(0)], Budget.of(setup, 1, should_stop=should_stop)))
     with _watching(should_stop) as flag:
+
+        def tasks(groups, share):
+            # stop_reason and frontier are read as they are when each group is handed out
+            for g in groups:
+                if stop_reason is not None or flag() is not None:
+                    frontier.extend(g)  # not started: pending as they are
+                else:
+                    yield setup, g, share, flag
+
         while frontier and left > 0 and stop_reason is None:
             frontier.sort(key=lambda b: b.path)
             k = min(parts, len(frontier), left)
             groups = [frontier[j::k] for j in range(k)]
             frontier = []
             share = left // k
-
-            def tasks():
-                for g in groups:
-                    if stop_reason is not None or flag() is not None:
-                        frontier.extend(g)  # not started: pending as they are
-                    else:
-                        yield setup, g, share, flag
-
-            handed = tasks()
+            handed = tasks(groups, share)
             for _, record in ex.imap(_search_part, handed):
                 take(record)
             for _ in handed:  # (what imap did not take is pending, above)

@@ -9,8 +9,8 @@ necessary condition, so their intersection is too).  The compiled kernel
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -48,11 +48,12 @@ class Plan:
     #: Large sparse networks: the axes between far points reduce nothing, and a sub-box of m
     #: points costs m^3 per sweep and m/4 sweeps per cycle instead of n^3 and n/4
     regions: list[np.ndarray] | None = None
-    region_plans: list["Plan"] | None = None
+    region_plans: list[Plan] | None = None
 
     def parts(self) -> int:
         """Sweeps that make one full cycle over the first-level axes."""
         if self.regions is not None:
+            assert self.region_plans is not None  # set with regions
             return max(p.parts() for p in self.region_plans)
         if self.axes_per_sweep is None or self.levels == 0:
             return 1
@@ -69,6 +70,7 @@ class Plan:
             return None
         k = self.axes_per_sweep
         start = (part % self.parts()) * k
+        assert self.order is not None  # make_plan sets it with axes_per_sweep
         return np.sort(self.order[start:start + k])
 
     def sign_table(self) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
@@ -86,10 +88,10 @@ class Plan:
                     leaf, i, k = np.nonzero(mask)
                     rows.append(np.stack([leaf, np.full_like(leaf, j), i, k,
                                           np.full_like(leaf, which)], axis=1))
-            rows = np.concatenate(rows)
-            rows = rows[np.argsort(rows[:, 0], kind="stable")]
-            ptr = np.searchsorted(rows[:, 0], np.arange(self.leaves + 1)).astype(np.int64)
-            cached = (ptr, np.ascontiguousarray(rows[:, 1:], dtype=np.int32))
+            table = np.concatenate(rows)
+            table = table[np.argsort(table[:, 0], kind="stable")]
+            ptr = np.searchsorted(table[:, 0], np.arange(self.leaves + 1)).astype(np.int64)
+            cached = (ptr, np.ascontiguousarray(table[:, 1:], dtype=np.int32))
             self.__dict__["_sign_table"] = cached
         return cached
 
@@ -186,6 +188,7 @@ def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
     compute the same combinations.
     """
     n, P = plan.n, plan.pivots
+    assert P is not None  # called for a plan with pivots only
     a_all, b_all, _ = axes_of(n)
     lo = np.maximum(np.asarray(lower, dtype=np.float64), 0.0)
     W = np.asarray(upper, dtype=np.float64) - lo
@@ -255,6 +258,7 @@ def _region_sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int):
     is the reduction of a sub-configuration, so a necessary condition (any subset of points
     and combinations is a sound reduction)."""
     out_lo, out_hi = lower.copy(), upper.copy()
+    assert plan.regions is not None and plan.region_plans is not None  # sweep() checked
     for points, sub in zip(plan.regions, plan.region_plans):
         ix = np.ix_(points, points)
         lo, hi, empty = sweep(sub, lower[ix], upper[ix], part % sub.parts())

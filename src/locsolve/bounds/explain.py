@@ -37,7 +37,7 @@ def explain_empty(plan, lower, upper, labels) -> str | None:
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for ax in range(A):
             leaves = ax * per + np.arange(per)
-            clo, chi, info = project(lo, hi, mode=plan.mode, sel=np.array([ax]))
+            clo, chi, _info = project(lo, hi, mode=plan.mode, sel=np.array([ax]))
             members = np.zeros((n - 1, n), dtype=bool)
             members[0, [a[ax], b[ax]]] = True
             members[np.arange(1, n - 1), others[ax]] = True

@@ -28,7 +28,7 @@ def _load():
     if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
         return None
     try:
-        from locsolve.bounds import _sweep
+        import locsolve.bounds._sweep as _sweep
     except ImportError:
         return None
     return _sweep

@@ -47,7 +47,7 @@ class NewtonStep:
     steps: int
 
 
-def _axis_index(m: int, a: int, b: int) -> int:
+def _axis_index(m: int, a: int | np.integer, b: int | np.integer) -> int:
     aa, bb, _ = axes_of(m)
     return int(np.flatnonzero((aa == min(a, b)) & (bb == max(a, b)))[0])
 

@@ -18,7 +18,7 @@ Interval mode (the ablation, ref. 21) uses plain interval arithmetic instead.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -26,7 +26,7 @@ from locsolve.bounds.interval import fallback_hull, slack_sqrt_hull, square_iv, 
 from locsolve.numerics import ATOL, MIN_AXIS, OPERAND_REL, REL, SLACK, crossed
 
 
-@lru_cache(maxsize=None)
+@cache
 def axes_of(m: int):
     """All axes of m points: ``(a, b, others)`` with shapes (A,), (A,), (A, m-2)."""
     a, b = np.triu_indices(m, 1)
@@ -221,7 +221,7 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
     A = len(a)
     c_lo = child_lo.reshape(B, A, m - 1, m - 1)
     c_hi = child_hi.reshape(B, A, m - 1, m - 1)
-    _, (sab_l, sai_l, sbi_l, sij_l), (sab_h, sai_h, sbi_h, sij_h) = _gather(lo, hi, m, info.sel)
+    _, (_sab_l, sai_l, sbi_l, sij_l), (_sab_h, sai_h, sbi_h, sij_h) = _gather(lo, hi, m, info.sel)
     H_lo, H_hi = c_lo[..., 0, 1:], c_hi[..., 0, 1:]
     S_lo, S_hi = c_lo[..., 1:, 1:], c_hi[..., 1:, 1:]
     Dl, Dh = info.D

@@ -159,7 +159,7 @@ class LocsolveGroup(click.Group):
             self._report(ctx, err)
             _flush_or_discard()
             ctx.exit(EXIT_USER)
-        except Exception as err:  # noqa: BLE001 - the last line of defence
+        except Exception as err:
             self._report(ctx, err)
             _flush_or_discard()
             ctx.exit(EXIT_INTERNAL)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import click
 from rich.console import Console
@@ -14,6 +14,9 @@ from locsolve import compare as lib
 from locsolve.cli.common import load
 from locsolve.io.atomic import check_distinct, check_writable, write_text
 from locsolve.methods import METHODS
+
+if TYPE_CHECKING:
+    from rich.progress import TaskID
 
 
 def _number(x: float | None) -> str:
@@ -53,7 +56,8 @@ def render(groups: list[dict[str, Any]], console: Console, *, trials: int | None
     for (problem, sd, sa), entries in tables.items():
         title = Text(problem, style="bold")
         if trials is not None:
-            title.append(f"  σ_d = {sd:g}, σ_α = {sa:g}, {trials} trial{'s' if trials != 1 else ''}, seed {seed}")
+            title.append(f"  σ_d = {sd:g}, σ_α = {sa:g}, {trials} trial{'s' if trials != 1 else ''}, "
+                         f"seed {seed}")
             if spread:
                 title.append(f" ({spread})", style="dim")
         table = Table(title=title, title_justify="left", show_edge=False)
@@ -84,7 +88,7 @@ class _Bar:
 
         self._p = Progress(TextColumn(description), BarColumn(), MofNCompleteColumn(),
                            TimeRemainingColumn(), console=console, transient=True)
-        self._task = None
+        self._task: TaskID | None = None
 
     def __enter__(self):
         self._p.__enter__()
@@ -92,7 +96,7 @@ class _Bar:
         return self
 
     def __call__(self, done: int, total: int) -> None:
-        self._p.update(self._task, completed=done, total=total)
+        self._p.update(cast("TaskID", self._task), completed=done, total=total)  # set by __enter__
 
     def __exit__(self, *exc):
         self._p.__exit__(*exc)
@@ -122,7 +126,8 @@ input, an unknown method, or --plot without matplotlib.""",
 @click.argument("files", nargs=-1, required=True, metavar="FILES...")
 @click.option("--methods", "methods_text", metavar="LIST",
               help=f"Comma-separated methods (default: all of {','.join(METHODS)}).")
-@click.option("--trials", type=click.IntRange(min=1), help="Draw new noisy measurements this many times per file.")
+@click.option("--trials", type=click.IntRange(min=1),
+              help="Draw new noisy measurements this many times per file.")
 @click.option("--noise-distance", "noise_distance_text", metavar="S[,S...]",
               help="Standard deviation(s) of the distance noise, in the files' units (needs --trials).")
 @click.option("--noise-angle", "noise_angle_text", metavar="S[,S...]",
@@ -164,7 +169,8 @@ def compare(files, methods_text, trials, noise_distance_text, noise_angle_text, 
     if trials is not None:
         lib.check_scenarios(problems)
     elif noise_distance is not None or noise_angle is not None:
-        raise lib.CompareError("noise levels need --trials (without it the files' measurements are used)", option="--noise-distance" if noise_distance is not None else "--noise-angle")
+        raise lib.CompareError("noise levels need --trials (without it the files' measurements are used)",
+                               option="--noise-distance" if noise_distance is not None else "--noise-angle")
     err = Console(stderr=True)
     if err.is_terminal and trials is not None:
         with _Bar(err, "trials") as bar:

@@ -68,7 +68,8 @@ Examples:
 @click.option("--orient-fraction", type=click.FloatRange(0, 1), default=0.0, show_default=True,
               help="Fraction of all (face, apex pair) choices given an orientation sign from the truth "
                    f"(at most {lib.MAX_ORIENTATIONS:,} signs).")
-@click.option("--bearings", is_flag=True, help="Bearings in random local frames, both ends of each measured pair (2-D).")
+@click.option("--bearings", is_flag=True,
+              help="Bearings in random local frames, both ends of each measured pair (2-D).")
 @click.option("--directions", is_flag=True, help="A common-frame direction per measured pair (2-D or 3-D).")
 @click.option("--noise-distance", type=click.FloatRange(min=0), default=0.0, show_default=True,
               help="Standard deviation of the distance noise; ranges are value +- 3 sigma (0: exact).")

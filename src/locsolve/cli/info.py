@@ -15,8 +15,6 @@ from locsolve.cli.common import load
 from locsolve.describe import RIGIDITY_UNKNOWNS, describe
 from locsolve.report import plural
 
-
-
 #: labels listed in a line of the facts (the rest: --json); a line as wide as 3000 labels pads
 #: every row of the table to its width
 SHOWN_LABELS = 16
@@ -146,7 +144,8 @@ def render(description: dict[str, Any], console: Console) -> None:
 Examples:
   locsolve info problems/robots6.yaml
   locsolve info problems/octahedral.yaml --json
-  locsolve info problems/robots6.yaml --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["graph"])'
+  locsolve info problems/robots6.yaml --json | python3 -c 'import json,sys; """
+    """print(json.load(sys.stdin)["graph"])'
 """,
 )
 @click.argument("file", metavar="FILE")

@@ -18,4 +18,5 @@ from locsolve.io.problem_file import as_problem, as_problems, load_problem, load
 from locsolve.io.problem_writer import dump_problem, write_problem
 from locsolve.problem import problems_equal
 
-__all__ = ["load_problem", "loads_problem", "as_problem", "as_problems", "dump_problem", "write_problem", "problems_equal"]
+__all__ = ["as_problem", "as_problems", "dump_problem", "load_problem", "loads_problem", "problems_equal",
+           "write_problem"]

@@ -14,17 +14,17 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
+from collections.abc import Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
 from locsolve.errors import OutputError
 
-
 #: suffixes of a result file: a batch's -o with one of these is a file name, not a folder
 RESULT_SUFFIXES = (".h5", ".hdf5")
 
 
-def check_distinct(paths: dict[str, object], inputs=()) -> None:
+def check_distinct(paths: Mapping[str, str | os.PathLike | None], inputs=()) -> None:
     """Refuse, before any work, two outputs on one path (``{option: path}``; None and "-"
     skipped) or an output on one of the ``inputs``: the second write would destroy the first
     (or the input).  Raises :class:`OutputError` naming the path and both options."""

@@ -14,7 +14,6 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any
 
 import h5py
 import numpy as np
@@ -60,7 +59,7 @@ def _fill(f: h5py.File, result) -> None:
     f.attrs["format"] = FORMAT
     f.attrs["format_version"] = FORMAT_VERSION
     f.attrs["locsolve_version"] = __version__
-    f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     f.attrs["problem_name"] = p.name
     f.attrs["problem_sha256"] = p.sha256()
     f.attrs["method"] = "bnp"
@@ -240,7 +239,7 @@ def _problem(f) -> Problem:
     labels = tuple(_text(x) for x in g["points"][()])
     lower, upper, measured = g["lower"][()], g["upper"][()], g["measured"][()]
     free = ~measured & ~np.eye(len(labels), dtype=bool)
-    orientations = ()
+    orientations: tuple[Orientation, ...] = ()
     if "orientation_faces" in g:
         orientations = tuple(
             Orientation(tuple(int(i) for i in face), tuple(int(i) for i in apexes), int(sign))

@@ -9,7 +9,8 @@ column, and the field path of the offending node.
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, NoReturn
+from collections.abc import Iterable
+from typing import Any, NoReturn
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode

@@ -35,7 +35,7 @@ from locsolve.io import sections
 from locsolve.io.nodes import Reader, kind
 from locsolve.problem import Problem
 
-__all__ = ["load_problem", "loads_problem", "read_text", "FORMAT_VERSION"]
+__all__ = ["FORMAT_VERSION", "load_problem", "loads_problem", "read_text"]
 
 FORMAT_VERSION = 1
 MAX_FILE_BYTES = 64 * 1024 * 1024

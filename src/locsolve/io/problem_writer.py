@@ -36,6 +36,7 @@ _ODD_BREAKS = ("\r", "\x85", "\u2028", "\u2029")
 def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.Node:
     # PyYAML folds \x85 and friends inside plain or single-quoted text into spaces (they are
     # YAML line breaks); double quotes escape them, so the text loads back unchanged
+    style: str | None
     if any(ch in value for ch in _ODD_BREAKS):
         style = '"'
     else:
@@ -105,8 +106,10 @@ def dump_problem(problem: Problem) -> str:
         for d in problem.directions:
             entry = _FlowMap(pair=_Flow(labels[i] for i in d.pair))
             if problem.dimension == 3:
+                assert d.azimuth is not None and d.elevation is not None  # check_problem above
                 entry.update(azimuth=float(d.azimuth), elevation=float(d.elevation))
             else:
+                assert d.angle is not None  # check_problem above: a 2-D direction has an angle
                 entry.update(angle=float(d.angle))
             entry["unit"] = "rad"
             if d.sigma is not None:

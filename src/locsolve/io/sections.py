@@ -163,7 +163,7 @@ def _matrix(r: Reader, node: Node, field: str, n: int) -> list[list[tuple[float 
         if len(cells) != n:
             r.fail(errors.MatrixShapeError, row, join(field, i),
                    f"expected {n} entries (one per point), got {len(cells)}")
-        out_row = []
+        out_row: list[tuple[float | None, Node]] = []
         for k, cell in enumerate(cells):
             if isinstance(cell, ScalarNode) and cell.tag.endswith(":null"):
                 out_row.append((None, cell))

@@ -315,6 +315,7 @@ def table_problem(measurements: str | os.PathLike, *, dimension: int,
 
     bad = conflicts(problem)
     if bad:
+        assert anchors is not None  # a conflict needs anchors, and they come from that table
         i, k, lo, hi = bad[0]
         line = ranges[(min(i, k), max(i, k))][2]
         raise errors.DisjointRangesError(

@@ -57,14 +57,14 @@ def run(name: str, problem: Problem | str, *, rng: np.random.Generator | None = 
 
 
 __all__ = [
+    "COMMON",
+    "FAILED",
     "METHODS",
-    "run",
+    "NOT_APPLICABLE",
+    "OK",
+    "RELATIVE",
+    "SOLUTIONS",
     "Estimate",
     "bearings_to_directions",
-    "OK",
-    "NOT_APPLICABLE",
-    "FAILED",
-    "RELATIVE",
-    "COMMON",
-    "SOLUTIONS",
+    "run",
 ]

@@ -55,11 +55,11 @@ class Estimate:
         return self.status == OK
 
     @classmethod
-    def not_applicable(cls, frame: str, reason: str, **info: Any) -> "Estimate":
+    def not_applicable(cls, frame: str, reason: str, **info: Any) -> Estimate:
         return cls([], frame, dict(info), NOT_APPLICABLE, reason)
 
     @classmethod
-    def failed(cls, frame: str, reason: str, **info: Any) -> "Estimate":
+    def failed(cls, frame: str, reason: str, **info: Any) -> Estimate:
         return cls([], frame, dict(info), FAILED, reason)
 
 

@@ -1,7 +1,8 @@
 """bnp: the branch-and-prune solver (Porta et al. 2016) as a compared method: every solution.
 
 :func:`estimate` calls :func:`locsolve.bnp.solve` and returns the best estimate (else the
-coordinates) of every solution it isolates (frame ``solutions``: each set up to a rigid transform, so the metrics
+coordinates) of every solution it isolates (frame ``solutions``: each set up to a rigid
+transform, so the metrics
 align each one with a rigid transform with reflection and keep the best-matching one).
 
 Budget: ``max_boxes`` and ``time_limit`` default to :data:`DEFAULTS`, so that one call in

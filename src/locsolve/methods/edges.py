@@ -53,7 +53,8 @@ def unit_vectors(directions: tuple[Direction, ...] | list[Direction], dimension:
         azimuth = np.array([d.azimuth for d in directions], dtype=float)
         elevation = np.array([d.elevation for d in directions], dtype=float)
         ce = np.cos(elevation)
-        return np.stack([ce * np.cos(azimuth), ce * np.sin(azimuth), np.sin(elevation)], axis=-1).reshape(-1, 3)
+        return np.stack([ce * np.cos(azimuth), ce * np.sin(azimuth), np.sin(elevation)],
+                        axis=-1).reshape(-1, 3)
     raise ValueError(f"directions are defined in 2-D and 3-D, not {dimension}-D")
 
 

@@ -169,7 +169,8 @@ def distribute_cycle_errors(
     if linear:
         size = float(np.abs(error).max())
         if size > tolerance:
-            info["predicted_iterations"] = int(np.ceil(np.log(tolerance / size) / np.log(rho))) if rho > 0 else 1
+            info["predicted_iterations"] = (int(np.ceil(np.log(tolerance / size) / np.log(rho))) if rho > 0
+                                            else 1)
         psi = psi - cycles.T @ np.linalg.solve(f, error)
     residual = float(np.abs(wrap(cycles @ psi)).max())
     info.update(
