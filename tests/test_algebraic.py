@@ -1,4 +1,4 @@
-"""Exact arithmetic with square roots (bnp/algebraic.py), checked against plain high-precision
+"""Exact arithmetic with square roots (certify/algebraic.py), checked against plain high-precision
 decimal evaluation, and the planar witness it gives for irrational configurations of
 over-determined exact data."""
 
@@ -10,8 +10,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from locsolve.bnp.algebraic import Tower, level
-from locsolve.bnp.certify import NO, UNIQUE, certify
+from locsolve.certify import NO, UNIQUE, certify
+from locsolve.certify.algebraic import Tower, level
 from locsolve.problem import Problem
 
 

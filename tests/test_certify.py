@@ -1,4 +1,4 @@
-"""Certificates (bnp/certify.py): what each solution box is proved to hold, checked without it.
+"""Certificates (certify/certificate.py): what each solution box is proved to hold, checked without it.
 
 Every certified configuration is checked independently: plain float64 squared distances
 against the ranges (for ``feasible``: inside every range of the problem and of the box; for
@@ -18,7 +18,7 @@ import pytest
 
 from locsolve import generate
 from locsolve.bnp import solve
-from locsolve.bnp.certify import FEASIBLE, NO, UNIQUE, certify
+from locsolve.certify import FEASIBLE, NO, UNIQUE, certify
 from locsolve.embed import squared_distances
 from locsolve.io import load_problem
 from locsolve.problem import Orientation, Problem
@@ -130,7 +130,7 @@ EXACT = [f for f in sorted(PROBLEMS.glob("*.yaml"))
 #: over-determined exact data (the truth on a grid of 1/1024 m: every stored squared distance
 #: exact): a solution with rational coordinates is proved by an exact rational witness, one
 #: whose coordinates need square roots (a point placed from two others at an irrational
-#: height) by exact arithmetic in a field of square roots (bnp/algebraic.py)
+#: height) by exact arithmetic in a field of square roots (certify/algebraic.py)
 OVERDETERMINED = {"network-08", "network-10", "network-10b", "network-12", "network-12b"}
 
 
@@ -442,7 +442,7 @@ def test_existence_needs_a_zero_and_encloses_it():
     """The Krawczyk existence test on a triangle: with consistent squared distances the
     enclosure holds the zero; with BC longer than AB + AC there is none, and no box is
     proved."""
-    from locsolve.bnp.certify import _existence, _System
+    from locsolve.certify.certificate import _existence, _System
 
     free = np.array([[False, False], [True, False], [True, True]])
     pairs = np.array([[0, 1], [0, 2], [1, 2]])
@@ -481,7 +481,7 @@ def test_aligning_to_anchors_carries_the_radius_through_the_rotation():
     |R| (sqrt 2 at 45 degrees): a configuration Z within r of X in every coordinate, moved
     by the same rotation as X, is within the aligned radius of the aligned X (before: r plus
     rounding only)."""
-    from locsolve.bnp.certify import _align
+    from locsolve.certify.certificate import _align
     from locsolve.embed import kabsch
 
     rng = np.random.default_rng(5)

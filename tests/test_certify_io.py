@@ -13,7 +13,8 @@ import pytest
 from click.testing import CliRunner
 from rich.console import Console
 
-from locsolve.bnp import algebraic, solve
+from locsolve.bnp import solve
+from locsolve.certify import algebraic
 from locsolve.cli import main
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import read_result, write_result

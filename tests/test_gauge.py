@@ -1,4 +1,4 @@
-"""The common frame of every solution (locsolve/bnp/gauge.py): on random configurations, its
+"""The common frame of every solution (locsolve/certify/gauge.py): on random configurations, its
 degenerate cases and mirror images, and on solved corpus problems, in the file, the summary and
 ``--json``."""
 
@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from locsolve.bnp import solve
-from locsolve.bnp.gauge import carried_radius, roles, to_gauge
+from locsolve.certify import carried_radius, roles, to_gauge
 from locsolve.cli import main
 from locsolve.embed import orientation_sign, squared_distances
 from locsolve.io import load_problem

@@ -122,7 +122,8 @@ def test_the_real_times_interval_product_covers_the_rounding_of_its_own_radius()
     that as well as the rounding of the midpoint (checked in exact rationals)."""
     from fractions import Fraction
 
-    from locsolve.bounds.newton import U, _abs_mul, _mul_real_interval
+    from locsolve.bounds.interval import abs_mul, mul_real_interval
+    from locsolve.numerics import U
 
     n = 4000
     r = np.full(n, U)
@@ -130,15 +131,15 @@ def test_the_real_times_interval_product_covers_the_rounding_of_its_own_radius()
     exact = sum(Fraction(float(x)) for x in r)
     for M, c in ((np.ones((2, n)), np.zeros(n)), (np.ones((1, n)), np.zeros((n, 3)))):
         rr = r if c.ndim == 1 else np.tile(r[:, None], (1, 3))
-        mid, rad = _mul_real_interval(M, c, rr)
+        mid, rad = mul_real_interval(M, c, rr)
         assert (mid == 0).all()
         assert all(Fraction(float(v)) >= exact for v in np.ravel(rad))
-    assert Fraction(float(_abs_mul(np.ones((1, n)), r)[0])) >= exact
+    assert Fraction(float(abs_mul(np.ones((1, n)), r)[0])) >= exact
     # the midpoint's own rounding: 1 + u + u + ... rounds to 1, the exact sum does not
     rng = np.random.default_rng(7)
     M = rng.normal(size=(3, 500))
     c = rng.normal(size=500) * 2.0 ** rng.integers(-30, 30, size=500)
-    mid, rad = _mul_real_interval(M, c, np.zeros(500))
+    mid, rad = mul_real_interval(M, c, np.zeros(500))
     for i in range(3):
         e = sum(Fraction(float(a)) * Fraction(float(b)) for a, b in zip(M[i], c))
         assert abs(Fraction(float(mid[i])) - e) <= Fraction(float(rad[i]))

@@ -20,7 +20,7 @@ of :mod:`locsolve.evaluate` and the time of the method call alone:
 Row ``status``: the estimate's ``ok``, ``not_applicable`` or ``failed``; for bnp also
 ``incomplete`` (budget reached) or ``infeasible`` (no configuration satisfies the ranges).
 Row ``certified`` (bnp; None for the baselines): how many of its solutions are ``unique``,
-``feasible`` and ``no`` (:mod:`locsolve.bnp.certify`), e.g. ``{"unique": 6, "feasible": 0,
+``feasible`` and ``no`` (:mod:`locsolve.certify.certificate`), e.g. ``{"unique": 6, "feasible": 0,
 "no": 0}``.
 
 :func:`aggregate` groups rows by (problem, noise level, method) with the mean and standard

@@ -9,7 +9,7 @@ unknown_max^2]``) and the orientation signs in use.  Every statement rests on a 
     sub-solve ends ``infeasible`` (its search is complete: no box is left pending);
 *feasible*
     a configuration is exhibited that meets every kept range and sign, checked in
-    outward-rounded interval arithmetic (:func:`locsolve.bnp.certify.certify` started from the
+    outward-rounded interval arithmetic (:func:`locsolve.certify.certificate.certify` started from the
     embedding of the smoothed box), or a sub-solve returns a certified solution;
 *unknown*
     neither within the sub-solve's budget (boxes, seconds): such a set is reported as
@@ -202,10 +202,10 @@ def refute(problem: Problem, *, scale: float | None = None, root: bool = True) -
 def witness(problem: Problem, seconds: float) -> Verdict | None:
     """A configuration meeting every range and sign, proved (``certify`` from the embedding
     of the smoothed box), or None."""
-    from locsolve.bnp.certify import FEASIBLE as CERT_FEASIBLE
-    from locsolve.bnp.certify import UNIQUE, certify
     from locsolve.bnp.prepare import problem_scale
     from locsolve.bounds.smoothing import smooth
+    from locsolve.certify import FEASIBLE as CERT_FEASIBLE
+    from locsolve.certify import UNIQUE, certify
     from locsolve.embed import embed_box
 
     q = problem.dimension

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from locsolve.numerics import ORIENTATION_RTOL, REFINE_STEP_RTOL
+from locsolve.numerics import DAMPING, ORIENTATION_RTOL, REFINE_STEP_RTOL, TINY
 
 
 def gram(s: np.ndarray) -> np.ndarray:
@@ -64,7 +64,7 @@ def damped_step(N: np.ndarray, b: np.ndarray) -> np.ndarray | None:
     """The Gauss-Newton step ``-(N + lam I)^-1 b`` with a tiny damping (the trivial motions
     make N singular): an LU solve, several times cheaper than ``lstsq``'s SVD at 400
     coordinates; None when even that is singular."""
-    lam = 1e-9 * float(np.trace(N)) / len(N) + np.finfo(float).tiny
+    lam = DAMPING * float(np.trace(N)) / len(N) + TINY
     try:
         return np.linalg.solve(N + lam * np.eye(len(N)), -b)
     except np.linalg.LinAlgError:

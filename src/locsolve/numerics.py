@@ -8,6 +8,16 @@ outward or decides emptiness; none may ever cut off a true configuration (method
 
 from __future__ import annotations
 
+import numpy as np
+
+#: unit roundoff of float64 (half the machine epsilon): the u of Higham 2002's error bounds
+U = float(np.finfo(float).eps / 2)
+#: the smallest positive normal float64: one underflow per product term in rounding bounds
+TINY = float(np.finfo(float).tiny)
+#: Levenberg damping of normal equations N, relative to their mean diagonal (trace / size):
+#: small enough to leave a well-posed step alone, large enough for a rank-deficient gauge
+DAMPING = 1e-9
+
 #: relative outward widening of every computed bound: a few hundred ulps of float64
 REL = 1e-12
 #: absolute outward widening of every computed bound (internal units): covers results near 0,

@@ -73,7 +73,7 @@ class Options:
         "each range is within the larger of its width and local_factor times the first-order "
         "width of the solution region there, and no second configuration apart from it is found "
         "(bnp/local.py).", cli=True)
-    certify: bool = _opt(True, "flag", "Prove each solution (bnp/certify.py): unique for exact "
+    certify: bool = _opt(True, "flag", "Prove each solution (certify/certificate.py): unique for exact "
                          "data, feasible (a configuration meeting every range) otherwise.",
                          cli=True)
     # --- the search policy ------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Pictures of a result: every solution side by side, in the common frame (locsolve/bnp/gauge.py).
+"""Pictures of a result: every solution side by side, in the common frame (locsolve/certify/gauge.py).
 
 :func:`figure` draws a :class:`~locsolve.bnp.result.Result` (made by a solve or read back
 from its file) as a matplotlib figure, one panel per solution in a grid, titled with its

@@ -11,7 +11,7 @@ per (problem, check):
 * ``truth_in_solution``: whether the truth's squared distances lie in some solution box, within
   :data:`TRUTH_SLACK` times the problem's scale (pairs among points with truth only);
 * ``certified``: ``all`` (every solution ``unique`` or ``feasible``), ``unique`` or ``feasible``
-  (every solution that), from the certificates of the same solve (:mod:`locsolve.bnp.certify`);
+  (every solution that), from the certificates of the same solve (:mod:`locsolve.certify.certificate`);
 * ``rmse``: ``{method: bound}``, the method's RMSE against the truth (:mod:`locsolve.evaluate`)
   must be strictly below the bound;
 * ``methods``: each listed method not already in ``rmse`` must run (status ``ok``).

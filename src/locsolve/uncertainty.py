@@ -39,6 +39,7 @@ from itertools import product
 
 import numpy as np
 
+from locsolve.bounds.interval import down, up
 from locsolve.problem import Problem
 
 #: sweeps of the contraction stop when the total width of the boxes shrinks by less than this
@@ -56,14 +57,6 @@ GRID = {1: 16, 2: 8, 3: 4}
 NEIGHBOURS = 24
 
 
-def _dn(x):
-    return np.nextafter(x, -np.inf)
-
-
-def _up(x):
-    return np.nextafter(x, np.inf)
-
-
 def initial_boxes(lower, upper, q: int, fixed: dict) -> tuple[np.ndarray, np.ndarray]:
     """Each point's box from the fixed points alone: the intersection over fixed c of
     ``c +- (sqrt(U_ic) + reach_c)``, and for a fixed point also ``c +- reach_c``; unbounded
@@ -75,11 +68,11 @@ def initial_boxes(lower, upper, q: int, fixed: dict) -> tuple[np.ndarray, np.nda
     idx = np.array(sorted(fixed), dtype=np.intp)
     C = np.array([np.asarray(fixed[i][0], dtype=np.float64) for i in idx]).reshape(len(idx), q)
     R = np.array([float(fixed[i][1]) for i in idx])
-    reach = _up(_up(np.sqrt(np.maximum(upper[:, idx], 0.0))) + R)  # (n, f)
-    Xlo = _dn(C[None, :, :] - reach[:, :, None]).max(axis=1)
-    Xhi = _up(C[None, :, :] + reach[:, :, None]).min(axis=1)
-    Xlo[idx] = np.maximum(Xlo[idx], _dn(C - R[:, None]))
-    Xhi[idx] = np.minimum(Xhi[idx], _up(C + R[:, None]))
+    reach = up(up(np.sqrt(np.maximum(upper[:, idx], 0.0))) + R)  # (n, f)
+    Xlo = down(C[None, :, :] - reach[:, :, None]).max(axis=1)
+    Xhi = up(C[None, :, :] + reach[:, :, None]).min(axis=1)
+    Xlo[idx] = np.maximum(Xlo[idx], down(C - R[:, None]))
+    Xhi[idx] = np.minimum(Xhi[idx], up(C + R[:, None]))
     return Xlo, Xhi
 
 
@@ -88,22 +81,22 @@ def _revise(alo, ahi, blo, bhi, L, U):
     [blo, bhi] (arrays (..., q), L, U (...)): the new box of a, rounded outward."""
     q = alo.shape[-1]
     # forward: d = a - b, s_k = d_k^2
-    dlo, dhi = _dn(alo - bhi), _up(ahi - blo)
+    dlo, dhi = down(alo - bhi), up(ahi - blo)
     slo = np.where(dlo > 0, dlo * dlo, np.where(dhi < 0, dhi * dhi, 0.0))
-    slo = np.maximum(_dn(slo), 0.0)
-    shi = _up(np.maximum(dlo * dlo, dhi * dhi))
+    slo = np.maximum(down(slo), 0.0)
+    shi = up(np.maximum(dlo * dlo, dhi * dhi))
     new_lo, new_hi = np.empty(dlo.shape), np.empty(dlo.shape)
     for k in range(q):
         others = [m for m in range(q) if m != k]
         rest_lo, rest_hi = np.zeros_like(L), np.zeros_like(U)
         for m in others:  # summed in the order of the coordinates, rounded outward
-            rest_lo = _dn(rest_lo + slo[..., m])
-            rest_hi = _up(rest_hi + shi[..., m])
+            rest_lo = down(rest_lo + slo[..., m])
+            rest_hi = up(rest_hi + shi[..., m])
         # backward: s_k in [L - sum_others hi, U - sum_others lo], and |d_k| = sqrt(s_k)
-        s_lo = np.maximum(slo[..., k], _dn(L - rest_hi))
-        s_hi = np.minimum(shi[..., k], _up(U - rest_lo))
-        r_lo = np.maximum(_dn(np.sqrt(np.maximum(s_lo, 0.0))), 0.0)
-        r_hi = _up(np.sqrt(np.maximum(s_hi, 0.0)))
+        s_lo = np.maximum(slo[..., k], down(L - rest_hi))
+        s_hi = np.minimum(shi[..., k], up(U - rest_lo))
+        r_lo = np.maximum(down(np.sqrt(np.maximum(s_lo, 0.0))), 0.0)
+        r_hi = up(np.sqrt(np.maximum(s_hi, 0.0)))
         # d_k in [dlo, dhi] and in [r_lo, r_hi] or [-r_hi, -r_lo]: the hull of both parts
         plo, phi = np.maximum(dlo[..., k], r_lo), np.minimum(dhi[..., k], r_hi)
         mlo, mhi = np.maximum(dlo[..., k], -r_hi), np.minimum(dhi[..., k], -r_lo)
@@ -114,8 +107,8 @@ def _revise(alo, ahi, blo, bhi, L, U):
         lo = np.where(empty, dlo[..., k], lo)
         hi = np.where(empty, dhi[..., k], hi)
         # a = b + d
-        new_lo[..., k] = _dn(blo[..., k] + lo)
-        new_hi[..., k] = _up(bhi[..., k] + hi)
+        new_lo[..., k] = down(blo[..., k] + lo)
+        new_hi[..., k] = up(bhi[..., k] + hi)
     return new_lo, new_hi
 
 
@@ -179,14 +172,14 @@ def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int):
         blo, bhi = Xlo[Jc], Xhi[Jc]  # (b, K, q)
         L = np.where(pad, 0.0, lower[I[:, None], Jc])
         U = np.where(pad, np.inf, upper[I[:, None], Jc])
-        dlo = _dn(clo[:, None, :, :] - bhi[:, :, None, :])  # (b, K, C, q)
-        dhi = _up(chi[:, None, :, :] - blo[:, :, None, :])
+        dlo = down(clo[:, None, :, :] - bhi[:, :, None, :])  # (b, K, C, q)
+        dhi = up(chi[:, None, :, :] - blo[:, :, None, :])
         near = np.where(dlo > 0, dlo * dlo, np.where(dhi < 0, dhi * dhi, 0.0))
-        near = np.maximum(_dn(near), 0.0)
-        far = _up(np.maximum(dlo * dlo, dhi * dhi))
+        near = np.maximum(down(near), 0.0)
+        far = up(np.maximum(dlo * dlo, dhi * dhi))
         s_lo, s_hi = near[..., 0], far[..., 0]
         for k in range(1, q):
-            s_lo, s_hi = _dn(s_lo + near[..., k]), _up(s_hi + far[..., k])
+            s_lo, s_hi = down(s_lo + near[..., k]), up(s_hi + far[..., k])
         ok = ((s_lo <= U[:, :, None]) & (s_hi >= L[:, :, None])).all(axis=1)  # (b, C)
         some = ok.any(axis=1)  # none left: no configuration; the box is kept
         lo = np.where(ok[:, :, None], clo, np.inf).min(axis=1)
@@ -224,12 +217,12 @@ def radius(Xlo, Xhi, X) -> np.ndarray:
     """(n,) the distance from each X[i] to the farthest corner of its box, rounded up: a
     sound bound on how far the point can be from X[i] (inf for an unbounded box)."""
     X = np.asarray(X, dtype=np.float64)
-    e = np.maximum(_up(X - Xlo), _up(Xhi - X))
+    e = np.maximum(up(X - Xlo), up(Xhi - X))
     e = np.maximum(e, 0.0)
     total = np.zeros(X.shape[0])
     for k in range(X.shape[1]):
-        total = _up(total + _up(e[:, k] * e[:, k]))
-    return _up(np.sqrt(total))
+        total = up(total + up(e[:, k] * e[:, k]))
+    return up(np.sqrt(total))
 
 
 def gauge_frame(X, frame) -> list[np.ndarray]:
@@ -272,13 +265,13 @@ def gauge_box(lower, upper, q: int):
     if not scale > 0:
         return None
     # internal units, as the solver has them (the largest squared distance 1), rounded out
-    box = coordinate_box(np.maximum(_dn(lower / scale), 0.0), _up(upper / scale), q)
+    box = coordinate_box(np.maximum(down(lower / scale), 0.0), up(upper / scale), q)
     if box is None:
         return None
     Xlo, Xhi, _, frame = box
-    big, small = _up(np.sqrt(scale)), _dn(np.sqrt(scale))
-    Xlo = _dn(Xlo * np.where(Xlo < 0, big, small))
-    Xhi = _up(Xhi * np.where(Xhi > 0, big, small))
+    big, small = up(np.sqrt(scale)), down(np.sqrt(scale))
+    Xlo = down(Xlo * np.where(Xlo < 0, big, small))
+    Xhi = up(Xhi * np.where(Xhi > 0, big, small))
     return Xlo, Xhi, tuple(int(i) for i in frame if i is not None)
 
 

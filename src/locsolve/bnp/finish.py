@@ -17,14 +17,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from locsolve.anchors import trilaterate
-from locsolve.bnp.certify import NO, UNIQUE, Certificate, certify
-from locsolve.bnp.gauge import gauge_solution
 from locsolve.bnp.local import region_key
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
 from locsolve.bnp.search import PENDING, Box, SearchRecord, split
 from locsolve.bounds.contract import contract
 from locsolve.bounds.newton import coordinate_box
+from locsolve.certify import NO, UNIQUE, Certificate, certify, gauge_solution
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
@@ -323,7 +322,7 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
               continuum: str | None = None) -> Solution:
     """The hull of ``members``, embedded; when the hull's embedding misses an input range, the
     best embedding of its first members (the hull is larger than the solution set).  Then its
-    certificate (:mod:`locsolve.bnp.certify`): a certified solution reports the configuration
+    certificate (:mod:`locsolve.certify.certificate`): a certified solution reports the configuration
     the certificate is about."""
     scale = setup.scale
     lo = np.min([b.lower for b in members], axis=0) * scale
@@ -373,7 +372,7 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     cert = _certificate(problem, setup, members, lo, hi, first, continuum)
     if cert.coordinates is not None:
         X = cert.coordinates
-    # one frame for every solution (locsolve/bnp/gauge.py), the certificate carried along
+    # one frame for every solution (locsolve/certify/gauge.py), the certificate carried along
     X, cert = gauge_solution(problem, lo, hi, X, cert, orientations=(
         problem.orientations if setup.options.orientation else ()))
     res = residual(X, problem.lower, problem.upper)

@@ -33,6 +33,7 @@ from locsolve.embed import (
 )
 from locsolve.flips import Flip, find_flips, flip_simplices
 from locsolve.graph import edges, required_rank, rigidity_matrix
+from locsolve.numerics import DAMPING, TINY
 
 #: pairs of a box probed for a second configuration (:func:`one_solution`)
 PROBES = 2
@@ -166,7 +167,7 @@ def _fit_points(x: np.ndarray, anchors: np.ndarray, target: np.ndarray, steps: i
         r = (d * d).sum(axis=2) - target
         N = 4.0 * np.einsum("ckp,ckr->cpr", d, d)
         b = 2.0 * np.einsum("ckp,ck->cp", d, r)
-        lam = 1e-9 * np.trace(N, axis1=1, axis2=2) / q + np.finfo(float).tiny
+        lam = DAMPING * np.trace(N, axis1=1, axis2=2) / q + TINY
         N = N + lam[:, None, None] * np.eye(q)
         with np.errstate(invalid="ignore", over="ignore"):
             try:

@@ -54,7 +54,7 @@ class Solution:
     residual: float  # largest violation of an input range by the coordinates (squared units)
     signs: tuple[int, ...]  # sigma realized by the coordinates, one per problem orientation
     boxes: int = 1  # solution boxes merged into this one
-    #: what is proved (bnp/certify.py): "unique" (exactly one configuration in the box, up to
+    #: what is proved (certify/certificate.py): "unique" (exactly one configuration in the box, up to
     #: congruence), "feasible" (the coordinates meet every range: the box is not empty), "no"
     certified: str = "no"
     #: why nothing is proved (for "no"), "" otherwise

@@ -1,14 +1,18 @@
-"""Small interval helpers on numpy arrays (lo, hi pairs), rounded outward.
+"""Interval arithmetic on numpy arrays, rounded outward: the one home of it.
 
-Rounding: every derived bound is widened by a relative ``REL`` plus an absolute ``atol`` so
-that floating-point error can never cut off a true endpoint (method notes, "Soundness").
+Three forms, each sound: ``(lo, hi)`` pairs widened by a relative ``REL`` plus an absolute
+``atol`` (the projection and smoothing bounds); ``(lo, hi)`` pairs with every operation rounded
+one ulp outward (``iv_*``: the certificates and the uncertainty enclosure); and
+midpoint-radius products with Higham's bounds on the rounding of a dot product
+(:func:`mid_rad`, :func:`mul_real_interval`, :func:`abs_mul`: the Krawczyk steps).  Floating-point
+error can never cut off a true endpoint (method notes, "Soundness").
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from locsolve.numerics import REL, SLACK
+from locsolve.numerics import REL, SLACK, TINY, U
 
 
 def widen(lo, hi, atol=0.0):
@@ -86,3 +90,95 @@ def slack_sqrt_hull(lo, hi, rlo, rhi, slack=SLACK):
     out_lo, out_hi, empty = fallback_hull(lo, hi, (wlo, whi, -whi, -wlo),
                                           (wlo_s, whi_s, -whi_s, -wlo_s))
     return out_lo, out_hi, empty | (rhi < -slack)
+
+
+# --- (lo, hi) pairs, each operation rounded one ulp outward -----------------------------------
+
+def down(x):
+    """The next float toward -inf: a lower bound rounded outward."""
+    return np.nextafter(x, -np.inf)
+
+
+def up(x):
+    """The next float toward +inf: an upper bound rounded outward."""
+    return np.nextafter(x, np.inf)
+
+
+def iv_add(a, b):
+    return down(a[0] + b[0]), up(a[1] + b[1])
+
+
+def iv_sub(a, b):
+    return down(a[0] - b[1]), up(a[1] - b[0])
+
+
+def iv_mul(a, b):
+    p = np.stack([a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]])
+    return down(p.min(axis=0)), up(p.max(axis=0))
+
+
+def iv_sqr(a):
+    lo2, hi2 = a[0] * a[0], a[1] * a[1]
+    hi = up(np.maximum(lo2, hi2))
+    lo = np.where((a[0] <= 0.0) & (a[1] >= 0.0), 0.0,
+                  np.maximum(down(np.minimum(lo2, hi2)), 0.0))
+    return lo, hi
+
+
+def iv_sqdist(Xlo, Xhi, iu, ju):
+    """Enclosure of the squared distances of pairs (iu, ju) over the coordinate box."""
+    s = None
+    for k in range(Xlo.shape[1]):
+        d = iv_sub((Xlo[iu, k], Xhi[iu, k]), (Xlo[ju, k], Xhi[ju, k]))
+        t = iv_sqr(d)
+        s = t if s is None else iv_add(s, t)
+    assert s is not None  # a box has at least one coordinate (dimension >= 1)
+    return np.maximum(s[0], 0.0), s[1]  # a sum of squares: never below 0
+
+
+def iv_det(cols):
+    """Enclosure of det [c_1 ... c_q] for a list of q columns, each a list of q (lo, hi)
+    entries (Laplace expansion along the first column; q <= 3)."""
+    q = len(cols)
+    if q == 1:
+        return cols[0][0]
+    total = None
+    for r in range(q):
+        minor = [[col[i] for i in range(q) if i != r] for col in cols[1:]]
+        term = iv_mul(cols[0][r], iv_det(minor))
+        if r % 2:
+            term = (-term[1], -term[0])
+        total = term if total is None else iv_add(total, term)
+    return total
+
+
+# --- midpoint-radius products (Rump 1999; Higham 2002, Sec. 3.1) ------------------------------
+
+def mid_rad(lo, hi):
+    """Midpoint and a radius that covers [lo, hi] despite rounding."""
+    c = 0.5 * (lo + hi)
+    r = np.maximum(hi - c, c - lo)
+    return c, r * (1.0 + 4.0 * U) + TINY
+
+
+def mul_real_interval(M, bc, br):
+    """Real ``M`` times the midpoint-radius interval ``bc ± br`` (vector or matrix): a midpoint
+    and a radius that covers the exact product and the rounding of both.
+
+    With ``L`` the inner dimension and ``gamma_L = L u / (1 - L u)`` (Higham 2002, Sec. 3.1):
+    ``|fl(M bc) - M bc| <= gamma_L |M| |bc|`` and each computed product of non-negative
+    factors is at least ``(1 - gamma_L)`` times the exact one, so ``(|M| br + g |M| |bc|)
+    (1 + g)`` with ``g = 2 (L + 3) u`` bounds the radius despite the rounding of ``|M| br``
+    itself (which a factor of a few u alone does not cover for L in the hundreds); plus one
+    underflow per product term.  ``1 + g`` is exact (g an even multiple of u)."""
+    L = M.shape[-1]
+    g = 2.0 * (L + 3) * U
+    A = np.abs(M)
+    return M @ bc, (A @ br + g * (A @ np.abs(bc))) * (1.0 + g) + (L + 1) * TINY
+
+
+def abs_mul(A, b):
+    """An upper bound of the exact ``A @ b`` for non-negative ``A`` and ``b``."""
+    L = A.shape[-1]
+    g = 2.0 * (L + 3) * U
+    return (A @ b) * (1.0 + g) + (L + 1) * TINY

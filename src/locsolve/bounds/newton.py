@@ -28,12 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from locsolve.bounds.interval import square_iv, widen
+from locsolve.bounds.interval import abs_mul, mid_rad, mul_real_interval, square_iv, widen
 from locsolve.bounds.projection import axes_of, project
-from locsolve.numerics import ATOL, MIN_AXIS, SLACK, crossed
-
-#: unit roundoff of float64
-U = np.finfo(float).eps / 2
+from locsolve.numerics import ATOL, MIN_AXIS, SLACK, U, crossed
 
 
 @dataclass
@@ -52,7 +49,7 @@ def _axis_index(m: int, a: int | np.integer, b: int | np.integer) -> int:
     return int(np.flatnonzero((aa == min(a, b)) & (bb == max(a, b)))[0])
 
 
-def _side(abs_lo, abs_hi, ref_lo, ref_hi, s_lo, s_hi):
+def y_sides(abs_lo, abs_hi, ref_lo, ref_hi, s_lo, s_hi):
     """Which signs of ``y`` (|y| in [abs_lo, abs_hi]) fit the projected squared distance
     ``s`` to the reference (at +[ref_lo, ref_hi]): (same side possible, opposite possible)."""
     same_lo, same_hi = square_iv(abs_lo - ref_hi, abs_hi - ref_lo)
@@ -62,7 +59,7 @@ def _side(abs_lo, abs_hi, ref_lo, ref_hi, s_lo, s_hi):
     return same, opposite
 
 
-def _signed(abs_lo, abs_hi, same, opposite):
+def signed_y(abs_lo, abs_hi, same, opposite):
     """y from |y| and its possible sides (both or neither: the whole symmetric range)."""
     lo = np.where(same & ~opposite, abs_lo, -abs_hi)
     hi = np.where(opposite & ~same, -abs_lo, abs_hi)
@@ -123,42 +120,12 @@ def _last_axis(line_lo, line_hi, points, Xlo, Xhi, free, *, axis: int) -> int | 
         free[points, axis] = True
         return None
     a_lo, a_hi = np.sqrt(np.maximum(H_lo, 0.0)), np.sqrt(np.maximum(H_hi, 0.0))
-    same, opposite = _side(a_lo, a_hi, a_lo[r], a_hi[r], line_lo[1 + r, 1:], line_hi[1 + r, 1:])
+    same, opposite = y_sides(a_lo, a_hi, a_lo[r], a_hi[r], line_lo[1 + r, 1:], line_hi[1 + r, 1:])
     same[r], opposite[r] = True, False  # the gauge: the reference point is on the + side
-    y_lo, y_hi = _signed(a_lo, a_hi, same, opposite)
+    y_lo, y_hi = signed_y(a_lo, a_hi, same, opposite)
     Xlo[points, axis], Xhi[points, axis] = widen(y_lo, y_hi, ATOL)
     free[points, axis] = True
     return int(points[r])
-
-
-def _mid_rad(lo, hi):
-    """Midpoint and a radius that covers [lo, hi] despite rounding."""
-    c = 0.5 * (lo + hi)
-    r = np.maximum(hi - c, c - lo)
-    return c, r * (1.0 + 4.0 * U) + np.finfo(float).tiny
-
-
-def _mul_real_interval(M, bc, br):
-    """Real ``M`` times the midpoint-radius interval ``bc ± br`` (vector or matrix): a midpoint
-    and a radius that covers the exact product and the rounding of both.
-
-    With ``L`` the inner dimension and ``gamma_L = L u / (1 - L u)`` (Higham 2002, Sec. 3.1):
-    ``|fl(M bc) - M bc| <= gamma_L |M| |bc|`` and each computed product of non-negative
-    factors is at least ``(1 - gamma_L)`` times the exact one, so ``(|M| br + g |M| |bc|)
-    (1 + g)`` with ``g = 2 (L + 3) u`` bounds the radius despite the rounding of ``|M| br``
-    itself (which a factor of a few u alone does not cover for L in the hundreds); plus one
-    underflow per product term.  ``1 + g`` is exact (g an even multiple of u)."""
-    L = M.shape[-1]
-    g = 2.0 * (L + 3) * U
-    A = np.abs(M)
-    return M @ bc, (A @ br + g * (A @ np.abs(bc))) * (1.0 + g) + (L + 1) * np.finfo(float).tiny
-
-
-def _abs_mul(A, b):
-    """An upper bound of the exact ``A @ b`` for non-negative ``A`` and ``b``."""
-    L = A.shape[-1]
-    g = 2.0 * (L + 3) * U
-    return (A @ b) * (1.0 + g) + (L + 1) * np.finfo(float).tiny
 
 
 def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12):
@@ -186,7 +153,7 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
         s_c = np.einsum("pk,pk->p", d, d)
         err = 4.0 * (q + 2) * U * s_c + np.finfo(float).tiny
         F_lo, F_hi = s_c - err - S_hi, s_c + err - S_lo
-        Fc, Fr = _mid_rad(F_lo, F_hi)
+        Fc, Fr = mid_rad(F_lo, F_hi)
         # Jacobian rows: d s_ij / d x_i = 2 (x_i - x_j), d / d x_j = -2 (x_i - x_j)
         Jmid = np.zeros((len(iu), n, q))
         rows = np.arange(len(iu))
@@ -204,7 +171,7 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
         # (outward: a difference rounds by u of its value, more than the radius covers)
         DX_lo = np.nextafter(Xlo[iu] - Xhi[ju], -np.inf)
         DX_hi = np.nextafter(Xhi[iu] - Xlo[ju], np.inf)
-        Dc, Dr = _mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
+        Dc, Dr = mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
         Jc = np.zeros((len(iu), n, q))
         Jr = np.zeros((len(iu), n, q))
         Jc[rows, iu], Jr[rows, iu] = Dc, Dr
@@ -212,16 +179,16 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
         Jc = Jc.reshape(len(iu), n * q)[:, cols]
         Jr = Jr.reshape(len(iu), n * q)[:, cols]
         # R = I - M J(X)
-        Rc, Rr = _mul_real_interval(M, Jc, Jr)
+        Rc, Rr = mul_real_interval(M, Jc, Jr)
         Rc = np.eye(k) - Rc
         Rr = (Rr + 4.0 * U * np.abs(Rc)) * (1.0 + 4.0 * U)
         # v = X - c on the free coordinates
         cf = c.ravel()[cols]
-        vc, vr = _mid_rad(Xlo.ravel()[cols] - cf, Xhi.ravel()[cols] - cf)
+        vc, vr = mid_rad(Xlo.ravel()[cols] - cf, Xhi.ravel()[cols] - cf)
         # K = c - M F(c) + R v
-        mf_c, mf_r = _mul_real_interval(M, Fc, Fr)
-        rv_c, rv_r = _mul_real_interval(Rc, vc, vr)
-        rv_r = rv_r + _abs_mul(Rr, np.abs(vc) + vr)
+        mf_c, mf_r = mul_real_interval(M, Fc, Fr)
+        rv_c, rv_r = mul_real_interval(Rc, vc, vr)
+        rv_r = rv_r + abs_mul(Rr, np.abs(vc) + vr)
         Kc = cf - mf_c + rv_c
         Kr = (mf_r + rv_r) * (1.0 + 8.0 * U) + 4.0 * U * (np.abs(cf) + np.abs(mf_c)
                                                           + np.abs(rv_c))

@@ -102,7 +102,7 @@ def _fill(f: h5py.File, result) -> None:
     g.create_dataset("boxes", data=np.array([s.boxes for s in sols], dtype=np.int64))
     nsig = len(p.orientations)
     g.create_dataset("signs", data=np.array([s.signs for s in sols], dtype=np.int8).reshape(k, nsig))
-    # certificates (bnp/certify.py): an addition within format_version 1
+    # certificates (certify/certificate.py): an addition within format_version 1
     g.create_dataset("certified", data=np.array([s.certified for s in sols], dtype=object),
                      shape=(k,), dtype=_STR)
     g.create_dataset("certified_reason",

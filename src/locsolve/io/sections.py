@@ -434,7 +434,7 @@ EXPECT_OPTIONS = {
     "max_empty_boxes": _nonnegative_int,
     "max_boxes": _positive_int,
     "truth_in_solution": Reader.boolean,
-    # every solution certified: all (unique or feasible), unique, or feasible (bnp/certify.py)
+    # every solution certified: all (unique or feasible), unique, or feasible (certify/certificate.py)
     "certified": _choice("all", "unique", "feasible"),
     "rmse": _rmse,
     "methods": _methods,

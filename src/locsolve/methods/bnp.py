@@ -14,7 +14,7 @@ options take precedence, in that order.  Other options (``tolerance``, ``project
 ``boxes`` (boxes processed), ``solutions``, ``stop_reason`` / ``infeasible_reason``,
 ``tolerance``, ``largest_residual`` (largest violation of an input range by a solution's
 coordinates, squared units) and ``certified`` (how many solutions are ``unique``,
-``feasible`` and ``no``: bnp/certify.py).  An infeasible problem is an ``ok`` estimate without
+``feasible`` and ``no``: certify/certificate.py).  An infeasible problem is an ``ok`` estimate without
 coordinates: "no configuration" is the solver's answer, not a breakdown.
 
 Not applicable: a measurement graph that is not generically rigid in the problem's

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from locsolve.bnp.motion import moved_radius
+from locsolve.certify.motion import moved_radius
 
 #: a point within this fraction of the configuration's size of the origin (or of the line of
 #: the earlier roles) does not take a role
@@ -154,13 +154,13 @@ def _same_distances_exactly(X: np.ndarray, Y: np.ndarray) -> bool:
 
 def gauge_solution(problem, lower, upper, X, cert, *, orientations=()):
     """``(X, cert)`` of one solution moved into the gauge, its certificate carried along
-    (``cert`` a :class:`locsolve.bnp.certify.Certificate`; its ``coordinates`` are not used):
+    (``cert`` a :class:`locsolve.certify.certificate.Certificate`; its ``coordinates`` are not used):
 
     * nothing proved: just moved;
     * an enclosure (radius > 0): the radius grows by :func:`carried_radius`;
     * a witness (radius 0, "the coordinates are it"): kept as a witness when the motion is
       exact (a signed permutation with the same squared distances in rational arithmetic),
-      else proved again where it now is (interval data: :func:`locsolve.bnp.certify.certify`
+      else proved again where it now is (interval data: :func:`locsolve.certify.certificate.certify`
       of the moved coordinates, which are returned as proved or pulled a rounding's width),
       else (exact data) an enclosure of radius :func:`carried_radius`.
 
@@ -169,7 +169,7 @@ def gauge_solution(problem, lower, upper, X, cert, *, orientations=()):
     """
     from dataclasses import replace
 
-    from locsolve.bnp.certify import FEASIBLE, NO, certify
+    from locsolve.certify.certificate import FEASIBLE, NO, certify
     from locsolve.embed import orientation_sign
 
     X = np.asarray(X, dtype=np.float64)

@@ -1,15 +1,15 @@
 """How far a rigid motion computed in floating point moves a certificate's enclosure.
 
 A certificate says each coordinate is within a radius of a proved configuration; moving the
-coordinates (into the common frame, :mod:`locsolve.bnp.gauge`, or onto the anchors,
-:mod:`locsolve.bnp.certify`) must grow that radius by what the motion mixes and rounds.
+coordinates (into the common frame, :mod:`locsolve.certify.gauge`, or onto the anchors,
+:mod:`locsolve.certify.certificate`) must grow that radius by what the motion mixes and rounds.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-_U = np.finfo(float).eps / 2
+from locsolve.numerics import U
 
 
 def moved_radius(X: np.ndarray, B: np.ndarray, radius: float, *, origin=None, shift=None,
@@ -33,9 +33,9 @@ def moved_radius(X: np.ndarray, B: np.ndarray, radius: float, *, origin=None, sh
     orth = float(np.abs(B.T @ B - np.eye(q)).sum())  # >= the spectral norm of B^T B - I
     mix = float(np.abs(B).sum(axis=0).max()) + orth
     # |fl((x - o) B) - (x - o) Q| <= q D (|B - Q| + (q + 2) u max|B|), |B - Q| <= |B^T B - I|
-    rounding = q * D * (orth + 4 * (q + 2) * _U * float(np.abs(B).max())) + 4 * _U * D
+    rounding = q * D * (orth + 4 * (q + 2) * U * float(np.abs(B).max())) + 4 * U * D
     if shift is not None:  # the rounding of the sum: u of it, at most |P B| + |shift|
         top = float(np.abs(P @ B).max()) + float(np.abs(shift).max())
-        rounding += 4 * _U * top * (1 + 4 * (q + 2) * _U)
-    bound = (radius * mix + 2.0 * rounding + zeroed) * (1 + 8 * _U)
+        rounding += 4 * U * top * (1 + 4 * (q + 2) * U)
+    bound = (radius * mix + 2.0 * rounding + zeroed) * (1 + 8 * U)
     return float(np.nextafter(bound, np.inf))

@@ -32,7 +32,7 @@ module proves, for one box, one of
     dyadic grid) whose squared distances, in exact rational arithmetic, equal every exact
     value and lie in every other range, with the signs exact too (data such as integer
     distances on a line); else a configuration rebuilt by trilateration in exact arithmetic
-    (:mod:`locsolve.bnp.algebraic`: rationals, and a tower of square roots for a point at an
+    (:mod:`locsolve.certify.algebraic`: rationals, and a tower of square roots for a point at an
     irrational height over its parents; in 2-D each point from two placed ones, in 3-D from
     three), reported as floats with a radius covering their rounding.  Otherwise it is
     ``no``, with the reason "at most one".
@@ -80,19 +80,27 @@ from fractions import Fraction
 
 import numpy as np
 
-from locsolve.bnp.algebraic import exact_values, planar_witness, spatial_witness
-from locsolve.bnp.motion import moved_radius
-from locsolve.bounds.interval import widen
-from locsolve.bounds.newton import _abs_mul, _mul_real_interval, _side, _signed, coordinate_box
+from locsolve.bounds.interval import (
+    abs_mul,
+    down,
+    iv_det,
+    iv_sqdist,
+    iv_sub,
+    mid_rad,
+    mul_real_interval,
+    up,
+    widen,
+)
+from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
+from locsolve.certify.algebraic import exact_values, planar_witness, spatial_witness
+from locsolve.certify.motion import moved_radius
 from locsolve.embed import embed_box, orientation_sign, reflect, squared_distances
-from locsolve.numerics import ATOL, MIN_AXIS
+from locsolve.numerics import ATOL, DAMPING, MIN_AXIS, TINY, U
 
 UNIQUE, FEASIBLE, NO = "unique", "feasible", "no"
 #: the values of ``Solution.certified``
 KINDS = (UNIQUE, FEASIBLE, NO)
 
-U = np.finfo(float).eps / 2
-TINY = np.finfo(float).tiny
 #: a selected square subsystem whose Jacobian is worse conditioned than this is "singular"
 MAX_CONDITION = 1e12
 #: fractions of a range's width kept clear of its ends when a witness is pulled into it
@@ -113,75 +121,6 @@ class Certificate:
 
 def _no(reason: str) -> Certificate:
     return Certificate(NO, reason)
-
-
-# --- outward-rounded interval arithmetic on (lo, hi) arrays ---------------------------------
-
-def _dn(x):
-    return np.nextafter(x, -np.inf)
-
-
-def _up(x):
-    return np.nextafter(x, np.inf)
-
-
-def iv_add(a, b):
-    return _dn(a[0] + b[0]), _up(a[1] + b[1])
-
-
-def iv_sub(a, b):
-    return _dn(a[0] - b[1]), _up(a[1] - b[0])
-
-
-def iv_mul(a, b):
-    p = np.stack([a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]])
-    return _dn(p.min(axis=0)), _up(p.max(axis=0))
-
-
-def iv_sqr(a):
-    lo2, hi2 = a[0] * a[0], a[1] * a[1]
-    hi = _up(np.maximum(lo2, hi2))
-    lo = np.where((a[0] <= 0.0) & (a[1] >= 0.0), 0.0,
-                  np.maximum(_dn(np.minimum(lo2, hi2)), 0.0))
-    return lo, hi
-
-
-def iv_sqdist(Xlo, Xhi, iu, ju):
-    """Enclosure of the squared distances of pairs (iu, ju) over the coordinate box."""
-    s = None
-    for k in range(Xlo.shape[1]):
-        d = iv_sub((Xlo[iu, k], Xhi[iu, k]), (Xlo[ju, k], Xhi[ju, k]))
-        t = iv_sqr(d)
-        s = t if s is None else iv_add(s, t)
-    assert s is not None  # a box has at least one coordinate (dimension >= 1)
-    return np.maximum(s[0], 0.0), s[1]  # a sum of squares: never below 0
-
-
-def iv_det(cols):
-    """Enclosure of det [c_1 ... c_q] for a list of q columns, each a list of q (lo, hi)
-    entries (Laplace expansion along the first column; q <= 3)."""
-    q = len(cols)
-    if q == 1:
-        return cols[0][0]
-    total = None
-    for r in range(q):
-        minor = [[col[i] for i in range(q) if i != r] for col in cols[1:]]
-        term = iv_mul(cols[0][r], iv_det(minor))
-        if r % 2:
-            term = (-term[1], -term[0])
-        total = term if total is None else iv_add(total, term)
-    return total
-
-
-def _midrad(lo, hi):
-    c = 0.5 * (lo + hi)
-    return c, _up(np.maximum(_up(hi - c), _up(c - lo)))
-
-
-#: real ``M`` times a midpoint-radius interval, and an upper bound of a non-negative product:
-#: the rigorous forms shared with the search's Krawczyk contractor
-_mv = _mul_real_interval
-_abs_mv = _abs_mul
 
 
 # --- the square system -----------------------------------------------------------------------
@@ -250,7 +189,7 @@ class _System:
             Jlo[rows[m], ci[m]], Jhi[rows[m], ci[m]] = 2.0 * dlo[m], 2.0 * dhi[m]
             m = cj >= 0
             Jlo[rows[m], cj[m]], Jhi[rows[m], cj[m]] = -2.0 * dhi[m], -2.0 * dlo[m]
-        return _midrad(Jlo, Jhi)
+        return mid_rad(Jlo, Jhi)
 
     def krawczyk(self, z, M, lo, hi):
         """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
@@ -258,35 +197,35 @@ class _System:
         k = self.k
         Xz = self.full(z)
         s_lo, s_hi = iv_sqdist(Xz, Xz, self.pairs[:, 0], self.pairs[:, 1])
-        fc, fr = _midrad(_dn(s_lo - self.rhs), _up(s_hi - self.rhs))
+        fc, fr = mid_rad(down(s_lo - self.rhs), up(s_hi - self.rhs))
         Jc, Jr = self._interval_jacobian(lo, hi)
-        MJc, MJr = _mv(M, Jc, Jr)
+        MJc, MJr = mul_real_interval(M, Jc, Jr)
         Rc = np.eye(k) - MJc
         Rr = (MJr + U * np.abs(Rc)) * (1.0 + 4 * U) + TINY
-        vc, vr = _midrad(_dn(lo - z), _up(hi - z))
-        Rv_c, Rv_r = _mv(Rc, vc, np.zeros(k))
-        Rv_r = Rv_r + _abs_mv(np.abs(Rc), vr) + _abs_mv(Rr, _up(np.abs(vc) + vr))
-        mc, mr = _mv(M, fc, fr)
+        vc, vr = mid_rad(down(lo - z), up(hi - z))
+        Rv_c, Rv_r = mul_real_interval(Rc, vc, np.zeros(k))
+        Rv_r = Rv_r + abs_mul(np.abs(Rc), vr) + abs_mul(Rr, up(np.abs(vc) + vr))
+        mc, mr = mul_real_interval(M, fc, fr)
         Kc = (z - mc) + Rv_c
         Kr = ((mr + Rv_r) * (1.0 + 8 * U)
               + 4 * U * (np.abs(z) + np.abs(mc) + np.abs(Rv_c)) + TINY)
-        norm = float(np.max(_abs_mv(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
-        return (_dn(Kc - Kr), _up(Kc + Kr)), _up(norm * (1.0 + 4 * U))
+        norm = float(np.max(abs_mul(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
+        return (down(Kc - Kr), up(Kc + Kr)), up(norm * (1.0 + 4 * U))
 
 
 def _existence(system: _System, z, M, rounds: int = 8):
     """A box ``Y`` around ``z`` with ``K(Y)`` inside its interior (epsilon-inflation), and that
     ``K(Y)``; None when none was found."""
     rho = 16 * np.abs(M @ system.residual(z)) + 64 * U * (1.0 + np.abs(z))
-    lo, hi = _dn(z - rho), _up(z + rho)
+    lo, hi = down(z - rho), up(z + rho)
     for _ in range(rounds):
         (klo, khi), _ = system.krawczyk(z, M, lo, hi)
         if (klo > lo).all() and (khi < hi).all():
             return (lo, hi), (klo, khi)
         # inflate around the image (Rump's epsilon-inflation)
-        c, r = _midrad(np.minimum(klo, lo), np.maximum(khi, hi))
-        r = _up(r * 1.5 + 16 * U * (1.0 + np.abs(c)))
-        lo, hi = _dn(c - r), _up(c + r)
+        c, r = mid_rad(np.minimum(klo, lo), np.maximum(khi, hi))
+        r = up(r * 1.5 + 16 * U * (1.0 + np.abs(c)))
+        lo, hi = down(c - r), up(c + r)
         # diverging (no zero near z, or too ill-conditioned): a NaN or an overflow fails
         # every comparison above, and a large box is no longer "around z"
         if not (r <= 1e-3 * (1.0 + np.abs(z))).all():
@@ -347,8 +286,8 @@ def _coordinate_box_1d(lo, hi):
     others = np.array([i for i in range(n) if i not in (a, b)], dtype=np.intp)
     if others.size:
         a_lo, a_hi = np.sqrt(np.maximum(lo[a, others], 0.0)), np.sqrt(np.maximum(hi[a, others], 0.0))
-        same, opposite = _side(a_lo, a_hi, blo, bhi, lo[b, others], hi[b, others])
-        y_lo, y_hi = _signed(a_lo, a_hi, same, opposite)
+        same, opposite = y_sides(a_lo, a_hi, blo, bhi, lo[b, others], hi[b, others])
+        y_lo, y_hi = signed_y(a_lo, a_hi, same, opposite)
         Xlo[others, 0], Xhi[others, 0] = widen(y_lo, y_hi, ATOL)
         free[others, 0] = True
     return Xlo, Xhi, free, (int(a), int(b))
@@ -503,7 +442,7 @@ def _gauss_newton_step(X, iu, ju, r_of_s, sw):
     J[rows, ju] = -2.0 * d * sw[:, None]
     J = J.reshape(len(iu), n * q)
     N = J.T @ J
-    lam = 1e-9 * float(np.trace(N)) / (n * q) + TINY
+    lam = DAMPING * float(np.trace(N)) / (n * q) + TINY
     try:
         step = np.linalg.solve(N + lam * np.eye(n * q), -(J.T @ r))
     except np.linalg.LinAlgError:
@@ -627,7 +566,7 @@ def _pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None):
         if free is not None:
             N, rhs = N[np.ix_(free, free)], rhs[free]
         m = N.shape[0]
-        lam = 1e-9 * float(np.trace(N)) / m + TINY
+        lam = DAMPING * float(np.trace(N)) / m + TINY
         try:
             step = np.linalg.solve(N + lam * np.eye(m), -rhs)
         except np.linalg.LinAlgError:
@@ -825,7 +764,7 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
 def _align(X: np.ndarray, anchors, radius: float = 0.0) -> tuple[np.ndarray, float]:
     """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and the radius of the
     aligned coordinates, given ``radius`` for X: each within it of an exact rigid motion of
-    the proved configuration (:func:`locsolve.bnp.motion.moved_radius`: the rotation's mixing
+    the proved configuration (:func:`locsolve.certify.motion.moved_radius`: the rotation's mixing
     of the coordinates, the rounding of the transform and the departure of the computed
     rotation from an orthogonal one)."""
     if not anchors:
@@ -932,7 +871,7 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     if fails is not None:
         return _no(f"the proved configuration is not shown inside the box ({fails}: its "
                    "enclosure reaches past the box's range or an orientation)")
-    c, r = _midrad(klo, khi)
+    c, r = mid_rad(klo, khi)
     rest = exact.copy()
     rest[chosen] = False
     Zc = system.full(c)
@@ -955,7 +894,7 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     W = _exact_witness(Zc * length, checks)
     if W is not None:
         return Certificate(kind, "", W, 0.0)
-    radius = float(_up(np.max(r) * length)) if r.size else 0.0
+    radius = float(up(np.max(r) * length)) if r.size else 0.0
     return Certificate(kind, "", Zc * length, radius)
 
 
@@ -976,7 +915,7 @@ def _two_squares(N: int) -> list[tuple[int, int]]:
 
 
 def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
-    """Frames for :func:`locsolve.bnp.algebraic.planar_witness`: ``(a0, b0, start)`` for the
+    """Frames for :func:`locsolve.certify.algebraic.planar_witness`: ``(a0, b0, start)`` for the
     exact pairs with the smallest squared lengths from which trilateration reaches every
     point, b0 at rational coordinates when the squared length is a sum of two squares
     (``start``), else on the x axis (``None``)."""
@@ -994,7 +933,7 @@ def _frames(checks: _Checks, n: int, starts_tried: int = 3) -> list:
 
 
 def _triangles(checks: _Checks, n: int, tried: int = 3) -> list:
-    """Frames for :func:`locsolve.bnp.algebraic.spatial_witness`: triangles of exact pairs
+    """Frames for :func:`locsolve.certify.algebraic.spatial_witness`: triangles of exact pairs
     (smallest sides first) from which placing each next point from three placed ones reaches
     every point."""
     value = exact_values(checks)
