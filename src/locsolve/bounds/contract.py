@@ -9,16 +9,16 @@ necessary condition, so their intersection is too).  The compiled kernel
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from locsolve.bounds import kernel
+from locsolve.bounds.contractors import Contractor, Krawczyk, Smoothing, Sweep
 from locsolve.bounds.line import reduce_line
-from locsolve.bounds.newton import krawczyk
 from locsolve.bounds.projection import axes_of, backproject, project
-from locsolve.bounds.smoothing import Conflict, smooth
+from locsolve.bounds.smoothing import Conflict
 from locsolve.numerics import MIN_AXIS, crossed
 
 
@@ -399,7 +399,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              floor: float | np.ndarray,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
              newton_width: float = 0.1, cycle_stall: float | None = None,
-             focus: tuple[int, int] | None = None) -> Contraction:
+             focus: tuple[int, int] | None = None,
+             extra: Sequence[Contractor] = ()) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width (with a
     subset of the axes per sweep, smoothing runs four times a cycle of sweeps).
 
@@ -415,7 +416,12 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     also ends after a full cycle of the axes (``plan.parts()`` sweeps) that shrank the box's
     ranges by less than this fraction of their widths on average; bisection then pays more
     than further cycles (None: only the per-range rule).  Ending early is always sound.
+
+    The reductions are the contractors of :mod:`locsolve.bounds.contractors` (smoothing, the
+    projection sweep, Krawczyk); ``extra`` contractors run after every sweep, in order, and
+    count towards its shrink (a new sound reduction plugs in there).
     """
+    smoothing, projection, newton = Smoothing(), Sweep(plan), Krawczyk(plan.dimension)
     lo, hi = lower.copy(), upper.copy()
     sweeps = quiet = newton_steps = 0
     parts = plan.parts()
@@ -431,9 +437,10 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     every = max(1, parts // 4)
     while True:
         if sweeps % every == 0:
-            lo, hi, conflict = smooth(lo, hi)
-            if conflict is not None:
-                return Contraction(lo, hi, True, sweeps, conflict, newton=newton_steps)
+            smoothed = smoothing(lo, hi)
+            lo, hi = smoothed.lower, smoothed.upper
+            if smoothed.empty:
+                return Contraction(lo, hi, True, sweeps, smoothed.conflict, newton=newton_steps)
         if sweeps >= max_sweeps:
             return Contraction(lo, hi, False, sweeps, newton=newton_steps)
         if stop is not None and stop():
@@ -446,12 +453,18 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
                     return Contraction(lo, hi, False, sweeps, newton=newton_steps)
             cycle_w = hi - lo
         if sweeps < offset:
-            nlo, nhi, empty = sweep(plan, lo, hi, axes=first)
+            swept = projection(lo, hi, axes=first)
         else:
-            nlo, nhi, empty = sweep(plan, lo, hi, part=sweeps - offset)
+            swept = projection(lo, hi, part=sweeps - offset)
         sweeps += 1
-        if empty:  # the box the sweep emptied (what it made of it means nothing)
+        if swept.empty:  # the box the sweep emptied (what it made of it means nothing)
             return Contraction(lo, hi, True, sweeps, newton=newton_steps)
+        nlo, nhi = swept.lower, swept.upper
+        for contractor in extra:
+            more = contractor(nlo, nhi)
+            if more.empty:
+                return Contraction(lo, hi, True, sweeps, newton=newton_steps)
+            nlo, nhi = more.lower, more.upper
         shrink = _shrink(hi - lo, nhi - nlo, floor)
         lo, hi = nlo, nhi
         if shrink is None:
@@ -459,9 +472,9 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         width = float((hi - lo).max())
         if (newton_slow is not None and shrink < newton_slow and width <= retry
                 and plan.levels > 0):
-            step = krawczyk(lo, hi, plan.dimension)
+            step = newton(lo, hi)
             gain = None
-            if step is not None:
+            if step.applied:
                 newton_steps += step.steps
                 if step.empty:
                     return Contraction(lo, hi, True, sweeps, newton=newton_steps)

@@ -1,0 +1,94 @@
+"""Contractors: each a sound reduction of a box of squared distances, behind one signature.
+
+A contractor takes ``(lower, upper)`` (n x n, internal units) and returns a :class:`Step`:
+the reduced box, whether it is empty, and what it did.  Sound means that every configuration
+whose squared distances lie in the box also lies in the result (an empty result: there is
+none).  :func:`locsolve.bounds.contract.contract` composes them to a fixpoint (as Ibex's
+``CtcCompo`` and ``CtcFixPoint`` do): smoothing, the projection sweep, the Krawczyk step, and
+any ``extra`` contractors after each sweep, so a new reduction is a class here and an entry in
+that list, not an edit of the loop.
+
+- :class:`Smoothing`: the triangle inequalities (``bounds.smoothing``);
+- :class:`Sweep`: one pass of the projection combinations of a plan, or a part of them
+  (``bounds.contract.sweep``, the compiled kernel behind it where it is built);
+- :class:`Krawczyk`: the interval Newton step on gauge-fixed coordinates (``bounds.newton``);
+  it does not apply to every box (``Step.applied`` False: the box unchanged).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from locsolve.bounds.newton import krawczyk
+from locsolve.bounds.smoothing import Conflict, smooth
+
+if TYPE_CHECKING:
+    from locsolve.bounds.contract import Plan
+
+
+@dataclass
+class Step:
+    lower: np.ndarray
+    upper: np.ndarray
+    #: no configuration in the box (then ``lower``/``upper`` mean nothing)
+    empty: bool
+    #: False where the contractor does not apply to this box (the box is returned as it was)
+    applied: bool = True
+    #: the triangle that emptied the box, when smoothing did
+    conflict: Conflict | None = None
+    #: inner iterations (Krawczyk steps)
+    steps: int = 0
+
+
+class Contractor(Protocol):
+    """``(lower, upper) -> Step``: a sound reduction of the box."""
+
+    name: str
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step: ...
+
+
+class Smoothing:
+    """Bound smoothing (Porta et al. 2016, Sec. 4.1: the triangle inequalities)."""
+
+    name = "smoothing"
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
+        lo, hi, conflict = smooth(lower, upper)
+        return Step(lo, hi, conflict is not None, conflict=conflict)
+
+
+class Sweep:
+    """One sweep of the projection combinations of ``plan`` (Sec. 4.2): all of them, part
+    ``part`` of them when the plan takes a subset of the axes per sweep, or the first-level
+    ``axes`` given."""
+
+    name = "projection"
+
+    def __init__(self, plan: Plan):
+        self.plan = plan
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray, *, part: int = 0,
+                 axes: np.ndarray | None = None) -> Step:
+        from locsolve.bounds.contract import sweep  # the sweep lives with its plan
+
+        lo, hi, empty = sweep(self.plan, lower, upper, part=part, axes=axes)
+        return Step(lo, hi, bool(empty))
+
+
+class Krawczyk:
+    """The Krawczyk step in ``dimension`` (``bounds.newton.krawczyk``)."""
+
+    name = "newton"
+
+    def __init__(self, dimension: int):
+        self.dimension = dimension
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
+        step = krawczyk(lower, upper, self.dimension)
+        if step is None:
+            return Step(lower, upper, False, applied=False)
+        return Step(step.lower, step.upper, step.empty, steps=step.steps)
