@@ -14,8 +14,8 @@ from locsolve import errors
 from locsolve.anchors import SLACK, conflicts, fold, frame_fixed, trilaterate
 from locsolve.cli import main
 from locsolve.describe import describe
-from locsolve.io import dump_problem, loads_problem
-from locsolve.problem import Problem, problems_equal
+from locsolve.io import dump_problem, loads_problem, problems_equal
+from locsolve.problem import Problem
 
 TEXT = """\
 locsolve: 1

@@ -96,8 +96,8 @@ def test_projection_ranges_are_exact(x, y, D, wx, wy, wD):
 @SETTINGS
 @given(seed=st.integers(0, 10**6), k=st.integers(1, 40), spread=st.sampled_from([0.5, 2.0, 8.0]))
 def test_merge_of_touching_boxes_matches_pairwise_reference(seed, k, spread):
+    from locsolve.bnp.box import Box
     from locsolve.bnp.finish import touching_groups
-    from locsolve.bnp.search import Box
     from reference import merge_loop
 
     rng = np.random.default_rng(seed)

@@ -14,9 +14,10 @@ import pytest
 
 from locsolve import generate
 from locsolve.bnp import Status, solve
+from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
-from locsolve.bnp.search import Box, Budget, search
+from locsolve.bnp.search import Budget, search
 from locsolve.bnp.split import split_solve
 from locsolve.bounds.contract import contract
 from locsolve.executors import executor

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from locsolve.bounds.contract import contract, make_plan, sweep
-from locsolve.bounds.contractors import Contractor, Krawczyk, Smoothing, Step, Sweep
+from locsolve.bounds.contract import Sweep, contract, make_plan, sweep
+from locsolve.bounds.contractors import Contractor, Krawczyk, Smoothing, Step
 from locsolve.bounds.newton import krawczyk
 from locsolve.bounds.smoothing import smooth
 

@@ -237,9 +237,10 @@ def test_boxes_joined_through_a_pending_box_are_not_keyed_apart():
     solution boxes A and B whose ranges keep it off the line, and a pending box P where it
     may cross the line (a path of configurations runs A -> P -> B).  The keys must come from
     a hull that holds P: one solution (keyed from A and B alone, two)."""
+    from locsolve.bnp.box import Box
     from locsolve.bnp.finish import finish
     from locsolve.bnp.prepare import prepare
-    from locsolve.bnp.search import Box, SearchRecord
+    from locsolve.bnp.search import SearchRecord
     from locsolve.embed import squared_distances
     from locsolve.options import make
 

@@ -185,7 +185,7 @@ def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch
     from pathlib import Path
 
     import locsolve.io.problem_file as problem_file
-    from locsolve.problem import problems_equal
+    from locsolve.io import problems_equal
 
     if problem_file._FAST_LOADER is None:  # PyYAML without libyaml: one composer, nothing to compare
         assert not hasattr(yaml, "CSafeLoader")

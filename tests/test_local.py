@@ -334,7 +334,7 @@ def test_a_refused_box_names_the_pair_to_bisect():
     """A box refused on its first-order widths names the pair furthest beyond its allowance,
     one refused by the pair probe the probed pair, whose bisection at its midpoint puts the
     two configurations in different halves; an accepted box names none."""
-    from locsolve.bnp.search import Box, split
+    from locsolve.bnp.box import Box, split
 
     p, A, B = _two_flips(0.75)
     iu = np.triu_indices(p.n, 1)
@@ -402,9 +402,10 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
     between configurations, and so does point 15's flip: four regions, and no path is found
     between any two (an earlier version, which ended its path where its sweep ended, joined
     three of these pairs)."""
+    from locsolve.bnp.box import Box
     from locsolve.bnp.local import joined
     from locsolve.bnp.prepare import prepare as setup_of
-    from locsolve.bnp.search import Box, Budget, search
+    from locsolve.bnp.search import Budget, search
     from locsolve.options import Options
 
     p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
@@ -466,8 +467,9 @@ def test_a_probe_joined_by_a_path_refuses_nothing(monkeypatch):
     whole search now separates up to 16 configurations there (issue 22; the whole solve no
     longer finishes in a test's time, see the issue's note)."""
     from locsolve.bnp import components
+    from locsolve.bnp.box import Box
     from locsolve.bnp.prepare import prepare as setup_of
-    from locsolve.bnp.search import Box, Budget, search
+    from locsolve.bnp.search import Budget, search
     from locsolve.graph import rigid_components
     from locsolve.options import Options
 

@@ -18,9 +18,9 @@ import pytest
 
 from locsolve._threads import VARIABLES
 from locsolve.bnp import solve
+from locsolve.bnp.box import Box, is_solution, split
 from locsolve.bnp.finish import touching_groups
 from locsolve.bnp.prepare import path_tolerances, prepare
-from locsolve.bnp.search import Box, is_solution, split
 from locsolve.generate import network
 from locsolve.graph import is_connected, rigidity
 from locsolve.io.hdf5 import read_result, write_result

@@ -17,8 +17,8 @@ import locsolve.io
 from cases import CASES, Case
 from locsolve import errors
 from locsolve.anchors import conflicts
-from locsolve.io import dump_problem, load_problem, loads_problem, write_problem
-from locsolve.problem import Bearing, Direction, Orientation, Problem, check_problem, problems_equal
+from locsolve.io import dump_problem, load_problem, loads_problem, problems_equal, write_problem
+from locsolve.problem import Bearing, Direction, Orientation, Problem, check_problem
 
 HEAD = "locsolve: 1\ndimension: 2\npoints: [A, B, C, D]\n"
 
@@ -279,7 +279,7 @@ def test_problems_equal_notices_each_difference() -> None:
     q = loads_problem(dump_problem(p))
     q.source_text, q.path = "other", "elsewhere"
     assert problems_equal(p, q)
-    assert locsolve.io.problems_equal is problems_equal  # the model's, through the io façade
+    assert locsolve.io.problems_equal is problems_equal  # io.equal's, through the io façade
 
 
 def test_dump_refuses_a_problem_no_file_can_hold() -> None:

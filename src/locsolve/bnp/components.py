@@ -22,10 +22,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish, finish_components
 from locsolve.bnp.prepare import Setup, prepare
 from locsolve.bnp.result import Component, Result, Stats, Status
-from locsolve.bnp.search import Box, Budget, search
+from locsolve.bnp.search import Budget, search
 from locsolve.flips import Flip
 from locsolve.graph import Rigidity, is_connected, rigid_components
 from locsolve.options import Options

@@ -17,10 +17,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from locsolve.anchors import trilaterate
+from locsolve.bnp.box import Box, split
 from locsolve.bnp.local import region_key
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
-from locsolve.bnp.search import PENDING, Box, SearchRecord, split
+from locsolve.bnp.search import PENDING, SearchRecord
 from locsolve.bounds.contract import contract
 from locsolve.bounds.newton import coordinate_box
 from locsolve.certify import NO, UNIQUE, Certificate, certify, gauge_solution

@@ -21,6 +21,7 @@ from itertools import combinations
 
 import numpy as np
 
+from locsolve.bnp.box import Box, split
 from locsolve.embed import (
     cholesky_embed,
     kabsch,
@@ -234,7 +235,6 @@ def _plan(n: int, q: int):
 def _no_realization(lower: np.ndarray, upper: np.ndarray, q: int) -> bool:
     """Whether the small box ``[lower, upper]`` is proven to hold no configuration in q
     dimensions: every box of a branch and prune of at most :data:`FLAT_BOXES` is emptied."""
-    from locsolve.bnp.search import Box, split
     from locsolve.bounds.contract import contract
     plan = _plan(len(lower), q)
     floor = 1e-12 * (1.0 + float(upper.max()))

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from locsolve.bnp.box import Box, is_solution, split
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Stats
 from locsolve.bounds.contract import contract
@@ -27,21 +28,6 @@ from locsolve.bounds.explain import explain_empty
 
 #: kinds of search-tree nodes
 SOLUTION, EMPTY, INTERNAL, PENDING = "solution", "empty", "internal", "pending"
-
-
-@dataclass
-class Box:
-    """A box of the search (internal units) and its path from the root."""
-
-    lower: np.ndarray
-    upper: np.ndarray
-    path: tuple[int, ...] = ()
-    #: the range whose bisection made this box (its first sweep takes the axes through its
-    #: ends), None for the root
-    split: tuple[int, int] | None = None
-    #: a configuration inside a solution box that passed the local solution test (internal
-    #: units: its squared distances are in the box), None otherwise
-    point: np.ndarray | None = None
 
 
 @dataclass
@@ -93,39 +79,6 @@ class SearchRecord:
     infeasible_reason: str | None = None
     #: why the search stopped with boxes pending (None when it ran out of boxes)
     stop_reason: str | None = None
-
-
-def split(box: Box, widths: float | np.ndarray | None = None,
-          pair: tuple[int, int] | None = None) -> tuple[Box, Box]:
-    """Bisect the widest range (or the range of ``pair``), measured in distance, at its
-    midpoint in distance.  With per-pair solution ``widths`` (an array), each range's width
-    counts in proportion to the smallest of them over its own (the same choice when every
-    pair has one width)."""
-    lower, upper = box.lower, box.upper
-    dl, dh = np.sqrt(lower), np.sqrt(upper)
-    i: int | np.integer
-    k: int | np.integer
-    if pair is not None and dh[pair] > dl[pair]:
-        i, k = pair
-    else:
-        w = np.triu(dh - dl, 1)
-        if isinstance(widths, np.ndarray):
-            w = w * (widths.min() / widths)
-        i, k = np.unravel_index(int(np.argmax(w)), w.shape)
-    mid = (0.5 * (dl[i, k] + dh[i, k])) ** 2
-    left_hi = upper.copy()
-    left_hi[i, k] = left_hi[k, i] = mid
-    right_lo = lower.copy()
-    right_lo[i, k] = right_lo[k, i] = mid
-    pair = (int(i), int(k))
-    return (Box(lower, left_hi, box.path + (0,), pair),
-            Box(right_lo, upper, box.path + (1,), pair))
-
-
-def is_solution(lower, upper, widths) -> bool:
-    """Every range narrower than its solution width (see README: solution criterion):
-    ``widths`` is one width, or an (n, n) array of them (Setup.widths)."""
-    return bool(np.triu(upper - lower - widths, 1).max() <= 0.0)
 
 
 def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from locsolve.anchors import fold
 from locsolve.bnp import components
+from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
 from locsolve.bnp.result import Result
-from locsolve.bnp.search import Box, Budget, search
+from locsolve.bnp.search import Budget, search
 from locsolve.options import Options
 from locsolve.problem import Problem
 

@@ -15,10 +15,11 @@ from contextlib import contextmanager
 
 from locsolve.anchors import fold
 from locsolve.bnp import components
+from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
 from locsolve.bnp.result import Result
-from locsolve.bnp.search import Box, Budget, SearchRecord, search
+from locsolve.bnp.search import Budget, SearchRecord, search
 from locsolve.executors import StopFlag
 from locsolve.options import Options
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from locsolve.bounds import kernel
-from locsolve.bounds.contractors import Contractor, Krawczyk, Smoothing, Sweep
+from locsolve.bounds.contractors import Contractor, Krawczyk, Smoothing, Step
 from locsolve.bounds.line import reduce_line
 from locsolve.bounds.projection import axes_of, backproject, project
 from locsolve.bounds.smoothing import Conflict
@@ -363,6 +363,23 @@ def _chosen_levels(plan, axes, piv, clo, chi):
         l, h, e = backproject(lo1, hi1, info, glo, ghi, gempty)
         out_lo[r], out_hi[r], out_e[r] = l[0], h[0], e[0]
     return out_lo, out_hi, out_e
+
+
+class Sweep:
+    """One sweep of the projection combinations of ``plan`` (Sec. 4.2): all of them, part
+    ``part`` of them when the plan takes a subset of the axes per sweep, or the first-level
+    ``axes`` given."""
+
+    name = "projection"
+
+    def __init__(self, plan: Plan):
+        self.plan = plan
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray, *, part: int = 0,
+                 axes: np.ndarray | None = None) -> Step:
+        lo, hi, empty = sweep(self.plan, lower, upper, part=part, axes=axes)
+        return Step(lo, hi, bool(empty))
+
 
 
 @dataclass

@@ -9,8 +9,8 @@ any ``extra`` contractors after each sweep, so a new reduction is a class here a
 that list, not an edit of the loop.
 
 - :class:`Smoothing`: the triangle inequalities (``bounds.smoothing``);
-- :class:`Sweep`: one pass of the projection combinations of a plan, or a part of them
-  (``bounds.contract.sweep``, the compiled kernel behind it where it is built);
+- :class:`locsolve.bounds.contract.Sweep`: one pass of the projection combinations of a plan,
+  or a part of them (beside its plan and ``sweep``, the compiled kernel behind it);
 - :class:`Krawczyk`: the interval Newton step on gauge-fixed coordinates (``bounds.newton``);
   it does not apply to every box (``Step.applied`` False: the box unchanged).
 """
@@ -18,15 +18,12 @@ that list, not an edit of the loop.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from locsolve.bounds.newton import krawczyk
 from locsolve.bounds.smoothing import Conflict, smooth
-
-if TYPE_CHECKING:
-    from locsolve.bounds.contract import Plan
 
 
 @dataclass
@@ -59,24 +56,6 @@ class Smoothing:
     def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
         lo, hi, conflict = smooth(lower, upper)
         return Step(lo, hi, conflict is not None, conflict=conflict)
-
-
-class Sweep:
-    """One sweep of the projection combinations of ``plan`` (Sec. 4.2): all of them, part
-    ``part`` of them when the plan takes a subset of the axes per sweep, or the first-level
-    ``axes`` given."""
-
-    name = "projection"
-
-    def __init__(self, plan: Plan):
-        self.plan = plan
-
-    def __call__(self, lower: np.ndarray, upper: np.ndarray, *, part: int = 0,
-                 axes: np.ndarray | None = None) -> Step:
-        from locsolve.bounds.contract import sweep  # the sweep lives with its plan
-
-        lo, hi, empty = sweep(self.plan, lower, upper, part=part, axes=axes)
-        return Step(lo, hi, bool(empty))
 
 
 class Krawczyk:

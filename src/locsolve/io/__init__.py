@@ -14,9 +14,9 @@ Layers: the model (:mod:`locsolve.problem`) knows no YAML; the reader
 (:mod:`~locsolve.io.problem_writer`) dumps it and reads its text back with the reader.
 """
 
+from locsolve.io.equal import problems_equal
 from locsolve.io.problem_file import as_problem, as_problems, load_problem, loads_problem
 from locsolve.io.problem_writer import dump_problem, write_problem
-from locsolve.problem import problems_equal
 
 __all__ = ["as_problem", "as_problems", "dump_problem", "load_problem", "loads_problem", "problems_equal",
            "write_problem"]
