@@ -50,10 +50,10 @@ def inside(s, lo, hi, rtol=1e-9):
 
 @pytest.mark.parametrize("q", [1, 2, 3])
 @pytest.mark.parametrize("mode,subset", [("monotone", None), ("interval", None), ("monotone", 2)])
-def test_truth_survives_every_reduction(q, mode, subset):
+def test_truth_survives_every_reduction(q, mode, subset, kernel):
     """...and the reductions do real work: in at least a quarter of the problems the eight
     sweeps halve the total width of the smoothed box (a sweep that changed nothing would keep
-    the truth trivially)."""
+    the truth trivially).  Under both kernels (the ``kernel`` fixture)."""
     halved = 0
     for seed in range(40):
         p, s = random_problem(1000 * q + seed, q)
@@ -74,7 +74,7 @@ def test_truth_survives_every_reduction(q, mode, subset):
 
 
 @pytest.mark.parametrize("q", [1, 2, 3])
-def test_truth_inside_some_solution_box(q):
+def test_truth_inside_some_solution_box(q, kernel):
     outcomes = {"complete": 0, "incomplete": 0}
     for seed in range(50):
         p, s = random_problem(7000 + 100 * q + seed, q)

@@ -1,0 +1,18 @@
+"""Fixtures shared by several test files."""
+
+from __future__ import annotations
+
+import pytest
+
+from locsolve.bounds import kernel as _kernel
+
+
+@pytest.fixture(params=["default", "numpy"])
+def kernel(request, monkeypatch):
+    """Run the test with the sweep a solve uses by default (the compiled kernel where it is
+    built) and again with the numpy pipeline, so soundness never rests on the bitwise
+    differential between the two alone.  Yields the kernel's name."""
+    if request.param == "numpy":
+        monkeypatch.setattr(_kernel, "compiled", None)
+        assert _kernel.name() == "numpy"
+    yield _kernel.name()
