@@ -326,13 +326,17 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     N = fit.nf * q
     iu, ju = np.triu_indices(n, 1)
     L, U = lower[iu, ju], upper[iu, ju]
-    reaches = [(i, reach(problem, i)) for i in problem.anchors]
+    held = np.array(sorted(problem.anchors), dtype=np.intp)  # anchors, their positions, reach
+    at_anchor = np.array([problem.anchors[i] for i in held], dtype=np.float64).reshape(-1, q)
+    reaches = np.array([reach(problem, i) for i in held], dtype=np.float64)
 
     def meets(Y):
         d = Y[iu] - Y[ju]
         s = np.einsum("pk,pk->p", d, d)
-        return (bool(((s >= L) & (s <= U)).all()) and _signs_kept(problem, Y)
-                and all(np.linalg.norm(Y[i] - problem.anchors[i]) <= r for i, r in reaches))
+        if not ((s >= L) & (s <= U)).all() or not _signs_kept(problem, Y):
+            return False
+        off = Y[held] - at_anchor
+        return bool((np.sqrt(np.einsum("pk,pk->p", off, off)) <= reaches).all())
 
     # the directions (N, samples)
     pushes = samples - samples // 2
