@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from locsolve.bnp import Status, solve
 from locsolve.io import load_problem, loads_problem
 
@@ -38,3 +40,33 @@ def test_a_regular_four_simplex_in_space_names_two_axes():
 def test_a_triangle_names_its_triangle():
     r = solve(load_problem(PROBLEMS / "infeasible-triangle.yaml"))
     assert r.status == Status.INFEASIBLE and "bound smoothing emptied the range of" in r.infeasible_reason
+
+
+def _named_in_words(text: str, labels) -> set[str]:
+    """The labels a reason's words name, read back out of them (what diagnose once did)."""
+    import re
+
+    words = set(re.split(r"[\s,()|=:;]+|-(?=\S)", text))
+    return {lab for lab in labels if lab in words}
+
+
+@pytest.mark.parametrize("name", ["infeasible-planar-k4", "infeasible-triangle"])
+def test_an_infeasibility_reason_carries_the_points_it_names(name):
+    """Issue 26, item 4: the reason is data (its points), not only prose to be parsed."""
+    p = load_problem(PROBLEMS / f"{name}.yaml")
+    r = solve(p)
+    assert r.status == "infeasible" and r.infeasible_points
+    named = {p.labels[i] for i in r.infeasible_points}
+    assert named == _named_in_words(r.infeasible_reason, p.labels), (named, r.infeasible_reason)
+
+
+def test_the_points_of_a_reason_survive_labels_the_words_cannot_part():
+    """Labels with a hyphen ("tag-1") read back out of "tag-1-tag-2" are lost; the points
+    carried as data are not."""
+    from dataclasses import replace
+
+    p = load_problem(PROBLEMS / "infeasible-planar-k4.yaml")
+    q = replace(p, labels=tuple(f"tag-{i + 1}" for i in range(p.n)))
+    r, plain = solve(q), solve(p)
+    assert r.infeasible_points == plain.infeasible_points and r.infeasible_points
+    assert not _named_in_words(r.infeasible_reason, q.labels)

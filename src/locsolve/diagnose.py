@@ -32,7 +32,6 @@ is at most ``unknown_max`` (checked; otherwise sub-problems keep every point).
 
 from __future__ import annotations
 
-import re
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
@@ -175,9 +174,8 @@ def _search(problem: Problem, options: dict[str, Any]) -> Verdict | None:
 
     r = solve(problem, **{k: v for k, v in options.items() if v is not None})
     if r.status == Status.INFEASIBLE:
-        words = set(re.split(r"[\s,()|=:;]+|-(?=\S)", r.infeasible_reason or ""))
-        named = tuple(i for i, lab in enumerate(problem.labels) if lab in words)
-        return Verdict(INFEASIBLE, "search", r.infeasible_reason or "", named=named)
+        return Verdict(INFEASIBLE, "search", r.infeasible_reason or "",
+                       named=tuple(r.infeasible_points))
     if any(s.certified != "no" for s in r.solutions):
         return Verdict(FEASIBLE, "search", "a certified solution of the sub-solve")
     return None

@@ -202,10 +202,14 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
                  for group in range(int(labels.max()) + 1 if len(sol) else 0)]
 
     infeasible_reason = None
+    infeasible_points: tuple[int, ...] = ()
     if status == Status.COMPLETE and not solutions:
         status = Status.INFEASIBLE
         infeasible_reason = (setup.infeasible_reason or (root and root.infeasible_reason)
                              or "every box was emptied by range reduction")
+        infeasible_points = (setup.infeasible_points if setup.infeasible_reason
+                             else root.infeasible_points if root and root.infeasible_reason
+                             else ())
     stats.seconds = time.perf_counter() - setup.started
     return Result(
         problem=problem,
@@ -218,6 +222,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         tree=_tree(records, pending, scale) if opts.save_tree else None,
         stop_reason=stop_reason,
         infeasible_reason=infeasible_reason,
+        infeasible_points=infeasible_points,
         looks_continuous=continuous,
         continuum=continuum,
         tolerance=setup.tolerance,
@@ -239,11 +244,13 @@ def finish_components(problem: Problem, setup: Setup, parts: list[Component],
     open_ = next((c for c in parts if c.status == Status.INCOMPLETE), None)
     labels = problem.labels
     infeasible_reason = stop_reason = None
+    infeasible_points: tuple[int, ...] = ()
     if bad is not None:
         status = Status.INFEASIBLE
         infeasible_reason = (f"component {parts.index(bad) + 1} "
                              f"({', '.join(labels[i] for i in bad.points)}): "
                              f"{bad.infeasible_reason}")
+        infeasible_points = tuple(bad.points[i] for i in bad.infeasible_points)
     elif open_ is not None:
         status = Status.INCOMPLETE
         stop_reason = open_.stop_reason or "stopped"
@@ -265,6 +272,7 @@ def finish_components(problem: Problem, setup: Setup, parts: list[Component],
     return Result(problem=problem, status=status, solutions=[], stats=stats,
                   smoothed=setup.smoothed, reduced=None, parameters=params,
                   stop_reason=stop_reason, infeasible_reason=infeasible_reason,
+                  infeasible_points=infeasible_points,
                   looks_continuous=status != Status.INFEASIBLE,
                   continuum=continuum if status != Status.INFEASIBLE else None,
                   tolerance=setup.tolerance, components=parts, ambiguities=list(flips or []))

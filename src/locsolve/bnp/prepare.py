@@ -49,6 +49,8 @@ class Setup:
     #: the Krawczyk threshold of contract() (None: no Newton steps: switched off, too many
     #: points, or measured pairs that are not rigid, whose Jacobian is singular everywhere)
     newton_slow: float | None = None
+    #: the points (indices) ``infeasible_reason`` names
+    infeasible_points: tuple[int, ...] = ()
     #: the generic rigidity of the measured pairs (Newton and the flex verdict ask it)
     rigidity: Rigidity | None = None
     #: (n, n) solution width of each pair, squared units of the problem, where it differs
@@ -207,10 +209,11 @@ def prepare(problem: Problem, options: Options) -> Setup:
                      axes_per_sweep=options.axes(problem.n), seed=options.seed,
                      pivots=options.pivot_count(problem.n))
     lo, hi, conflict = smooth(problem.lower / scale, problem.upper / scale)
-    reason = None
+    reason, reason_points = None, ()
     if conflict is not None:
         lab = problem.labels
         i, k = conflict.pair
+        reason_points = tuple(sorted({i, conflict.via, k}))
         reason = (
             f"bound smoothing emptied the range of {lab[i]}-{lab[k]} through {lab[conflict.via]} "
             f"(triangle {lab[i]}, {lab[conflict.via]}, {lab[k]}): squared distance would need "
@@ -239,6 +242,7 @@ def prepare(problem: Problem, options: Options) -> Setup:
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),
                  smoothed=(lo * scale, hi * scale), infeasible_reason=reason,
+                 infeasible_points=reason_points,
                  orientations_used=len(orientations), deadline=deadline, started=started,
                  newton_slow=newton_slow, rigidity=rig, tolerances=tolerances,
                  measured=problem.measured.copy() if local else None, flips=flips,

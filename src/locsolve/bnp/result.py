@@ -106,6 +106,8 @@ class Component:
     stats: Stats
     stop_reason: str | None = None
     infeasible_reason: str | None = None
+    #: the points (indices into the component's) that ``infeasible_reason`` names
+    infeasible_points: tuple[int, ...] = ()
     #: a component of fewer than dimension + 1 points is only its measured ranges: not solved
     solved: bool = True
 
@@ -132,6 +134,8 @@ class Result:
     tree: list[TreeNode] | None = None
     stop_reason: str | None = None
     infeasible_reason: str | None = None
+    #: the points (indices into the problem's) that ``infeasible_reason`` names, as data
+    infeasible_points: tuple[int, ...] = ()
     looks_continuous: bool = False
     #: why the solution set looks continuous ("a flex: ...", "a region: ..."), None otherwise
     continuum: str | None = None

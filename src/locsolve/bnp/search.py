@@ -24,7 +24,7 @@ from locsolve.bnp.box import Box, is_solution, split
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.result import Stats
 from locsolve.bounds.contract import contract
-from locsolve.bounds.explain import explain_empty
+from locsolve.bounds.explain import Reason, explain_empty
 
 #: kinds of search-tree nodes
 SOLUTION, EMPTY, INTERNAL, PENDING = "solution", "empty", "internal", "pending"
@@ -77,6 +77,8 @@ class SearchRecord:
     reduced: tuple[np.ndarray, np.ndarray] | None = None
     #: why the root was empty, when this search processed it and it was
     infeasible_reason: str | None = None
+    #: the points (indices) that reason names
+    infeasible_points: tuple[int, ...] = ()
     #: why the search stopped with boxes pending (None when it ran out of boxes)
     stop_reason: str | None = None
 
@@ -112,7 +114,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         if box.path == ():
             rec.reduced = (c.lower, c.upper)
             if c.empty:
-                rec.infeasible_reason = _root_reason(setup, c)
+                why = _root_reason(setup, c)
+                rec.infeasible_reason, rec.infeasible_points = why.text, why.points
         within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
         point, passed, pair = None, False, None
         if within:
@@ -170,13 +173,13 @@ def _holds(box: Box, point: np.ndarray | None) -> bool:
     return bool(box.lower[i, k] <= s <= box.upper[i, k])
 
 
-def _root_reason(setup: Setup, c) -> str:
+def _root_reason(setup: Setup, c) -> Reason:
     lab = setup.labels
     if c.conflict is not None:
         i, k = c.conflict.pair
-        return (f"the range of {lab[i]}-{lab[k]} emptied through {lab[c.conflict.via]} "
-                "during reduction")
+        return Reason(f"the range of {lab[i]}-{lab[k]} emptied through {lab[c.conflict.via]} "
+                      "during reduction", tuple(sorted({i, c.conflict.via, k})))
     why = explain_empty(setup.plan, c.lower, c.upper, lab)
     if why is None:
-        return "projection range reduction emptied the root box"
-    return f"projection range reduction emptied the root box: {why}"
+        return Reason("projection range reduction emptied the root box")
+    return Reason(f"projection range reduction emptied the root box: {why}", why.points)

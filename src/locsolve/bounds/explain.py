@@ -7,6 +7,8 @@ Algorithm 1 (Porta et al. 2016, Sec. 4.2) whose two candidates both miss the ran
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from locsolve.bounds.line import reduce_line
@@ -24,9 +26,21 @@ def _name(members, labels) -> str:
     return "=".join(labels[i] for i in np.flatnonzero(members))
 
 
-def explain_empty(plan, lower, upper, labels) -> str | None:
-    """Why one sweep of ``plan`` empties the box ``lower, upper``, in words; None when no
-    single combination does (the intersection of several did)."""
+@dataclass(frozen=True)
+class Reason:
+    """Why a box is empty: the words, and the points (indices) they name, as data (so that
+    ``diagnose`` need not read them back out of the words)."""
+
+    text: str
+    points: tuple[int, ...] = ()
+
+    def __str__(self) -> str:
+        return self.text
+
+
+def explain_empty(plan, lower, upper, labels) -> Reason | None:
+    """Why one sweep of ``plan`` empties the box ``lower, upper``, in words with the points
+    they name; None when no single combination does (the intersection of several did)."""
     n = plan.n
     if plan.levels == 0 or n < 3:
         return None
@@ -42,12 +56,13 @@ def explain_empty(plan, lower, upper, labels) -> str | None:
             members[0, [a[ax], b[ax]]] = True
             members[np.arange(1, n - 1), others[ax]] = True
             path = [f"{labels[a[ax]]}-{labels[b[ax]]}"]
+            on_path = {int(a[ax]), int(b[ax])}
             if plan.levels == 1:
                 _, _, e = reduce_line(clo, chi, _signs(plan, leaves))
                 if not e[0]:
                     continue
                 return _words(path, _triangle(clo[0], chi[0], _signs(plan, leaves)),
-                              members, labels)
+                              members, labels, on_path)
             # 3-D: the second-level axis of this child that empties it alone
             m = n - 1
             a2, b2, o2 = axes_of(m)
@@ -61,7 +76,9 @@ def explain_empty(plan, lower, upper, labels) -> str | None:
                 sub[0] = members[a2[j]] | members[b2[j]]
                 sub[np.arange(1, m - 1)] = members[o2[j]]
                 path2 = path + [f"{_name(members[a2[j]], labels)}-{_name(members[b2[j]], labels)}"]
-                return _words(path2, _triangle(glo[0], ghi[0], _signs(plan, leaf)), sub, labels)
+                on_path2 = on_path | set(np.flatnonzero(members[a2[j]] | members[b2[j]]).tolist())
+                return _words(path2, _triangle(glo[0], ghi[0], _signs(plan, leaf)), sub, labels,
+                              on_path2)
     return None
 
 
@@ -91,13 +108,14 @@ def _triangle(lo, hi, signs):
     return None
 
 
-def _words(path, triangle, members, labels) -> str:
+def _words(path, triangle, members, labels, on_path: set[int]) -> Reason:
     along = "projection along " + ", then ".join(path)
     if triangle is None:
-        return along + " empties the box"
+        return Reason(along + " empties the box", tuple(sorted(on_path)))
     i, j, k, signed = triangle
     I, J, K = (_name(members[x], labels) for x in (i, j, k))
     how = ("the one its orientation sign allows" if signed
            else f"|d({I},{J}) - d({J},{K})| nor d({I},{J}) + d({J},{K})")
-    return (f"{along} puts the points on a line where the range of {I}-{K} fits "
-            f"{'neither ' if not signed else ''}{how} (pivot {J})")
+    named = on_path | set(np.flatnonzero(members[i] | members[j] | members[k]).tolist())
+    return Reason(f"{along} puts the points on a line where the range of {I}-{K} fits "
+                  f"{'neither ' if not signed else ''}{how} (pivot {J})", tuple(sorted(named)))
