@@ -19,10 +19,10 @@ from pathlib import Path
 from typing import Any
 
 from locsolve.bnp.limits import check_size
-from locsolve.bnp.result import Status
 from locsolve.errors import FileAccessError, LocsolveError, MissingFileError, NotAFileError
 from locsolve.io import load_problem
 from locsolve.options import Options
+from locsolve.result import Status
 
 #: suffixes of the problem files a folder stands for
 SUFFIXES = (".yaml", ".yml")

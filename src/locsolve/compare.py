@@ -39,7 +39,6 @@ from typing import Any
 import numpy as np
 
 from locsolve import generate
-from locsolve.bnp.result import Status
 from locsolve.errors import CompareError, LocsolveError
 from locsolve.evaluate import evaluate
 from locsolve.io import as_problems
@@ -47,6 +46,7 @@ from locsolve.io.atomic import atomic_path
 from locsolve.methods import METHODS, run
 from locsolve.methods.base import NOT_APPLICABLE, OK
 from locsolve.problem import Problem
+from locsolve.result import Status
 
 #: the metrics of a row, in table order
 METRICS = ("rmse", "in_range", "orientation_ok", "solutions", "seconds")

@@ -170,7 +170,8 @@ def smoothing_conflict(problem: Problem, scale: float) -> tuple[int, int, int] |
 
 def _search(problem: Problem, options: dict[str, Any]) -> Verdict | None:
     """A branch-and-prune sub-solve: its proof, or None when it proves nothing."""
-    from locsolve.bnp import Status, solve
+    from locsolve.bnp import solve
+    from locsolve.result import Status
 
     r = solve(problem, **{k: v for k, v in options.items() if v is not None})
     if r.status == Status.INFEASIBLE:

@@ -1,6 +1,6 @@
 """Pictures of a result: every solution side by side, in the common frame (locsolve/certify/gauge.py).
 
-:func:`figure` draws a :class:`~locsolve.bnp.result.Result` (made by a solve or read back
+:func:`figure` draws a :class:`~locsolve.result.Result` (made by a solve or read back
 from its file) as a matplotlib figure, one panel per solution in a grid, titled with its
 number, certified state, residual and box count; :func:`write` saves it atomically (PNG, SVG or
 PDF by the file's suffix).  What a panel shows:
@@ -30,9 +30,9 @@ from typing import Any, cast
 
 import numpy as np
 
-from locsolve.bnp.result import Status
 from locsolve.errors import LocsolveError, OptionError, OutputError
 from locsolve.io.atomic import atomic_path
+from locsolve.result import Status
 
 #: the figure formats, by file suffix: those matplotlib writes with no package beyond itself
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}

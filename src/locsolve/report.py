@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from locsolve.bnp.result import Status
+from locsolve.result import Status
 
 if TYPE_CHECKING:
     from rich.progress import TaskID

@@ -16,11 +16,11 @@ from typing import Any
 
 from locsolve.batch import load_checked, problem_files
 from locsolve.bnp import solve as serial_solve
-from locsolve.bnp.result import Result, Status
 from locsolve.errors import OutputError
 from locsolve.io.atomic import check_distinct, check_folder, check_writable
 from locsolve.io.hdf5 import write_result
 from locsolve.options import Options
+from locsolve.result import Result, Status
 
 #: exit status after SIGINT / SIGTERM (128 + signal number), after the partial result is written
 EXIT_SIGNAL: dict[int, int] = {signal.SIGINT: 130, signal.SIGTERM: 143}

@@ -2,11 +2,12 @@
 root), ``search`` (boxes to records) and ``finish`` (records to the one Result), run in this
 process (:func:`solve`) or over workers (:func:`locsolve.bnp.split.split_solve`).
 
-``solve`` and ``Options`` are loaded on first use, so that modules which only need the result
-types (the problem-file reader, the result-file reader) do not load the solver.
+The result model is :mod:`locsolve.result` (beside the problem model), re-exported here;
+``solve`` and ``Options`` are loaded on first use, so that importing the package for those
+types does not load the solver.
 """
 
-from locsolve.bnp.result import Result, Solution, Stats, Status
+from locsolve.result import Result, Solution, Stats, Status
 
 __all__ = ["Options", "Result", "Solution", "Stats", "Status", "solve"]
 

@@ -25,12 +25,12 @@ import numpy as np
 from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish, finish_components
 from locsolve.bnp.prepare import Setup, prepare
-from locsolve.bnp.result import Component, Result, Stats, Status
 from locsolve.bnp.search import Budget, search
 from locsolve.flips import Flip
 from locsolve.graph import Rigidity, is_connected, rigid_components
 from locsolve.options import Options
 from locsolve.problem import Orientation, Problem
+from locsolve.result import Component, Result, Stats, Status
 
 
 def wanted(problem: Problem, options: Options, rig: Rigidity | None) -> bool:

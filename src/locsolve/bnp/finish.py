@@ -20,7 +20,6 @@ from locsolve.anchors import trilaterate
 from locsolve.bnp.box import Box, split
 from locsolve.bnp.local import region_key
 from locsolve.bnp.prepare import Setup
-from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
 from locsolve.bnp.search import PENDING, SearchRecord
 from locsolve.bounds.contract import contract
 from locsolve.bounds.newton import coordinate_box
@@ -28,6 +27,7 @@ from locsolve.certify import NO, UNIQUE, Certificate, certify, gauge_solution
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.numerics import MERGE_FLOOR
 from locsolve.problem import Problem
+from locsolve.result import Component, Result, Solution, Stats, Status, TreeNode
 
 #: the inner radius (sampled configurations of a solution box: a few fits each) is drawn up to
 #: this many points (3-D campaign of 92 points: 3.4 s of a 7 s solve)

@@ -22,9 +22,9 @@ import numpy as np
 
 from locsolve.bnp.box import Box, is_solution, split
 from locsolve.bnp.prepare import Setup
-from locsolve.bnp.result import Stats
 from locsolve.bounds.contract import contract
 from locsolve.bounds.explain import Reason, explain_empty
+from locsolve.result import Stats
 
 #: kinds of search-tree nodes
 SOLUTION, EMPTY, INTERNAL, PENDING = "solution", "empty", "internal", "pending"

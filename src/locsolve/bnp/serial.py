@@ -7,10 +7,10 @@ from locsolve.bnp import components
 from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
-from locsolve.bnp.result import Result
 from locsolve.bnp.search import Budget, search
 from locsolve.options import Options
 from locsolve.problem import Problem
+from locsolve.result import Result
 
 
 def solve(problem: Problem, *, progress=None, should_stop=None, **options) -> Result:

@@ -18,10 +18,10 @@ from locsolve.bnp import components
 from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
-from locsolve.bnp.result import Result
 from locsolve.bnp.search import Budget, SearchRecord, search
 from locsolve.executors import StopFlag
 from locsolve.options import Options
+from locsolve.result import Result
 
 
 def _search_part(task):

@@ -19,11 +19,11 @@ import h5py
 import numpy as np
 
 from locsolve._version import __version__
-from locsolve.bnp.result import Component, Result, Solution, Stats, Status, TreeNode
 from locsolve.errors import ResultFileError
 from locsolve.io.atomic import atomic_path
 from locsolve.io.problem_file import loads_problem
 from locsolve.problem import Orientation, Problem
+from locsolve.result import Component, Result, Solution, Stats, Status, TreeNode
 
 FORMAT = "locsolve-result"
 FORMAT_VERSION = 1
@@ -165,7 +165,7 @@ def _text(value) -> str:
 
 
 def read_result(path: str | os.PathLike) -> Result:
-    """Read a result file back into a :class:`~locsolve.bnp.result.Result` (its ``problem``
+    """Read a result file back into a :class:`~locsolve.result.Result` (its ``problem``
     rebuilt from the stored source, or from the stored arrays when there is none; the file's
     own attributes in ``Result.file``).
 

@@ -13,10 +13,10 @@ import numpy as np
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from locsolve import errors
-from locsolve.bnp.result import Status
 from locsolve.io.nodes import Reader, join, kind, short
 from locsolve.options import SPECS
 from locsolve.problem import SIGN_WORDS, Bearing, Direction, Orientation
+from locsolve.result import Status
 
 DISTANCE_KEYS = ("pair", "squared", "range", "value", "tolerance", "error", "sigma")
 #: text of a sign in a file -> sign: its word or, quoted, its number ("+1", "-1", "0")
