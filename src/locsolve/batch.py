@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -20,6 +18,7 @@ from typing import Any
 
 from locsolve.bnp.limits import check_size
 from locsolve.errors import FileAccessError, LocsolveError, MissingFileError, NotAFileError
+from locsolve.executors import StopFlag
 from locsolve.io import load_problem
 from locsolve.options import Options
 from locsolve.result import Status
@@ -71,29 +70,8 @@ def load_checked(path: str, options: dict[str, Any], *, force: bool = False):
     return problem, resolved
 
 def result_path(problem_path: str | os.PathLike, out_dir: str | os.PathLike) -> Path:
+    """The one rule for where a problem's result goes: PROBLEM-STEM.h5 in ``out_dir``."""
     return Path(out_dir) / (Path(problem_path).stem + ".h5")
-
-
-class StopFlag:
-    """What a running solve polls before every reduction sweep (its ``should_stop``): None,
-    until :meth:`BatchStop.halt` writes the flag's file, then the stop reason in it.
-
-    A file reaches every worker on this machine (this process, a spawned pool, a dask
-    LocalCluster) and the flag pickles as its path; workers on other machines do not see it
-    (their solves go on to their end).
-    """
-
-    def __init__(self, path: str):
-        self.path = path
-
-    def __call__(self) -> str | None:
-        if not os.path.exists(self.path):
-            return None
-        try:
-            reason = Path(self.path).read_text().strip()
-        except OSError:
-            reason = ""
-        return reason or "interrupted"
 
 
 class BatchStop:
@@ -106,9 +84,8 @@ class BatchStop:
         self.reason: str | None = None
         #: whether the running solves were told to stop
         self.halted = False
-        self._dir = tempfile.mkdtemp(prefix="locsolve-stop-")
-        #: the stop the solves poll
-        self.flag = StopFlag(os.path.join(self._dir, "halt"))
+        #: the stop the solves poll (it also fires in a worker whose parent is gone)
+        self.flag = StopFlag()
 
     def __call__(self) -> str | None:
         return self.reason
@@ -126,15 +103,13 @@ class BatchStop:
         if self.halted:
             return
         self.halted = True
-        tmp = self.flag.path + ".tmp"
         try:
-            Path(tmp).write_text(reason)
-            os.replace(tmp, self.flag.path)  # a solve reads the whole reason or nothing
+            self.flag.set(reason)
         except OSError:
             pass  # closed: nothing runs any more
 
     def close(self) -> None:
-        shutil.rmtree(self._dir, ignore_errors=True)
+        self.flag.close()
 
     def __enter__(self) -> BatchStop:
         return self
@@ -155,9 +130,9 @@ def solve_one(task: tuple) -> dict[str, Any]:
     """Load, solve and write one problem; never raises for the user's mistakes.
 
     ``task`` is ``(path, out, options)`` or ``(path, out, options, should_stop)`` (e.g. a
-    :class:`StopFlag`, polled before every reduction sweep: when it turns true the search ends
-    and what it found is written, incomplete).  Runs in worker processes: module-level and
-    picklable; signals are left to the parent.
+    :class:`locsolve.executors.StopFlag`, polled before every reduction sweep: when it turns
+    true the search ends and what it found is written, incomplete).  Runs in worker
+    processes: module-level and picklable; signals are left to the parent.
     """
     path, out, options, *stop = task
     options = dict(options)

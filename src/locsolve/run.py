@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from locsolve.batch import load_checked, problem_files
+from locsolve.batch import load_checked, problem_files, result_path
 from locsolve.bnp import solve as serial_solve
 from locsolve.errors import OutputError
 from locsolve.io.atomic import check_distinct, check_folder, check_writable
@@ -110,8 +110,9 @@ def problem_paths(paths) -> tuple[list[str], bool]:
 
 
 def default_output(problem_path: str | Path, output: str | Path | None) -> Path:
-    """Where one problem's result goes: ``output``, else PROBLEM-STEM.h5 in this folder."""
-    return Path(output) if output else Path.cwd() / (Path(problem_path).stem + ".h5")
+    """Where one problem's result goes: ``output``, else PROBLEM-STEM.h5 in this folder
+    (:func:`locsolve.batch.result_path`, the rule a batch follows in its folder)."""
+    return Path(output) if output else result_path(problem_path, Path.cwd())
 
 
 def flex_warning(problem, options: Options | None = None) -> str | None:
