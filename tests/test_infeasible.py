@@ -70,3 +70,12 @@ def test_the_points_of_a_reason_survive_labels_the_words_cannot_part():
     r, plain = solve(q), solve(p)
     assert r.infeasible_points == plain.infeasible_points and r.infeasible_points
     assert not _named_in_words(r.infeasible_reason, q.labels)
+
+
+def test_the_points_of_a_reason_are_kept_in_the_result_file(tmp_path):
+    from locsolve.io.hdf5 import read_result, write_result
+
+    r = solve(load_problem(PROBLEMS / "infeasible-planar-k4.yaml"))
+    write_result(r, tmp_path / "k4.h5")
+    back = read_result(tmp_path / "k4.h5")
+    assert back.infeasible_points == r.infeasible_points and back.infeasible_points

@@ -190,12 +190,15 @@ def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch
     if problem_file._FAST_LOADER is None:  # PyYAML without libyaml: one composer, nothing to compare
         assert not hasattr(yaml, "CSafeLoader")
         return
+    fast_loader = problem_file._FAST_LOADER
 
     def both(text: str):
+        # libyaml for every size here (a real file takes it from 64 KiB on)
+        monkeypatch.setattr(problem_file, "_FAST_MIN_CHARS", 0)
         fast = _load(text)
         monkeypatch.setattr(problem_file, "_FAST_LOADER", None)
         pure = _load(text)
-        monkeypatch.undo()
+        monkeypatch.setattr(problem_file, "_FAST_LOADER", fast_loader)
         if isinstance(fast, Problem) or isinstance(pure, Problem):
             assert isinstance(fast, Problem) and isinstance(pure, Problem), (fast, pure)
             assert problems_equal(fast, pure)
@@ -219,3 +222,10 @@ def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch
     assert files
     for path in files:
         assert isinstance(both(path.read_text(encoding="utf-8")), Problem), path
+    # where libyaml is laxer (tabs) or cannot encode the text (a lone surrogate), the
+    # pure-Python composer decides, so the answer is the same line
+    good = "locsolve: 1\ndimension: 2\npoints: [A, B, C]\n"
+    for text in (good.replace("dimension: 2", "dimension:\t2"), good + "name: x\t\n",
+                 good.replace("[A, B, C]", "[A,\tB, C]"), good + "name: \ud800\n"):
+        out = both(text)
+        assert isinstance(out, LocsolveError), (text, out)

@@ -147,6 +147,9 @@ def test_info_of_a_large_file_skips_the_rigidity_test_and_says_so(tmp_path, monk
     assert forced["rigidity_skipped"] is None
     small = json.loads(cli("info", path, "--json", "--no-rigidity").stdout)["graph"]
     assert small["rigid"] is None
+    monkeypatch.setattr(locsolve.describe, "RIGIDITY_UNKNOWNS", 2400)  # 600: below
+    asked = cli("info", path, "--no-rigidity")
+    assert "rigid         not tested: not asked for; --rigidity runs it" in asked.stdout
 
 
 @pytest.mark.parametrize("flag", ["--noise-distance", "--square"])

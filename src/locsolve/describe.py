@@ -93,6 +93,7 @@ def describe(problem: Problem | str, *, seed: int = 0, rigidity_test: bool | Non
             "flexes": rig.flexes if rig else None,
             "redundant_pairs": rig.redundant if rig else None,
             "rigidity_skipped": None if rig else (
+                "not asked for" if q * n <= RIGIDITY_UNKNOWNS else
                 f"{q * n} unknowns, above {RIGIDITY_UNKNOWNS}: the rank test is a dense SVD "
                 f"of the {len(measured)} x {q * n} rigidity matrix"),
             "seed": seed,

@@ -114,7 +114,6 @@ class Pool:
 def _probe(address: str) -> None:
     """Refuse at once a ``tcp://HOST:PORT`` where nothing listens: the client would retry for
     its whole timeout (10 s) before saying so.  Other addresses are left to the client."""
-    import socket
     from urllib.parse import urlsplit
 
     parts = urlsplit(address)
@@ -124,7 +123,7 @@ def _probe(address: str) -> None:
         return
     if parts.scheme != "tcp" or not host or not port:
         return
-    with socket.create_connection((host, port), timeout=5):
+    with socket.create_connection((host, port), timeout=10):  # as long as the client waits
         pass
 
 

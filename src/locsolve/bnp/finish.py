@@ -285,8 +285,8 @@ def _continuum(problem: Problem, setup: Setup, sol: list[Box], labels: np.ndarra
     Touching solution boxes alone are no evidence: one isolated solution can be cut into a few
     fragments.  A continuum shows as a group of many boxes, or of several boxes spanning many
     tolerances (or many of its widest local-test boxes); with measured pairs that are not rigid,
-a few touching boxes (or a stopped search
-    with many solution boxes) suffice, since a flex is what rigidity theory predicts.
+    a few touching boxes (or a stopped search with many solution boxes) suffice, since a flex
+    is what rigidity theory predicts.
     """
     if not sol:
         return None

@@ -67,6 +67,7 @@ def _fill(f: h5py.File, result) -> None:
     f.attrs["parameters"] = json.dumps(result.parameters, sort_keys=True, default=_json_default)
     f.attrs["stop_reason"] = result.stop_reason or ""
     f.attrs["infeasible_reason"] = result.infeasible_reason or ""
+    f.attrs["infeasible_points"] = np.asarray(result.infeasible_points, dtype=np.int64)
     f.attrs["looks_continuous"] = bool(result.looks_continuous)
     f.attrs["continuum"] = result.continuum or ""
 
@@ -158,6 +159,11 @@ def _fill(f: h5py.File, result) -> None:
                          compression="gzip")
         g.create_dataset("upper", data=np.array([x.upper for x in t]).reshape(m, n, n),
                          compression="gzip")
+
+
+def _points(attrs) -> tuple[int, ...]:
+    """The ``infeasible_points`` attribute (absent in files of earlier versions: none)."""
+    return tuple(int(i) for i in np.atleast_1d(attrs.get("infeasible_points", ())))
 
 
 def _text(value) -> str:
@@ -262,6 +268,7 @@ def _write_components(f: h5py.File, result, q: int) -> None:
         h.attrs["status"] = str(c.status)
         h.attrs["stop_reason"] = c.stop_reason or ""
         h.attrs["infeasible_reason"] = c.infeasible_reason or ""
+        h.attrs["infeasible_points"] = np.asarray(c.infeasible_points, dtype=np.int64)
         h.attrs["solved"] = bool(c.solved)
         p, k = len(c.points), len(c.solutions)
         h.create_dataset("points", data=np.array(c.points, dtype=np.int64))
@@ -291,6 +298,7 @@ def _read_components(f) -> list[Component] | None:
         out.append(Component(tuple(int(i) for i in h["points"][()]), Status(_text(h.attrs["status"])),
                              sols, stats, stop_reason=_text(h.attrs["stop_reason"]) or None,
                              infeasible_reason=_text(h.attrs["infeasible_reason"]) or None,
+                             infeasible_points=_points(h.attrs),
                              solved=bool(h.attrs["solved"])))
     return out
 
@@ -374,6 +382,7 @@ def _result(f) -> Result:
         tree=tree,
         stop_reason=_text(f.attrs.get("stop_reason", "")) or None,
         infeasible_reason=_text(f.attrs.get("infeasible_reason", "")) or None,
+        infeasible_points=_points(f.attrs),
         looks_continuous=bool(f.attrs.get("looks_continuous", False)),
         continuum=_text(f.attrs.get("continuum", "")) or None,
         tolerance=float(parameters.get("tolerance", 0.0)),

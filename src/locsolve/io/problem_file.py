@@ -133,16 +133,20 @@ def loads_problem(text: str, path: str = "<string>") -> Problem:
 
 
 #: libyaml's composer where PyYAML was built with it: ten times faster on a large file (3000
-#: points, 16 773 pairs: 13 s -> 1 s); errors are recomposed by the pure-Python one, whose
-#: messages and marks (the reader's position of a bad character) the tests pin
+#: points, 16 773 pairs: 13 s -> 1 s).  Only for files of at least _FAST_MIN_CHARS characters
+#: and without a tab: libyaml is laxer in corners (a tab after ``key:`` or in a flow list,
+#: ``>#``), and a small file gains nothing; anything it fails on, errors and characters it
+#: cannot encode alike, is recomposed by the pure-Python composer, whose messages and marks the
+#: tests pin
 _FAST_LOADER = getattr(yaml, "CSafeLoader", None)
+_FAST_MIN_CHARS = 1 << 16
 
 
 def _compose(text: str, shown: str) -> Node:
-    if _FAST_LOADER is not None:
+    if _FAST_LOADER is not None and len(text) >= _FAST_MIN_CHARS and "\t" not in text:
         try:
             root = yaml.compose(text, Loader=_FAST_LOADER)
-        except yaml.YAMLError:
+        except (yaml.YAMLError, UnicodeError, ValueError):
             pass  # recomposed below for the message
         else:
             if root is not None:
