@@ -193,6 +193,11 @@ class DirectionFormError(ProblemError):
     """A direction or bearing whose angle fields do not fit the dimension."""
 
 
+class AngleError(ProblemError):
+    """An angle whose range does not fit its kind (unsigned in [0, pi]; signed, 2-D only, in
+    [-2 pi, 2 pi] and at most 2 pi wide) or whose form is not one of range / value."""
+
+
 class CoordinateLengthError(ProblemError):
     """Anchor or truth coordinates whose length is not ``dimension``."""
 

@@ -167,16 +167,43 @@ class Rigidity:
         return self.edges - self.rank
 
 
-def rigidity(measured: np.ndarray, dimension: int, *, seed: int = 0) -> Rigidity:
+def angle_rows(points: np.ndarray, triples: np.ndarray) -> np.ndarray:
+    """(k, n q) the gradients of cos theta of each angle (at, a, b) of ``triples`` at
+    ``points``: the rows an angle adds to the rigidity matrix (an angle is a function of the
+    configuration invariant under rigid motions and scaling, like a distance ratio)."""
+    points = np.asarray(points, dtype=np.float64)
+    triples = np.asarray(triples, dtype=np.intp).reshape(-1, 3)
+    n, q = points.shape
+    out = np.zeros((len(triples), n, q))
+    p, a, b = triples.T
+    u, v = points[a] - points[p], points[b] - points[p]
+    nu, nv = np.linalg.norm(u, axis=1)[:, None], np.linalg.norm(v, axis=1)[:, None]
+    c = np.einsum("kq,kq->k", u, v)[:, None] / (nu * nv)
+    du = v / (nu * nv) - c * u / (nu * nu)
+    dv = u / (nu * nv) - c * v / (nv * nv)
+    rows = np.arange(len(triples))
+    np.add.at(out, (rows, a), du)
+    np.add.at(out, (rows, b), dv)
+    np.add.at(out, (rows, p), -(du + dv))
+    return out.reshape(len(triples), n * q)
+
+
+def rigidity(measured: np.ndarray, dimension: int, *, seed: int = 0,
+             angles: np.ndarray | None = None) -> Rigidity:
     """Generic rigidity of the measurement graph in R^dimension, at a realization drawn with
-    ``numpy.random.default_rng(seed)`` (standard normal coordinates)."""
+    ``numpy.random.default_rng(seed)`` (standard normal coordinates); ``angles`` ((k, 3):
+    at, between[0], between[1]) add their rows (:func:`angle_rows`) and count as edges."""
     measured = np.asarray(measured, dtype=bool)
     n = measured.shape[0]
     pairs = edges(measured)
     points = np.random.default_rng(seed).standard_normal((n, dimension))
     matrix = rigidity_matrix(points, pairs)
-    rank = int(np.linalg.matrix_rank(matrix)) if len(pairs) else 0
-    return Rigidity(rank=rank, required=required_rank(n, dimension), edges=len(pairs))
+    k = 0
+    if angles is not None and len(angles):
+        k = len(angles)
+        matrix = np.vstack([matrix, angle_rows(points, angles)])
+    rank = int(np.linalg.matrix_rank(matrix)) if len(pairs) + k else 0
+    return Rigidity(rank=rank, required=required_rank(n, dimension), edges=len(pairs) + k)
 
 
 def is_generically_rigid(measured: np.ndarray, dimension: int, *, seed: int = 0) -> bool:

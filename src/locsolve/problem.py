@@ -58,6 +58,27 @@ class Bearing:
     sigma: float | None = None
 
 
+@dataclass(frozen=True)
+class Angle:
+    """The angle at point ``at`` between the directions to ``between[0]`` and ``between[1]``
+    lies in ``[lower, upper]`` (radians).
+
+    Unsigned (``signed`` False, any dimension): ``0 <= lower <= upper <= pi``.  Signed (2-D
+    only): the angle turned counterclockwise from the direction to ``between[0]`` to that to
+    ``between[1]``, modulo 2 pi, with ``-2 pi <= lower <= upper <= 2 pi`` and ``upper - lower
+    <= 2 pi`` (two bearings taken in one frame give one: :func:`locsolve.angles.from_bearings`).
+    ``sigma``: its standard deviation (the best estimate's weight; None: the range's half-width
+    over the problem's ``sigma_factor``).
+    """
+
+    at: int
+    between: tuple[int, int]
+    lower: float
+    upper: float
+    signed: bool = False
+    sigma: float | None = None
+
+
 @dataclass
 class Problem:
     labels: tuple[str, ...]
@@ -71,6 +92,7 @@ class Problem:
     orientations: tuple[Orientation, ...] = ()
     directions: tuple[Direction, ...] = ()
     bearings: tuple[Bearing, ...] = ()
+    angles: tuple[Angle, ...] = ()
     #: index -> coordinates (length ``dimension``): data (:mod:`locsolve.anchors` folds the
     #: distances among them into ``lower``/``upper``), and the frame of every result
     anchors: dict[int, np.ndarray] = field(default_factory=dict)
@@ -156,6 +178,22 @@ def check_problem(problem: Problem) -> None:
             raise ValueError(f"direction {d} does not fit dimension {q}")
     if problem.bearings and q != 2:
         raise ValueError("bearings are defined in dimension 2 only")
+    for a in problem.angles:
+        pts = (a.at, *a.between)
+        if len(a.between) != 2 or len(set(pts)) != 3 or not all(0 <= i < n for i in pts):
+            raise ValueError(f"angle {a} must name three different points")
+        if not (math.isfinite(a.lower) and math.isfinite(a.upper) and a.lower <= a.upper):
+            raise ValueError(f"angle {a} must have finite lower <= upper")
+        if a.signed:
+            if q != 2:
+                raise ValueError("signed angles are defined in dimension 2 only")
+            if not (-2 * math.pi <= a.lower and a.upper <= 2 * math.pi
+                    and a.upper - a.lower <= 2 * math.pi):
+                raise ValueError(f"signed angle {a} must lie in [-2 pi, 2 pi], at most 2 pi wide")
+        elif not (0.0 <= a.lower and a.upper <= math.pi):
+            raise ValueError(f"unsigned angle {a} must lie in [0, pi]")
+        if a.sigma is not None and not (math.isfinite(a.sigma) and a.sigma >= 0):
+            raise ValueError(f"angle {a} sigma must be finite and >= 0")
     for i, row in problem.anchors.items():
         if not 0 <= i < n or np.shape(row) != (q,):
             raise ValueError(f"anchor {i} must be a point index with {q} coordinates")

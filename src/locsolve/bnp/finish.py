@@ -382,8 +382,7 @@ def _solution(problem: Problem, setup: Setup, members: list[Box], *,
     if cert.coordinates is not None:
         X = cert.coordinates
     # one frame for every solution (locsolve/certify/gauge.py), the certificate carried along
-    X, cert = gauge_solution(problem, lo, hi, X, cert, orientations=(
-        problem.orientations if setup.options.orientation else ()))
+    X, cert = gauge_solution(problem, lo, hi, X, cert, orientations=setup.orientations)
     res = residual(X, problem.lower, problem.upper)
     signs = tuple(orientation_sign(X, o.face, o.apexes) for o in problem.orientations)
     proof = _proof(setup, lo, hi, cert, continuum)
@@ -483,7 +482,7 @@ def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
             return Certificate(NO, "not attempted: the time limit ran out")
     stop_at = time.perf_counter() + seconds
     scale = setup.scale
-    orientations = problem.orientations if opts.orientation else ()
+    orientations = setup.orientations
     first = members[:opts.member_embeddings] if len(members) > 1 else []
     hull = Box(lo / scale, hi / scale)
 
@@ -496,7 +495,7 @@ def _certificate(problem: Problem, setup: Setup, members: list[Box], lo, hi, X,
                 made += 1
                 c = contract(setup.plan, half.lower, half.upper, stall=opts.stall,
                              max_sweeps=opts.max_sweeps, floor=setup.floor,
-                             newton_slow=newton_slow,
+                             newton_slow=newton_slow, extra=setup.extra,
                              stop=lambda: time.perf_counter() > stop_at)
                 if c.stopped:
                     return

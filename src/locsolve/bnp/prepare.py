@@ -14,8 +14,11 @@ from functools import cached_property
 
 import numpy as np
 
+from locsolve import angles as angle_data
 from locsolve.bnp.local import flat_free, one_solution, twin_in_box, unflattenable
+from locsolve.bounds.angle import Angles
 from locsolve.bounds.contract import Plan, make_plan
+from locsolve.bounds.contractors import Contractor
 from locsolve.bounds.smoothing import shortest_paths, smooth
 from locsolve.flips import Flip, find_flips, simplices
 from locsolve.graph import Rigidity, is_connected, near_pairs, regions, rigidity
@@ -67,6 +70,11 @@ class Setup:
     #: interval, else None (exact data's boxes are too narrow to hold two twins that a proof
     #: could part: the twin check of narrow boxes would only cost)
     graph: np.ndarray | None = None
+    #: contractors every reduction runs after each sweep (the angles': ``bounds.angle``)
+    extra: tuple[Contractor, ...] = ()
+    #: the orientation signs in use: the problem's and those its signed angles imply
+    #: (``locsolve.angles.orientations``)
+    orientations: tuple = ()
 
     def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None
                   ) -> tuple[np.ndarray | None, tuple | None]:
@@ -204,7 +212,14 @@ def prepare(problem: Problem, options: Options) -> Setup:
     scale = problem_scale(problem)
     tolerance = options.tolerance if options.tolerance is not None else auto_tolerance(
         problem, options)
-    orientations = problem.orientations if options.orientation else ()
+    angles = angle_data.all_angles(problem)
+    orientations = (tuple(problem.orientations) + angle_data.orientations(problem, angles)
+                    if options.orientation else ())
+    extra: tuple[Contractor, ...] = ()
+    triples = None
+    if angles:
+        extra = (Angles(*angle_data.cos_table(angles)),)
+        triples = extra[0].points
     plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
                      axes_per_sweep=options.axes(problem.n), seed=options.seed,
                      pivots=options.pivot_count(problem.n))
@@ -225,19 +240,28 @@ def prepare(problem: Problem, options: Options) -> Setup:
     if tolerances is not None:
         use_regions(plan, problem, options)
     deadline = None if options.time_limit is None else time.time() + options.time_limit
-    rig = rigidity(problem.measured, problem.dimension)
+    rig = rigidity(problem.measured, problem.dimension, angles=triples)
+    # Krawczyk's system is the measured pairs': with a flex among them it is singular
+    pairs_rigid = rig.rigid if triples is None else rigidity(problem.measured,
+                                                             problem.dimension).rigid
     newton_slow = None
     if (options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3)
-            and rig.rigid):
+            and pairs_rigid):
         newton_slow = options.newton_slow
     iu = np.triu_indices(problem.n, 1)
     # every measured range an interval: a configuration cannot be pulled onto an exact one
     spans = (problem.upper - problem.lower)[iu][problem.measured[iu]]
     interval = bool(spans.size and (spans > 0).all())
+    # (the local solution test joins configurations by paths that keep the ranges only)
     local = (options.local and options.tolerance is None and conflict is None and interval
-             and not orientations and rig.rigid)
-    flips = (tuple(find_flips(problem.measured, problem.dimension, orientations))
-             if rig.rigid and is_connected(problem.measured) else ())
+             and not orientations and not angles and rig.rigid)
+    # an angle couples its three points as their pairs would: a flip must keep it
+    graph = problem.measured.copy()
+    if triples is not None:
+        for u, v in ((0, 1), (0, 2), (1, 2)):
+            graph[triples[:, u], triples[:, v]] = graph[triples[:, v], triples[:, u]] = True
+    flips = (tuple(find_flips(graph, problem.dimension, orientations))
+             if rig.rigid and is_connected(graph) else ())
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),
@@ -247,4 +271,5 @@ def prepare(problem: Problem, options: Options) -> Setup:
                  newton_slow=newton_slow, rigidity=rig, tolerances=tolerances,
                  measured=problem.measured.copy() if local else None, flips=flips,
                  flip_simplices=simplices(list(flips), problem.measured) if flips else None,
-                 graph=problem.measured.copy() if flips and interval else None)
+                 graph=problem.measured.copy() if flips and interval else None,
+                 extra=extra, orientations=orientations)

@@ -104,7 +104,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
                      newton_slow=setup.newton_slow, newton_width=opts.newton_width,
                      cycle_stall=opts.cycle_stall or None,
-                     focus=box.split)
+                     focus=box.split, extra=setup.extra)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again

@@ -136,6 +136,39 @@ def iv_sqdist(Xlo, Xhi, iu, ju):
     return np.maximum(s[0], 0.0), s[1]  # a sum of squares: never below 0
 
 
+def iv_angle_terms(Xlo, Xhi, points):
+    """For angles (at, a, b) (``points`` (k, 3)) over the coordinate box: enclosures of
+    ``N = u . v`` and ``M = |u| |v|`` with ``u = x_a - x_at``, ``v = x_b - x_at``, so that
+    ``cos theta = N / M`` (each (lo, hi) of (k,) arrays)."""
+    p, a, b = np.asarray(points, dtype=np.intp).reshape(-1, 3).T
+    N = Su = Sv = None
+    for k in range(Xlo.shape[1]):
+        u = iv_sub((Xlo[a, k], Xhi[a, k]), (Xlo[p, k], Xhi[p, k]))
+        v = iv_sub((Xlo[b, k], Xhi[b, k]), (Xlo[p, k], Xhi[p, k]))
+        terms = (iv_mul(u, v), iv_sqr(u), iv_sqr(v))
+        if N is None:
+            N, Su, Sv = terms
+        else:
+            N, Su, Sv = iv_add(N, terms[0]), iv_add(Su, terms[1]), iv_add(Sv, terms[2])
+    assert N is not None and Su is not None and Sv is not None  # dimension >= 1
+    P = iv_mul(Su, Sv)
+    M = np.maximum(down(np.sqrt(np.maximum(P[0], 0.0))), 0.0), up(np.sqrt(np.maximum(P[1], 0.0)))
+    return N, M
+
+
+def angles_hold(N, M, c_lo, c_hi):
+    """(k,) True where every configuration of the box has ``cos theta = N / M`` within
+    ``[c_lo, c_hi]`` (and ``M > 0``: the angle is defined)."""
+    return ((M[0] > 0.0) & (N[0] >= iv_mul((c_lo, c_lo), M)[1])
+            & (N[1] <= iv_mul((c_hi, c_hi), M)[0]))
+
+
+def angles_possible(N, M, c_lo, c_hi):
+    """(k,) False where no configuration of the box has ``c_lo M <= N <= c_hi M``: the box
+    misses the angle (where M may be 0 every N is possible)."""
+    return (N[1] >= iv_mul((c_lo, c_lo), M)[0]) & (N[0] <= iv_mul((c_hi, c_hi), M)[1])
+
+
 def iv_det(cols):
     """Enclosure of det [c_1 ... c_q] for a list of q columns, each a list of q (lo, hi)
     entries (Laplace expansion along the first column; q <= 3)."""

@@ -82,7 +82,9 @@ import numpy as np
 
 from locsolve.bounds.interval import (
     abs_mul,
+    angles_hold,
     down,
+    iv_angle_terms,
     iv_det,
     iv_sqdist,
     iv_sub,
@@ -94,7 +96,9 @@ from locsolve.bounds.interval import (
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
 from locsolve.certify.algebraic import exact_values, planar_witness, spatial_witness
 from locsolve.certify.motion import moved_radius
+from locsolve.angles import all_angles, cos_table
 from locsolve.embed import embed_box, orientation_sign, reflect, squared_distances
+from locsolve.graph import angle_rows
 from locsolve.numerics import ATOL, DAMPING, MIN_AXIS, TINY, U
 
 UNIQUE, FEASIBLE, NO = "unique", "feasible", "no"
@@ -357,6 +361,22 @@ class _Checks:
     hi: np.ndarray
     #: (face, (apex_1, apex_2), sign) with sign in (-1, +1)
     signs: tuple
+    #: the angles, ``(points (k, 3), c_lo, c_hi)`` of :func:`locsolve.angles.cos_table`, or
+    #: None: each angle's cosine within its interval
+    angles: tuple | None = None
+
+
+def _angles_meet(Xlo, Xhi, angles) -> str | None:
+    """None when every configuration of the coordinate box meets every angle, else which
+    fails (outward-rounded intervals: the angles' ranges are intervals, so a configuration
+    strictly inside needs no exact arithmetic)."""
+    if angles is None:
+        return None
+    pts, c_lo, c_hi = angles
+    ok = angles_hold(*iv_angle_terms(Xlo, Xhi, pts), c_lo, c_hi)
+    if not ok.all():
+        return f"angle {int(np.flatnonzero(~ok)[0])}"
+    return None
 
 
 def _det_iv(Xlo, Xhi, face, apex):
@@ -378,7 +398,8 @@ def _box_meets(Xlo, Xhi, checks: _Checks, skip=None) -> str | None:
         ok |= skip
     if not ok.all():
         return f"pair {int(np.flatnonzero(~ok)[0])}"
-    return _signs_meet(lambda f, a: _det_iv(Xlo, Xhi, f, a), checks.signs)
+    return (_angles_meet(Xlo, Xhi, checks.angles)
+            or _signs_meet(lambda f, a: _det_iv(Xlo, Xhi, f, a), checks.signs))
 
 
 def _signs_meet(det, signs) -> str | None:
@@ -417,6 +438,8 @@ def _point_meets(X: np.ndarray, checks: _Checks) -> bool:
         s = sum((Fraction(float(x)) - Fraction(float(y))) ** 2 for x, y in zip(X[i], X[j]))
         if not Fraction(float(checks.lo[p])) <= s <= Fraction(float(checks.hi[p])):
             return False
+    if _angles_meet(X, X, checks.angles) is not None:
+        return False
     for face, apexes, sign in checks.signs:
         d1, d2 = _exact_det(X, face, apexes[0]), _exact_det(X, face, apexes[1])
         if d1 == 0 or d2 == 0 or (-1 if (d1 > 0) == (d2 > 0) else 1) != sign:
@@ -520,9 +543,10 @@ def _pair_normal(n, q, iu, ju, g, r):
     return N.reshape(m, m), rhs
 
 
-def _pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None):
+def _pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None):
     """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths (the
-    squared distances projected onto them, the configuration re-fitted) and of the required
+    squared distances projected onto them, the configuration re-fitted), of the angles'
+    cosines likewise (``angles``: as :attr:`_Checks.angles`) and of the required
     orientation signs (``-sigma det_1 det_2`` pushed above a small positive value), until the
     configuration is safely inside the ranges themselves (a millionth of a width clear) with
     every sign held.  ``fixed`` (n bools): points that do not move (exact anchors in place);
@@ -545,19 +569,32 @@ def _pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None):
     # units comparable to the range rows (a move of d changes s by about 2 size d)
     kappa = 20.0 * size / max(float(np.median(w)), TINY)
     want, safe = 1e-4 * size, 1e-8 * size
+    if angles is not None:
+        apts, c_lo, c_hi = angles
+        cw = np.maximum(c_hi - c_lo, 1e-12)
+        ct_lo, ct_hi = c_lo + margin * cw, c_hi - margin * cw
+        cs_lo, cs_hi = c_lo + 1e-6 * cw, c_hi - 1e-6 * cw
     for _ in range(iterations):
         d = X[iu] - X[ju]
         s = np.einsum("pk,pk->p", d, d)
+        cos = None if angles is None else _cosines(X, apts)
         if signs:
             g, G = _sign_terms(X, signs)
             gn = np.maximum(np.linalg.norm(G.reshape(len(g), -1), axis=1), TINY)
             dist = g / gn
         else:
             dist = np.zeros(0)
-        if ((s > safe_lo) & (s < safe_hi)).all() and (dist > safe).all():
+        if (((s > safe_lo) & (s < safe_hi)).all() and (dist > safe).all()
+                and (cos is None or ((cos > cs_lo) & (cos < cs_hi)).all())):
             break
         r = sw * (s - np.clip(s, tlo, thi))
         N, rhs = _pair_normal(n, q, iu, ju, 2.0 * d * sw[:, None], r)
+        if cos is not None:
+            out = (cos < ct_lo) | (cos > ct_hi)
+            if out.any():
+                Ja = angle_rows(X, apts[out]) / cw[out, None]
+                N += Ja.T @ Ja
+                rhs += Ja.T @ ((cos[out] - np.clip(cos[out], ct_lo[out], ct_hi[out])) / cw[out])
         bad = dist < want
         if bad.any():
             Js = kappa * (G[bad].reshape(int(bad.sum()), n * q) / gn[bad, None])
@@ -579,6 +616,13 @@ def _pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None):
         if not np.isfinite(X).all():
             break
     return X
+
+
+def _cosines(X, points):
+    """cos of each angle (at, a, b) of ``points`` at the configuration X (1 where undefined)."""
+    u, v = X[points[:, 1]] - X[points[:, 0]], X[points[:, 2]] - X[points[:, 0]]
+    m = np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1)
+    return np.where(m > 0, np.einsum("kq,kq->k", u, v) / np.where(m > 0, m, 1.0), 1.0)
 
 
 def _flap(X, face, apex, near):
@@ -603,7 +647,7 @@ def _standing(X, lo, hi, signs):
     return bad, over
 
 
-def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8, fixed=None):
+def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8, fixed=None, angles=None):
     """Greedy local search over the discrete flips that continuous steps cannot make: an apex
     of a violated sign (alone, or with the points joined to it by narrow ranges on its side:
     a flap) reflected through its face, then pulled back into the ranges; the best of the
@@ -624,14 +668,14 @@ def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8, fixed=None):
             for apex in apexes:
                 for moved in ([apex], _flap(X, face, apex, narrow)):
                     Y = _pull(reflect(X, face, moved), lo, hi, margin=margin, signs=signs,
-                              iterations=50, fixed=fixed)
+                              iterations=50, fixed=fixed, angles=angles)
                     st = _standing(Y, lo, hi, signs)
                     if st < (found[0] if found else best):
                         found = (st, Y)
         if found is None:
             break
         best, X = found
-    return _pull(X, lo, hi, margin=margin, signs=signs, fixed=fixed)
+    return _pull(X, lo, hi, margin=margin, signs=signs, fixed=fixed, angles=angles)
 
 
 def _witness(candidates, lo, hi, checks: _Checks, finish, late=lambda: False, place=None):
@@ -648,11 +692,13 @@ def _witness(candidates, lo, hi, checks: _Checks, finish, late=lambda: False, pl
             X0 = _align(X0, {int(i): positions[i] for i in np.flatnonzero(fixed)})[0].copy()
             X0[fixed] = positions[fixed]
         for margin in MARGINS:
-            X = _pull(X0, lo, hi, margin=margin, signs=checks.signs, fixed=fixed)
+            X = _pull(X0, lo, hi, margin=margin, signs=checks.signs, fixed=fixed,
+                      angles=checks.angles)
             if _point_meets(finish(X), checks):
                 return finish(X)
             if checks.signs and not late():
-                X = _flips(X, lo, hi, checks.signs, margin=margin, late=late, fixed=fixed)
+                X = _flips(X, lo, hi, checks.signs, margin=margin, late=late, fixed=fixed,
+                           angles=checks.angles)
                 if _point_meets(finish(X), checks):
                     return finish(X)
             if late():
@@ -694,7 +740,8 @@ def _certify(problem, lower, upper, coordinates, *, orientations, members, subbo
         return _no("the box misses a range of the problem (rounding of the solver's unit)")
     signs = tuple((tuple(o.face), tuple(o.apexes), int(o.sign)) for o in orientations
                   if o.sign != 0)
-    checks = _Checks(iu, ju, t_lo, t_hi, signs)
+    angles = all_angles(problem)
+    checks = _Checks(iu, ju, t_lo, t_hi, signs, cos_table(angles) if angles else None)
     if n < q + 1:
         return _no(f"fewer than {q + 1} points: the gauge of {q}-D cannot be fixed")
     k = n * q - q * (q + 1) // 2
@@ -792,7 +839,7 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
     lo_s, hi_s = checks.lo / unit, checks.hi / unit
     if not (np.array_equal(lo_s * unit, checks.lo) and np.array_equal(hi_s * unit, checks.hi)):
         return _no("squared distances too small to be scaled exactly (subnormal numbers)")
-    scaled = _Checks(iu, ju, lo_s, hi_s, checks.signs)
+    scaled = _Checks(iu, ju, lo_s, hi_s, checks.signs, checks.angles)
     B_lo, B_hi = np.zeros((n, n)), np.zeros((n, n))
     B_lo[iu, ju] = B_lo[ju, iu] = np.minimum(lower[iu, ju], checks.lo) / unit
     B_hi[iu, ju] = B_hi[ju, iu] = np.maximum(upper[iu, ju], checks.hi) / unit
@@ -814,7 +861,7 @@ def _certify_exact(problem, lower, upper, coordinates, checks, exact, k):
         T_lo, T_hi = np.zeros((n, n)), np.zeros((n, n))
         T_lo[iu, ju] = T_lo[ju, iu] = lo_s
         T_hi[iu, ju] = T_hi[ju, iu] = hi_s
-        Z = _pull(Z, T_lo, T_hi, margin=MARGINS[0], signs=checks.signs)
+        Z = _pull(Z, T_lo, T_hi, margin=MARGINS[0], signs=checks.signs, angles=checks.angles)
     # then every exact pair fitted (the others held where they are, loosely)
     ex_i, ex_j = iu[exact], ju[exact]
     target = squared_distances(Z)

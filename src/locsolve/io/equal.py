@@ -33,6 +33,7 @@ def problems_equal(a: Problem, b: Problem) -> bool:
         and tuple(a.orientations) == tuple(b.orientations)
         and tuple(a.directions) == tuple(b.directions)
         and tuple(a.bearings) == tuple(b.bearings)
+        and tuple(a.angles) == tuple(b.angles)
         and a.anchors.keys() == b.anchors.keys()
         and all(_arrays_equal(a.anchors[i], b.anchors[i]) for i in a.anchors)
         and a.anchor_sigma == b.anchor_sigma and a.sigma_factor == b.sigma_factor

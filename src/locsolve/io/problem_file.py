@@ -43,7 +43,7 @@ MAX_DIMENSION = 1000
 
 TOP_KEYS = ("locsolve", "name", "description", "dimension", "points", "unknown_max",
             "distances", "squared_matrix", "orientations", "directions", "bearings",
-            "anchors", "truth", "solver", "expect", "sigma_factor")
+            "angles", "anchors", "truth", "solver", "expect", "sigma_factor")
 
 
 # --- reading the file ------------------------------------------------------------------
@@ -253,6 +253,8 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
         problem.directions = sections.directions(r, get["directions"], index, labels, dimension)
     if r.optional_section(get.get("bearings")):
         problem.bearings = sections.bearings(r, get["bearings"], index, labels, dimension)
+    if r.optional_section(get.get("angles")):
+        problem.angles = sections.angles(r, get["angles"], index, labels, dimension)
     if r.optional_section(get.get("anchors")):
         problem.anchor_sigma = {}
         problem.anchors = {i: row for i, row in sections.coordinates(

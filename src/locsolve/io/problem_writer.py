@@ -122,6 +122,16 @@ def dump_problem(problem: Problem) -> str:
             if b.sigma is not None:
                 entry["sigma"] = float(b.sigma)
             doc["bearings"].append(entry)
+    if problem.angles:
+        doc["angles"] = []
+        for a in problem.angles:
+            entry = _FlowMap(at=labels[a.at], between=_Flow(labels[i] for i in a.between),
+                             range=_Flow([float(a.lower), float(a.upper)]), unit="rad")
+            if a.signed:
+                entry["signed"] = True
+            if a.sigma is not None:
+                entry["sigma"] = float(a.sigma)
+            doc["angles"].append(entry)
     if problem.anchors:
         doc["anchors"] = {
             labels[i]: (_FlowMap(at=_floats(problem.anchors[i]),

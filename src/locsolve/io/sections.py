@@ -15,7 +15,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from locsolve import errors
 from locsolve.io.nodes import Reader, join, kind, short
 from locsolve.options import SPECS
-from locsolve.problem import SIGN_WORDS, Bearing, Direction, Orientation
+from locsolve.problem import SIGN_WORDS, Angle, Bearing, Direction, Orientation
 from locsolve.result import Status
 
 DISTANCE_KEYS = ("pair", "squared", "range", "value", "tolerance", "error", "sigma")
@@ -335,6 +335,81 @@ def bearings(r: Reader, node: Node, index: dict[str, int], labels: list[str],
         scale = _angle_unit(r, keys, field)
         angle = r.number(keys["angle"][1], join(field, "angle")) * scale
         out.append(Bearing(pair=pair, angle=angle, sigma=_sigma(r, keys, field, scale)))
+    return tuple(out)
+
+
+ANGLE_KEYS = ("at", "between", "range", "value", "tolerance", "sigma", "unit", "signed")
+
+
+def angles(r: Reader, node: Node, index: dict[str, int], labels: list[str],
+           dimension: int) -> tuple[Angle, ...]:
+    """The ``angles`` list: each the angle at ``at`` between the directions to the two points
+    of ``between``, as ``range: [lo, hi]`` or ``value`` (``tolerance``: value +- it), radians
+    unless ``unit: deg``; unsigned (in [0, pi]) unless ``signed: true`` (2-D: counterclockwise
+    from between[0] to between[1])."""
+    out = []
+    seen: dict[tuple[int, frozenset[int]], Node] = {}
+    for j, entry in enumerate(_entries(r, node, "angles")):
+        field = join("angles", j)
+        keys = r.mapping(entry, field, allowed=ANGLE_KEYS, required=("at", "between"))
+        at = _point(r, keys["at"][1], join(field, "at"), index, labels)
+        between = _pair(r, keys["between"][1], join(field, "between"), index, labels)
+        if at in between:
+            r.fail(errors.RepeatedPointError, keys["between"][1], join(field, "between"),
+                   f"the angle at {labels[at]} is between two other points, got {labels[at]}")
+        key = (at, frozenset(between))
+        if key in seen:
+            r.fail(errors.DuplicatePairError, entry, field,
+                   f"the angle at {labels[at]} between {labels[between[0]]} and "
+                   f"{labels[between[1]]} is listed twice (first at {r.where(seen[key])})")
+        seen[key] = entry
+        signed = r.boolean(keys["signed"][1], join(field, "signed")) if "signed" in keys else False
+        if signed and dimension != 2:
+            r.fail(errors.AngleError, keys["signed"][1], join(field, "signed"),
+                   f"signed angles are defined in dimension 2, not {dimension}")
+        forms = [name for name in ("range", "value") if name in keys]
+        if len(forms) != 1:
+            got = f", got {' and '.join(forms)}" if forms else ""
+            r.fail(errors.AngleError, entry, field, f"give exactly one of range, value{got}")
+        if "tolerance" in keys and forms[0] != "value":
+            r.fail(errors.AngleError, keys["tolerance"][0], join(field, "tolerance"),
+                   "tolerance goes with value, not with range")
+        unit = _angle_unit(r, keys, field)
+        word = "deg" if unit != 1.0 else "rad"
+        full = math.pi / unit  # pi in the entry's unit, for the messages
+        form, value_node = forms[0], keys[forms[0]][1]
+        sub = join(field, form)
+        if form == "range":
+            ends = r.sequence(value_node, sub, length=2, what="a range [lower, upper]")
+            lo, hi = (r.number(ends[m], join(sub, m)) for m in (0, 1))
+            if lo > hi:
+                r.fail(errors.EmptyRangeError, value_node, sub,
+                       f"empty range: lower end {short(ends[0])} is above upper end "
+                       f"{short(ends[1])}")
+        else:
+            lo = hi = r.number(value_node, sub)
+            if "tolerance" in keys:
+                t = r.number(keys["tolerance"][1], join(field, "tolerance"), minimum=0.0)
+                lo, hi = lo - t, hi + t
+        if signed:
+            if not (-2 * full <= lo and hi <= 2 * full and hi - lo <= 2 * full):
+                r.fail(errors.AngleError, value_node, sub,
+                       f"a signed angle lies in [{-2 * full:g}, {2 * full:g}] {word} and spans "
+                       f"at most {2 * full:g} {word}, got [{lo:g}, {hi:g}]")
+        else:
+            # a range must lie in [0, pi]; a value too, its tolerance may reach past the ends
+            shown = (lo, hi) if form == "range" else (0.5 * (lo + hi),) * 2
+            if not (0.0 <= shown[0] and shown[1] <= full):
+                got = f"[{lo:g}, {hi:g}]" if form == "range" else f"{shown[0]:g}"
+                r.fail(errors.AngleError, value_node, sub,
+                       f"an unsigned angle lies in [0, {full:g}] {word}, got {got} "
+                       "(signed: true for a signed one)")
+        lo_r, hi_r = lo * unit, hi * unit
+        if not signed:  # value +- tolerance past 0 or pi: an unsigned angle is never there
+            lo_r, hi_r = max(lo_r, 0.0), min(hi_r, math.pi)
+        sigma = _sigma(r, keys, field, unit)
+        out.append(Angle(at=at, between=between, lower=lo_r, upper=hi_r, signed=signed,
+                         sigma=sigma))
     return tuple(out)
 
 
