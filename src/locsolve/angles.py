@@ -66,6 +66,13 @@ def all_angles(problem: Problem) -> tuple[Angle, ...]:
     return tuple(problem.angles) + from_bearings(problem)
 
 
+def triples(angles: Sequence[Angle]) -> np.ndarray:
+    """(k, 3) int array of each angle's (at, between[0], between[1]): the rows the angles add
+    to the rigidity test (``graph.rigidity(..., angles=triples(all_angles(problem)))``, as
+    the search's setup does)."""
+    return np.array([(a.at, *a.between) for a in angles], dtype=np.intp).reshape(-1, 3)
+
+
 def unsigned(angle: Angle) -> tuple[float, float]:
     """The range of the unsigned angle (in [0, pi]) that ``angle`` allows: a signed range
     folded by ``|wrap(theta)|``."""
@@ -76,10 +83,16 @@ def unsigned(angle: Angle) -> tuple[float, float]:
         return 0.0, math.pi
     # |wrap| is piecewise linear with kinks at multiples of pi: its extremes over [lo, hi]
     # are at the ends and at the multiples of pi inside
-    values = [abs(float(wrap(lo))), abs(float(wrap(hi)))]
+    values = [abs(_fold(lo)), abs(_fold(hi))]
     for m in range(math.ceil(lo / math.pi), math.floor(hi / math.pi) + 1):
         values.append(0.0 if m % 2 == 0 else math.pi)
     return max(0.0, min(values)), min(math.pi, max(values))
+
+
+def _fold(x: float) -> float:
+    """x in [-pi, pi] as it is (exact), else wrapped (its rounding is covered by
+    :data:`ANGLE_SLACK` where the solver reads it)."""
+    return x if -math.pi <= x <= math.pi else float(wrap(x))
 
 
 def sign(angle: Angle) -> int:
@@ -151,10 +164,10 @@ def orientations(problem: Problem, angles: Sequence[Angle] | None = None
         return ()
     angles = all_angles(problem) if angles is None else angles
     known: list[tuple[tuple[int, int, int], int]] = []
-    for a in angles:
-        s = sign(a)
+    for ang in angles:
+        s = sign(ang)
         if s:
-            known.append(((a.at, a.between[0], a.between[1]), s))
+            known.append(((ang.at, ang.between[0], ang.between[1]), s))
     if not known:
         return ()
     edges = {frozenset(e) for tri, _ in known
@@ -172,8 +185,8 @@ def orientations(problem: Problem, angles: Sequence[Angle] | None = None
         for w, s in apexes[1:]:
             if w == w0:
                 continue
-            key = (u, v, min(w0, w), max(w0, w))
-            if key not in out:
-                out[key] = Orientation(face=(u, v), apexes=(w0, w),
+            four = (u, v, min(w0, w), max(w0, w))
+            if four not in out:
+                out[four] = Orientation(face=(u, v), apexes=(w0, w),
                                        sign=SAME if s == s0 else OPPOSITE)
     return tuple(out.values())

@@ -25,6 +25,7 @@ from itertools import combinations
 
 import numpy as np
 
+from locsolve.angles import all_angles, wrap
 from locsolve.embed import align_to_anchors, kabsch, realized_signs
 from locsolve.problem import Problem
 
@@ -100,6 +101,76 @@ class _Terms:
     prior_at: np.ndarray  # (len(prior), q)
     prior_sigma: np.ndarray
     fixed: np.ndarray  # (n,) bool: exact anchors
+    #: the angles (:func:`_angle_terms`), None without
+    angles: _AngleTerms | None = None
+
+
+@dataclass
+class _AngleTerms:
+    """Angle rows ``(theta(X) - value) / sigma``: (k, 3) points (at, a, b), the midpoint of
+    each range (radians), its sigma (0: exact) and whether it is signed (2-D)."""
+
+    points: np.ndarray
+    value: np.ndarray
+    sigma: np.ndarray
+    signed: np.ndarray
+
+
+def _angle_terms(problem: Problem) -> _AngleTerms | None:
+    """The problem's angles and its bearings' (:func:`locsolve.angles.all_angles`) as terms:
+    each a measured angle ``value`` (its range's midpoint) with a Gaussian error of its sigma,
+    else its range's half-width over ``sigma_factor``.  None without angles (or in 1-D,
+    where every angle is 0 or pi)."""
+    angles = all_angles(problem)
+    if not angles or problem.dimension < 2:
+        return None
+    pts = np.array([(a.at, *a.between) for a in angles], dtype=np.intp)
+    lo = np.array([a.lower for a in angles], dtype=np.float64)
+    hi = np.array([a.upper for a in angles], dtype=np.float64)
+    half = (hi - lo) / 2.0 / problem.sigma_factor
+    sigma = np.array([half[k] if a.sigma is None else a.sigma for k, a in enumerate(angles)])
+    signed = np.array([a.signed for a in angles], dtype=bool) & (problem.dimension == 2)
+    return _AngleTerms(pts, 0.5 * (lo + hi), sigma, signed)
+
+
+def angle_residuals(X: np.ndarray, terms: _AngleTerms, *, jacobian: bool = True):
+    """``(theta(X) - value, d theta / dX)``: (k,) and (k, 3, q) (the derivative by the
+    coordinates of at, a and b).  2-D: theta = atan2(u x v, u . v) (u, v the directions to a
+    and b), signed residuals wrapped to [-pi, pi) and unsigned ones of |theta|; in 3-D the
+    unsigned angle atan2(|u x v|, u . v), its derivative 0 where the angle is 0 or pi (the
+    rows there carry no direction)."""
+    p, a, b = terms.points.T
+    u, v = X[a] - X[p], X[b] - X[p]
+    d = np.einsum("kq,kq->k", u, v)
+    uu, vv = np.einsum("kq,kq->k", u, u), np.einsum("kq,kq->k", v, v)
+    q = X.shape[1]
+    if q == 2:
+        c = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+        theta = np.arctan2(c, d)
+        flip = np.where(terms.signed, 1.0, np.where(theta < 0, -1.0, 1.0))
+        res = np.where(terms.signed, wrap(theta - terms.value), flip * theta - terms.value)
+        if not jacobian:
+            return res, None
+        den = np.where(uu * vv > 0, uu * vv, 1.0)  # c^2 + d^2 = |u|^2 |v|^2
+        du = (d[:, None] * np.stack([v[:, 1], -v[:, 0]], 1) - c[:, None] * v) / den[:, None]
+        dv = (d[:, None] * np.stack([-u[:, 1], u[:, 0]], 1) - c[:, None] * u) / den[:, None]
+        du, dv = flip[:, None] * du, flip[:, None] * dv
+    else:
+        cross = np.sqrt(np.maximum(uu * vv - d * d, 0.0))
+        theta = np.arctan2(cross, d)
+        res = theta - terms.value
+        if not jacobian:
+            return res, None
+        m = np.sqrt(uu * vv)
+        ok = (cross > 1e-12 * m) & (m > 0)
+        sm, mm = np.where(ok, cross, 1.0), np.where(ok, m, 1.0)
+        cos = d / mm
+        uu_, vv_ = np.where(ok, uu, 1.0), np.where(ok, vv, 1.0)
+        # d theta = -d cos / sin theta, sin theta = cross / m
+        du = -(v / mm[:, None] - (cos / uu_)[:, None] * u) * (mm / sm)[:, None]
+        dv = -(u / mm[:, None] - (cos / vv_)[:, None] * v) * (mm / sm)[:, None]
+        du, dv = np.where(ok[:, None], du, 0.0), np.where(ok[:, None], dv, 0.0)
+    return res, np.stack([-(du + dv), du, dv], axis=1)
 
 
 def _terms(problem: Problem) -> _Terms:
@@ -122,12 +193,13 @@ def _terms(problem: Problem) -> _Terms:
                      dtype=np.intp)
     at = np.array([problem.anchors[i] for i in prior], dtype=np.float64).reshape(len(prior), q)
     psig = np.array([problem.anchor_sigma[i] for i in prior], dtype=np.float64)
-    return _Terms(iu, ju, val[iu, ju], sig[iu, ju], prior, at, psig, fixed)
+    return _Terms(iu, ju, val[iu, ju], sig[iu, ju], prior, at, psig, fixed, _angle_terms(problem))
 
 
 def cost(problem: Problem, X: np.ndarray) -> float:
-    """The weighted least-squares cost of X: pairs with sigma > 0 (see :func:`_terms`) and
-    the priors of anchors with a sigma.  Exact pairs are constraints, not terms."""
+    """The weighted least-squares cost of X: pairs with sigma > 0 (see :func:`_terms`), the
+    angles with sigma > 0 and the priors of anchors with a sigma.  Exact pairs and angles are
+    constraints, not terms."""
     t = _terms(problem)
     X = np.asarray(X, dtype=np.float64)
     use = t.sigma > 0
@@ -135,6 +207,10 @@ def cost(problem: Problem, X: np.ndarray) -> float:
     total = float((((d - t.value[use]) / t.sigma[use]) ** 2).sum())
     if len(t.prior):
         total += float(((((X[t.prior] - t.prior_at) ** 2).sum(axis=1)) / t.prior_sigma ** 2).sum())
+    if t.angles is not None:
+        res, _ = angle_residuals(X, t.angles, jacobian=False)
+        on = t.angles.sigma > 0
+        total += float(((res[on] / t.angles.sigma[on]) ** 2).sum())
     return total
 
 
@@ -166,7 +242,7 @@ class _Fit:
     penalty_weight: float
 
     def __init__(self, n, q, iu, ju, value, weight, prior, prior_at, prior_weight, fixed,
-                 box=None):
+                 box=None, angles: _AngleTerms | None = None, angle_weight=None):
         self.n, self.q = n, q
         self.var = np.full(n + 1, -1, dtype=np.intp)  # point -> variable row (n: "none")
         free = np.flatnonzero(~fixed)
@@ -176,6 +252,8 @@ class _Fit:
         self.iu, self.ju, self.value, self.weight = iu, ju, value, weight
         self.prior, self.prior_at, self.prior_weight = prior, prior_at, prior_weight
         self.mu = 0.0
+        #: angle rows ``angle_weight * (theta - value)`` (None: no angles)
+        self.angles, self.angle_weight = angles, angle_weight
         self.box = None
         if box is not None:
             lower, upper = box
@@ -189,7 +267,7 @@ class _Fit:
         #: the last configuration every box pair was measured at, and the box pairs sorted by
         #: their slack there (how far inside the shrunk box): a pair whose slack is at least
         #: twice the largest move of a point since cannot be outside
-        self._base = None
+        self._base: tuple | None = None
 
     def _box_pairs(self, X):
         """Indices of the box pairs that may be outside at X (all of them, and a new base,
@@ -261,22 +339,34 @@ class _Fit:
         if len(self.prior):
             pr = r[m:].reshape(len(self.prior), q)
             np.add.at(out, np.where(prior_var < 0, nf, prior_var), self.prior_weight[:, None] * pr)
-        g = out[:nf]
         outer = G[:, :, None] * G[:, None, :]
         blocks = np.zeros((nf + 1, q, q))
         np.add.at(blocks, vi_, outer)
         np.add.at(blocks, vj_, outer)
+        ang: tuple | None = None
+        total = float(r @ r)
+        if self.angles is not None:
+            ra, GA = angle_residuals(X, self.angles)
+            ra, GA = self.angle_weight * ra, self.angle_weight[:, None, None] * GA
+            VA = self.var[self.angles.points]
+            VA = np.where(VA < 0, nf, VA)
+            for k in range(3):
+                np.add.at(out, VA[:, k], GA[:, k] * ra[:, None])
+                np.add.at(blocks, VA[:, k], GA[:, k, :, None] * GA[:, k, None, :])
+            total += float(ra @ ra)
+            ang = (VA, GA)
+        g = out[:nf]
         if len(self.prior):
             np.add.at(blocks, np.where(prior_var < 0, nf, prior_var), w2[:, None, None] * np.eye(q))
         blocks = blocks[:nf]
         pw = np.zeros(nf + 1)
         np.add.at(pw, np.where(prior_var < 0, nf, prior_var), w2)
         pw = pw[:nf]
-        return float(r @ r), g, (vi_, vj_, G, pw), blocks
+        return total, g, (vi_, vj_, G, pw, ang), blocks
 
     def dense(self, parts, blocks):
         """J^T J as a dense (nf q, nf q) matrix, summed by bincount over the pair rows."""
-        vi, vj, G, _ = parts
+        vi, vj, G, _, ang = parts
         q, nf = self.q, self.nf
         N = nf * q
         both = (vi < nf) & (vj < nf)
@@ -292,11 +382,23 @@ class _Fit:
         for p in range(q):  # the diagonal blocks
             for s in range(q):
                 A[np.arange(nf) * q + p, np.arange(nf) * q + s] += blocks[:, p, s]
+        if ang is not None:  # the angle rows' blocks between their three points
+            VA, GA = ang
+            k = np.arange(q)
+            for x in range(3):
+                for y in range(3):
+                    if x == y:
+                        continue
+                    use = (VA[:, x] < nf) & (VA[:, y] < nf)
+                    a, b = VA[use, x], VA[use, y]
+                    rows = a[:, None, None] * q + k[None, :, None]
+                    cols = b[:, None, None] * q + k[None, None, :]
+                    np.add.at(A, (rows, cols), GA[use, x, :, None] * GA[use, y, None, :])
         return A
 
     def product(self, parts, h):
         """``J^T J h`` for h (nf, q), from the pair rows (no matrix)."""
-        vi, vj, G, pw = parts
+        vi, vj, G, pw, ang = parts
         q, nf = self.q, self.nf
         hp = np.vstack([h, np.zeros((1, q))])
         t = np.einsum("pk,pk->p", G, hp[vi] - hp[vj])
@@ -304,11 +406,20 @@ class _Fit:
         for k in range(q):
             out[:, k] = (np.bincount(vi, G[:, k] * t, minlength=nf + 1)
                          - np.bincount(vj, G[:, k] * t, minlength=nf + 1))
+        if ang is not None:
+            VA, GA = ang
+            ta = np.einsum("kxq,kxq->k", GA, hp[VA])
+            for x in range(3):
+                np.add.at(out, VA[:, x], GA[:, x] * ta[:, None])
         return out[:nf] + pw[:, None] * h
 
     def cost(self, X) -> float:
         r = self.rows(X, jacobian=False)
-        return float(r @ r)
+        total = float(r @ r)
+        if self.angles is not None:
+            ra, _ = angle_residuals(X, self.angles, jacobian=False)
+            total += float(((self.angle_weight * ra) ** 2).sum())
+        return total
 
 
 def _damping(blocks: np.ndarray) -> np.ndarray:
@@ -508,9 +619,16 @@ def fit_model(problem: Problem, lower=None, upper=None, value: np.ndarray | None
     positive = t.sigma[t.sigma > 0]
     floor = EXACT_WEIGHT * (float(positive.min()) if positive.size else np.sqrt(scale))
     sigma = np.where(t.sigma > 0, t.sigma, floor)
+    angle_weight = None
+    if t.angles is not None:
+        # an exact angle (sigma 0): held by a weight far above the others', as exact pairs
+        given = t.angles.sigma[t.angles.sigma > 0]
+        a_floor = EXACT_WEIGHT * (float(given.min()) if given.size else 1e-3)
+        angle_weight = 1.0 / np.where(t.angles.sigma > 0, t.angles.sigma, a_floor)
     fit = _Fit(problem.n, problem.dimension, t.iu, t.ju, t.value if value is None else value,
                1.0 / sigma, t.prior, t.prior_at, 1.0 / t.prior_sigma, t.fixed,
-               box=None if lower is None else (lower, upper))
+               box=None if lower is None else (lower, upper), angles=t.angles,
+               angle_weight=angle_weight)
     # the penalty's unit: a typical range's sigma
     fit.penalty_weight = 1.0 / (float(np.median(positive)) if positive.size else np.sqrt(scale))
     return fit

@@ -36,8 +36,9 @@ misread range; the description names the misread pairs (``misread ranges (...): 
 read back by :func:`misread_pairs`).
 
 :func:`campaign` is a measurement campaign: robots moving in a room range the landmarks on its
-walls (the anchors) and each other (see its docstring); :func:`tables` gives the CSV tables
-``locsolve convert`` reads back.
+walls (the anchors) and each other, and in 2-D may take bearings of what they range in their own
+frames (see its docstring); :func:`tables` gives the CSV tables ``locsolve convert`` reads back
+(ranges, anchors and truth: no bearings).
 
 Requests above :func:`check_request`'s limits are refused (:class:`OptionError`) before
 anything is allocated.
@@ -574,15 +575,24 @@ ROOMS = {2: (15.0, 8.0), 3: (15.0, 8.0, 3.0)}
 WALL_MARGIN = 0.5
 #: a robot's turn per step: the standard deviation of the change of its unit heading
 TURN = 0.4
+#: default standard deviation of a campaign's bearings (radians, about 0.3 degrees)
+BEARING_SIGMA = 0.005
 
 
 def check_campaign(*, dim: int, room, landmarks: int, robots: int, poses: int, radius: float,
                    step: float, sigma_min: float, sigma_max: float, anchor_sigma: float | None,
-                   noise: str, outliers: float, outlier_scale: float | None) -> None:
+                   noise: str, outliers: float, outlier_scale: float | None,
+                   bearings: bool = False, bearing_sigma: float = BEARING_SIGMA) -> None:
     """Refuse options :func:`campaign` cannot honour, before anything is drawn
     (:class:`OptionError` naming the option)."""
     if dim not in ROOMS:
         raise OptionError(f"dimension {dim}: a campaign is 2-D or 3-D", option="dim")
+    if bearings and dim != 2:
+        raise OptionError(f"bearings are planar (2-D): a {dim}-D campaign takes none",
+                          option="bearings")
+    if not 0 < bearing_sigma <= math.pi:  # NaN too
+        raise OptionError(f"{bearing_sigma:g}: must be above 0 and at most pi (radians)",
+                          option="bearing_sigma")
     if len(room) != dim:
         raise OptionError(f"{len(room)} sides for a {dim}-D room: give {dim} (e.g. "
                           f"{'x'.join(f'{v:g}' for v in ROOMS[dim])})", option="room")
@@ -687,6 +697,29 @@ def _survey(truth: np.ndarray, sigma: float, rng: np.random.Generator) -> np.nda
         move[far] = sigma * rng.standard_normal((int(far.sum()), truth.shape[1]))
 
 
+def pose_bearings(truth: np.ndarray, ranged: np.ndarray, first: int, sigma: float,
+                  rng: np.random.Generator, *, noise: str = "truncated") -> tuple[Bearing, ...]:
+    """Bearings taken at the poses (points ``first`` on) of every point each ranges
+    (``ranged``: (n, n), symmetric), in the pose's own frame: a heading per pose, uniform in
+    [-pi, pi), drawn first (all poses at once), then the bearings in order of the pose and of
+    the point it sees, each the true direction less the heading plus an error of
+    :func:`noisy_reads` (``noise``: truncated at 3 sigma by default), wrapped to [-pi, pi)
+    (:func:`locsolve.angles.wrap`), of standard deviation ``sigma`` (radians).  The truth meets
+    each up to its pose's heading: two bearings of one pose differ by the true angle between
+    the points they see to within 3 sigma each, modulo 2 pi (with truncated noise), the reach
+    :func:`locsolve.angles.from_bearings` gives their signed angle."""
+    n = len(truth)
+    heading = rng.uniform(-np.pi, np.pi, n - first)
+    at, to = np.nonzero(ranged[first:])
+    at = at + first
+    v = truth[to] - truth[at]
+    reads, _ = noisy_reads(np.arctan2(v[:, 1], v[:, 0]) - heading[at - first], sigma, rng,
+                           noise=noise)
+    angle = wrap(reads)
+    return tuple(Bearing(pair=(a, b), angle=float(t), sigma=float(sigma))
+                 for a, b, t in zip(at.tolist(), to.tolist(), angle))
+
+
 def range_reads(problem: Problem) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
     """The measured pairs that are ranges (not folded from the anchors), in index order, their
     reads and sigmas: the read is the range's upper end less ``sigma_factor`` sigma, the value
@@ -724,6 +757,8 @@ def campaign(
     noise: str = "truncated",
     outliers: float = 0.0,
     outlier_scale: float | None = None,
+    bearings: bool = False,
+    bearing_sigma: float = BEARING_SIGMA,
     seed: int = 0,
 ) -> Problem:
     """A measurement campaign in a room, with truth (distances in metres).
@@ -744,16 +779,25 @@ def campaign(
     the room's diagonal); the range is ``read +- 3 sigma`` as in :func:`network`, so the truth
     meets every range that is not misread.  ``unknown_max`` is the sum of the measured upper
     distances as :func:`tables` writes them, the rule of ``locsolve convert`` and the format's
-    default, so the problem read back from its CSV tables is this one.  The result is folded
-    (:func:`locsolve.anchors.fold`: the anchors' pairs measured).  Options that cannot be
-    honoured raise :class:`OptionError` (:func:`check_campaign`)."""
+    default, so the problem read back from its CSV tables is this one (less its bearings: no
+    table carries them).  The result is folded (:func:`locsolve.anchors.fold`: the anchors'
+    pairs measured).  Options that cannot be honoured raise :class:`OptionError`
+    (:func:`check_campaign`).
+
+    ``bearings`` (2-D only): each pose also takes a bearing of every point it ranges, landmarks
+    and other robots alike, in its own frame (:func:`pose_bearings`: a uniform random heading
+    per pose; the landmarks, being anchors, take none), with the noise of the ranges
+    (``noise``; no outliers) and standard deviation ``bearing_sigma`` radians
+    (``Problem.bearings``; the solver turns two bearings of one pose into a signed angle,
+    :func:`locsolve.angles.from_bearings`).  The headings and the bearings' errors are drawn
+    after everything else, so a campaign without bearings is the same for the same seed."""
     from locsolve.anchors import fold
 
     room = tuple(float(v) for v in (ROOMS.get(dim, ()) if room is None else room))
     check_campaign(dim=dim, room=room, landmarks=landmarks, robots=robots, poses=poses,
                    radius=radius, step=step, sigma_min=sigma_min, sigma_max=sigma_max,
                    anchor_sigma=anchor_sigma, noise=noise, outliers=outliers,
-                   outlier_scale=outlier_scale)
+                   outlier_scale=outlier_scale, bearings=bearings, bearing_sigma=bearing_sigma)
     scale = OUTLIER_SCALE * max(room) if outlier_scale is None else outlier_scale
     span = float(math.sqrt(sum(v * v for v in room)))
     rng = np.random.default_rng(seed)
@@ -792,6 +836,8 @@ def campaign(
     sigma = np.full((n, n), np.nan)
     sigma[i, k] = sigma[k, i] = sd
     anchors_at = marks if not anchor_sigma else _survey(marks, anchor_sigma, rng)
+    # last: the bearings draw nothing that comes before them
+    taken = pose_bearings(truth, measured, first, bearing_sigma, rng, noise=noise) if bearings else ()
 
     shape = " x ".join(f"{v:g}" for v in room)
     robots_text = f"{robots} robot{'s' if robots != 1 else ''}"
@@ -804,11 +850,14 @@ def campaign(
               f"{dim + 1}) and the other robots within {radius:g} m at the same time step"),
              f"range sigma uniform in [{sigma_min:g}, {sigma_max:g}] m",
              f"noise {noise_text(noise)}"]
-    if len(bad):
+    if bearings:
+        parts.append(f"bearings at each pose of every point it ranges, in its own frame (a "
+                     f"uniform random heading), sigma {bearing_sigma:g} rad")
+    if len(bad):  # the last part (misread_pairs reads it)
         parts.append(misread_text([f"{labels[i[j]]}-{labels[k[j]]}" for j in bad], scale))
     problem = Problem(labels=labels, dimension=dim, lower=lower, upper=upper, measured=measured,
                       unknown_max=0.0, name=f"campaign-{dim}d-seed{seed}",
-                      description=", ".join(parts),
+                      description=", ".join(parts), bearings=taken,
                       anchors={j: anchors_at[j].copy() for j in range(landmarks)},
                       anchor_sigma=({j: float(anchor_sigma) for j in range(landmarks)}
                                     if anchor_sigma else {}),
@@ -836,7 +885,9 @@ def tables(problem: Problem) -> dict[str, str]:
     and sigma, :func:`range_reads`), ``anchors.csv`` (``name,x,y[,z]`` and ``sigma`` when an
     anchor has one) and ``truth.csv`` (``name,x,y[,z]``); floats with ``repr`` (17 digits).
     The problem read back (``locsolve convert ranges.csv --anchors anchors.csv --dimension D``)
-    has these ranges up to rounding (and its points in order of first appearance)."""
+    has these ranges up to rounding (and its points in order of first appearance).  Nothing
+    else is written: no table carries the problem's bearings (:func:`campaign`'s
+    ``bearings``), orientation signs, directions or angles."""
     from locsolve.io.table import axis_names
 
     labels = problem.labels

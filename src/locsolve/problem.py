@@ -178,22 +178,23 @@ def check_problem(problem: Problem) -> None:
             raise ValueError(f"direction {d} does not fit dimension {q}")
     if problem.bearings and q != 2:
         raise ValueError("bearings are defined in dimension 2 only")
-    for a in problem.angles:
-        pts = (a.at, *a.between)
-        if len(a.between) != 2 or len(set(pts)) != 3 or not all(0 <= i < n for i in pts):
-            raise ValueError(f"angle {a} must name three different points")
-        if not (math.isfinite(a.lower) and math.isfinite(a.upper) and a.lower <= a.upper):
-            raise ValueError(f"angle {a} must have finite lower <= upper")
-        if a.signed:
+    for ang in problem.angles:
+        pts = (ang.at, *ang.between)
+        if len(ang.between) != 2 or len(set(pts)) != 3 or not all(0 <= i < n for i in pts):
+            raise ValueError(f"angle {ang} must name three different points")
+        if not (math.isfinite(ang.lower) and math.isfinite(ang.upper) and ang.lower <= ang.upper):
+            raise ValueError(f"angle {ang} must have finite lower <= upper")
+        if ang.signed:
             if q != 2:
                 raise ValueError("signed angles are defined in dimension 2 only")
-            if not (-2 * math.pi <= a.lower and a.upper <= 2 * math.pi
-                    and a.upper - a.lower <= 2 * math.pi):
-                raise ValueError(f"signed angle {a} must lie in [-2 pi, 2 pi], at most 2 pi wide")
-        elif not (0.0 <= a.lower and a.upper <= math.pi):
-            raise ValueError(f"unsigned angle {a} must lie in [0, pi]")
-        if a.sigma is not None and not (math.isfinite(a.sigma) and a.sigma >= 0):
-            raise ValueError(f"angle {a} sigma must be finite and >= 0")
+            if not (-2 * math.pi <= ang.lower and ang.upper <= 2 * math.pi
+                    and ang.upper - ang.lower <= 2 * math.pi):
+                raise ValueError(f"signed angle {ang} must lie in [-2 pi, 2 pi], at most 2 pi "
+                                 "wide")
+        elif not (0.0 <= ang.lower and ang.upper <= math.pi):
+            raise ValueError(f"unsigned angle {ang} must lie in [0, pi]")
+        if ang.sigma is not None and not (math.isfinite(ang.sigma) and ang.sigma >= 0):
+            raise ValueError(f"angle {ang} sigma must be finite and >= 0")
     for i, row in problem.anchors.items():
         if not 0 <= i < n or np.shape(row) != (q,):
             raise ValueError(f"anchor {i} must be a point index with {q} coordinates")

@@ -39,7 +39,8 @@ from itertools import product
 
 import numpy as np
 
-from locsolve.bounds.interval import down, up
+from locsolve.angles import all_angles, cos_table
+from locsolve.bounds.interval import angles_possible, down, iv_angle_boxes, up
 from locsolve.problem import Problem
 
 #: sweeps of the contraction stop when the total width of the boxes shrinks by less than this
@@ -146,20 +147,18 @@ def neighbour_table(lower, upper, fixed, count: int = NEIGHBOURS) -> np.ndarray:
     return np.where(np.isinf(taken) & (taken > 0), -1, table)
 
 
-def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int):
+def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int, angles=None):
     """Each point's box cut into ``grid^q`` cells, a cell dropped when a pair of the table
     rules it out against the other point's box (their least squared distance above the
-    range, or their largest below it), the box shrunk to the hull of the cells left: the
-    intersection of annuli that boxes alone (HC4) do not see.  Sound: the cells cover the
-    box exactly (shared float edges) and the distances are rounded outward."""
+    range, or their largest below it) or an angle does (:func:`angle_cells`; ``angles`` None:
+    none), the box shrunk to the hull of the cells left: the intersection of annuli and arcs
+    that boxes alone (HC4) do not see.  Sound: the cells cover the box exactly (shared float
+    edges) and the distances are rounded outward."""
     n, q = Xlo.shape
     K = table.shape[1]
-    frac = np.arange(grid + 1) / grid
-    edges = Xlo[:, :, None] + (Xhi - Xlo)[:, :, None] * frac  # (n, q, G + 1)
-    edges = np.minimum(np.maximum(edges, Xlo[:, :, None]), Xhi[:, :, None])  # monotone, in
-    edges[:, :, 0], edges[:, :, -1] = Xlo, Xhi
-    cells = np.array(list(product(range(grid), repeat=q)), dtype=np.intp)  # (C, q)
+    edges, cells = _cell_edges(Xlo, Xhi, grid)
     axis = np.arange(q)
+    by_angles = None if angles is None else angle_cells(Xlo, Xhi, angles, grid)
     out_lo, out_hi = Xlo.copy(), Xhi.copy()
     rows = max(1, BLOCK // max(K * len(cells) * q, 1))
     for a in range(0, n, rows):
@@ -181,6 +180,8 @@ def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int):
         for k in range(1, q):
             s_lo, s_hi = down(s_lo + near[..., k]), up(s_hi + far[..., k])
         ok = ((s_lo <= U[:, :, None]) & (s_hi >= L[:, :, None])).all(axis=1)  # (b, C)
+        if by_angles is not None:
+            ok &= by_angles[I]
         some = ok.any(axis=1)  # none left: no configuration; the box is kept
         lo = np.where(ok[:, :, None], clo, np.inf).min(axis=1)
         hi = np.where(ok[:, :, None], chi, -np.inf).max(axis=1)
@@ -189,11 +190,60 @@ def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int):
     return out_lo, out_hi
 
 
+def _cell_edges(Xlo, Xhi, grid: int):
+    """(n, q, grid + 1) the cells' edges of each point's box (monotone, the box's own ends
+    exact: the cells cover the box) and the (C, q) cell indices."""
+    q = Xlo.shape[1]
+    frac = np.arange(grid + 1) / grid
+    edges = Xlo[:, :, None] + (Xhi - Xlo)[:, :, None] * frac  # (n, q, G + 1)
+    edges = np.minimum(np.maximum(edges, Xlo[:, :, None]), Xhi[:, :, None])  # monotone, in
+    edges[:, :, 0], edges[:, :, -1] = Xlo, Xhi
+    return edges, np.array(list(product(range(grid), repeat=q)), dtype=np.intp)
+
+
+def angle_cells(Xlo, Xhi, angles, grid: int) -> np.ndarray:
+    """(n, C) False for the cells of :func:`cell_sweep`'s grid that an angle rules out: one
+    the point takes part in (at it, or to it) cannot hold with the point in the cell and the
+    angle's two other points in their boxes (``bounds.interval.angles_possible`` over the
+    cosine ``u . v / (|u| |v|)``, rounded outward): the arcs of the inscribed angles a point
+    sees its neighbours under, which neither HC4 nor the ranges' annuli see.  ``angles``:
+    ``(points (k, 3), c_lo, c_hi)`` of :func:`locsolve.angles.cos_table`."""
+    pts, c_lo, c_hi = angles
+    n, q = Xlo.shape
+    edges, cells = _cell_edges(Xlo, Xhi, grid)
+    axis = np.arange(q)
+    ok = np.ones((n, len(cells)), dtype=bool)
+    finite = np.isfinite(Xlo).all(axis=1) & np.isfinite(Xhi).all(axis=1)
+    for role in range(3):
+        i = pts[:, role]
+        others = [pts[:, r] for r in range(3) if r != role]
+        use = finite[i] & finite[others[0]] & finite[others[1]]
+        if not use.any():
+            continue
+        i, o1, o2 = i[use], others[0][use], others[1][use]
+        cl, ch = c_lo[use][:, None], c_hi[use][:, None]
+        cell = (edges[i][:, axis, cells], edges[i][:, axis, cells + 1])  # (k, C, q)
+        box1 = (Xlo[o1][:, None, :], Xhi[o1][:, None, :])
+        box2 = (Xlo[o2][:, None, :], Xhi[o2][:, None, :])
+        if role == 0:
+            terms = iv_angle_boxes(cell, box1, box2)
+        elif role == 1:
+            terms = iv_angle_boxes(box1, cell, box2)
+        else:
+            terms = iv_angle_boxes(box1, box2, cell)
+        N, M = terms
+        possible = angles_possible(N, M, cl, ch)  # (k, C)
+        np.logical_and.at(ok, i, possible)
+    return ok
+
+
 def enclosure(lower, upper, q: int, fixed: dict, *, sweeps: int = SWEEPS, gain: float = GAIN,
-              grid: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+              grid: int | None = None, angles=None) -> tuple[np.ndarray, np.ndarray]:
     """``(Xlo, Xhi)`` (n, q): boxes that hold every configuration with squared distances in
-    ``[lower, upper]`` (all pairs) and each fixed point ``i`` within ``fixed[i] = (center,
-    reach)`` of its center (see the module docstring); unbounded without fixed points."""
+    ``[lower, upper]`` (all pairs), each fixed point ``i`` within ``fixed[i] = (center,
+    reach)`` of its center and every angle of ``angles`` (as :func:`angle_cells` takes
+    them; None: none) in its range (see the module docstring); unbounded without fixed
+    points."""
     lower = np.asarray(lower, dtype=np.float64)
     upper = np.asarray(upper, dtype=np.float64)
     Xlo, Xhi = initial_boxes(lower, upper, q, fixed)
@@ -205,7 +255,7 @@ def enclosure(lower, upper, q: int, fixed: dict, *, sweeps: int = SWEEPS, gain: 
     for _ in range(sweeps):
         Xlo, Xhi = sweep(Xlo, Xhi, lower, upper)
         if grid:
-            Xlo, Xhi = cell_sweep(Xlo, Xhi, lower, upper, table, grid)
+            Xlo, Xhi = cell_sweep(Xlo, Xhi, lower, upper, table, grid, angles)
         new = float((Xhi - Xlo).sum())
         if not new < (1.0 - gain) * width:
             break
@@ -290,6 +340,17 @@ def gauge_radius(lower, upper, q: int, X):
     return r, frame
 
 
+def _angles_kept(Y, table) -> bool:
+    """Whether every angle's cosine at Y is within its interval (``angles.cos_table``)."""
+    pts, c_lo, c_hi = table
+    u, v = Y[pts[:, 1]] - Y[pts[:, 0]], Y[pts[:, 2]] - Y[pts[:, 0]]
+    m = np.sqrt(np.einsum("kq,kq->k", u, u) * np.einsum("kq,kq->k", v, v))
+    if not (m > 0).all():
+        return False
+    c = np.einsum("kq,kq->k", u, v) / m
+    return bool(((c >= c_lo) & (c <= c_hi)).all())
+
+
 def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
                    samples: int = 32, *, frame=None) -> np.ndarray:
     """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
@@ -300,7 +361,8 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     Gaussian approximation (covariance ``(J^T J)^-1``), half push one random point in a random
     direction (``(J^T J)^-1 e``).  Along it the configuration goes as far as it stays a
     configuration of the box (doubling, then bisection): every pair in ``[lower, upper]``
-    with no tolerance, the anchors within reach and the orientation signs kept.  In the
+    with no tolerance, every angle in its range (signed ones' signs: the orientation signs
+    they imply), the anchors within reach and the orientation signs kept.  In the
     anchors' frame; without anchors in the gauge frame of :func:`gauge_radius` (``frame``: its
     points; found from the box when None)."""
     from locsolve.anchors import reach
@@ -330,10 +392,15 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     at_anchor = np.array([problem.anchors[i] for i in held], dtype=np.float64).reshape(-1, q)
     reaches = np.array([reach(problem, i) for i in held], dtype=np.float64)
 
+    angles = all_angles(problem)
+    table = cos_table(angles) if angles else None
+
     def meets(Y):
         d = Y[iu] - Y[ju]
         s = np.einsum("pk,pk->p", d, d)
         if not ((s >= L) & (s <= U)).all() or not _signs_kept(problem, Y):
+            return False
+        if table is not None and not _angles_kept(Y, table):
             return False
         off = Y[held] - at_anchor
         return bool((np.sqrt(np.einsum("pk,pk->p", off, off)) <= reaches).all())

@@ -51,18 +51,24 @@ def applies(problem: Problem, setup: Setup) -> bool:
 
 
 def subproblem(problem: Problem, points: list[int], k: int) -> Problem:
-    """The problem of ``points``: their ranges, and the signs, anchors and truth among them."""
+    """The problem of ``points``: their ranges, and the signs, angles, bearings, anchors and
+    truth among them."""
     idx = np.asarray(points)
     where = {int(p): j for j, p in enumerate(points)}
     orientations = tuple(
         Orientation(tuple(where[i] for i in o.face), tuple(where[i] for i in o.apexes), o.sign)
         for o in problem.orientations if all(i in where for i in (*o.face, *o.apexes)))
+    angles = tuple(replace(a, at=where[a.at], between=(where[a.between[0]], where[a.between[1]]))
+                   for a in problem.angles if all(i in where for i in (a.at, *a.between)))
+    bearings = tuple(replace(b, pair=(where[b.pair[0]], where[b.pair[1]]))
+                     for b in problem.bearings if all(i in where for i in b.pair))
     anchors = {where[i]: x for i, x in problem.anchors.items() if i in where}
     truth = None if problem.truth is None else np.asarray(problem.truth)[idx]
     return Problem(tuple(problem.labels[i] for i in points), problem.dimension,
                    problem.lower[np.ix_(idx, idx)], problem.upper[np.ix_(idx, idx)],
                    problem.measured[np.ix_(idx, idx)], problem.unknown_max,
                    name=f"{problem.name} component {k + 1}", orientations=orientations,
+                   angles=angles, bearings=bearings,
                    anchors=anchors, truth=truth,
                    anchor_sigma={where[i]: s for i, s in problem.anchor_sigma.items()
                                  if i in where},

@@ -35,6 +35,8 @@ INNER_POINTS = 60
 #: and from this many sampled directions (robots6-free: the median inner radius of 8 is within
 #: 0.01 of 32's, at a quarter of the 57 ms)
 INNER_SAMPLES = 8
+#: cells a side of the 2-D uncertainty enclosure of a problem with angles (8 without)
+ANGLE_GRID = 16
 
 
 #: neighbours in the sweep order whose contact is tested for every box at once (a chain of
@@ -413,6 +415,7 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
     gauge frame of :func:`locsolve.uncertainty.gauge_radius`."""
     from locsolve import uncertainty
     from locsolve.anchors import reach
+    from locsolve.angles import all_angles, cos_table
     from locsolve.embed import kabsch
 
     E = np.asarray(est.coordinates, dtype=float)
@@ -424,7 +427,12 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
     if problem.anchors:
         fixed = {i: (np.asarray(x, dtype=float), reach(problem, i))
                  for i, x in problem.anchors.items()}
-        Xlo, Xhi = uncertainty.enclosure(sol.lower, sol.upper, q, fixed)
+        angles = all_angles(problem)
+        # angles' arcs are thin: a finer grid of cells pays in 2-D (measured: the radii of a
+        # campaign's poses 0.49 -> 0.37 m from 8 to 16 cells a side)
+        Xlo, Xhi = uncertainty.enclosure(sol.lower, sol.upper, q, fixed,
+                                         grid=ANGLE_GRID if angles and q == 2 else None,
+                                         angles=cos_table(angles) if angles else None)
         sol.radius, sol.radius_frame = uncertainty.radius(Xlo, Xhi, E), ()
     else:
         found = uncertainty.gauge_radius(sol.lower, sol.upper, q, E)

@@ -121,8 +121,8 @@ class Angles:
     def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
         p, i, k = self.points.T
         pairs = ((p, i), (p, k), (i, k))
-        old = [(lower[u, v], upper[u, v]) for u, v in pairs]
-        a, b, s, empty = revise(*old, self.c)
+        a0, b0, s0 = ((lower[u, v], upper[u, v]) for u, v in pairs)
+        a, b, s, empty = revise(a0, b0, s0, self.c)
         if empty.any():
             return Step(lower, upper, True)
         lo, hi = lower.copy(), upper.copy()

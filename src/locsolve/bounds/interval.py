@@ -141,10 +141,17 @@ def iv_angle_terms(Xlo, Xhi, points):
     ``N = u . v`` and ``M = |u| |v|`` with ``u = x_a - x_at``, ``v = x_b - x_at``, so that
     ``cos theta = N / M`` (each (lo, hi) of (k,) arrays)."""
     p, a, b = np.asarray(points, dtype=np.intp).reshape(-1, 3).T
+    return iv_angle_boxes((Xlo[p], Xhi[p]), (Xlo[a], Xhi[a]), (Xlo[b], Xhi[b]))
+
+
+def iv_angle_boxes(P, A, B):
+    """:func:`iv_angle_terms` for boxes given as ``(lo, hi)`` arrays (..., q) of the point at
+    which each angle is taken (P) and the two others (A, B), broadcast together."""
     N = Su = Sv = None
-    for k in range(Xlo.shape[1]):
-        u = iv_sub((Xlo[a, k], Xhi[a, k]), (Xlo[p, k], Xhi[p, k]))
-        v = iv_sub((Xlo[b, k], Xhi[b, k]), (Xlo[p, k], Xhi[p, k]))
+    for k in range(P[0].shape[-1]):
+        p_k = (P[0][..., k], P[1][..., k])
+        u = iv_sub((A[0][..., k], A[1][..., k]), p_k)
+        v = iv_sub((B[0][..., k], B[1][..., k]), p_k)
         terms = (iv_mul(u, v), iv_sqr(u), iv_sqr(v))
         if N is None:
             N, Su, Sv = terms

@@ -80,6 +80,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from locsolve.angles import all_angles, cos_table
 from locsolve.bounds.interval import (
     abs_mul,
     angles_hold,
@@ -96,7 +97,6 @@ from locsolve.bounds.interval import (
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
 from locsolve.certify.algebraic import exact_values, planar_witness, spatial_witness
 from locsolve.certify.motion import moved_radius
-from locsolve.angles import all_angles, cos_table
 from locsolve.embed import embed_box, orientation_sign, reflect, squared_distances
 from locsolve.graph import angle_rows
 from locsolve.numerics import ATOL, DAMPING, MIN_AXIS, TINY, U
@@ -373,7 +373,8 @@ def _angles_meet(Xlo, Xhi, angles) -> str | None:
     if angles is None:
         return None
     pts, c_lo, c_hi = angles
-    ok = angles_hold(*iv_angle_terms(Xlo, Xhi, pts), c_lo, c_hi)
+    N, M = iv_angle_terms(Xlo, Xhi, pts)
+    ok = angles_hold(N, M, c_lo, c_hi)
     if not ok.all():
         return f"angle {int(np.flatnonzero(~ok)[0])}"
     return None

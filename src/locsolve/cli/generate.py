@@ -129,13 +129,15 @@ Examples:
   locsolve generate campaign --seed 1 -o campaign.yaml
   locsolve generate campaign --dim 3 --robots 3 --poses 15 --seed 2 -o room3d.yaml
   locsolve generate campaign --room 20x10 --landmarks 16 --outliers 0.02 --seed 3 -o nlos.yaml
+  locsolve generate campaign --bearings --bearing-sigma 0.01 --seed 4 -o bearings.yaml
   locsolve generate campaign --seed 1 --csv snap/ && \\
       locsolve convert snap/ranges.csv --anchors snap/anchors.csv --dimension 2 -o snap.yaml
 
 \b
 Points: landmarks L01, L02, ... (the anchors), poses R1.01, R1.02, ... (robot 1), R2.01, ...
 --csv FOLDER writes ranges.csv (a,b,distance,sigma), anchors.csv (name,x,y[,z][,sigma]) and
-truth.csv (name,x,y[,z]), the tables locsolve convert reads back into this problem.
+truth.csv (name,x,y[,z]), the tables locsolve convert reads back into this problem (less
+its --bearings: no table carries them; only the problem file of -o has them).
 """)
 @click.option("--dim", type=click.IntRange(2, 3), default=2, show_default=True,
               help="Dimension: 2 (a floor plan) or 3 (a room with a height).")
@@ -161,14 +163,22 @@ truth.csv (name,x,y[,z]), the tables locsolve convert reads back into this probl
 @click.option("--anchor-sigma", type=click.FloatRange(min=0), metavar="METRES",
               help="Standard deviation of the landmarks' surveyed positions (default: exact).")
 @_noise_options("METRES", "the longest side")
+@click.option("--bearings", is_flag=True,
+              help="Each pose also takes a bearing of every point it ranges (landmarks and "
+                   "robots), in its own frame (a random heading), with the noise of the "
+                   "ranges (--noise; no outliers).  2-D only.")
+@click.option("--bearing-sigma", type=click.FloatRange(min=0, min_open=True),
+              default=lib.BEARING_SIGMA, show_default=True, metavar="RADIANS",
+              help="Standard deviation of a bearing (at most pi).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Seed of numpy.random.default_rng for everything drawn.")
+              help="Seed of numpy.random.default_rng for everything drawn (the headings and "
+                   "bearings last: --bearings adds them to the same campaign).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str),
               help="Problem file to write (atomically), or '-' for stdout.")
 @click.option("--csv", "folder", type=click.Path(path_type=str), metavar="FOLDER",
               help="Also write ranges.csv, anchors.csv and truth.csv into FOLDER (made if missing).")
 def campaign(dim, room, landmarks, robots, poses, step, radius, sigma_min, sigma_max, anchor_sigma,
-             noise, outliers, outlier_scale, seed, output, folder):
+             noise, outliers, outlier_scale, bearings, bearing_sigma, seed, output, folder):
     """A measurement campaign with truth: robots in a room ranging landmarks and each other.
 
     A room (default 15 x 8 m; 15 x 8 x 3 m in 3-D) with landmarks on its walls, whose
@@ -176,7 +186,9 @@ def campaign(dim, room, landmarks, robots, poses, step, radius, sigma_min, sigma
     within the sensing radius (at least the dim + 1 nearest) and the other robots at the same
     time step.  Each range has its own sigma (in the file: distances[].sigma) and is read +- 3
     sigma; the truth meets every range (--noise truncated, the default) except the --outliers,
-    which the description names.  Give -o, --csv or both.
+    which the description names.  With --bearings (2-D) each pose also takes bearings of what
+    it ranges in its own frame; the truth meets them up to the pose's heading.  Give -o,
+    --csv or both.
     """
     if output is None and folder is None:
         raise OptionError("nothing to write: give -o FILE.yaml, --csv FOLDER or both",
@@ -191,7 +203,8 @@ def campaign(dim, room, landmarks, robots, poses, step, radius, sigma_min, sigma
     problem = lib.campaign(dim=dim, room=parse_room(room, dim), landmarks=landmarks,
                            robots=robots, poses=poses, step=step, radius=radius,
                            sigma_min=sigma_min, sigma_max=sigma_max, anchor_sigma=anchor_sigma,
-                           noise=noise, outliers=outliers, outlier_scale=outlier_scale, seed=seed)
+                           noise=noise, outliers=outliers, outlier_scale=outlier_scale,
+                           bearings=bearings, bearing_sigma=bearing_sigma, seed=seed)
     if output == "-":
         click.echo(dump_problem(problem), nl=False)
     elif output is not None:
@@ -205,3 +218,7 @@ def campaign(dim, room, landmarks, robots, poses, step, radius, sigma_min, sigma
         # the one report line goes to stderr when the problem went to stdout
         click.echo("wrote " + ", ".join(f"{path} ({counts[Path(path).name]})" for path in written),
                    err=output == "-")
+        if problem.bearings:  # the tables hold ranges, anchors and truth only
+            where = "give -o to write them" if output is None else "only the problem file has them"
+            click.echo(f"warning: --csv: the tables carry no bearings "
+                       f"({plural(len(problem.bearings), 'bearing')} left out; {where})", err=True)
