@@ -276,6 +276,74 @@ CASES = [
     Case("bearing-angle-text", HEAD + ONE_DISTANCE
          + "bearings:\n  - {pair: [A, B], angle: »north}\n", errors.WrongTypeError,
          "bearings[0].angle"),
+    # --- angles (more, with their messages: tests/test_angles_io.py) --------------------------
+    Case("angle-unknown-key", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1, »colour: red}\n",
+         errors.UnknownKeyError, "angles[0].colour"),
+    Case("angle-missing-between", HEAD + ONE_DISTANCE + "angles:\n  - »{at: A, value: 1}\n",
+         errors.MissingKeyError, "angles[0].between"),
+    Case("angle-unknown-point", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: »K, between: [B, C], value: 1}\n", errors.UnknownPointError,
+         "angles[0].at"),
+    Case("angle-at-in-between", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: »[B, A], value: 1}\n", errors.RepeatedPointError,
+         "angles[0].between"),
+    Case("angle-between-same-point", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: »[B, B], value: 1}\n", errors.RepeatedPointError,
+         "angles[0].between"),
+    Case("angle-between-one-point", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: »[B], value: 1}\n", errors.WrongTypeError,
+         "angles[0].between"),
+    Case("angle-twice", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1}\n"
+         + "  - »{at: A, between: [C, B], range: [0.5, 1], signed: true}\n",
+         errors.DuplicatePairError, "angles[1]"),
+    Case("angle-no-form", HEAD + ONE_DISTANCE + "angles:\n  - »{at: A, between: [B, C]}\n",
+         errors.AngleError, "angles[0]"),
+    Case("angle-two-forms", HEAD + ONE_DISTANCE
+         + "angles:\n  - »{at: A, between: [B, C], value: 1, range: [0.5, 1]}\n",
+         errors.AngleError, "angles[0]"),
+    Case("angle-tolerance-with-range", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], range: [0.5, 1], »tolerance: 0.1}\n",
+         errors.AngleError, "angles[0].tolerance"),
+    Case("angle-empty-range", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], range: »[1, 0.5]}\n", errors.EmptyRangeError,
+         "angles[0].range"),
+    Case("angle-range-text", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], range: [»wide, 1]}\n", errors.WrongTypeError,
+         "angles[0].range[0]"),
+    Case("angle-nan", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: ».nan}\n", errors.NonFiniteError,
+         "angles[0].value"),
+    Case("angle-unsigned-above-180", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: »200, unit: deg}\n", errors.AngleError,
+         "angles[0].value"),
+    Case("angle-unsigned-below-0", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], range: »[-0.1, 0.1]}\n", errors.AngleError,
+         "angles[0].range"),
+    Case("angle-signed-in-3d", HEAD3 + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1, signed: »true}\n",
+         errors.AngleError, "angles[0].signed"),
+    Case("angle-signed-too-wide", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], range: »[-10, 355], signed: true, unit: deg}\n",
+         errors.AngleError, "angles[0].range"),
+    Case("angle-signed-past-360", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], range: »[355, 365], signed: true, unit: deg}\n",
+         errors.AngleError, "angles[0].range"),
+    Case("angle-signed-not-boolean", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1, signed: »maybe}\n",
+         errors.WrongTypeError, "angles[0].signed"),
+    Case("angle-unit", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1, unit: »grad}\n",
+         errors.InvalidValueError, "angles[0].unit"),
+    Case("angle-negative-tolerance", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1, tolerance: »-0.1}\n",
+         errors.InvalidValueError, "angles[0].tolerance"),
+    Case("angle-negative-sigma", HEAD + ONE_DISTANCE
+         + "angles:\n  - {at: A, between: [B, C], value: 1, sigma: »-0.1}\n",
+         errors.InvalidValueError, "angles[0].sigma"),
+    Case("angles-not-a-list", HEAD + ONE_DISTANCE + "angles: »{at: A, between: [B, C]}\n",
+         errors.WrongTypeError, "angles"),
     # --- coordinates --------------------------------------------------------------------------
     Case("anchor-length", HEAD + ONE_DISTANCE + "anchors:\n  A: »[0.0]\n",
          errors.CoordinateLengthError, "anchors.A"),

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from locsolve.anchors import frame_fixed
+from locsolve.angles import all_angles, from_bearings, triples
 from locsolve.graph import connected_components, required_rank, rigidity
 from locsolve.io import as_problem
 from locsolve.problem import SIGN_WORDS, Problem
@@ -39,8 +40,14 @@ def describe(problem: Problem | str, *, seed: int = 0, rigidity_test: bool | Non
     """Counts, the measured ranges, orientations and the measurement graph of ``problem`` (a
     problem or the path of its file).  ``rigidity_test``: run the rank test (True), skip it
     (False) or run it up to :data:`RIGIDITY_UNKNOWNS` unknowns (None); a skipped test leaves
-    the graph's ``rigid``, ``rigidity_rank``, ``flexes`` and ``redundant_pairs`` None and says
-    why in ``rigidity_skipped``."""
+    the graph's ``rigid``, ``rigidity_rank``, ``flexes``, ``pairs_flexes`` and
+    ``redundant_pairs`` None and says why in ``rigidity_skipped``.
+
+    ``angles``: ``total`` angle constraints, ``listed`` in the problem's ``angles`` and
+    ``from_bearings`` (two bearings taken at one point: :func:`locsolve.angles.from_bearings`).
+    The rank test counts every one of them as the search does, so ``rigid``, ``flexes`` and
+    ``redundant_pairs`` (measured pairs and angles beyond what rigidity needs) are those of
+    the pairs and angles together; ``pairs_flexes``: the flexes of the measured pairs alone."""
     problem = as_problem(problem)
     labels = list(problem.labels)
     n, q = problem.n, problem.dimension
@@ -49,7 +56,11 @@ def describe(problem: Problem | str, *, seed: int = 0, rigidity_test: bool | Non
     components = connected_components(problem.measured)
     if rigidity_test is None:
         rigidity_test = q * n <= RIGIDITY_UNKNOWNS
-    rig = rigidity(problem.measured, q, seed=seed) if rigidity_test else None
+    angles, derived = all_angles(problem), from_bearings(problem)
+    rig = pairs_rig = None
+    if rigidity_test:
+        rig = rigidity(problem.measured, q, seed=seed, angles=triples(angles))
+        pairs_rig = rigidity(problem.measured, q, seed=seed) if angles else rig
     truth_labels = None
     if problem.truth is not None:
         rows = ~np.isnan(np.asarray(problem.truth)).any(axis=1)
@@ -76,6 +87,8 @@ def describe(problem: Problem | str, *, seed: int = 0, rigidity_test: bool | Non
         ],
         "directions": len(problem.directions),
         "bearings": len(problem.bearings),
+        "angles": {"total": len(angles), "listed": len(problem.angles),
+                   "from_bearings": len(derived)},
         "anchors": [labels[i] for i in sorted(problem.anchors)],
         # whether the anchors fix the frame, mirror included (dimension + 1 in general position)
         "anchors_fix_frame": frame_fixed(problem),
@@ -91,11 +104,12 @@ def describe(problem: Problem | str, *, seed: int = 0, rigidity_test: bool | Non
             "rigidity_rank": rig.rank if rig else None,
             "required_rank": required_rank(n, q),
             "flexes": rig.flexes if rig else None,
+            "pairs_flexes": pairs_rig.flexes if pairs_rig else None,
             "redundant_pairs": rig.redundant if rig else None,
             "rigidity_skipped": None if rig else (
                 "not asked for" if q * n <= RIGIDITY_UNKNOWNS else
                 f"{q * n} unknowns, above {RIGIDITY_UNKNOWNS}: the rank test is a dense SVD "
-                f"of the {len(measured)} x {q * n} rigidity matrix"),
+                f"of the {len(measured) + len(angles)} x {q * n} rigidity matrix"),
             "seed": seed,
         },
         "solver": dict(problem.solver),

@@ -116,18 +116,22 @@ def default_output(problem_path: str | Path, output: str | Path | None) -> Path:
 
 
 def flex_warning(problem, options: Options | None = None) -> str | None:
-    """What to tell a user whose measured pairs are not rigid, or None: also None when the
+    """What to tell a user whose measured pairs (with the problem's angles and those its
+    bearings give, as the search counts them) are not rigid, or None: also None when the
     solve with ``options`` goes by rigid components (:func:`locsolve.bnp.components.wanted`),
     which ends, its summary saying which points they determine."""
+    from locsolve.angles import all_angles, triples
     from locsolve.bnp import components
     from locsolve.graph import rigidity
 
-    r = rigidity(problem.measured, problem.dimension)
+    angles = all_angles(problem)
+    r = rigidity(problem.measured, problem.dimension, angles=triples(angles))
     if r.rank >= r.required:
         return None
     if options is not None and components.wanted(problem, options, r):
         return None
-    return (f"{problem.path or problem.name}: the measured pairs are not rigid in "
+    what = "the measured pairs and angles" if angles else "the measured pairs"
+    return (f"{problem.path or problem.name}: {what} are not rigid in "
             f"{problem.dimension}-D (rigidity rank {r.rank} of {r.required}): expect a "
             "continuum of solutions and a search that runs to its budget "
             "(--max-boxes, --time-limit)")

@@ -55,6 +55,12 @@ def _yes(flag: bool) -> Text:
     return Text("yes", style="green") if flag else Text("no", style="yellow")
 
 
+def angle_count(angles: dict[str, int]) -> str:
+    """``"3 (2 from bearings)"``: the ``angles`` counts of a description."""
+    text = str(angles["total"])
+    return text + (f" ({angles['from_bearings']} from bearings)" if angles["from_bearings"] else "")
+
+
 def render(description: dict[str, Any], console: Console) -> None:
     """Print ``description`` (from :func:`locsolve.describe.describe`) as rich tables."""
     s, g, pairs = description, description["graph"], description["pairs"]
@@ -74,6 +80,7 @@ def render(description: dict[str, Any], console: Console) -> None:
     facts.add_row("orientations", str(len(s["orientations"])))
     facts.add_row("directions", str(s["directions"]))
     facts.add_row("bearings", str(s["bearings"]))
+    facts.add_row("angles", angle_count(s["angles"]))
     anchors = "none"
     if s["anchors"]:
         q = s["dimension"]
@@ -102,12 +109,19 @@ def render(description: dict[str, Any], console: Console) -> None:
                                     style="yellow"))
     else:
         rigid = _yes(g["rigid"])
+        angles = s["angles"]["total"]
         rigid.append(f" in {s['dimension']}-D (rigidity rank {g['rigidity_rank']} of "
                      f"{g['required_rank']}", style="")
+        if angles:
+            rigid.append(f" with {plural(angles, 'angle')}")
         if g["flexes"]:
             rigid.append(f"; {plural(g['flexes'], 'flex', 'flexes')}")
+        if angles and g["pairs_flexes"] != g["flexes"]:
+            rigid.append(f"; the measured pairs alone: "
+                         f"{plural(g['pairs_flexes'], 'flex', 'flexes')}")
         if g["redundant_pairs"]:
-            rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}")
+            rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}" if not angles
+                         else f"; {g['redundant_pairs']} redundant (pairs and angles)")
         rigid.append(f"; generic, seed {g['seed']})")
         facts.add_row("rigid", rigid)
     for section in ("solver", "expect"):
@@ -157,10 +171,12 @@ def info(file: str, as_json: bool, rigidity_test: bool | None) -> None:
     """Summarize a problem file.
 
     Shows the points, measured and unknown pairs with their ranges (the first 200 measured
-    pairs; all in --json), orientation signs, directions, bearings, anchors and truth, whether
-    the measurement graph is connected, and whether it is generically rigid in the problem's
-    dimension (rank of the rigidity matrix at a random realization drawn with
-    numpy.random.default_rng(0); a dense SVD, so skipped above a size unless --rigidity).
+    pairs; all in --json), orientation signs, directions, bearings, angle constraints (those
+    of the angles section and those two bearings taken at one point give), anchors and truth,
+    whether the measurement graph is connected, and whether the measured pairs and angles
+    are generically rigid in the problem's dimension (rank of the rigidity matrix, a row per
+    pair and per angle, at a random realization drawn with numpy.random.default_rng(0); a
+    dense SVD, so skipped above a size unless --rigidity).
     """
     description = describe(load(file), rigidity_test=rigidity_test)
     if as_json:

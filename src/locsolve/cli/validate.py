@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from locsolve.angles import from_bearings
 from locsolve.cli.common import EXIT_OK, EXIT_USER, load
 from locsolve.errors import LocsolveError
 from locsolve.problem import Problem
@@ -16,12 +17,16 @@ def ok_line(path: str, problem: Problem) -> str:
     measured = len(problem.measured_pairs())
     parts = [f"dimension {problem.dimension}", plural(n, "point"),
              plural(measured, "measured pair"), f"{pairs - measured} unknown"]
+    derived = len(from_bearings(problem))
+    angles = len(problem.angles) + derived
     for count, word in ((len(problem.orientations), "orientation"),
                         (len(problem.directions), "direction"),
                         (len(problem.bearings), "bearing"),
+                        (angles, "angle"),
                         (len(problem.anchors), "anchor")):
         if count:
-            parts.append(plural(count, word))
+            parts.append(plural(count, word) + (f" ({derived} from bearings)"
+                                                if word == "angle" and derived else ""))
     if problem.truth is not None:
         parts.append("truth")
     return f"{path}: ok ({', '.join(parts)})"

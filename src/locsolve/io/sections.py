@@ -407,6 +407,12 @@ def angles(r: Reader, node: Node, index: dict[str, int], labels: list[str],
         lo_r, hi_r = lo * unit, hi * unit
         if not signed:  # value +- tolerance past 0 or pi: an unsigned angle is never there
             lo_r, hi_r = max(lo_r, 0.0), min(hi_r, math.pi)
+        else:  # degrees to radians may round past 2 pi (or a full turn's width) by an ulp
+            lo_r, hi_r = max(lo_r, -2 * math.pi), min(hi_r, 2 * math.pi)
+            if hi_r - lo_r > 2 * math.pi:  # a full turn (any angle): one from lo_r
+                hi_r = lo_r + 2 * math.pi
+                while hi_r - lo_r > 2 * math.pi:
+                    hi_r = math.nextafter(hi_r, -math.inf)
         sigma = _sigma(r, keys, field, unit)
         out.append(Angle(at=at, between=between, lower=lo_r, upper=hi_r, signed=signed,
                          sigma=sigma))

@@ -10,6 +10,12 @@ given twice (either order) keeps the intersection of its ranges; disjoint ranges
 naming both lines.  An anchors table has columns ``name`` and ``x, y[, z]`` (as many as the
 dimension; ``x1 ... xD`` above three).
 
+A 2-D measurements table may also have a ``bearing`` column (:data:`BEARING_COLUMNS`): the
+angle of arrival of ``b`` measured in the frame of ``a`` (a :class:`~locsolve.problem.Bearing`
+of the pair ``(a, b)``; an empty cell: none), radians unless the row's ``unit`` cell (``rad``
+or ``deg``) or ``--bearing-unit`` says ``deg``, with its standard deviation in the optional
+``bearing_sigma`` column (same unit).  The same ordered pair with a bearing twice is refused.
+
 Every malformed line raises one :class:`~locsolve.errors.TableError` subclass whose text is
 ``FILE:LINE:COL: column: what is wrong`` (1-based line and column of the offending cell).
 """
@@ -25,13 +31,17 @@ from pathlib import Path
 import numpy as np
 
 from locsolve import errors
-from locsolve.problem import Problem
+from locsolve.io.sections import UNITS
+from locsolve.problem import Bearing, Problem
 
 #: ``--sigma`` when the table has a sigma column and no K is given: three standard deviations,
 #: as ``locsolve generate`` draws its ranges
 DEFAULT_K = 3.0
 MEASUREMENT_FORMS = ({"a", "b", "distance"}, {"a", "b", "distance", "sigma"},
                      {"a", "b", "lower", "upper"})
+#: optional columns beside any measurement form (2-D only): a row's bearing, its standard
+#: deviation and their unit
+BEARING_COLUMNS = ("bearing", "bearing_sigma", "unit")
 
 
 @dataclass
@@ -155,29 +165,62 @@ def _number(cell: _Cell, path: str, column: str, *, negative=True) -> float:
     return value
 
 
-def read_measurements(path: str, *, k: float | None = None):
+def _unit(row: dict[str, _Cell], path: str, default: float) -> float:
+    """Radians per unit of a row's bearing: its ``unit`` cell, else ``default``."""
+    c = row.get("unit")
+    if c is None or not c.text:
+        return default
+    word = c.text.lower()
+    if word not in UNITS:
+        raise errors.InvalidValueError(f"expected rad or deg, got {c.text!r}", path=path,
+                                       line=c.line, column=c.column, field="unit")
+    return UNITS[word]
+
+
+def read_measurements(path: str, *, dimension: int, k: float | None = None,
+                      bearing_unit: str | None = None):
     """Point labels (in order of first appearance), ``{(i, k): (lo, hi, line)}``: distance
-    ranges, repeated pairs intersected (see the module docstring), and ``{(i, k): sigma}``
-    for the pairs a sigma column gives (repeated pairs: the combined standard deviation)."""
+    ranges, repeated pairs intersected (see the module docstring), ``{(i, k): sigma}`` for
+    the pairs a sigma column gives (repeated pairs: the combined standard deviation) and
+    ``{(i, k): (angle, sigma, line)}``: the bearings of a bearing column (radians; ``sigma``
+    None where not given), ``i`` the point whose frame measured ``k``."""
     header, rows, header_line = read_rows(path)
     names = set(header)
-    if names not in MEASUREMENT_FORMS:
+    if names - set(BEARING_COLUMNS) not in MEASUREMENT_FORMS:
         unknown = [header[c] for c in header if c not in {"a", "b", "distance", "sigma",
-                                                         "lower", "upper"}]
+                                                         "lower", "upper", *BEARING_COLUMNS}]
         at = unknown[0] if unknown else next(iter(header.values()))
         what = (f"unknown column {at.text!r}; " if unknown else "")
         raise errors.TableHeaderError(
-            what + "the columns are a, b, distance[, sigma] or a, b, lower, upper (got "
+            what + "the columns are a, b, distance[, sigma] or a, b, lower, upper, and "
+            "optionally bearing[, bearing_sigma, unit] (got "
             + ", ".join(c.text for c in header.values()) + ")",
             path=path, line=at.line, column=at.column, field="header")
-    if "sigma" not in names and k is not None:
-        raise errors.OptionError("the table has no sigma column", option="sigma")
+    for col in ("bearing_sigma", "unit"):
+        if col in names and "bearing" not in names:
+            c = header[col]
+            raise errors.TableHeaderError(f"column {c.text!r} goes with a bearing column",
+                                          path=path, line=c.line, column=c.column,
+                                          field="header")
+    if "bearing" in names and dimension != 2:
+        c = header["bearing"]
+        raise errors.TableHeaderError(
+            f"column {c.text!r}: bearings (angles of arrival) are defined in dimension 2, not "
+            f"{dimension}", path=path, line=c.line, column=c.column, field="header")
+    if "sigma" not in names and "bearing_sigma" not in names and k is not None:
+        raise errors.OptionError("the table has no sigma column"
+                                 + (" nor a bearing_sigma column" if "bearing" in names else ""),
+                                 option="sigma")
+    if "bearing" not in names and bearing_unit is not None:
+        raise errors.OptionError("the table has no bearing column", option="bearing_unit")
+    default_unit = UNITS[bearing_unit or "rad"]
     k = DEFAULT_K if k is None else k
     labels: list[str] = []
     index: dict[str, int] = {}
     ranges: dict[tuple[int, int], tuple[float, float, int]] = {}
     #: standard deviations given by a sigma column (repeated pairs: the combined one)
     sigmas: dict[tuple[int, int], float] = {}
+    bearings: dict[tuple[int, int], tuple[float, float | None, int]] = {}
     for row in rows:
         ends = []
         for col in ("a", "b"):
@@ -228,10 +271,35 @@ def read_measurements(path: str, *, k: float | None = None):
                     field="distance" if "distance" in names else "lower")
             lo, hi, line = max(lo, plo), min(hi, phi), pline
         ranges[key] = (lo, hi, line)
+        if "bearing" in names:
+            _bearing(row, path, (ends[0], ends[1]), labels, bearings, default_unit)
     if not ranges:
         raise errors.EmptyFileError("no measurements below the header", path=path,
                                     line=header_line, column=1, field="file")
-    return labels, ranges, sigmas
+    return labels, ranges, sigmas, bearings
+
+
+def _bearing(row: dict[str, _Cell], path: str, pair: tuple[int, int], labels: list[str],
+             bearings: dict[tuple[int, int], tuple[float, float | None, int]],
+             default_unit: float) -> None:
+    """Add a row's bearing (its ``bearing`` cell, unless empty) to ``bearings``."""
+    scale = _unit(row, path, default_unit)
+    c, s = row["bearing"], row.get("bearing_sigma")
+    if not c.text:
+        if s is not None and s.text:
+            raise errors.InvalidValueError("a bearing_sigma needs a bearing in the same row",
+                                           path=path, line=s.line, column=s.column,
+                                           field="bearing_sigma")
+        return
+    angle = _number(c, path, "bearing") * scale
+    sigma = (_number(s, path, "bearing_sigma", negative=False) * scale
+             if s is not None and s.text else None)
+    if pair in bearings:
+        a, b = labels[pair[0]], labels[pair[1]]
+        raise errors.DuplicatePairError(
+            f"bearing {a}->{b} given twice (first on line {bearings[pair][2]})", path=path,
+            line=c.line, column=c.column, field="bearing")
+    bearings[pair] = (angle, sigma, c.line)
 
 
 def axis_names(dimension: int) -> list[str]:
@@ -275,14 +343,20 @@ def read_anchors(path: str, dimension: int, index: dict[str, int]
 
 def table_problem(measurements: str | os.PathLike, *, dimension: int,
                   anchors: str | os.PathLike | None = None, sigma: float | None = None,
-                  name: str | None = None) -> Problem:
+                  name: str | None = None, bearing_unit: str | None = None) -> Problem:
     """The problem of a measurements table (and an anchors table): every listed pair measured
     (squared bounds, as the loader squares a ``range:``), the others unknown with
-    ``unknown_max`` the sum of the measured upper distances (the format's default)."""
+    ``unknown_max`` the sum of the measured upper distances (the format's default), and the
+    bearings of a bearing column (``bearing_unit``: ``rad`` or ``deg``, the unit of rows
+    without a ``unit`` cell; default ``rad``)."""
     path = os.fspath(measurements)
     if sigma is not None and not (math.isfinite(sigma) and sigma > 0):
         raise errors.OptionError(f"must be a finite number > 0, got {sigma!r}", option="sigma")
-    labels, ranges, sigmas = read_measurements(path, k=sigma)
+    if bearing_unit is not None and bearing_unit not in UNITS:
+        raise errors.OptionError(f"expected rad or deg, got {bearing_unit!r}",
+                                 option="bearing_unit")
+    labels, ranges, sigmas, bearings = read_measurements(path, dimension=dimension, k=sigma,
+                                                         bearing_unit=bearing_unit)
     n = len(labels)
     unknown_max = float(sum(hi for _, hi, _ in ranges.values()))
     if not math.isfinite(unknown_max * unknown_max):
@@ -310,7 +384,9 @@ def table_problem(measurements: str | os.PathLike, *, dimension: int,
                       + (f" (ranges distance +- {sigma or DEFAULT_K:g} sigma)"
                          if sigma is not None else ""),
                       anchors=fixed, anchor_sigma=fixed_sigma, sigma=sd,
-                      sigma_factor=sigma or DEFAULT_K)
+                      sigma_factor=sigma or DEFAULT_K,
+                      bearings=tuple(Bearing(pair=pair, angle=angle, sigma=s)
+                                     for pair, (angle, s, _) in bearings.items()))
     from locsolve.anchors import conflicts, fold
 
     bad = conflicts(problem)
