@@ -417,3 +417,57 @@ def test_nothing_changes_without_angles():
     prob = Problem(tuple("ABCDE"), 2, lo, hi, m, 100.0)
     setup = prepare(prob, Options.from_problem(prob))
     assert setup.extra == () and setup.orientations == ()
+
+
+def _signs_by_scan(n, q, orientations):
+    """The plain reference of make_plan's sign placement: every leaf point scanned for each
+    sign's face (the loop make_plan ran before its keyed lookup)."""
+    from locsolve.bounds.projection import axes_of
+
+    members = np.eye(n, dtype=bool)[None]
+    m = n
+    for _ in range(q - 1):
+        a, b, others = axes_of(m)
+        B, A = members.shape[0], len(a)
+        child = np.empty((B, A, m - 1, n), dtype=bool)
+        child[:, :, 0] = members[:, a] | members[:, b]
+        child[:, :, 1:] = members[:, others]
+        members = child.reshape(B * A, m - 1, n)
+        m -= 1
+    B = members.shape[0]
+    masks: dict = {}
+    single = members.sum(axis=-1) == 1
+    for o in orientations:
+        face = np.zeros(n, dtype=bool)
+        face[list(o.face)] = True
+        rows, cols = np.nonzero((members == face).all(axis=-1))
+        i, k = o.apexes
+        for r, j in zip(rows, cols):
+            ii = np.nonzero(members[r, :, i] & single[r])[0]
+            kk = np.nonzero(members[r, :, k] & single[r])[0]
+            if len(ii) != 1 or len(kk) != 1:
+                continue
+            if int(j) not in masks:
+                masks[int(j)] = (np.zeros((B, m, m), bool), np.zeros((B, m, m), bool))
+            mask = masks[int(j)][0 if o.sign > 0 else 1]
+            mask[r, ii[0], kk[0]] = mask[r, kk[0], ii[0]] = True
+    return masks
+
+
+@pytest.mark.parametrize("q", [2, 3])
+def test_make_plan_places_signs_as_the_scan_does(q):
+    from locsolve.bounds.contract import make_plan
+    from locsolve.problem import Orientation
+
+    rng = np.random.default_rng(20 + q)
+    n = 7
+    signs = []
+    for _ in range(25):
+        pts = [int(v) for v in rng.choice(n, q + 2, replace=False)]
+        signs.append(Orientation(tuple(pts[:q]), (pts[q], pts[q + 1]), int(rng.choice([-1, 1]))))
+    plan = make_plan(n, q, signs)
+    want = _signs_by_scan(n, q, signs)
+    assert plan.signs is not None and plan.signs.keys() == want.keys()
+    for j in want:
+        for got, ref in zip(plan.signs[j], want[j]):
+            assert np.array_equal(got, ref)

@@ -141,21 +141,37 @@ def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone"
     masks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     oriented = np.zeros(B, dtype=bool)
     single = members.sum(axis=-1) == 1
+    # each leaf point's set of original points by a 64-bit key (a sum of random weights,
+    # modulo 2^64), so a face is found by a lookup instead of a scan of every leaf per sign;
+    # a key's hits are checked against the sets themselves
+    weights = np.random.default_rng(0).integers(1, 2 ** 63, size=n, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        keys = (members.astype(np.uint64) * weights).sum(axis=-1, dtype=np.uint64).ravel()
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    # where each original point is a single point of a leaf (-1: it is not)
+    single_at = np.full((B, n), -1, dtype=np.intp)
+    r_s, j_s, p_s = np.nonzero(members & single[:, :, None])
+    single_at[r_s, p_s] = j_s
     for o in signs:
         face = np.zeros(n, dtype=bool)
         face[list(o.face)] = True
-        hit = (members == face).all(axis=-1)  # (B, m)
-        rows, cols = np.nonzero(hit)
+        with np.errstate(over="ignore"):
+            key = weights[face].sum(dtype=np.uint64)
+        lo = np.searchsorted(sorted_keys, key, side="left")
+        hi = np.searchsorted(sorted_keys, key, side="right")
+        flat = order[lo:hi]
+        rows, cols = flat // m, flat % m
+        same = (members[rows, cols] == face).all(axis=-1)
+        rows, cols = rows[same], cols[same]
         i, k = o.apexes
-        for r, j in zip(rows, cols):
-            ii = np.nonzero(members[r, :, i] & single[r])[0]
-            kk = np.nonzero(members[r, :, k] & single[r])[0]
-            if len(ii) != 1 or len(kk) != 1:
-                continue
+        ii, kk = single_at[rows, i], single_at[rows, k]
+        ok = (ii >= 0) & (kk >= 0)
+        for r, j, a, b in zip(rows[ok], cols[ok], ii[ok], kk[ok]):
             if int(j) not in masks:
                 masks[int(j)] = (np.zeros((B, m, m), dtype=bool), np.zeros((B, m, m), dtype=bool))
             mask = masks[int(j)][0 if o.sign > 0 else 1]
-            mask[r, ii[0], kk[0]] = mask[r, kk[0], ii[0]] = True
+            mask[r, a, b] = mask[r, b, a] = True
             oriented[r] = True
     plan.signs = masks
     plan.oriented_leaves = int(oriented.sum())
