@@ -67,10 +67,12 @@ def all_angles(problem: Problem) -> tuple[Angle, ...]:
 
 
 def triples(angles: Sequence[Angle]) -> np.ndarray:
-    """(k, 3) int array of each angle's (at, between[0], between[1]): the rows the angles add
-    to the rigidity test (``graph.rigidity(..., angles=triples(all_angles(problem)))``, as
-    the search's setup does)."""
-    return np.array([(a.at, *a.between) for a in angles], dtype=np.intp).reshape(-1, 3)
+    """(k, 3) int array of (at, between[0], between[1]) of each angle that says something (its
+    unsigned range not all of [0, pi]): the rows the angles add to the rigidity test
+    (``graph.rigidity(..., angles=triples(all_angles(problem)))``, as the search's setup does;
+    an angle that allows every value constrains nothing, so it must not count as a row)."""
+    said = [a for a in angles if unsigned(a) != (0.0, math.pi)]
+    return np.array([(a.at, *a.between) for a in said], dtype=np.intp).reshape(-1, 3)
 
 
 def unsigned(angle: Angle) -> tuple[float, float]:

@@ -214,10 +214,15 @@ def angle_cells(Xlo, Xhi, angles, grid: int) -> np.ndarray:
     axis = np.arange(q)
     ok = np.ones((n, len(cells)), dtype=bool)
     finite = np.isfinite(Xlo).all(axis=1) & np.isfinite(Xhi).all(axis=1)
+    # a point whose box is a point already (an exact anchor) has nothing to cut: its cells
+    # are not tested (most of a campaign's angles are at a robot between two landmarks)
+    span = (Xhi - Xlo).max(axis=1)
+    size = float(np.abs(np.where(np.isfinite(Xhi), Xhi, 0.0)).max(initial=1.0))
+    cut = finite & (span > 1e-9 * max(size, 1.0))
     for role in range(3):
         i = pts[:, role]
         others = [pts[:, r] for r in range(3) if r != role]
-        use = finite[i] & finite[others[0]] & finite[others[1]]
+        use = cut[i] & finite[others[0]] & finite[others[1]]
         if not use.any():
             continue
         i, o1, o2 = i[use], others[0][use], others[1][use]

@@ -219,7 +219,7 @@ def prepare(problem: Problem, options: Options) -> Setup:
     triples = None
     if angles:
         extra = (Angles(*angle_data.cos_table(angles)),)
-        triples = extra[0].points
+        triples = angle_data.triples(angles)
     plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
                      axes_per_sweep=options.axes(problem.n), seed=options.seed,
                      pivots=options.pivot_count(problem.n))

@@ -97,7 +97,13 @@ from locsolve.bounds.interval import (
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
 from locsolve.certify.algebraic import exact_values, planar_witness, spatial_witness
 from locsolve.certify.motion import moved_radius
-from locsolve.embed import embed_box, orientation_sign, reflect, squared_distances
+from locsolve.embed import (
+    embed_box,
+    orientation_sign,
+    realized_signs,
+    reflect,
+    squared_distances,
+)
 from locsolve.graph import angle_rows
 from locsolve.numerics import ATOL, DAMPING, MIN_AXIS, TINY, U
 
@@ -390,6 +396,16 @@ def _det_iv(Xlo, Xhi, face, apex):
     return float(lo), float(hi)
 
 
+def _dets_iv(X, faces, apex):
+    """Enclosures (lo, hi) of det [x_f1 - x_f0, ..., x_apex - x_f0] of a configuration for
+    each row of ``faces`` (k, q) and ``apex`` (k,) (:func:`_det_iv` for many at once)."""
+    q = X.shape[1]
+    o = faces[:, 0]
+    cols = [[iv_sub((X[p, r], X[p, r]), (X[o, r], X[o, r])) for r in range(q)]
+            for p in [faces[:, c] for c in range(1, q)] + [apex]]
+    return iv_det(cols)
+
+
 def _box_meets(Xlo, Xhi, checks: _Checks, skip=None) -> str | None:
     """None when every configuration with coordinates in the box meets ``checks`` (pairs in
     ``skip`` excepted), else what fails."""
@@ -441,12 +457,26 @@ def _point_meets(X: np.ndarray, checks: _Checks) -> bool:
             return False
     if _angles_meet(X, X, checks.angles) is not None:
         return False
-    for face, apexes, sign in checks.signs:
-        d1, d2 = _exact_det(X, face, apexes[0]), _exact_det(X, face, apexes[1])
-        if d1 == 0 or d2 == 0 or (-1 if (d1 > 0) == (d2 > 0) else 1) != sign:
+    if checks.signs:
+        # outward-rounded determinants of every sign at once; exact rationals only where an
+        # interval straddles 0
+        faces = np.array([f for f, _, _ in checks.signs], dtype=np.intp)
+        sides = np.zeros((len(faces), 2), dtype=bool)
+        for t in (0, 1):
+            apex = np.array([a[t] for _, a, _ in checks.signs], dtype=np.intp)
+            lo, hi = _dets_iv(X, faces, apex)
+            sides[:, t] = lo > 0
+            for k in np.flatnonzero(~((lo > 0) | (hi < 0))):
+                d = _exact_det(X, checks.signs[k][0], int(apex[k]))
+                if d == 0:
+                    return False
+                sides[k, t] = d > 0
+        want = np.array([s for _, _, s in checks.signs])
+        if not np.array_equal(np.where(sides[:, 0] == sides[:, 1], -1, 1), want):
             return False
         # and the one degeneracy rule of the reported signs agrees
-        if orientation_sign(X, face, apexes) != sign:
+        got = realized_signs(X, [f for f, _, _ in checks.signs], [a for _, a, _ in checks.signs])
+        if not np.array_equal(got, want):
             return False
     return True
 

@@ -61,7 +61,10 @@ def estimate(
     ``orientation`` as for :func:`locsolve.bnp.solve`.
     """
     if rigid_only:
-        r = rigidity(problem.measured, problem.dimension)
+        from locsolve.angles import all_angles, triples
+
+        # angles are rows of the rigidity matrix too (a flex of the ranges they fix is rigid)
+        r = rigidity(problem.measured, problem.dimension, angles=triples(all_angles(problem)))
         from locsolve.bnp.components import wanted
         from locsolve.options import Options
 
