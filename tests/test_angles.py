@@ -471,3 +471,64 @@ def test_make_plan_places_signs_as_the_scan_does(q):
     for j in want:
         for got, ref in zip(plan.signs[j], want[j]):
             assert np.array_equal(got, ref)
+
+
+# --- campaigns: the issue's must-hold ------------------------------------------------------
+
+
+def _pose_radii(problem, time_limit=120):
+    r = solve(problem, time_limit=time_limit)
+    assert r.status.value == "complete" and len(r.solutions) == 1
+    s = r.solutions[0]
+    poses = np.array(sorted(set(range(problem.n)) - set(problem.anchors)))
+    E = s.coordinates if s.estimate is None else s.estimate
+    err = np.linalg.norm(E - np.asarray(problem.truth), axis=1)[poses]
+    radius = np.asarray(s.radius)[poses]
+    return radius, err
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_bearings_at_least_halve_every_poses_radius_on_a_campaign(seed):
+    """Issue 27, must hold: a room with 12 landmarks as anchors, 2 robots x 6 poses ranging
+    (sigma 0.15 m) and taking bearings (sigma 0.005 rad, each pose its own unknown heading):
+    with the bearings every pose's uncertainty radius is at most half its radius from the
+    ranges alone, and the truth stays within it (measured by scripts/bench_angles.py on
+    seeds 0-4: the largest ratio 0.39, the median 0.16-0.24)."""
+    from dataclasses import replace
+
+    from locsolve.generate import campaign
+
+    p = campaign(robots=2, poses=6, sigma_min=0.15, sigma_max=0.15, bearings=True, seed=seed)
+    r_plain, e_plain = _pose_radii(replace(p, bearings=()))
+    r_both, e_both = _pose_radii(p)
+    assert (e_plain <= r_plain).all() and (e_both <= r_both).all()
+    assert (r_both <= 0.5 * r_plain).all(), r_both / r_plain
+    assert np.sqrt((e_both ** 2).mean()) < np.sqrt((e_plain ** 2).mean())
+
+
+def test_a_pose_ranges_leave_free_is_fixed_by_its_bearings():
+    """Issue 27, must hold: a pose that ranges one landmark only can turn about it (a flex of
+    the ranges); its bearings of three landmarks make the problem rigid, and the solve is
+    complete with the truth inside its radius."""
+    from dataclasses import replace
+
+    from locsolve.generate import campaign
+
+    p = campaign(robots=1, poses=3, sigma_min=0.15, sigma_max=0.15, bearings=True, seed=2)
+    lone = max(set(range(p.n)) - set(p.anchors))
+    marks = [j for j in sorted(p.anchors) if p.measured[lone, j]]
+    assert len(marks) >= 3
+    lower, upper, measured = p.lower.copy(), p.upper.copy(), p.measured.copy()
+    for j in range(p.n):
+        if j != lone and j != marks[0] and measured[lone, j]:
+            measured[lone, j] = measured[j, lone] = False
+            lower[lone, j] = lower[j, lone] = 0.0
+            upper[lone, j] = upper[j, lone] = p.unknown_max ** 2
+    sights = tuple(b for b in p.bearings if b.pair[0] != lone or b.pair[1] in marks[:3])
+    q = replace(p, lower=lower, upper=upper, measured=measured, bearings=sights)
+    check_problem(q)
+    assert not rigidity(q.measured, 2).rigid
+    assert rigidity(q.measured, 2, angles=np.array(
+        [(a.at, *a.between) for a in all_angles(q)])).rigid
+    radius, err = _pose_radii(q)
+    assert (err <= radius).all()

@@ -111,7 +111,7 @@ def test_info_piped_lists_a_few_labels_not_every_one(tmp_path):
     assert "more in --json" in res.stdout
     lines = res.stdout.splitlines()
     start = next(j for j, line in enumerate(lines) if line.startswith("dimension"))
-    facts = lines[start:start + 10]  # dimension ... rigid: no padding to the widest value
+    facts = lines[start:start + 11]  # dimension ... rigid: no padding to the widest value
     assert facts[-1].startswith("rigid") and all(line == line.rstrip() for line in facts), facts
 
 
