@@ -532,3 +532,38 @@ def test_a_pose_ranges_leave_free_is_fixed_by_its_bearings():
         [(a.at, *a.between) for a in all_angles(q)])).rigid
     radius, err = _pose_radii(q)
     assert (err <= radius).all()
+
+
+def test_the_result_file_holds_the_angles_the_solver_read(tmp_path):
+    import h5py
+
+    from locsolve.io.hdf5 import read_result, write_result
+
+    rng = np.random.default_rng(0)
+    n = 6
+    pairs = [(i, (i + 1) % n) for i in range(n)] + [(0, 2)]
+    X, _, lo, hi, m = _network(rng, n, 2, pairs, 0.02)
+    t = _angle_at(X, 3, 2, 4, signed=True)
+    heading = 0.3
+    b = []
+    for j in (2, 4, 5):
+        d = X[j] - X[1]
+        b.append(Bearing((1, j), math.atan2(d[1], d[0]) - heading, 0.001))
+    prob = Problem(tuple(f"P{i}" for i in range(n)), 2, lo, hi, m, 100.0,
+                   angles=(Angle(3, (2, 4), t - 0.01, t + 0.01, signed=True),),
+                   bearings=tuple(b), truth=X)
+    r = solve(prob, time_limit=60)
+    path = tmp_path / "r.h5"
+    write_result(r, path)
+    with h5py.File(path, "r") as f:
+        g = f["problem"]
+        assert g["angle_points"].shape == (1 + 3, 3)
+        assert list(g["angle_from_bearings"][()]) == [False, True, True, True]
+        assert g["angle_signed"][()].all()
+    back = read_result(path)
+    assert back.problem.angles == prob.angles
+    # without the source text the problem is rebuilt from the arrays, its own angles too
+    with h5py.File(path, "r+") as f:
+        del f["problem/source"]
+        f["problem"].create_dataset("source", data="")
+    assert read_result(path).problem.angles == prob.angles

@@ -22,7 +22,7 @@ from locsolve._version import __version__
 from locsolve.errors import ResultFileError
 from locsolve.io.atomic import atomic_path
 from locsolve.io.problem_file import loads_problem
-from locsolve.problem import Orientation, Problem
+from locsolve.problem import Angle, Orientation, Problem
 from locsolve.result import Component, Result, Solution, Stats, Status, TreeNode
 
 FORMAT = "locsolve-result"
@@ -82,6 +82,7 @@ def _fill(f: h5py.File, result) -> None:
         g.create_dataset("orientation_faces", data=np.array([o.face for o in p.orientations]))
         g.create_dataset("orientation_apexes", data=np.array([o.apexes for o in p.orientations]))
         g.create_dataset("orientation_signs", data=np.array([o.sign for o in p.orientations]))
+    _write_angles(g, p)
 
     for name, box in (("smoothed", result.smoothed), ("reduced", result.reduced)):
         g = f.create_group(name)
@@ -235,6 +236,36 @@ def _nan_none(a):
     return None if np.isnan(a).all() else a
 
 
+def _write_angles(g, p: Problem) -> None:
+    """/problem/angle_*: every angle the solver read, the problem's and its bearings' (an
+    addition within format_version 1; docs/results-format.md)."""
+    from locsolve.angles import from_bearings
+
+    own, made = tuple(p.angles), from_bearings(p)
+    angles = own + made
+    if not angles:
+        return
+    g.create_dataset("angle_points", data=np.array(
+        [(a.at, *a.between) for a in angles], dtype=np.int64).reshape(len(angles), 3))
+    g.create_dataset("angle_lower", data=np.array([a.lower for a in angles], dtype=float))
+    g.create_dataset("angle_upper", data=np.array([a.upper for a in angles], dtype=float))
+    g.create_dataset("angle_signed", data=np.array([a.signed for a in angles], dtype=bool))
+    g.create_dataset("angle_from_bearings", data=np.array(
+        [False] * len(own) + [True] * len(made), dtype=bool))
+
+
+def _read_angles(g) -> tuple[Angle, ...]:
+    """The problem's own angles of /problem/angle_* (those from bearings left out)."""
+    if "angle_points" not in g:
+        return ()
+    pts, lo, hi = g["angle_points"][()], g["angle_lower"][()], g["angle_upper"][()]
+    signed, made = g["angle_signed"][()], g["angle_from_bearings"][()]
+    if not (len(pts) == len(lo) == len(hi) == len(signed) == len(made)):
+        raise ValueError("the /problem/angle_* datasets differ in length")
+    return tuple(Angle(int(p[0]), (int(p[1]), int(p[2])), float(a), float(b), bool(s))
+                 for p, a, b, s, m in zip(pts, lo, hi, signed, made) if not m)
+
+
 def _problem(f) -> Problem:
     g = f["problem"]
     source = _text(g["source"][()])
@@ -247,6 +278,9 @@ def _problem(f) -> Problem:
     free = ~measured & ~np.eye(len(labels), dtype=bool)
     orientations: tuple[Orientation, ...] = ()
     if "orientation_faces" in g:
+        if not (len(g["orientation_faces"]) == len(g["orientation_apexes"])
+                == len(g["orientation_signs"])):
+            raise ValueError("the /problem/orientation_* datasets differ in length")
         orientations = tuple(
             Orientation(tuple(int(i) for i in face), tuple(int(i) for i in apexes), int(sign))
             for face, apexes, sign in zip(g["orientation_faces"][()],
@@ -255,7 +289,7 @@ def _problem(f) -> Problem:
     return Problem(labels, int(g.attrs["dimension"]), lower, upper, measured,
                    math.sqrt(float(upper[free].max())) if free.any() else 0.0,
                    name=_text(f.attrs.get("problem_name", "problem")),
-                   orientations=orientations)
+                   orientations=orientations, angles=_read_angles(g))
 
 
 def _write_components(f: h5py.File, result, q: int) -> None:
