@@ -370,14 +370,14 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     they imply), the anchors within reach and the orientation signs kept.  In the
     anchors' frame; without anchors in the gauge frame of :func:`gauge_radius` (``frame``: its
     points; found from the box when None)."""
-    from locsolve.anchors import reach
-    from locsolve.estimate import DENSE_LIMIT, _damping, _signs_kept, _step, fit_model
+    from locsolve.estimate import fit_model
 
     lower = np.asarray(lower, dtype=np.float64)
     upper = np.asarray(upper, dtype=np.float64)
     E = np.asarray(estimate, dtype=np.float64)
     n, q = E.shape
     out = np.zeros(n)
+    views = None
     if not problem.anchors:
         if frame is None:
             box = gauge_box(lower, upper, q)
@@ -388,15 +388,69 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     fit = fit_model(problem)
     if fit.nf == 0 or samples <= 0:
         return out
+    D = _sample_directions(fit, E, rng, samples)
+    if D is None:
+        return out
+    meets = _box_test(problem, lower, upper)
+    iu, ju = np.triu_indices(n, 1)
+    size = float(np.sqrt(max(float(upper[iu, ju].max(initial=0.0)), np.finfo(float).tiny)))
+    for k in range(D.shape[1]):
+        Y = _farthest(E, fit.free, D[:, k].reshape(-1, q), meets, size, rng)
+        if Y is None:
+            continue
+        if views is None:
+            d = np.linalg.norm(Y - E, axis=1)
+        else:  # both in the gauge frame: the nearer of the estimate's mirror images
+            Z = gauge_frame(Y, frame)[0]
+            d = np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0)
+        out = np.maximum(out, d)
+    return out
+
+
+def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.ndarray | None:
+    """(nf q, samples) directions of motion from E in the metric of the fit's ``J^T J``:
+    ``samples - samples // 2`` pushes of one random point in a random direction (``(J^T J)^-1
+    e``) and, where ``J^T J`` is factorized densely, ``samples // 2`` draws of the Gaussian
+    approximation (covariance ``(J^T J)^-1``); None where it is singular."""
+    from locsolve.estimate import DENSE_LIMIT, _damping, _step
+
+    q = fit.q
     _, _, parts, blocks = fit.system(E)
     diag = _damping(blocks)
     N = fit.nf * q
+    pushes = samples - samples // 2
+    RHS = np.zeros((N, pushes))
+    who = rng.choice(fit.nf, size=pushes)
+    e = rng.normal(size=(pushes, q))
+    for k in range(pushes):
+        RHS[who[k] * q:(who[k] + 1) * q, k] = e[k] / np.linalg.norm(e[k])
+    A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
+    if A is None:  # conjugate gradients, pushes only
+        return np.column_stack([_step(fit, parts, blocks, diag, -RHS[:, k].reshape(-1, q),
+                                      SAMPLE_DAMPING).ravel() for k in range(pushes)])
+    A = A + np.diag(SAMPLE_DAMPING * diag.ravel())
+    try:
+        C = np.linalg.cholesky(A)  # A = C C^T: C^-T z is a draw of N(0, A^-1)
+        D = np.linalg.solve(A, RHS)
+        draws = np.linalg.solve(C.T, rng.normal(size=(N, samples // 2)))
+    except np.linalg.LinAlgError:
+        return None
+    return np.hstack([D, draws])
+
+
+def _box_test(problem: Problem, lower, upper):
+    """``meets(Y)``: whether Y is a configuration of the box: every pair in ``[lower, upper]``
+    with no tolerance, the orientation signs kept, every angle in its range and the anchors
+    within reach."""
+    from locsolve.anchors import reach
+    from locsolve.estimate import _signs_kept
+
+    n, q = lower.shape[0], problem.dimension
     iu, ju = np.triu_indices(n, 1)
     L, U = lower[iu, ju], upper[iu, ju]
     held = np.array(sorted(problem.anchors), dtype=np.intp)  # anchors, their positions, reach
     at_anchor = np.array([problem.anchors[i] for i in held], dtype=np.float64).reshape(-1, q)
     reaches = np.array([reach(problem, i) for i in held], dtype=np.float64)
-
     angles = all_angles(problem)
     table = cos_table(angles) if angles else None
 
@@ -410,52 +464,27 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
         off = Y[held] - at_anchor
         return bool((np.sqrt(np.einsum("pk,pk->p", off, off)) <= reaches).all())
 
-    # the directions (N, samples)
-    pushes = samples - samples // 2
-    RHS = np.zeros((N, pushes))
-    who = rng.choice(fit.nf, size=pushes)
-    e = rng.normal(size=(pushes, q))
-    for k in range(pushes):
-        RHS[who[k] * q:(who[k] + 1) * q, k] = e[k] / np.linalg.norm(e[k])
-    A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
-    if A is not None:
-        A = A + np.diag(SAMPLE_DAMPING * diag.ravel())
-        try:
-            C = np.linalg.cholesky(A)  # A = C C^T: C^-T z is a draw of N(0, A^-1)
-            D = np.linalg.solve(A, RHS)
-            draws = np.linalg.solve(C.T, rng.normal(size=(N, samples // 2)))
-        except np.linalg.LinAlgError:
-            return out
-        D = np.hstack([D, draws])
-    else:  # conjugate gradients, pushes only
-        D = np.column_stack([_step(fit, parts, blocks, diag, -RHS[:, k].reshape(-1, q),
-                                   SAMPLE_DAMPING).ravel() for k in range(pushes)])
-    size = float(np.sqrt(max(float(U.max(initial=0.0)), np.finfo(float).tiny)))
-    for k in range(D.shape[1]):
-        h = D[:, k].reshape(-1, q)
-        top = float(np.abs(h).max())
-        if not (np.isfinite(h).all() and top > 0):
-            continue
+    return meets
 
-        def at(alpha, h=h):
-            Y = E.copy()
-            Y[fit.free] += alpha * h
-            return Y
 
-        sign = 1.0 if rng.random() < 0.5 else -1.0
-        lo, hi = 0.0, sign * 1e-6 * size / top  # a first step of a millionth of the scale
-        while abs(hi) * top < size and meets(at(hi)):
-            lo, hi = hi, 2.0 * hi
-        for _ in range(SAMPLE_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if meets(at(mid)) else (lo, mid)
-        if lo == 0.0:
-            continue
-        Y = at(lo)
-        if problem.anchors:
-            d = np.linalg.norm(Y - E, axis=1)
-        else:  # both in the gauge frame: the nearer of the estimate's mirror images
-            Z = gauge_frame(Y, frame)[0]
-            d = np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0)
-        out = np.maximum(out, d)
-    return out
+def _farthest(E, free, h, meets, size: float, rng: np.random.Generator):
+    """The configuration farthest along ``E + alpha h`` (h moves the points ``free``, a random
+    sign) that :func:`_box_test`'s ``meets`` accepts: doubling from a millionth of the scale,
+    then :data:`SAMPLE_BISECTIONS` bisections; None where not even the first step is."""
+    top = float(np.abs(h).max())
+    if not (np.isfinite(h).all() and top > 0):
+        return None
+
+    def at(alpha):
+        Y = E.copy()
+        Y[free] += alpha * h
+        return Y
+
+    sign = 1.0 if rng.random() < 0.5 else -1.0
+    lo, hi = 0.0, sign * 1e-6 * size / top  # a first step of a millionth of the scale
+    while abs(hi) * top < size and meets(at(hi)):
+        lo, hi = hi, 2.0 * hi
+    for _ in range(SAMPLE_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if meets(at(mid)) else (lo, mid)
+    return None if lo == 0.0 else at(lo)

@@ -546,7 +546,18 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
         if _other_side(twin_keys(f, lower, upper, measured), X, Y) or second(Y):
             return X, False, _differ_most(SX, Y, iu, w)
     ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
-    s = SX[iu]
+    stopped, pair = _probe_quarters(X, SX[iu], ratio, ext, iu, lower, upper, q=q,
+                                    measured=measured, probes=probes, second=second, stop=stop)
+    return X, not stopped and pair is None, pair
+
+
+def _probe_quarters(X, s, ratio, ext, iu, lower, upper, *, q, measured, probes, second,
+                    stop) -> tuple[bool, tuple | None]:
+    """``(stopped, pair)``: for each of the ``probes`` pairs widest against their first-order
+    width (``ratio``), X (or else the quarter's embedding) fitted into the quarter of the box
+    at the end of that pair's range away from X (``s``: X's squared distances), with the
+    measured pairs; the first such configuration that ``second`` calls apart from X gives the
+    pair to bisect.  ``stopped``: ``stop()`` ended the probes (the box is then refused)."""
     for k in np.argsort(-ratio, kind="stable")[:probes]:
         if ratio[k] == 0.0:
             break
@@ -566,7 +577,7 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
             Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, repairs=0,
                                stop=stop)
         if stop is not None and stop():
-            return X, False, None
+            return True, None
         if Y is not None and second(Y):
-            return X, False, (int(i), int(j))
-    return X, True, None
+            return False, (int(i), int(j))
+    return False, None

@@ -428,6 +428,52 @@ def _cycle_gain(w_old, w_new, floor) -> float | None:
     return float(((w_old - w_new)[big] / w_old[big]).mean())
 
 
+def _stalled(cycle_w, widths, floor, limit: float) -> bool:
+    """Whether the full cycle of sweeps since the widths ``cycle_w`` (None: the first cycle)
+    shrank the ranges by less than ``limit`` on average (:func:`_cycle_gain`)."""
+    if cycle_w is None:
+        return False
+    gain = _cycle_gain(cycle_w, widths, floor)
+    return gain is None or gain < limit
+
+
+def _then(extra: Sequence[Contractor], lo, hi) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The ``extra`` contractors in turn on a swept box: ``(lower, upper, empty)``."""
+    for contractor in extra:
+        more = contractor(lo, hi)
+        if more.empty:
+            return lo, hi, True
+        lo, hi = more.lower, more.upper
+    return lo, hi, False
+
+
+@dataclass
+class _End:
+    """What one Krawczyk step made of a box (:func:`_endgame`)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    steps: int
+    #: the largest relative shrink it gained (None: it did not apply, or nothing is left
+    #: above the floor)
+    gain: float | None
+    #: the reduction ends here: the box is empty, or every range is below the floor
+    done: bool = False
+    empty: bool = False
+
+
+def _endgame(newton: Krawczyk, lo, hi, floor) -> _End:
+    """One Krawczyk step on the box (the endgame of :func:`contract` when the projection
+    converges linearly): the box unchanged where it does not apply."""
+    step = newton(lo, hi)
+    if not step.applied:
+        return _End(lo, hi, 0, None)
+    if step.empty:
+        return _End(lo, hi, step.steps, None, done=True, empty=True)
+    gain = _shrink(hi - lo, step.upper - step.lower, floor)
+    return _End(step.lower, step.upper, step.steps, gain, done=gain is None)
+
+
 def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              floor: float | np.ndarray,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
@@ -440,10 +486,10 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
     rounding floor); one value or an (n, n) array of them.  ``stop()`` is polled before every
     sweep, so that a time limit or a signal takes effect within one sweep even when a box needs
-    hundreds of them.  ``newton_slow``:
-    when a sweep shrinks no range by more than this fraction (projection converging linearly)
-    and no range is wider than ``newton_width``, a Krawczyk step follows (None: never); after a
-    step that gains nothing, the next waits until the box is half as wide.
+    hundreds of them.  ``newton_slow``: when a sweep shrinks no range by more than this
+    fraction (projection converging linearly) and no range is wider than ``newton_width``, a
+    Krawczyk step follows (:func:`_endgame`; None: never); after a step that gains nothing,
+    the next waits until the box is half as wide.
 
     ``cycle_stall`` (plans that take a subset of the first-level axes per sweep): the reduction
     also ends after a full cycle of the axes (``plan.parts()`` sweeps) that shrank the box's
@@ -451,22 +497,19 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     than further cycles (None: only the per-range rule).  Ending early is always sound.
 
     The reductions are the contractors of :mod:`locsolve.bounds.contractors` (smoothing, the
-    projection sweep, Krawczyk); ``extra`` contractors run after every sweep, in order, and
-    count towards its shrink (a new sound reduction plugs in there).
-    """
+    sweep, Krawczyk); ``extra`` ones run after every sweep, in order, and count towards its
+    shrink (:func:`_then`: a new sound reduction plugs in there)."""
     smoothing, projection, newton = Smoothing(), Sweep(plan), Krawczyk(plan.dimension)
-    lo, hi = lower.copy(), upper.copy()
+    lo, hi, cycle_w = lower.copy(), upper.copy(), None
     sweeps = quiet = newton_steps = 0
     parts = plan.parts()
-    cycle_w = None
     # the box's first sweep: the axes through the ends of the range just bisected
-    first = None
-    if focus is not None and parts > 1 and plan.regions is None:
-        first = focus_axes(plan.n, focus)
+    first = (focus_axes(plan.n, focus) if focus is not None and parts > 1
+             and plan.regions is None else None)
     offset = 0 if first is None else 1
     retry = newton_width  # Newton is tried on boxes no wider than this
-    # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost
-    # as much as a sweep's projections at 100 points, and one sweep moves few ranges)
+    # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost as
+    # much as a sweep's projections at 100 points, and one sweep moves few ranges)
     every = max(1, parts // 4)
     while True:
         if sweeps % every == 0:
@@ -480,24 +523,17 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
             return Contraction(lo, hi, False, sweeps, stopped=True, newton=newton_steps)
         if (cycle_stall is not None and parts > 1 and sweeps >= offset
                 and (sweeps - offset) % parts == 0):
-            if cycle_w is not None:
-                gain = _cycle_gain(cycle_w, hi - lo, floor)
-                if gain is None or gain < cycle_stall:
-                    return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+            if _stalled(cycle_w, hi - lo, floor, cycle_stall):
+                return Contraction(lo, hi, False, sweeps, newton=newton_steps)
             cycle_w = hi - lo
-        if sweeps < offset:
-            swept = projection(lo, hi, axes=first)
-        else:
-            swept = projection(lo, hi, part=sweeps - offset)
+        swept = (projection(lo, hi, axes=first) if sweeps < offset
+                 else projection(lo, hi, part=sweeps - offset))
         sweeps += 1
         if swept.empty:  # the box the sweep emptied (what it made of it means nothing)
             return Contraction(lo, hi, True, sweeps, newton=newton_steps)
-        nlo, nhi = swept.lower, swept.upper
-        for contractor in extra:
-            more = contractor(nlo, nhi)
-            if more.empty:
-                return Contraction(lo, hi, True, sweeps, newton=newton_steps)
-            nlo, nhi = more.lower, more.upper
+        nlo, nhi, empty = _then(extra, swept.lower, swept.upper)
+        if empty:
+            return Contraction(lo, hi, True, sweeps, newton=newton_steps)
         shrink = _shrink(hi - lo, nhi - nlo, floor)
         lo, hi = nlo, nhi
         if shrink is None:
@@ -505,18 +541,14 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         width = float((hi - lo).max())
         if (newton_slow is not None and shrink < newton_slow and width <= retry
                 and plan.levels > 0):
-            step = newton(lo, hi)
-            gain = None
-            if step.applied:
-                newton_steps += step.steps
-                if step.empty:
-                    return Contraction(lo, hi, True, sweeps, newton=newton_steps)
-                gain = _shrink(hi - lo, step.upper - step.lower, floor)
-                lo, hi = step.lower, step.upper
-                if gain is None:
-                    return Contraction(lo, hi, False, sweeps, newton=newton_steps)
-                shrink = max(shrink, gain)
-            if gain is None or gain < stall:
+            end = _endgame(newton, lo, hi, floor)
+            newton_steps += end.steps
+            if end.done:
+                return Contraction(end.lower, end.upper, end.empty, sweeps, newton=newton_steps)
+            lo, hi = end.lower, end.upper
+            if end.gain is not None:
+                shrink = max(shrink, end.gain)
+            if end.gain is None or end.gain < stall:
                 retry = 0.5 * width
         quiet = quiet + 1 if shrink < stall else 0
         # with a subset of the axes per sweep, stall only after a quiet full cycle

@@ -128,6 +128,62 @@ def _last_axis(line_lo, line_hi, points, Xlo, Xhi, free, *, axis: int) -> int | 
     return int(points[r])
 
 
+def _operator(Xlo, Xhi, q: int, iu, ju, S_lo, S_hi, w, cols):
+    """The Krawczyk operator ``K = c - M F(c) + (I - M J(X)) (X - c)`` over the coordinate box
+    (its free coordinates ``cols``), enclosed with every rounding: ``(K_lo, K_hi)``, or None
+    where the weighted midpoint system is singular."""
+    n = Xlo.shape[0]
+    k = len(cols)
+    c = 0.5 * (Xlo + Xhi)
+    # residuals F(c) = s(c) - S, enclosed (the q differences, squares and sum round by
+    # at most (2 q + 2) u of s: 4 (q + 2) u is ample)
+    d = c[iu] - c[ju]
+    s_c = np.einsum("pk,pk->p", d, d)
+    err = 4.0 * (q + 2) * U * s_c + np.finfo(float).tiny
+    F_lo, F_hi = s_c - err - S_hi, s_c + err - S_lo
+    Fc, Fr = mid_rad(F_lo, F_hi)
+    # Jacobian rows: d s_ij / d x_i = 2 (x_i - x_j), d / d x_j = -2 (x_i - x_j)
+    Jmid = np.zeros((len(iu), n, q))
+    rows = np.arange(len(iu))
+    Jmid[rows, iu] = 2.0 * d
+    Jmid[rows, ju] = -2.0 * d
+    A = Jmid.reshape(len(iu), n * q)[:, cols]
+    N = A.T @ (w[:, None] * A)
+    try:
+        M = np.linalg.solve(N, A.T * w[None, :])  # (k, P): any real M is valid
+    except np.linalg.LinAlgError:
+        return None
+    if not np.isfinite(M).all():
+        return None
+    # interval Jacobian over X: 2 (X_i - X_j) per coordinate, as midpoint-radius
+    # (outward: a difference rounds by u of its value, more than the radius covers)
+    DX_lo = np.nextafter(Xlo[iu] - Xhi[ju], -np.inf)
+    DX_hi = np.nextafter(Xhi[iu] - Xlo[ju], np.inf)
+    Dc, Dr = mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
+    Jc = np.zeros((len(iu), n, q))
+    Jr = np.zeros((len(iu), n, q))
+    Jc[rows, iu], Jr[rows, iu] = Dc, Dr
+    Jc[rows, ju], Jr[rows, ju] = -Dc, Dr
+    Jc = Jc.reshape(len(iu), n * q)[:, cols]
+    Jr = Jr.reshape(len(iu), n * q)[:, cols]
+    # R = I - M J(X)
+    Rc, Rr = mul_real_interval(M, Jc, Jr)
+    Rc = np.eye(k) - Rc
+    Rr = (Rr + 4.0 * U * np.abs(Rc)) * (1.0 + 4.0 * U)
+    # v = X - c on the free coordinates
+    cf = c.ravel()[cols]
+    vc, vr = mid_rad(Xlo.ravel()[cols] - cf, Xhi.ravel()[cols] - cf)
+    # K = c - M F(c) + R v
+    mf_c, mf_r = mul_real_interval(M, Fc, Fr)
+    rv_c, rv_r = mul_real_interval(Rc, vc, vr)
+    rv_r = rv_r + abs_mul(Rr, np.abs(vc) + vr)
+    Kc = cf - mf_c + rv_c
+    Kr = (mf_r + rv_r) * (1.0 + 8.0 * U) + 4.0 * U * (np.abs(cf) + np.abs(mf_c)
+                                                      + np.abs(rv_c))
+    K_lo, K_hi = widen(Kc - Kr, Kc + Kr)
+    return K_lo, K_hi
+
+
 def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12):
     """Contract the squared-distance box ``lo, hi`` (internal units) by Krawczyk steps on the
     gauge-fixed coordinates.  Returns a :class:`NewtonStep`, or None where Newton cannot apply
@@ -142,57 +198,13 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
     # weight each pair by its precision: the narrow (measured) ranges carry the system
     w = 1.0 / (S_hi - S_lo + weight_floor)
     cols = np.flatnonzero(free.ravel())
-    k = len(cols)
     inside = False
     steps = 0
     for _ in range(iterations):
-        c = 0.5 * (Xlo + Xhi)
-        # residuals F(c) = s(c) - S, enclosed (the q differences, squares and sum round by
-        # at most (2 q + 2) u of s: 4 (q + 2) u is ample)
-        d = c[iu] - c[ju]
-        s_c = np.einsum("pk,pk->p", d, d)
-        err = 4.0 * (q + 2) * U * s_c + np.finfo(float).tiny
-        F_lo, F_hi = s_c - err - S_hi, s_c + err - S_lo
-        Fc, Fr = mid_rad(F_lo, F_hi)
-        # Jacobian rows: d s_ij / d x_i = 2 (x_i - x_j), d / d x_j = -2 (x_i - x_j)
-        Jmid = np.zeros((len(iu), n, q))
-        rows = np.arange(len(iu))
-        Jmid[rows, iu] = 2.0 * d
-        Jmid[rows, ju] = -2.0 * d
-        A = Jmid.reshape(len(iu), n * q)[:, cols]
-        N = A.T @ (w[:, None] * A)
-        try:
-            M = np.linalg.solve(N, A.T * w[None, :])  # (k, P): any real M is valid
-        except np.linalg.LinAlgError:
+        K = _operator(Xlo, Xhi, q, iu, ju, S_lo, S_hi, w, cols)
+        if K is None:
             return None
-        if not np.isfinite(M).all():
-            return None
-        # interval Jacobian over X: 2 (X_i - X_j) per coordinate, as midpoint-radius
-        # (outward: a difference rounds by u of its value, more than the radius covers)
-        DX_lo = np.nextafter(Xlo[iu] - Xhi[ju], -np.inf)
-        DX_hi = np.nextafter(Xhi[iu] - Xlo[ju], np.inf)
-        Dc, Dr = mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
-        Jc = np.zeros((len(iu), n, q))
-        Jr = np.zeros((len(iu), n, q))
-        Jc[rows, iu], Jr[rows, iu] = Dc, Dr
-        Jc[rows, ju], Jr[rows, ju] = -Dc, Dr
-        Jc = Jc.reshape(len(iu), n * q)[:, cols]
-        Jr = Jr.reshape(len(iu), n * q)[:, cols]
-        # R = I - M J(X)
-        Rc, Rr = mul_real_interval(M, Jc, Jr)
-        Rc = np.eye(k) - Rc
-        Rr = (Rr + 4.0 * U * np.abs(Rc)) * (1.0 + 4.0 * U)
-        # v = X - c on the free coordinates
-        cf = c.ravel()[cols]
-        vc, vr = mid_rad(Xlo.ravel()[cols] - cf, Xhi.ravel()[cols] - cf)
-        # K = c - M F(c) + R v
-        mf_c, mf_r = mul_real_interval(M, Fc, Fr)
-        rv_c, rv_r = mul_real_interval(Rc, vc, vr)
-        rv_r = rv_r + abs_mul(Rr, np.abs(vc) + vr)
-        Kc = cf - mf_c + rv_c
-        Kr = (mf_r + rv_r) * (1.0 + 8.0 * U) + 4.0 * U * (np.abs(cf) + np.abs(mf_c)
-                                                          + np.abs(rv_c))
-        K_lo, K_hi = widen(Kc - Kr, Kc + Kr)
+        K_lo, K_hi = K
         x_lo, x_hi = Xlo.ravel()[cols], Xhi.ravel()[cols]
         steps += 1
         if crossed(K_lo, x_hi).any() or crossed(x_lo, K_hi).any():

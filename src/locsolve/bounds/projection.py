@@ -287,6 +287,16 @@ def backproject(lo, hi, info: Projected, child_lo, child_hi, child_empty):
     empty |= e4.reshape(B, A, -1).any(axis=-1)
     empty |= crossed(Dl, Dh)
 
+    return _into_parents(lo, hi, info, a, b, others, new, empty)
+
+
+def _into_parents(lo, hi, info: Projected, a, b, others, new, empty):
+    """The reduced ranges ``new`` ("ab", "ai", "bi", "ij") of each axis written into its copy
+    of the parents (B, A, m, m), each copy intersected with them, and the copies intersected
+    over the axes (each a necessary condition); an axis too short to project along tells
+    nothing.  Returns ``(lo, hi, empty)`` for the parents."""
+    B, m, _ = lo.shape
+    A = len(a)
     out_lo = np.repeat(lo[:, None], A, axis=1)
     out_hi = np.repeat(hi[:, None], A, axis=1)
     rows = np.arange(A)
