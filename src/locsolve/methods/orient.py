@@ -328,23 +328,7 @@ def _one_way(
     n, labels = problem.n, problem.labels
     pairs = np.array([b.pair for b in problem.bearings], dtype=np.intp).reshape(-1, 2)
     angles = np.array([b.angle for b in problem.bearings], dtype=float)
-    # the two-way groups and the relative orientations inside each (eq. 8-12, as today)
-    rel = relative_orientations(problem)
-    linked = np.eye(n, dtype=bool)
-    linked[rel.tail, rel.head] = linked[rel.head, rel.tail] = True
-    groups = [np.array(c, dtype=np.intp) for c in connected_components(linked)]
-    group = np.empty(n, dtype=np.intp)
-    within = np.zeros(n)
-    others = {k: v for k, v in options.items() if k != "reference"}
-    for g, members in enumerate(groups):
-        group[members] = g
-        if len(members) < 2:
-            continue
-        if orientations.root in members:
-            within[members] = orientations.theta[members]
-        else:
-            within[members] = localize_orientations(problem, reference=int(members[0]),
-                                                    **others).theta[members]
+    groups, group, within = _two_way_groups(problem, orientations, options)
     offsets = np.full(len(groups), np.nan)
     if len(problem.anchors) >= 2:
         fixed = {int(i): np.asarray(at, dtype=float) for i, at in problem.anchors.items()}
@@ -377,20 +361,9 @@ def _one_way(
     placed = np.isfinite(x[:, 0])
     steps = 0
     if fit and placed.all():
-        is_fixed = np.zeros(n, dtype=bool)
-        is_fixed[list(fixed)] = True
-        range_sd, bearing_sd = _sigmas(problem)
-        ri, rk = np.nonzero(np.triu(np.isfinite(values), 1))
-        keep = ~(is_fixed[ri] & is_fixed[rk])
-        ri, rk = ri[keep], rk[keep]
-        use = np.isfinite(theta[pairs[:, 0]]) & (pairs[:, 0] != pairs[:, 1])
-        free_offset = np.isfinite(offsets)
-        if frame == "reference node":
-            free_offset[group[orientations.root]] = False
-        x, offsets, steps = _fit(
-            x, offsets, free=~is_fixed, free_offset=free_offset, group=group, within=within,
-            ranges=(ri, rk, values[ri, rk], range_sd[ri, rk]),
-            bearings=(pairs[use, 0], pairs[use, 1], angles[use], bearing_sd[use]))
+        root = group[orientations.root] if frame == "reference node" else None
+        x, offsets, steps = _final_fit(problem, x, offsets, theta, fixed, group, within,
+                                       pairs, angles, values, root)
         theta = within + offsets[group]
     # every bearing joins two placed points once all are placed, so a heading stays
     # undetermined only beside a point that is not placed: that is a failure, named
@@ -421,6 +394,51 @@ def _one_way(
             RELATIVE, "orient: the oriented bearings with distances do not connect all points; not "
             f"placed: {_listing(unplaced)}{headings}", **info)
     return Estimate([x], RELATIVE, info)
+
+
+def _two_way_groups(problem: Problem, orientations: Orientations, options: dict[str, Any]):
+    """``(groups, group, within)``: the groups of nodes joined by two-way edges, each node's
+    group, and each node's heading relative to its group (eq. 8-12 of the paper, as the
+    two-way step computes them; 0 for a node alone)."""
+    n = problem.n
+    rel = relative_orientations(problem)
+    linked = np.eye(n, dtype=bool)
+    linked[rel.tail, rel.head] = linked[rel.head, rel.tail] = True
+    groups = [np.array(c, dtype=np.intp) for c in connected_components(linked)]
+    group = np.empty(n, dtype=np.intp)
+    within = np.zeros(n)
+    others = {k: v for k, v in options.items() if k != "reference"}
+    for g, members in enumerate(groups):
+        group[members] = g
+        if len(members) < 2:
+            continue
+        if orientations.root in members:
+            within[members] = orientations.theta[members]
+        else:
+            within[members] = localize_orientations(problem, reference=int(members[0]),
+                                                    **others).theta[members]
+    return groups, group, within
+
+
+def _final_fit(problem: Problem, x, offsets, theta, fixed, group, within, pairs, angles,
+               values, root):
+    """The weighted fit of every range and oriented bearing (:func:`_fit`) from the placed
+    configuration: the fixed points held, and the heading of group ``root`` (the reference
+    node's, None: every group's heading free)."""
+    n = problem.n
+    is_fixed = np.zeros(n, dtype=bool)
+    is_fixed[list(fixed)] = True
+    range_sd, bearing_sd = _sigmas(problem)
+    ri, rk = np.nonzero(np.triu(np.isfinite(values), 1))
+    keep = ~(is_fixed[ri] & is_fixed[rk])
+    ri, rk = ri[keep], rk[keep]
+    use = np.isfinite(theta[pairs[:, 0]]) & (pairs[:, 0] != pairs[:, 1])
+    free_offset = np.isfinite(offsets)
+    if root is not None:
+        free_offset[root] = False
+    return _fit(x, offsets, free=~is_fixed, free_offset=free_offset, group=group, within=within,
+                ranges=(ri, rk, values[ri, rk], range_sd[ri, rk]),
+                bearings=(pairs[use, 0], pairs[use, 1], angles[use], bearing_sd[use]))
 
 
 def _listing(why: dict[str, str]) -> str:
