@@ -442,21 +442,21 @@ def test_existence_needs_a_zero_and_encloses_it():
     """The Krawczyk existence test on a triangle: with consistent squared distances the
     enclosure holds the zero; with BC longer than AB + AC there is none, and no box is
     proved."""
-    from locsolve.certify.certificate import _existence, _System
+    from locsolve.certify.system import System, existence
 
     free = np.array([[False, False], [True, False], [True, True]])
     pairs = np.array([[0, 1], [0, 2], [1, 2]])
     truth = np.array([1.0, 0.3, 0.8])  # b_x, c_x, c_y
     rhs = np.array([1.0, 0.3 ** 2 + 0.8 ** 2, 0.7 ** 2 + 0.8 ** 2])
-    system = _System(free, pairs, rhs)
+    system = System(free, pairs, rhs)
     z = system.newton(truth + 1e-6)
-    found = _existence(system, z, np.linalg.inv(system.jacobian(z)))
+    found = existence(system, z, np.linalg.inv(system.jacobian(z)))
     assert found is not None
     (klo, khi) = found[1]
     assert ((klo <= truth) & (truth <= khi)).all() and (khi - klo).max() < 1e-12
-    bad = _System(free, pairs, np.array([1.0, 1.0, 9.0]))
+    bad = System(free, pairs, np.array([1.0, 1.0, 9.0]))
     z = truth.copy()
-    assert _existence(bad, z, np.linalg.inv(bad.jacobian(z))) is None
+    assert existence(bad, z, np.linalg.inv(bad.jacobian(z))) is None
 
 
 def test_many_orientation_signs_still_give_a_witness():
@@ -481,7 +481,7 @@ def test_aligning_to_anchors_carries_the_radius_through_the_rotation():
     |R| (sqrt 2 at 45 degrees): a configuration Z within r of X in every coordinate, moved
     by the same rotation as X, is within the aligned radius of the aligned X (before: r plus
     rounding only)."""
-    from locsolve.certify.certificate import _align
+    from locsolve.certify.motion import align
     from locsolve.embed import kabsch
 
     rng = np.random.default_rng(5)
@@ -491,7 +491,7 @@ def test_aligning_to_anchors_carries_the_radius_through_the_rotation():
     A = X @ R0 + 5.0
     for anchors in ({0: A[0], 1: A[1], 2: A[2]}, {3: A[3]}):
         r = 1e-6
-        W, radius = _align(X, anchors, r)
+        W, radius = align(X, anchors, r)
         idx = sorted(anchors)
         if len(idx) > 1:
             R, t = kabsch(X[idx], np.array([anchors[i] for i in idx]))

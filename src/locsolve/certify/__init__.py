@@ -1,8 +1,13 @@
 """Proofs about solution boxes, apart from the search that finds them (Porta et al. 2016 end
 their pipeline with the embedding; what is proved of each box is ours).
 
-- :mod:`~locsolve.certify.certificate`: the kinds (``unique``, ``feasible``, ``no``) and
-  :func:`certify`: Krawczyk existence and uniqueness, witnesses pulled into the box, signs;
+- :mod:`~locsolve.certify.certificate`: :func:`certify` and the argument of each kind
+  (``unique``, ``feasible``, ``no``), over
+  :mod:`~locsolve.certify.kinds` (the kinds and :class:`Certificate`),
+  :mod:`~locsolve.certify.checks` (rigorous checks of a configuration or a coordinate box),
+  :mod:`~locsolve.certify.system` (the square system: Krawczyk existence and uniqueness, the
+  gauge), :mod:`~locsolve.certify.witness` (witnesses of interval data pulled into the box,
+  flips for the signs) and :mod:`~locsolve.certify.exact` (the certificate of exact data);
 - :mod:`~locsolve.certify.algebraic`: exact witnesses (rationals and towers of square roots)
   for exact data;
 - :mod:`~locsolve.certify.gauge`: one frame for the solutions of a solve, and what moving a

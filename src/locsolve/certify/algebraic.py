@@ -226,8 +226,9 @@ def _rational_sqrt(r: Fraction) -> Fraction | None:
 
 def planar_witness(X: np.ndarray, checks, frames) -> tuple[np.ndarray | None, float, str]:
     """``(W, radius, why)``: the floats of an exact configuration in a tower of square roots
-    that meets every range and sign of ``checks`` (a ``certify.certificate._Checks``, exact pairs with
-    lo == hi), and a radius covering their rounding; ``(None, nan, why)`` when none is found.
+    that meets every range and sign of ``checks`` (a :class:`locsolve.certify.checks.Checks`,
+    exact pairs with lo == hi), and a radius covering their rounding; ``(None, nan, why)``
+    when none is found.
 
     ``X``: the approximate configuration (its sides pick the branch at each trilateration);
     ``frames``: ``(a0, b0, start)`` to try, ``start`` the coordinates of b0 as a pair of

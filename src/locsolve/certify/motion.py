@@ -2,13 +2,14 @@
 
 A certificate says each coordinate is within a radius of a proved configuration; moving the
 coordinates (into the common frame, :mod:`locsolve.certify.gauge`, or onto the anchors,
-:mod:`locsolve.certify.certificate`) must grow that radius by what the motion mixes and rounds.
+:func:`align`) must grow that radius by what the motion mixes and rounds.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from locsolve.embed import kabsch
 from locsolve.numerics import U
 
 
@@ -39,3 +40,22 @@ def moved_radius(X: np.ndarray, B: np.ndarray, radius: float, *, origin=None, sh
         rounding += 4 * U * top * (1 + 4 * (q + 2) * U)
     bound = (radius * mix + 2.0 * rounding + zeroed) * (1 + 8 * U)
     return float(np.nextafter(bound, np.inf))
+
+
+def align(X: np.ndarray, anchors, radius: float = 0.0) -> tuple[np.ndarray, float]:
+    """X in the anchors' frame (:func:`locsolve.embed.align_to_anchors`) and the radius of the
+    aligned coordinates, given ``radius`` for X: each within it of an exact rigid motion of
+    the proved configuration (:func:`moved_radius`: the rotation's mixing
+    of the coordinates, the rounding of the transform and the departure of the computed
+    rotation from an orthogonal one)."""
+    if not anchors:
+        return X, radius
+    idx = sorted(anchors)
+    Y = np.array([anchors[i] for i in idx], dtype=float)
+    q = X.shape[1]
+    if len(idx) == 1:  # a translation: (X - X[i]) I + Y[0]
+        out = X - X[idx[0]] + Y[0]
+        return out, moved_radius(X, np.eye(q), radius, origin=X[idx[0]], shift=Y[0])
+    R, t = kabsch(X[idx], Y)
+    out = X @ R + t
+    return out, moved_radius(X, R, radius, shift=t)

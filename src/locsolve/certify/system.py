@@ -1,0 +1,237 @@
+"""The square system of a certificate of exact data (:mod:`locsolve.certify.certificate`):
+``F(z) = s_E(z) - S_E`` on gauge-fixed coordinates ``z``, the Krawczyk proofs of a zero
+(existence, by epsilon-inflation) and of at most one zero in a box (uniqueness), the choice of
+its ``k`` well-conditioned pairs, and the gauge that fixes ``z`` (from the solution box, or
+read off a configuration).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from locsolve.bounds.interval import abs_mul, down, iv_sqdist, iv_sub, mid_rad, mul_real_interval, up, widen
+from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
+from locsolve.embed import squared_distances
+from locsolve.numerics import ATOL, MIN_AXIS, TINY, U
+
+
+class System:
+    """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q))."""
+
+    def __init__(self, free: np.ndarray, pairs: np.ndarray, rhs: np.ndarray):
+        self.free = free
+        self.n, self.q = free.shape
+        self.k = int(free.sum())
+        self.pairs = pairs
+        self.rhs = rhs
+        self.col = np.full(free.shape, -1)
+        self.col[free] = np.arange(self.k)
+
+    def full(self, z):
+        X = np.zeros((self.n, self.q))
+        X[self.free] = z
+        return X
+
+    def jacobian(self, z, pairs=None):
+        pairs = self.pairs if pairs is None else pairs
+        X = self.full(z)
+        J = np.zeros((len(pairs), self.k))
+        rows = np.arange(len(pairs))
+        d = X[pairs[:, 0]] - X[pairs[:, 1]]
+        for axis in range(self.q):
+            ci, cj = self.col[pairs[:, 0], axis], self.col[pairs[:, 1], axis]
+            m = ci >= 0
+            J[rows[m], ci[m]] = 2.0 * d[m, axis]
+            m = cj >= 0
+            J[rows[m], cj[m]] = -2.0 * d[m, axis]
+        return J
+
+    def residual(self, z):
+        X = self.full(z)
+        d = X[self.pairs[:, 0]] - X[self.pairs[:, 1]]
+        return np.einsum("pk,pk->p", d, d) - self.rhs
+
+    def newton(self, z, iterations: int = 12):
+        for _ in range(iterations):
+            try:
+                step = np.linalg.solve(self.jacobian(z), -self.residual(z))
+            except np.linalg.LinAlgError:
+                return z
+            if not np.isfinite(step).all():
+                return z
+            z = z + step
+            if np.abs(step).max() <= 4 * U * (1.0 + np.abs(z).max()):
+                break
+        return z
+
+    def _interval_jacobian(self, lo, hi):
+        """Midpoint-radius enclosure of J over the box [lo, hi] of z."""
+        Xlo, Xhi = self.full(lo), self.full(hi)
+        p = self.pairs
+        Jlo = np.zeros((len(p), self.k))
+        Jhi = np.zeros((len(p), self.k))
+        rows = np.arange(len(p))
+        for axis in range(self.q):
+            dlo, dhi = iv_sub((Xlo[p[:, 0], axis], Xhi[p[:, 0], axis]),
+                              (Xlo[p[:, 1], axis], Xhi[p[:, 1], axis]))
+            ci, cj = self.col[p[:, 0], axis], self.col[p[:, 1], axis]
+            m = ci >= 0
+            Jlo[rows[m], ci[m]], Jhi[rows[m], ci[m]] = 2.0 * dlo[m], 2.0 * dhi[m]
+            m = cj >= 0
+            Jlo[rows[m], cj[m]], Jhi[rows[m], cj[m]] = -2.0 * dhi[m], -2.0 * dlo[m]
+        return mid_rad(Jlo, Jhi)
+
+    def krawczyk(self, z, M, lo, hi):
+        """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
+        and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi]."""
+        k = self.k
+        Xz = self.full(z)
+        s_lo, s_hi = iv_sqdist(Xz, Xz, self.pairs[:, 0], self.pairs[:, 1])
+        fc, fr = mid_rad(down(s_lo - self.rhs), up(s_hi - self.rhs))
+        Jc, Jr = self._interval_jacobian(lo, hi)
+        MJc, MJr = mul_real_interval(M, Jc, Jr)
+        Rc = np.eye(k) - MJc
+        Rr = (MJr + U * np.abs(Rc)) * (1.0 + 4 * U) + TINY
+        vc, vr = mid_rad(down(lo - z), up(hi - z))
+        Rv_c, Rv_r = mul_real_interval(Rc, vc, np.zeros(k))
+        Rv_r = Rv_r + abs_mul(np.abs(Rc), vr) + abs_mul(Rr, up(np.abs(vc) + vr))
+        mc, mr = mul_real_interval(M, fc, fr)
+        Kc = (z - mc) + Rv_c
+        Kr = ((mr + Rv_r) * (1.0 + 8 * U)
+              + 4 * U * (np.abs(z) + np.abs(mc) + np.abs(Rv_c)) + TINY)
+        norm = float(np.max(abs_mul(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
+        return (down(Kc - Kr), up(Kc + Kr)), up(norm * (1.0 + 4 * U))
+
+
+def existence(system: System, z, M, rounds: int = 8):
+    """A box ``Y`` around ``z`` with ``K(Y)`` inside its interior (epsilon-inflation), and that
+    ``K(Y)``; None when none was found."""
+    rho = 16 * np.abs(M @ system.residual(z)) + 64 * U * (1.0 + np.abs(z))
+    lo, hi = down(z - rho), up(z + rho)
+    for _ in range(rounds):
+        (klo, khi), _ = system.krawczyk(z, M, lo, hi)
+        if (klo > lo).all() and (khi < hi).all():
+            return (lo, hi), (klo, khi)
+        # inflate around the image (Rump's epsilon-inflation)
+        c, r = mid_rad(np.minimum(klo, lo), np.maximum(khi, hi))
+        r = up(r * 1.5 + 16 * U * (1.0 + np.abs(c)))
+        lo, hi = down(c - r), up(c + r)
+        # diverging (no zero near z, or too ill-conditioned): a NaN or an overflow fails
+        # every comparison above, and a large box is no longer "around z"
+        if not (r <= 1e-3 * (1.0 + np.abs(z))).all():
+            return None
+    return None
+
+
+def uniqueness(system: System, z, M, lo, hi, rounds: int = 8) -> bool:
+    """At most one zero of the system in [lo, hi] (which holds ``z``): contract by
+    ``K & box`` (every zero stays) until ``|| I - M J || < 1`` over what is left."""
+    for _ in range(rounds):
+        (klo, khi), norm = system.krawczyk(z, M, lo, hi)
+        if norm < 1.0:
+            return True
+        nlo, nhi = np.maximum(lo, klo), np.minimum(hi, khi)
+        if (nlo > nhi).any():
+            return False  # no zero at all: cannot happen next to an existence proof
+        if np.array_equal(nlo, lo) and np.array_equal(nhi, hi):
+            return False
+        lo, hi = nlo, nhi
+        z = np.clip(z, lo, hi)
+    return False
+
+
+def select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
+    """``k`` rows of ``J`` chosen by Gram-Schmidt with pivoting on the row norms (the first
+    ``forced`` rows first, in that way too); None when fewer than k are independent."""
+    R = J / np.maximum(np.linalg.norm(J, axis=1, keepdims=True), TINY)
+    chosen: list[int] = []
+    avail = np.ones(len(J), dtype=bool)
+    for group in (np.arange(forced), np.arange(forced, len(J))):
+        while len(chosen) < k:
+            cand = group[avail[group]]
+            if cand.size == 0:
+                break
+            norms = np.linalg.norm(R[cand], axis=1)
+            j = int(cand[np.argmax(norms)])
+            if norms.max() < 1e-10:
+                break
+            v = R[j] / np.linalg.norm(R[j])
+            R = R - np.outer(R @ v, v)
+            chosen.append(j)
+            avail[j] = False
+    return np.array(chosen) if len(chosen) == k else None
+
+
+# --- gauge -----------------------------------------------------------------------------------
+
+def _coordinate_box_1d(lo, hi):
+    n = lo.shape[0]
+    a, b = np.unravel_index(int(np.argmax(np.triu(lo, 1))), lo.shape)
+    if math.sqrt(max(lo[a, b], 0.0)) <= MIN_AXIS:
+        return None
+    Xlo, Xhi = np.zeros((n, 1)), np.zeros((n, 1))
+    free = np.zeros((n, 1), dtype=bool)
+    blo, bhi = widen(math.sqrt(lo[a, b]), math.sqrt(hi[a, b]), ATOL)
+    Xlo[b, 0], Xhi[b, 0], free[b, 0] = blo, bhi, True
+    others = np.array([i for i in range(n) if i not in (a, b)], dtype=np.intp)
+    if others.size:
+        a_lo, a_hi = np.sqrt(np.maximum(lo[a, others], 0.0)), np.sqrt(np.maximum(hi[a, others], 0.0))
+        same, opposite = y_sides(a_lo, a_hi, blo, bhi, lo[b, others], hi[b, others])
+        y_lo, y_hi = signed_y(a_lo, a_hi, same, opposite)
+        Xlo[others, 0], Xhi[others, 0] = widen(y_lo, y_hi, ATOL)
+        free[others, 0] = True
+    return Xlo, Xhi, free, (int(a), int(b))
+
+
+def gauge_box(lo, hi, q):
+    """(Xlo, Xhi, free, gauge) for the box in scaled units, None when no full gauge."""
+    box = _coordinate_box_1d(lo, hi) if q == 1 else coordinate_box(lo, hi, q)
+    if box is None or any(g is None for g in box[3]):
+        return None
+    return box
+
+
+def into_gauge(X: np.ndarray, gauge) -> np.ndarray:
+    """X moved into the gauge: a at 0, b on +x, c with y > 0 (3-D: in the xy-plane), d at
+    z > 0; the fixed coordinates are exactly 0.  (The gauge ``(a, b, ...)`` is given here;
+    :func:`locsolve.certify.gauge.to_gauge`, the frame of reported solutions, picks its own.)"""
+    q = X.shape[1]
+    Y = X - X[gauge[0]]
+    basis: list[np.ndarray] = []
+    for g in gauge[1:q + 1]:
+        v = Y[g].copy()
+        for e in basis:
+            v = v - (v @ e) * e
+        basis.append(v / np.linalg.norm(v))
+    Z = Y @ np.array(basis).T
+    Z[gauge[0]] = 0.0
+    for j in range(1, q + 1):  # point gauge[j] has zero coordinates beyond axis j - 1
+        Z[gauge[j], j:] = 0.0
+    return Z
+
+
+def own_gauge(X: np.ndarray):
+    """A gauge read off a configuration: the farthest pair, then the points farthest from
+    the line (and plane) of the chosen ones."""
+    n, q = X.shape
+    s = squared_distances(X)
+    a, b = np.unravel_index(int(np.argmax(s)), s.shape)
+    gauge = [int(a), int(b)]
+    Y = X - X[a]
+    basis = [Y[b] / max(np.linalg.norm(Y[b]), TINY)]
+    for _ in range(q - 1):
+        R = Y - (Y @ np.array(basis).T) @ np.array(basis)
+        c = int(np.argmax(np.linalg.norm(R, axis=1)))
+        if np.linalg.norm(R[c]) <= 1e-9 * max(np.sqrt(s.max()), TINY):
+            return None
+        gauge.append(c)
+        basis.append(R[c] / np.linalg.norm(R[c]))
+    free = np.zeros((n, q), dtype=bool)
+    for i in range(n):
+        if i == gauge[0]:
+            continue
+        j = gauge.index(i) if i in gauge else q + 1
+        free[i, :min(j, q)] = True
+    return tuple(gauge), free
