@@ -2,7 +2,7 @@
 
 The solver works in internal units where the largest measured squared distance is 1, so the
 absolute constants below are relative to the problem's scale.  Each one widens a bound
-outward or decides emptiness; none may ever cut off a true configuration (method notes,
+outward or decides emptiness; none may ever cut off a true configuration (docs/method.md,
 "Soundness").
 """
 
@@ -18,7 +18,7 @@ TINY = float(np.finfo(float).tiny)
 #: small enough to leave a well-posed step alone, large enough for a rank-deficient gauge
 DAMPING = 1e-9
 
-#: relative outward widening of every computed bound: a few hundred ulps of float64
+#: relative outward widening of every computed bound: about 4500 ulps (u = 2^-53) of float64
 REL = 1e-12
 #: absolute outward widening of every computed bound (internal units): covers results near 0,
 #: where a relative widening vanishes

@@ -62,7 +62,7 @@ class Solution:
     #: every coordinate is within this distance of the proved configuration (0: the
     #: coordinates are it; NaN: nothing proved)
     certified_radius: float = float("nan")
-    #: why this is one solution (README: what a count means): "unique" (the certificate:
+    #: why this is one solution (docs/method.md, "What a count claims"): "unique" (the certificate:
     #: exactly one configuration in the box), "narrow" (every range within its solution
     #: width: one solution at the tolerance), or "" (a region that may hold more than one)
     proof: str = ""

@@ -53,6 +53,6 @@ def split(box: Box, widths: float | np.ndarray | None = None,
 
 
 def is_solution(lower, upper, widths) -> bool:
-    """Every range narrower than its solution width (see README: solution criterion):
+    """Every range narrower than its solution width (see docs/method.md, "Solution criterion"):
     ``widths`` is one width, or an (n, n) array of them (Setup.widths)."""
     return bool(np.triu(upper - lower - widths, 1).max() <= 0.0)

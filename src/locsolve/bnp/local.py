@@ -1,4 +1,4 @@
-"""The local solution test (README: solution criterion).
+"""The local solution test (docs/method.md, "Solution criterion").
 
 A box of the search whose ranges are wider than their solution widths is still one solution
 box when it holds a configuration X that meets every range of the box and the box lies within

@@ -188,7 +188,7 @@ def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
 
 
 def use_regions(plan: Plan, problem: Problem, options: Options) -> None:
-    """Give ``plan`` region sweeps (README: Large problems) where they pay: above
+    """Give ``plan`` region sweeps (docs/method.md, "Large problems") where they pay: above
     ``regions_above`` points, without orientation signs, and only when a cycle over the regions
     costs at most half a cycle over the whole box (regions x m^4 against n^4: a dense network
     needs too many regions).  The caller asks only where far pairs have path widths

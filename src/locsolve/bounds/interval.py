@@ -5,7 +5,7 @@ Three forms, each sound: ``(lo, hi)`` pairs widened by a relative ``REL`` plus a
 one ulp outward (``iv_*``: the certificates and the uncertainty enclosure); and
 midpoint-radius products with Higham's bounds on the rounding of a dot product
 (:func:`mid_rad`, :func:`mul_real_interval`, :func:`abs_mul`: the Krawczyk steps).  Floating-point
-error can never cut off a true endpoint (method notes, "Soundness").
+error can never cut off a true endpoint (docs/method.md, "Soundness").
 """
 
 from __future__ import annotations
