@@ -567,3 +567,88 @@ def test_the_result_file_holds_the_angles_the_solver_read(tmp_path):
         del f["problem/source"]
         f["problem"].create_dataset("source", data="")
     assert read_result(path).problem.angles == prob.angles
+
+
+# --- the review's findings (each failed before its fix) -------------------------------------
+
+
+def _two_signed_triangles(flip_second: bool):
+    """Points A-D ranged pairwise, E ranged by A and B only (its mirror through AB meets every
+    range); signed angles at A from B to E and at C from D to A: triangles that share no
+    edge, so only their turns taken together rule out E's mirror.  ``flip_second``: every
+    pair ranged (E too) and the second angle's sign negated: no configuration."""
+    X = np.array([[0., 0.], [4., 0.], [4.5, 3.], [0.5, 3.5], [2., 1.5]])
+    n = 5
+    D = ((X[:, None] - X[None]) ** 2).sum(-1)
+    d = np.sqrt(D)
+    lo, hi = np.maximum(d - 0.01, 0) ** 2, (d + 0.01) ** 2
+    m = np.zeros((n, n), bool)
+    m[:4, :4] = ~np.eye(4, dtype=bool)
+    for k in ((0, 1, 2, 3) if flip_second else (0, 1)):
+        m[4, k] = m[k, 4] = True
+    lo[~m], hi[~m] = 0.0, 100.0 ** 2
+    np.fill_diagonal(lo, 0)
+    np.fill_diagonal(hi, 0)
+    angles = []
+    for j, (p, a, b) in enumerate([(0, 1, 4), (2, 3, 0)]):
+        t = _angle_at(X, p, a, b, signed=True) * (-1 if flip_second and j == 1 else 1)
+        angles.append(Angle(p, (a, b), t - 0.05, t + 0.05, signed=True))
+    return X, D, Problem(tuple("ABCDE"), 2, lo, hi, m, 100.0, angles=tuple(angles), truth=X)
+
+
+def test_signed_angles_whose_triangles_share_no_edge_are_kept_together():
+    _, D, p = _two_signed_triangles(False)
+    r = solve(p, time_limit=60)
+    assert r.status.value == "complete" and len(r.solutions) == 1
+    s = r.solutions[0]
+    assert ((D >= s.lower - 1e-9) & (D <= s.upper + 1e-9)).all()
+    assert s.certified == "feasible"
+    for a in p.angles:
+        t = _angle_at(s.coordinates, a.at, *a.between, signed=True)
+        assert a.lower <= t <= a.upper
+    assert not getattr(r, "ambiguities", ())  # E's flip breaks the first angle's turn
+    _, _, bad = _two_signed_triangles(True)
+    assert solve(bad, time_limit=60).status.value == "infeasible"
+
+
+def test_exact_collinear_data_with_a_straight_angle_stays_feasible():
+    """Exact data from decimal coordinates, A, B, C collinear: the angle of 180 degrees at B
+    touches at a single value that rounding puts a few ulps past; the box is not empty."""
+    X = np.array([[-906.0, -631.8], [-897.88, -627.0], [1245.8, 640.2], [114.473333, -406.45]])
+    D = ((X[:, None] - X[None]) ** 2).sum(-1)
+    for lo in (180.0, 170.0):
+        angle = Angle(1, (0, 2), math.radians(lo), math.radians(180.0))
+        p = Problem(tuple("ABCD"), 2, D.copy(), D.copy(), ~np.eye(4, dtype=bool), 1e5,
+                    angles=(angle,), truth=X)
+        r = solve(p, time_limit=30)
+        assert r.status.value == "complete"
+        assert any(((D >= s.lower - 1e-9 * D.max()) & (D <= s.upper + 1e-9 * D.max())).all()
+                   for s in r.solutions)
+
+
+def test_bearings_half_a_turn_apart_decide_no_sign():
+    for deg in range(0, 360, 7):
+        p = Problem(tuple("RAB"), 2, np.zeros((3, 3)), np.zeros((3, 3)),
+                    np.zeros((3, 3), bool), 0.0,
+                    bearings=(Bearing((0, 1), math.radians(deg)),
+                              Bearing((0, 2), math.radians(deg + 180))))
+        assert all(sign(a) == 0 for a in from_bearings(p))
+
+
+def test_check_problem_refuses_bad_bearings():
+    base = dict(labels=("A", "B", "C"), dimension=2, lower=np.zeros((3, 3)),
+                upper=np.zeros((3, 3)), measured=np.zeros((3, 3), bool), unknown_max=0.0)
+    for bad in (Bearing((0, 1), math.nan), Bearing((0, 1), 0.0, -0.1), Bearing((0, 0), 0.0),
+                Bearing((0, 7), 0.0)):
+        with pytest.raises(ValueError):
+            check_problem(Problem(**base, bearings=(bad,)))
+
+
+def test_an_angle_that_allows_every_value_does_not_move_the_estimate():
+    from locsolve.estimate import _angle_terms
+
+    base = dict(labels=("A", "B", "C"), dimension=2, lower=np.zeros((3, 3)),
+                upper=np.zeros((3, 3)), measured=np.zeros((3, 3), bool), unknown_max=0.0)
+    for vacuous in (Angle(0, (1, 2), 0.0, math.pi),
+                    Angle(0, (1, 2), -math.pi, math.pi, signed=True)):
+        assert _angle_terms(Problem(**base, angles=(vacuous,))) is None

@@ -102,11 +102,26 @@ def sign(angle: Angle) -> int:
     (at, between[0], between[1]) (counterclockwise: +1), else 0."""
     if not angle.signed:
         return 0
-    lo, hi = float(angle.lower), float(angle.upper)
+    # decided on the range the solver reads (widened by ANGLE_SLACK): a range that clears 0
+    # or pi only by a rounding (two exact bearings half a turn apart, in degrees) decides none
+    lo, hi = float(angle.lower) - ANGLE_SLACK, float(angle.upper) + ANGLE_SLACK
     m = math.floor(lo / math.pi)
     if not (m * math.pi < lo and hi < (m + 1) * math.pi):
         return 0  # the range touches or crosses a multiple of pi
     return 1 if m % 2 == 0 else -1
+
+
+def triangles(angles: Sequence[Angle]) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(points (k, 3), sign (k,))``: the triangles (at, between[0], between[1]) whose
+    orientation the signed angles decide (:func:`sign`), and that orientation (+1:
+    counterclockwise); None where none is decided.  Every configuration of the problem turns
+    them all so, or (without anchors to fix the handedness) its mirror image does."""
+    decided = [(a, sign(a)) for a in angles]
+    decided = [(a, s) for a, s in decided if s]
+    if not decided:
+        return None
+    pts = np.array([(a.at, *a.between) for a, _ in decided], dtype=np.intp).reshape(-1, 3)
+    return pts, np.array([s for _, s in decided], dtype=np.intp)
 
 
 def cos_table(angles: Sequence[Angle]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -3,9 +3,19 @@ residuals."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from locsolve.numerics import DAMPING, ORIENTATION_RTOL, REFINE_STEP_RTOL, TINY
+
+
+@lru_cache(maxsize=32)
+def upper_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, 1)``, made once per n (read-only: shared by every caller)."""
+    iu, ju = np.triu_indices(n, 1)
+    iu.flags.writeable = ju.flags.writeable = False
+    return iu, ju
 
 
 def gram(s: np.ndarray) -> np.ndarray:
@@ -79,7 +89,7 @@ def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float =
     ranges-only form of the certificate's pull, in the normal equations (any n).  ``stop()``
     (a budget) is polled before every step."""
     n, q = X.shape
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     L, H = lower[iu, ju], upper[iu, ju]
     w = H - L
     tlo, thi = L + margin * w, H - margin * w
@@ -109,7 +119,7 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
     at 100 points), or with ``damped`` by :func:`damped_step` (faster, nearly the same step).
     """
     n, q = X.shape
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     sel = weight[iu, ju] > 0
     iu, ju = iu[sel], ju[sel]
     w = np.sqrt(weight[iu, ju])

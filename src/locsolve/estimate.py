@@ -24,12 +24,13 @@ which fit is kept.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from locsolve.angles import all_angles
-from locsolve.embed import align_to_anchors, kabsch, realized_signs
+from locsolve.angles import all_angles, unsigned
+from locsolve.embed import align_to_anchors, kabsch, realized_signs, upper_pairs
 from locsolve.levenberg import (
     CG_RTOL,
     DENSE_LIMIT,
@@ -124,9 +125,10 @@ class _Terms:
 def _angle_terms(problem: Problem) -> _AngleTerms | None:
     """The problem's angles and its bearings' (:func:`locsolve.angles.all_angles`) as terms:
     each a measured angle ``value`` (its range's midpoint) with a Gaussian error of its sigma,
-    else its range's half-width over ``sigma_factor``.  None without angles (or in 1-D,
-    where every angle is 0 or pi)."""
-    angles = all_angles(problem)
+    else its range's half-width over ``sigma_factor``; an angle that allows every value
+    (``angles.triples`` leaves it out too) is no measurement.  None without angles (or in
+    1-D, where every angle is 0 or pi)."""
+    angles = [a for a in all_angles(problem) if unsigned(a) != (0.0, math.pi)]
     if not angles or problem.dimension < 2:
         return None
     pts = np.array([(a.at, *a.between) for a in angles], dtype=np.intp)
@@ -162,11 +164,11 @@ def _terms(problem: Problem) -> _Terms:
     return _Terms(iu, ju, val[iu, ju], sig[iu, ju], prior, at, psig, fixed, _angle_terms(problem))
 
 
-def cost(problem: Problem, X: np.ndarray) -> float:
+def cost(problem: Problem, X: np.ndarray, terms: _Terms | None = None) -> float:
     """The weighted least-squares cost of X: pairs with sigma > 0 (see :func:`_terms`), the
     angles with sigma > 0 and the priors of anchors with a sigma.  Exact pairs and angles are
-    constraints, not terms."""
-    t = _terms(problem)
+    constraints, not terms.  ``terms``: the problem's :func:`_terms`, where made already."""
+    t = _terms(problem) if terms is None else terms
     X = np.asarray(X, dtype=np.float64)
     use = t.sigma > 0
     d = np.linalg.norm(X[t.iu[use]] - X[t.ju[use]], axis=1)
@@ -183,7 +185,7 @@ def cost(problem: Problem, X: np.ndarray) -> float:
 def _scale(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray | None = None) -> float:
     """The problem's scale: its largest measured squared distance (the largest of the box
     without measured pairs)."""
-    iu, ju = np.triu_indices(lower.shape[0], 1)
+    iu, ju = upper_pairs(lower.shape[0])
     vals = upper[iu, ju] if measured is None or not measured[iu, ju].any() else \
         upper[iu, ju][measured[iu, ju]]
     return max(float(vals.max()) if vals.size else 0.0, np.finfo(float).tiny)
@@ -192,7 +194,7 @@ def _scale(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray | None = N
 def inside_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, scale: float) -> bool:
     """Whether every squared distance of X lies in [lower, upper] to INSIDE_RTOL * scale."""
     n = X.shape[0]
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     d = X[iu] - X[ju]
     s = np.einsum("pk,pk->p", d, d)
     tol = INSIDE_RTOL * scale
@@ -207,10 +209,12 @@ def _signs_kept(problem: Problem, X: np.ndarray) -> bool:
     return bool(np.array_equal(got, [o.sign for o in os_]))
 
 
-def fit_model(problem: Problem, lower=None, upper=None, value: np.ndarray | None = None) -> _Fit:
+def fit_model(problem: Problem, lower=None, upper=None, value: np.ndarray | None = None,
+              terms: _Terms | None = None) -> _Fit:
     """The fit of a problem's terms (``value`` (P,) replaces the pairs' measured distances:
-    random targets for sampling), with the penalty of the box ``[lower, upper]`` when given."""
-    t = _terms(problem)
+    random targets for sampling), with the penalty of the box ``[lower, upper]`` when given
+    (``terms``: the problem's :func:`_terms`, where made already)."""
+    t = _terms(problem) if terms is None else terms
     scale = _scale(problem.lower, problem.upper, problem.measured)
     positive = t.sigma[t.sigma > 0]
     floor = EXACT_WEIGHT * (float(positive.min()) if positive.size else np.sqrt(scale))
@@ -252,18 +256,18 @@ def constrained_fit(problem: Problem, fit: _Fit, start: np.ndarray, lower, upper
     return X, steps, inside
 
 
-def _escape(problem, fit, X, steps, inside, lower, upper, scale):
+def _escape(problem, fit, X, steps, inside, lower, upper, scale, terms=None):
     """Rounds of :func:`_reseat` and a new fit, each kept when it lowers the cost without
-    leaving the box or flipping a sign."""
+    leaving the box or flipping a sign (``terms``: the problem's :func:`_terms`)."""
     tables = _neighbours(fit)
-    best = cost(problem, X)
+    best = cost(problem, X, terms)
     for _ in range(RESEAT_ROUNDS):
         Y = _reseat(fit, X, tables)
         if Y is None:
             break
         Y, more, ins = constrained_fit(problem, fit, Y, lower, upper, scale)
         steps += more
-        c = cost(problem, Y)
+        c = cost(problem, Y, terms)
         if not (c < best and (ins or not inside) and _signs_kept(problem, Y)):
             break
         X, best, inside = Y, c, ins
@@ -281,7 +285,8 @@ def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray
     if not starts:
         raise ValueError("best_estimate needs at least one start")
     scale = _scale(lower, upper, problem.measured)
-    fit = fit_model(problem, lower, upper)
+    terms = _terms(problem)  # made once: every fit and cost of this estimate reads them
+    fit = fit_model(problem, lower, upper, terms=terms)
     candidates = []  # (outside, cost, order, steps, X)
 
     def frame(Y):
@@ -293,16 +298,17 @@ def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray
     for order, start in enumerate(starts):
         start = align_to_anchors(start, problem.anchors) if len(problem.anchors) > 1 else start
         X, steps, inside = constrained_fit(problem, fit, start, lower, upper, scale)
-        X, steps, inside = _escape(problem, fit, X, steps, inside, lower, upper, scale)
+        X, steps, inside = _escape(problem, fit, X, steps, inside, lower, upper, scale, terms)
         for Y, k, ins in ((X, steps, inside), (start, 0, None)):
             if not np.isfinite(Y).all() or not _signs_kept(problem, Y):
                 continue
             if ins is None:
                 ins = inside_box(Y, lower, upper, scale)
             Y = frame(Y)
-            candidates.append((not ins, cost(problem, Y), order, k, Y))
+            candidates.append((not ins, cost(problem, Y, terms), order, k, Y))
     if not candidates:
         Y = starts[0]
-        return EstimateResult(Y.copy(), cost(problem, Y), inside_box(Y, lower, upper, scale), 0)
+        return EstimateResult(Y.copy(), cost(problem, Y, terms), inside_box(Y, lower, upper, scale),
+                              0)
     outside, c, _, k, Y = min(candidates, key=lambda c: c[:3])
     return EstimateResult(np.array(Y, dtype=np.float64), c, not outside, k)

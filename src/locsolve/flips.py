@@ -164,12 +164,17 @@ def cut_table(adj: list[list[int]], seeds, *, compiled: bool = True) -> list[lis
     return [np.flatnonzero(row).tolist() for row in out]
 
 
-def find_flips(measured: np.ndarray, dimension: int, orientations=()) -> list[Flip]:
+def find_flips(measured: np.ndarray, dimension: int, orientations=(),
+               triangles=()) -> list[Flip]:
     """The flips of the measured graph: for each hinge (:func:`hinges`), each side but the
     largest (ties: the one holding the lowest point stays), as the points that move.  A flip
     is left out when an orientation sign (``face``, ``apexes``, ``sign`` != 0) involves points
     of both the moving side and the rest: the reflection changes such a sign, so the twin is
-    not a solution (a sign among points of one side and the hinge only is kept by it)."""
+    not a solution (a sign among points of one side and the hinge only is kept by it).  Also
+    when it turns some of the ``triangles`` (signed angles' triangles of decided orientation,
+    (at, b, c) rows) but not all: a triangle among the moving side and the hinge turns the
+    other way, one on the rest's side does not, and the twin turns them differently than
+    any configuration of the data (turning all of them is the mirror image)."""
     adj = _neighbours(measured)
     out: list[Flip] = []
     for hinge in hinges(measured, dimension):
@@ -189,6 +194,9 @@ def find_flips(measured: np.ndarray, dimension: int, orientations=()) -> list[Fl
                 continue
             if any(_crosses(o, moving, set(hinge)) for o in orientations
                    if getattr(o, "sign", 0) != 0):
+                continue
+            turned = {bool(set(map(int, t)) & moving) for t in triangles}
+            if len(turned) > 1:
                 continue
             out.append(Flip(points=tuple(side), hinge=hinge))
     return out

@@ -20,6 +20,7 @@ from itertools import combinations
 import numpy as np
 
 from locsolve.angles import wrap
+from locsolve.embed import upper_pairs
 
 #: the fit keeps every pair inside its box shrunk by this fraction of the box's width (in
 #: distance units), so that a finite penalty puts it inside the box itself
@@ -117,7 +118,7 @@ class _Fit:
         self.box = None
         if box is not None:
             lower, upper = box
-            pu, pv = np.triu_indices(n, 1)
+            pu, pv = upper_pairs(n)
             keep = ~(fixed[pu] & fixed[pv])
             pu, pv = pu[keep], pv[keep]
             a = np.sqrt(np.maximum(lower[pu, pv], 0.0))
@@ -230,18 +231,21 @@ class _Fit:
         q, nf = self.q, self.nf
         N = nf * q
         both = (vi < nf) & (vj < nf)
-        a, b, Gb = vi[both], vj[both], G[both]
-        outer = -(Gb[:, :, None] * Gb[:, None, :])
         k = np.arange(q)
-        rows = a[:, None, None] * q + k[None, :, None]
-        cols = b[:, None, None] * q + k[None, None, :]
-        flat = np.concatenate([(rows * N + cols).ravel(), (cols.transpose(0, 2, 1) * N
-                                                           + rows.transpose(0, 2, 1)).ravel()])
-        A = np.bincount(flat, np.concatenate([outer.ravel(), outer.ravel()]),
-                        minlength=N * N).astype(np.float64).reshape(N, N)
-        for p in range(q):  # the diagonal blocks
-            for s in range(q):
-                A[np.arange(nf) * q + p, np.arange(nf) * q + s] += blocks[:, p, s]
+        if both.any():
+            a, b, Gb = vi[both], vj[both], G[both]
+            outer = -(Gb[:, :, None] * Gb[:, None, :])
+            rows = a[:, None, None] * q + k[None, :, None]
+            cols = b[:, None, None] * q + k[None, None, :]
+            flat = np.concatenate([(rows * N + cols).ravel(),
+                                   (cols.transpose(0, 2, 1) * N + rows.transpose(0, 2, 1)).ravel()])
+            A = np.bincount(flat, np.concatenate([outer.ravel(), outer.ravel()]),
+                            minlength=N * N).astype(np.float64).reshape(N, N)
+        else:  # no row between two variables (one free point, say): the bincount's zeros
+            A = np.zeros((N, N))
+        # the diagonal blocks: each entry added once
+        at = np.arange(nf)[:, None, None] * q
+        A[at + k[None, :, None], at + k[None, None, :]] += blocks
         if ang is not None:  # the angle rows' blocks between their three points
             VA, GA = ang
             k = np.arange(q)

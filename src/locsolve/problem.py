@@ -178,6 +178,14 @@ def check_problem(problem: Problem) -> None:
             raise ValueError(f"direction {d} does not fit dimension {q}")
     if problem.bearings and q != 2:
         raise ValueError("bearings are defined in dimension 2 only")
+    for b in problem.bearings:
+        if (len(b.pair) != 2 or b.pair[0] == b.pair[1]
+                or not all(0 <= i < n for i in b.pair)):
+            raise ValueError(f"bearing {b} must name two different points")
+        if not math.isfinite(b.angle):
+            raise ValueError(f"bearing {b} must have a finite angle")
+        if b.sigma is not None and not (math.isfinite(b.sigma) and b.sigma >= 0):
+            raise ValueError(f"bearing {b} sigma must be finite and >= 0")
     for ang in problem.angles:
         pts = (ang.at, *ang.between)
         if len(ang.between) != 2 or len(set(pts)) != 3 or not all(0 <= i < n for i in pts):

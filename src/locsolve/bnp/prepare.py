@@ -9,17 +9,18 @@ needs, in this process or on a worker.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 from functools import cached_property
 
 import numpy as np
 
 from locsolve import angles as angle_data
 from locsolve.bnp.local import flat_free, one_solution, twin_in_box, unflattenable
-from locsolve.bounds.angle import Angles
+from locsolve.bounds.angle import Angles, Turns
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.contractors import Contractor
 from locsolve.bounds.smoothing import shortest_paths, smooth
+from locsolve.embed import upper_pairs
 from locsolve.flips import Flip, find_flips, simplices
 from locsolve.graph import Rigidity, is_connected, near_pairs, regions, rigidity
 from locsolve.options import Options
@@ -140,14 +141,16 @@ class Setup:
 
     def parameters(self) -> dict:
         """Every option used, as written to the result file."""
-        return dict(asdict(self.options), tolerance=self.tolerance, scale=self.scale,
+        # the options' fields are scalars and strings: a shallow copy is ``asdict``'s dict
+        values = {f.name: getattr(self.options, f.name) for f in fields(self.options)}
+        return dict(values, tolerance=self.tolerance, scale=self.scale,
                     orientations_used=self.orientations_used, combinations=self.plan.leaves,
                     oriented_combinations=self.plan.oriented_leaves)
 
 
 def problem_scale(problem: Problem) -> float:
     """The largest measured squared distance: the unit the solver works in."""
-    iu = np.triu_indices(problem.n, 1)
+    iu = upper_pairs(problem.n)
     meas = problem.measured[iu]
     ups = problem.upper[iu][meas] if meas.any() else problem.upper[iu]
     s = float(ups.max()) if ups.size else 1.0
@@ -157,7 +160,7 @@ def problem_scale(problem: Problem) -> float:
 def auto_tolerance(problem: Problem, options: Options) -> float:
     """Default solution width (squared units): ``uncertainty_factor`` times the widest measured
     range, or for exact data ``exact_relative`` of the problem's scale (also the floor)."""
-    iu = np.triu_indices(problem.n, 1)
+    iu = upper_pairs(problem.n)
     widths = (problem.upper - problem.lower)[iu][problem.measured[iu]]
     exact = options.exact_relative * problem_scale(problem)
     if widths.size and widths.max() > 0:
@@ -206,6 +209,47 @@ def use_regions(plan: Plan, problem: Problem, options: Options) -> None:
                                    pivots=options.pivot_count(len(r))) for r in cover]
 
 
+#: the graph facts of :func:`graph_facts` kept for this many graphs (a campaign's snapshots
+#: share one graph: a batch of them tests its rigidity and finds its flips once)
+GRAPH_FACTS = 16
+_graph_facts: dict = {}
+
+
+def graph_facts(measured: np.ndarray, dimension: int, triples: np.ndarray | None,
+                orientations: tuple, turns: np.ndarray | None = None
+                ) -> tuple[Rigidity, bool, tuple[Flip, ...]]:
+    """``(rigidity, pairs_rigid, flips)`` of the measurement graph: the generic rigidity of
+    the measured pairs with the angles' ``triples``, whether the measured pairs alone are
+    rigid (Krawczyk's system is theirs: with a flex among them it is singular), and the flips
+    (:func:`locsolve.flips.find_flips`, where the network is rigid and connected; an angle
+    couples its three points as their pairs would: a flip must keep it, and one that turns
+    some of the signed angles' triangles ``turns`` but not all is none).
+
+    Each depends on the graph, the dimension, the triples and the signs alone (the rigidity's
+    realization is seeded), so the answer for the last :data:`GRAPH_FACTS` graphs is kept and
+    handed back as it was computed: the same values, computed once."""
+    measured = np.asarray(measured, dtype=bool)
+    key = (measured.shape, measured.tobytes(), int(dimension),
+           None if triples is None else (triples.shape, np.asarray(triples).tobytes()),
+           tuple(orientations), None if turns is None else np.asarray(turns).tobytes())
+    facts = _graph_facts.get(key)
+    if facts is None:
+        rig = rigidity(measured, dimension, angles=triples)
+        pairs_rigid = rig.rigid if triples is None else rigidity(measured, dimension).rigid
+        graph = measured.copy()
+        if triples is not None:
+            for u, v in ((0, 1), (0, 2), (1, 2)):
+                graph[triples[:, u], triples[:, v]] = graph[triples[:, v], triples[:, u]] = True
+        flips = (tuple(find_flips(graph, dimension, orientations,
+                                  () if turns is None else turns))
+                 if rig.rigid and is_connected(graph) else ())
+        facts = (rig, pairs_rigid, flips)
+        if len(_graph_facts) >= GRAPH_FACTS:
+            _graph_facts.pop(next(iter(_graph_facts)))  # the oldest
+        _graph_facts[key] = facts
+    return facts
+
+
 def prepare(problem: Problem, options: Options) -> Setup:
     """Everything the search needs, from ``problem`` and its resolved ``options``."""
     started = time.perf_counter()
@@ -217,9 +261,12 @@ def prepare(problem: Problem, options: Options) -> Setup:
                     if options.orientation else ())
     extra: tuple[Contractor, ...] = ()
     triples = None
+    turned = angle_data.triangles(angles) if problem.dimension == 2 else None
     if angles:
         extra = (Angles(*angle_data.cos_table(angles)),)
         triples = angle_data.triples(angles)
+    if turned is not None and len(turned[1]) > 1:
+        extra += (Turns(*turned),)
     plan = make_plan(problem.n, problem.dimension, orientations, mode=options.projection,
                      axes_per_sweep=options.axes(problem.n), seed=options.seed,
                      pivots=options.pivot_count(problem.n))
@@ -240,28 +287,19 @@ def prepare(problem: Problem, options: Options) -> Setup:
     if tolerances is not None:
         use_regions(plan, problem, options)
     deadline = None if options.time_limit is None else time.time() + options.time_limit
-    rig = rigidity(problem.measured, problem.dimension, angles=triples)
-    # Krawczyk's system is the measured pairs': with a flex among them it is singular
-    pairs_rigid = rig.rigid if triples is None else rigidity(problem.measured,
-                                                             problem.dimension).rigid
+    rig, pairs_rigid, flips = graph_facts(problem.measured, problem.dimension, triples,
+                                          orientations, None if turned is None else turned[0])
     newton_slow = None
     if (options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3)
             and pairs_rigid):
         newton_slow = options.newton_slow
-    iu = np.triu_indices(problem.n, 1)
+    iu = upper_pairs(problem.n)
     # every measured range an interval: a configuration cannot be pulled onto an exact one
     spans = (problem.upper - problem.lower)[iu][problem.measured[iu]]
     interval = bool(spans.size and (spans > 0).all())
     # (the local solution test joins configurations by paths that keep the ranges only)
     local = (options.local and options.tolerance is None and conflict is None and interval
              and not orientations and not angles and rig.rigid)
-    # an angle couples its three points as their pairs would: a flip must keep it
-    graph = problem.measured.copy()
-    if triples is not None:
-        for u, v in ((0, 1), (0, 2), (1, 2)):
-            graph[triples[:, u], triples[:, v]] = graph[triples[:, v], triples[:, u]] = True
-    flips = (tuple(find_flips(graph, problem.dimension, orientations))
-             if rig.rigid and is_connected(graph) else ())
     return Setup(labels=tuple(problem.labels), dimension=problem.dimension, options=options,
                  plan=plan, scale=scale, tolerance=tolerance,
                  root=None if conflict is not None else (lo, hi),

@@ -179,6 +179,12 @@ def _root_reason(setup: Setup, c) -> Reason:
         i, k = c.conflict.pair
         return Reason(f"the range of {lab[i]}-{lab[k]} emptied through {lab[c.conflict.via]} "
                       "during reduction", tuple(sorted({i, c.conflict.via, k})))
+    if c.by == "angle":
+        return Reason("the angles emptied the root box: no configuration within the ranges "
+                      "meets them all (locsolve info lists them)")
+    if c.by == "turn":
+        return Reason("the signed angles emptied the root box: no configuration within the "
+                      "ranges turns their triangles as they say (nor all the other way)")
     why = explain_empty(setup.plan, c.lower, c.upper, lab)
     if why is None:
         return Reason("projection range reduction emptied the root box")

@@ -27,7 +27,16 @@ from __future__ import annotations
 import numpy as np
 
 from locsolve.bounds.contractors import Step
-from locsolve.bounds.interval import down, hull_of_intersections, iv_mul, iv_sqr, iv_sub, up
+from locsolve.bounds.interval import (
+    down,
+    hull_of_intersections,
+    iv_det,
+    iv_mul,
+    iv_sqr,
+    iv_sub,
+    up,
+)
+from locsolve.numerics import REL, SLACK
 
 
 def _sqrt(lo, hi):
@@ -107,10 +116,52 @@ def revise(a, b, s, c):
     return a2, b2, s2, empty | ea | eb
 
 
+class Turns:
+    """The triangles whose orientation signed angles decide (``points`` (k, 3): at, b, c;
+    ``signs`` (k,): +1 counterclockwise) as a test of a 2-D box: the box is empty where its
+    gauge-fixed coordinates (``bounds.newton.coordinate_box``, which encloses a representative
+    of every configuration of the box) turn one triangle as its sign says and another the
+    other way, outward-rounded.  Every configuration of the data turns them all as the signs
+    say, its mirror image all the other way; orientation signs carry only the pairs of
+    triangles that share an edge, this any two.  The box itself is never narrowed."""
+
+    name = "turn"
+
+    def __init__(self, points: np.ndarray, signs: np.ndarray):
+        self.points = np.asarray(points, dtype=np.intp).reshape(-1, 3)
+        self.signs = np.asarray(signs, dtype=np.intp)
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
+        from locsolve.bounds.newton import coordinate_box
+
+        box = coordinate_box(lower, upper, 2)
+        if box is None:
+            return Step(lower, upper, False, applied=False)
+        Xlo, Xhi = box[0], box[1]
+        p, b, c = self.points.T
+        cols = [[iv_sub((Xlo[v, r], Xhi[v, r]), (Xlo[p, r], Xhi[p, r])) for r in range(2)]
+                for v in (b, c)]
+        lo, hi = iv_det(cols)
+        turn = np.where(lo > 0, 1, np.where(hi < 0, -1, 0)) * self.signs
+        return Step(lower, upper, bool((turn == 1).any() and (turn == -1).any()))
+
+
+def _loose(iv, slack: float):
+    """``iv`` widened by ``slack`` absolute and REL relative (squared distances stay >= 0)."""
+    return (np.maximum(iv[0] - (slack + REL * np.abs(iv[0])), 0.0),
+            iv[1] + (slack + REL * np.abs(iv[1])))
+
+
 class Angles:
     """The angles of a problem (``points`` (k, 3): at, between[0], between[1]; ``c_lo``,
     ``c_hi``: their cosines' intervals) as a contractor: one :func:`revise` of every angle from
-    the box given, each pair kept at the intersection of what its angles allow (Jacobi)."""
+    the box given, each pair kept at the intersection of what its angles allow (Jacobi).
+
+    A box is called empty only when even the box loosened by ``numerics.SLACK`` (and the
+    cosines by as much) misses an angle: exact data (collinear points, zero-width ranges)
+    touches at a single value, and a rounding of the data must not turn that touch into
+    emptiness (the rule of ``bounds.interval.fallback_hull``); where only the exact box
+    misses, the box is returned as it was."""
 
     name = "angle"
 
@@ -123,13 +174,15 @@ class Angles:
         pairs = ((p, i), (p, k), (i, k))
         a0, b0, s0 = ((lower[u, v], upper[u, v]) for u, v in pairs)
         a, b, s, empty = revise(a0, b0, s0, self.c)
-        if empty.any():
-            return Step(lower, upper, True)
         lo, hi = lower.copy(), upper.copy()
-        for (u, v), new in zip(pairs, (a, b, s)):
-            for x, y in ((u, v), (v, u)):
-                np.maximum.at(lo, (x, y), new[0])
-                np.minimum.at(hi, (x, y), new[1])
-        if (lo > hi).any():
-            return Step(lower, upper, True)
-        return Step(lo, hi, False)
+        if not empty.any():
+            for (u, v), new in zip(pairs, (a, b, s)):
+                for x, y in ((u, v), (v, u)):
+                    np.maximum.at(lo, (x, y), new[0])
+                    np.minimum.at(hi, (x, y), new[1])
+            if not (lo > hi).any():
+                return Step(lo, hi, False)
+        # the exact box misses an angle: empty only if the loosened one does too
+        c = (np.maximum(self.c[0] - SLACK, -1.0), np.minimum(self.c[1] + SLACK, 1.0))
+        loose = revise(_loose(a0, SLACK), _loose(b0, SLACK), _loose(s0, SLACK), c)[3]
+        return Step(lower, upper, bool(loose.any()))

@@ -141,27 +141,23 @@ def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone"
     masks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     oriented = np.zeros(B, dtype=bool)
     single = members.sum(axis=-1) == 1
-    # each leaf point's set of original points by a 64-bit key (a sum of random weights,
-    # modulo 2^64), so a face is found by a lookup instead of a scan of every leaf per sign;
-    # a key's hits are checked against the sets themselves
-    weights = np.random.default_rng(0).integers(1, 2 ** 63, size=n, dtype=np.uint64)
-    with np.errstate(over="ignore"):
-        keys = (members.astype(np.uint64) * weights).sum(axis=-1, dtype=np.uint64).ravel()
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
+    # the leaf points that merge as many original points as a face has (a face can only be
+    # one of them), each by the sorted tuple of its points, so a face is found by a lookup
+    # instead of a scan of every leaf per sign
+    k = len(signs[0].face)  # every face has ``dimension`` points (check_problem)
+    c_rows, c_cols = np.nonzero(members.sum(axis=-1) == k)
+    where: dict[tuple[int, ...], list[int]] = {}
+    for e, pts in enumerate(np.nonzero(members[c_rows, c_cols])[1].reshape(-1, k)):
+        where.setdefault(tuple(int(v) for v in pts), []).append(e)
     # where each original point is a single point of a leaf (-1: it is not)
-    single_at = np.full((B, n), -1, dtype=np.intp)
+    single_at = np.full((B, n), -1, dtype=np.int32)
     r_s, j_s, p_s = np.nonzero(members & single[:, :, None])
     single_at[r_s, p_s] = j_s
     for o in signs:
         face = np.zeros(n, dtype=bool)
         face[list(o.face)] = True
-        with np.errstate(over="ignore"):
-            key = weights[face].sum(dtype=np.uint64)
-        lo = np.searchsorted(sorted_keys, key, side="left")
-        hi = np.searchsorted(sorted_keys, key, side="right")
-        flat = order[lo:hi]
-        rows, cols = flat // m, flat % m
+        hits = np.array(where.get(tuple(sorted(int(v) for v in o.face)), []), dtype=np.intp)
+        rows, cols = c_rows[hits], c_cols[hits]
         same = (members[rows, cols] == face).all(axis=-1)
         rows, cols = rows[same], cols[same]
         i, k = o.apexes
@@ -410,6 +406,8 @@ class Contraction:
     stopped: bool = False
     #: Krawczyk steps taken (:mod:`locsolve.bounds.newton`)
     newton: int = 0
+    #: the ``extra`` contractor that emptied the box (its ``name``), when one did
+    by: str | None = None
 
 
 def _shrink(w_old, w_new, floor) -> float | None:
@@ -437,14 +435,15 @@ def _stalled(cycle_w, widths, floor, limit: float) -> bool:
     return gain is None or gain < limit
 
 
-def _then(extra: Sequence[Contractor], lo, hi) -> tuple[np.ndarray, np.ndarray, bool]:
-    """The ``extra`` contractors in turn on a swept box: ``(lower, upper, empty)``."""
+def _then(extra: Sequence[Contractor], lo, hi) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """The ``extra`` contractors in turn on a swept box: ``(lower, upper, emptied)``, emptied
+    the name of the one that found the box empty (None: none did)."""
     for contractor in extra:
         more = contractor(lo, hi)
         if more.empty:
-            return lo, hi, True
+            return lo, hi, contractor.name
         lo, hi = more.lower, more.upper
-    return lo, hi, False
+    return lo, hi, None
 
 
 @dataclass
@@ -531,9 +530,9 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         sweeps += 1
         if swept.empty:  # the box the sweep emptied (what it made of it means nothing)
             return Contraction(lo, hi, True, sweeps, newton=newton_steps)
-        nlo, nhi, empty = _then(extra, swept.lower, swept.upper)
-        if empty:
-            return Contraction(lo, hi, True, sweeps, newton=newton_steps)
+        nlo, nhi, emptied = _then(extra, swept.lower, swept.upper)
+        if emptied is not None:
+            return Contraction(lo, hi, True, sweeps, newton=newton_steps, by=emptied)
         shrink = _shrink(hi - lo, nhi - nlo, floor)
         lo, hi = nlo, nhi
         if shrink is None:

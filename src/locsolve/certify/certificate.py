@@ -80,16 +80,17 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
-from locsolve.angles import all_angles, cos_table
-from locsolve.certify.checks import Checks
+from locsolve.angles import all_angles, cos_table, triangles
+from locsolve.certify.checks import Checks, handedness
 from locsolve.certify.exact import certify_exact
 from locsolve.certify.kinds import FEASIBLE, KINDS, NO, UNIQUE, Certificate, no
 from locsolve.certify.motion import align
 from locsolve.certify.witness import witness
-from locsolve.embed import embed_box, orientation_sign
+from locsolve.embed import embed_box, orientation_sign, upper_pairs
 
 __all__ = ["FEASIBLE", "KINDS", "NO", "UNIQUE", "Certificate", "certify"]
 
@@ -107,21 +108,39 @@ def certify(problem, lower, upper, coordinates, *, orientations: Sequence = (),
     """
     deadline = None if seconds is None else time.perf_counter() + seconds
     with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
-        return _certify(problem, lower, upper, coordinates, orientations=orientations,
+        cert = _certify(problem, lower, upper, coordinates, orientations=orientations,
                         members=members, subboxes=subboxes, budget=budget, deadline=deadline)
+    return _turned(problem, cert)
+
+
+def _turned(problem, cert: Certificate) -> Certificate:
+    """A certificate whose configuration turns the signed angles' triangles the mirror way
+    (allowed without anchors: the checks proved all or none of them so) reports the mirror
+    image instead, which meets them as given (negating a coordinate is exact: every squared
+    distance, unsigned angle and orientation sign is the same)."""
+    tri = triangles(all_angles(problem)) if problem.dimension == 2 else None
+    if tri is None or cert.coordinates is None:
+        return cert
+    X = np.asarray(cert.coordinates, dtype=np.float64)
+    if handedness(X, X, tri, exact=True) != -1:
+        return cert
+    Y = X.copy()
+    Y[:, -1] = -Y[:, -1]
+    return replace(cert, coordinates=Y)
 
 
 def _certify(problem, lower, upper, coordinates, *, orientations, members, subboxes,
              budget, deadline) -> Certificate:
     n, q = problem.n, problem.dimension
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     exact, t_lo, t_hi = _targets(problem, lower, upper, iu, ju)
     if (t_lo > t_hi).any():
         return no("the box misses a range of the problem (rounding of the solver's unit)")
     signs = tuple((tuple(o.face), tuple(o.apexes), int(o.sign)) for o in orientations
                   if o.sign != 0)
     angles = all_angles(problem)
-    checks = Checks(iu, ju, t_lo, t_hi, signs, cos_table(angles) if angles else None)
+    checks = Checks(iu, ju, t_lo, t_hi, signs, cos_table(angles) if angles else None,
+                    triangles(angles), mirror=not problem.anchors)
     if n < q + 1:
         return no(f"fewer than {q + 1} points: the gauge of {q}-D cannot be fixed")
     k = n * q - q * (q + 1) // 2

@@ -32,6 +32,13 @@ class Checks:
     #: the angles, ``(points (k, 3), c_lo, c_hi)`` of :func:`locsolve.angles.cos_table`, or
     #: None: each angle's cosine within its interval
     angles: tuple | None = None
+    #: the triangles whose orientation signed angles decide, ``(points (k, 3), sign (k,))``
+    #: of :func:`locsolve.angles.triangles`, or None: every one turning the way its sign says
+    #: (``mirror``: or every one the other way, the mirror image being as good where no
+    #: anchors fix the handedness; :func:`locsolve.certify.certificate.certify` then reports
+    #: the mirror image)
+    triangles: tuple | None = None
+    mirror: bool = True
 
     def square(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``(lo, hi)`` as symmetric (n, n) matrices (0 on the diagonal)."""
@@ -53,6 +60,43 @@ def _angles_meet(Xlo, Xhi, angles) -> str | None:
     if not ok.all():
         return f"angle {int(np.flatnonzero(~ok)[0])}"
     return None
+
+
+def _handedness(sides: np.ndarray, want: np.ndarray, mirror: bool) -> int:
+    """+1 where every triangle turns as its sign says, -1 where every one turns the other way
+    and the mirror image is allowed, else 0 (``sides``: each triangle's turn, 0 undecided)."""
+    turn = sides * want
+    if (turn == 1).all():
+        return 1
+    if mirror and (turn == -1).all():
+        return -1
+    return 0
+
+
+def _triangle_dets(Xlo, Xhi, pts):
+    """Enclosures (lo, hi) of det [x_b - x_at, x_c - x_at] for each triangle (at, b, c) over
+    the coordinate box (2-D)."""
+    p, b, c = pts.T
+    cols = [[iv_sub((Xlo[v, r], Xhi[v, r]), (Xlo[p, r], Xhi[p, r])) for r in range(2)]
+            for v in (b, c)]
+    return iv_det(cols)
+
+
+def handedness(Xlo, Xhi, tri, *, mirror: bool = True, exact: bool = False) -> int:
+    """How every configuration of the coordinate box turns the signed angles' triangles
+    ``tri`` (:attr:`Checks.triangles`; :func:`_handedness`; 1 without triangles);
+    ``exact``: a single configuration (``Xlo`` is ``Xhi``), its undecided determinants
+    decided in rational arithmetic."""
+    if tri is None:
+        return 1
+    pts, want = tri
+    lo, hi = _triangle_dets(Xlo, Xhi, pts)
+    sides = np.where(lo > 0, 1, np.where(hi < 0, -1, 0))
+    if exact:
+        for k in np.flatnonzero(sides == 0):
+            d = _exact_det(Xlo, (int(pts[k, 0]), int(pts[k, 1])), int(pts[k, 2]))
+            sides[k] = 1 if d > 0 else -1 if d < 0 else 0
+    return _handedness(sides, np.asarray(want), mirror)
 
 
 def _det_iv(Xlo, Xhi, face, apex):
@@ -84,6 +128,8 @@ def box_meets(Xlo, Xhi, checks: Checks, skip=None) -> str | None:
         ok |= skip
     if not ok.all():
         return f"pair {int(np.flatnonzero(~ok)[0])}"
+    if handedness(Xlo, Xhi, checks.triangles, mirror=checks.mirror) == 0:
+        return "the turn of a signed angle"
     return (_angles_meet(Xlo, Xhi, checks.angles)
             or _signs_meet(lambda f, a: _det_iv(Xlo, Xhi, f, a), checks.signs))
 
@@ -125,6 +171,8 @@ def point_meets(X: np.ndarray, checks: Checks) -> bool:
         if not Fraction(float(checks.lo[p])) <= s <= Fraction(float(checks.hi[p])):
             return False
     if _angles_meet(X, X, checks.angles) is not None:
+        return False
+    if handedness(X, X, checks.triangles, mirror=checks.mirror, exact=True) == 0:
         return False
     if checks.signs:
         # outward-rounded determinants of every sign at once; exact rationals only where an

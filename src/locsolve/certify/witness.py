@@ -11,7 +11,7 @@ import numpy as np
 
 from locsolve.certify.checks import Checks, point_meets
 from locsolve.certify.motion import align
-from locsolve.embed import reflect, squared_distances
+from locsolve.embed import reflect, squared_distances, upper_pairs
 from locsolve.graph import angle_rows
 from locsolve.numerics import DAMPING, TINY, U
 
@@ -43,7 +43,7 @@ def _gauss_newton_step(X, iu, ju, r_of_s, sw):
 def fit(X, target, weight, *, iterations=20):
     """Gauss-Newton on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over the pairs of weight > 0."""
     n = X.shape[0]
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     keep = weight[iu, ju] > 0
     iu, ju = iu[keep], ju[keep]
     sw, t = np.sqrt(weight[iu, ju]), target[iu, ju]
@@ -119,7 +119,7 @@ def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None
     every sign held.  ``fixed`` (n bools): points that do not move (exact anchors in place);
     the pairs between two of them are left to the final check."""
     n, q = X.shape
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     if fixed is not None and fixed.any():
         keep = ~(fixed[iu] & fixed[ju])
         iu, ju = iu[keep], ju[keep]
@@ -206,7 +206,7 @@ def _flap(X, face, apex, near):
 def _standing(X, lo, hi, signs):
     """(violated signs, largest range violation relative to the widths): smaller is better."""
     n = X.shape[0]
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = upper_pairs(n)
     s = squared_distances(X)[iu, ju]
     w = np.maximum(hi[iu, ju] - lo[iu, ju], TINY)
     over = float(np.max(np.maximum(lo[iu, ju] - s, s - hi[iu, ju]) / w))
@@ -219,7 +219,7 @@ def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8, fixed=None, an
     of a violated sign (alone, or with the points joined to it by narrow ranges on its side:
     a flap) reflected through its face, then pulled back into the ranges; the best of the
     moves of up to ``tries`` violated signs per round, while the standing improves."""
-    iu, ju = np.triu_indices(X.shape[0], 1)
+    iu, ju = upper_pairs(X.shape[0])
     narrow = np.zeros((X.shape[0],) * 2, dtype=bool)
     w = (hi - lo)[iu, ju]
     tight = w <= 4 * np.median(w)
