@@ -188,6 +188,22 @@ def angle_rows(points: np.ndarray, triples: np.ndarray) -> np.ndarray:
     return out.reshape(len(triples), n * q)
 
 
+#: a rigidity matrix with more than this many times as many rows as columns is ranked through
+#: a random sketch (a campaign of 102 points and 5178 angles: 6000 x 204, two SVDs 3.7 s)
+SKETCH_RATIO = 4
+
+
+def _rank(matrix: np.ndarray, seed: int) -> int:
+    """The rank of ``matrix``; a tall one's as that of ``G @ matrix`` with G a seeded Gaussian
+    of (columns + 8) rows, which has the same rank with probability 1 (the row space of a
+    generic sketch of a tall matrix is its row space)."""
+    m, c = matrix.shape
+    if m > SKETCH_RATIO * c:
+        G = np.random.default_rng(seed + 1).standard_normal((c + 8, m))
+        matrix = G @ matrix
+    return int(np.linalg.matrix_rank(matrix))
+
+
 def rigidity(measured: np.ndarray, dimension: int, *, seed: int = 0,
              angles: np.ndarray | None = None) -> Rigidity:
     """Generic rigidity of the measurement graph in R^dimension, at a realization drawn with
@@ -202,7 +218,7 @@ def rigidity(measured: np.ndarray, dimension: int, *, seed: int = 0,
     if angles is not None and len(angles):
         k = len(angles)
         matrix = np.vstack([matrix, angle_rows(points, angles)])
-    rank = int(np.linalg.matrix_rank(matrix)) if len(pairs) + k else 0
+    rank = _rank(matrix, seed) if len(pairs) + k else 0
     return Rigidity(rank=rank, required=required_rank(n, dimension), edges=len(pairs) + k)
 
 
