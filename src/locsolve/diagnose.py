@@ -512,20 +512,8 @@ def diagnose(problem: Problem, *, max_drop: int = 3, max_boxes: int | None = Non
     budget = {"max_boxes": max_boxes or SUB_BOXES, "time_limit": time_limit or SUB_SECONDS}
     d = Diagnosis(problem, "", cons, max_drop)
 
-    def add(counts):
-        for k, v in counts.items():
-            d.counts[k] = d.counts.get(k, 0) + v
-
-    def tally(row):
-        d.subsolves += 1
-        d.counts[row["how"]] = d.counts.get(row["how"], 0) + 1
-        add(row["counts"])
-        if progress is not None:
-            progress({"tried": d.subsolves, "cores": len(d.cores), "repairs": len(d.repairs),
-                      "size": len(row["drop"])})
-
     first = test_drop((problem, cons, (), budget))
-    tally(first)
+    _tally(d, first, progress)
     if first["kind"] == FEASIBLE:
         d.status, d.note = FEASIBLE, first['detail'] or first['how']
         d.seconds = time.perf_counter() - t0
@@ -538,10 +526,38 @@ def diagnose(problem: Problem, *, max_drop: int = 3, max_boxes: int | None = Non
         return d
     cores = [frozenset(first["core"])]
     d.conflict = list(first["core"])
+    _try_repairs(d, problem, cons, budget, cores, ex, progress)
+    _conclude(d, problem, cons, budget, cores)
+    d.seconds = time.perf_counter() - t0
+    return d
+
+
+def _add_counts(d: Diagnosis, counts: dict[str, int]) -> None:
+    """Add ``counts`` (how checks were decided) to the diagnosis's counts."""
+    for k, v in counts.items():
+        d.counts[k] = d.counts.get(k, 0) + v
+
+
+def _tally(d: Diagnosis, row: dict[str, Any], progress: Callable[[dict], None] | None) -> None:
+    """Count one sub-solve (a :func:`test_drop` row) into the diagnosis, and tell
+    ``progress``."""
+    d.subsolves += 1
+    d.counts[row["how"]] = d.counts.get(row["how"], 0) + 1
+    _add_counts(d, row["counts"])
+    if progress is not None:
+        progress({"tried": d.subsolves, "cores": len(d.cores), "repairs": len(d.repairs),
+                  "size": len(row["drop"])})
+
+
+def _try_repairs(d: Diagnosis, problem: Problem, cons: list[Constraint], budget: dict[str, Any],
+                 cores: list[frozenset[int]], ex, progress: Callable[[dict], None] | None) -> None:
+    """Try the minimal hitting sets of ``cores`` by size, up to ``d.max_drop``, until a size
+    gives a repair: each feasible set into ``d.repairs``, each new core into ``cores``, each
+    undecided set into ``d.undecided``."""
     tried: set[frozenset[int]] = {frozenset()}
     undecided: list[frozenset[int]] = []
     workers = max(1, getattr(ex, "workers", 1))
-    for size in range(1, max_drop + 1):
+    for size in range(1, d.max_drop + 1):
         while True:
             def skip(h):
                 return h in tried or any(u <= h for u in undecided)
@@ -555,7 +571,7 @@ def diagnose(problem: Problem, *, max_drop: int = 3, max_boxes: int | None = Non
             for _, row in ex.imap(test_drop, tasks):
                 h = frozenset(row["drop"])
                 tried.add(h)
-                tally(row)
+                _tally(d, row, progress)
                 if row["kind"] == FEASIBLE:
                     d.repairs.append(tuple(sorted(h)))
                 elif row["kind"] == INFEASIBLE:
@@ -567,18 +583,22 @@ def diagnose(problem: Problem, *, max_drop: int = 3, max_boxes: int | None = Non
                     d.undecided.append((tuple(sorted(h)), row["detail"]))
         if d.repairs:
             break
+
+
+def _conclude(d: Diagnosis, problem: Problem, cons: list[Constraint], budget: dict[str, Any],
+              cores: list[frozenset[int]]) -> None:
+    """The diagnosis's repairs in order, its cores, whether its conflict is irreducible, and
+    its status (with a note where no repair exists)."""
     d.repairs.sort()
     d.cores = [sorted(c) for c in cores]
     checker = Checker(problem, cons, budget)
     d.irreducible, d.unproven = checker.irreducible(d.conflict)
-    add(checker.counts)
+    _add_counts(d, checker.counts)
     if d.repairs:
         d.status = "repaired"
     elif d.undecided:
         d.status = "undecided"
     else:
         d.status = "no repair"
-        d.note = (f"every set of at most {max_drop} measurements was proven to leave the "
+        d.note = (f"every set of at most {d.max_drop} measurements was proven to leave the "
                   "problem infeasible")
-    d.seconds = time.perf_counter() - t0
-    return d

@@ -328,6 +328,8 @@ def _cloud(problem, solution, index: int) -> np.ndarray | None:
 
 
 def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
+    """One panel: the measured pairs, the orientations, the cloud, the truth, the points
+    (anchors marked) and their labels, in limits that hold them all."""
     q = p.dimension
     n = p.n
     pairs = p.measured_pairs()
@@ -340,6 +342,21 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
     else:
         P = X
     # edges first, points on top
+    _edges(ax, X, P, pairs, q)
+    _orientations(ax, p, X)
+    if cloud is not None:
+        _cloud_dots(ax, cloud, q, n)
+    if p.truth is not None:
+        _truth(ax, p, X)
+    _points(ax, P, q, n, anchors)
+    _labels(ax, p, P)
+    _limits(ax, P, q, cloud)
+    del plain
+
+
+def _edges(ax, X: np.ndarray, P: np.ndarray, pairs, q: int) -> None:
+    """The measured pairs: 1-D arcs above the line, 2-D segments (a light web when dense),
+    3-D segments."""
     if q == 1:
         from matplotlib.collections import LineCollection
 
@@ -361,35 +378,47 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
 
         ax.add_collection3d(Line3DCollection([P[[a, b]] for a, b in pairs], colors="0.55",
                                              linewidths=1))
-    _orientations(ax, p, X)
-    if cloud is not None:
-        C = cloud.reshape(-1, q)
-        cloud_colors = np.tile([f"C{i % 10}" for i in range(n)], len(cloud))
+
+
+def _cloud_dots(ax, cloud: np.ndarray, q: int, n: int) -> None:
+    """The cloud of other configurations (:func:`_cloud`) as faint dots, each point's in its
+    colour."""
+    C = cloud.reshape(-1, q)
+    cloud_colors = np.tile([f"C{i % 10}" for i in range(n)], len(cloud))
+    if q == 1:
+        ax.scatter(C[:, 0], np.zeros(len(C)), s=4, c=cloud_colors, alpha=0.25, zorder=2,
+                   linewidths=0)
+    elif q == 2:
+        ax.scatter(C[:, 0], C[:, 1], s=4, c=cloud_colors, alpha=0.25, zorder=2, linewidths=0)
+    else:
+        ax.scatter(C[:, 0], C[:, 1], C[:, 2], s=3, c=cloud_colors, alpha=0.25, linewidths=0)
+
+
+def _truth(ax, p, X: np.ndarray) -> None:
+    """The truth's known points as faint crosses: as given where there are anchors, else
+    moved onto the solution ``X`` by the best rigid motion."""
+    q = p.dimension
+    T = np.asarray(p.truth, dtype=np.float64)
+    known = np.isfinite(T).all(axis=1)
+    if known.sum() >= 1:
+        if p.anchors:
+            Tm = T[known]
+        else:  # the truth's own frame is arbitrary: shown where it fits the solution best
+            Tm = _fit_onto(T[known], X[known]) if known.sum() > 1 else (
+                T[known] - T[known][0] + X[known][0])
         if q == 1:
-            ax.scatter(C[:, 0], np.zeros(len(C)), s=4, c=cloud_colors, alpha=0.25, zorder=2,
-                       linewidths=0)
+            ax.scatter(Tm[:, 0], np.zeros(len(Tm)), marker="x", s=40, c="0.5", alpha=0.5,
+                       zorder=2, label="truth")
         elif q == 2:
-            ax.scatter(C[:, 0], C[:, 1], s=4, c=cloud_colors, alpha=0.25, zorder=2, linewidths=0)
+            ax.scatter(Tm[:, 0], Tm[:, 1], marker="x", s=40, c="0.5", alpha=0.5, zorder=2,
+                       label="truth")
         else:
-            ax.scatter(C[:, 0], C[:, 1], C[:, 2], s=3, c=cloud_colors, alpha=0.25, linewidths=0)
-    if p.truth is not None:
-        T = np.asarray(p.truth, dtype=np.float64)
-        known = np.isfinite(T).all(axis=1)
-        if known.sum() >= 1:
-            if p.anchors:
-                Tm = T[known]
-            else:  # the truth's own frame is arbitrary: shown where it fits the solution best
-                Tm = _fit_onto(T[known], X[known]) if known.sum() > 1 else (
-                    T[known] - T[known][0] + X[known][0])
-            if q == 1:
-                ax.scatter(Tm[:, 0], np.zeros(len(Tm)), marker="x", s=40, c="0.5", alpha=0.5,
-                           zorder=2, label="truth")
-            elif q == 2:
-                ax.scatter(Tm[:, 0], Tm[:, 1], marker="x", s=40, c="0.5", alpha=0.5, zorder=2,
-                           label="truth")
-            else:
-                ax.scatter(Tm[:, 0], Tm[:, 1], Tm[:, 2], marker="x", s=40, c="0.5", alpha=0.5,
-                           label="truth")
+            ax.scatter(Tm[:, 0], Tm[:, 1], Tm[:, 2], marker="x", s=40, c="0.5", alpha=0.5,
+                       label="truth")
+
+
+def _points(ax, P: np.ndarray, q: int, n: int, anchors: list[int]) -> None:
+    """The points, each in its colour, and the anchors marked."""
     colors = [f"C{i % 10}" for i in range(n)]
     # the points: one collection (gid "points") in point order, anchors as squares on top
     if q == 3:
@@ -408,6 +437,12 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
             mark = ax.scatter(A[:, 0], A[:, 1], s=90, marker="s", facecolors="none",
                               edgecolors="k", linewidths=1.2, zorder=4)
         mark.set_gid("anchors")
+
+
+def _labels(ax, p, P: np.ndarray) -> None:
+    """Each point's label beside it; above :data:`MANY_POINTS` points only the anchors'."""
+    q = p.dimension
+    n = p.n
     size = float(np.ptp(P, axis=0).max()) if n > 1 else 1.0
     size = size if size > 0 else 1.0
     for i, label in enumerate(p.labels):
@@ -418,8 +453,6 @@ def _draw(ax, p, X: np.ndarray, cloud: np.ndarray | None) -> None:
         else:
             ax.annotate(label, P[i], xytext=(3, 3), textcoords="offset points", fontsize=8,
                         zorder=5)
-    _limits(ax, P, q, cloud)
-    del plain
 
 
 def _orientations(ax, p, X: np.ndarray) -> None:

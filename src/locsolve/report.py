@@ -189,9 +189,36 @@ def components_phrase(s: dict[str, Any]) -> str:
 def render(s: dict[str, Any], console: Console) -> None:
     """The summary of one solve (:func:`summary`) on ``console``."""
     st = s["stats"]
+    nsol = len(s["solutions"])
+    _headline(s, console)
+    if s.get("components") is not None:
+        _components_table(s, console)
+    _search_table(st, console)
+    if not nsol:  # solved by components: their flips
+        _ambiguities(s, console)
+
+    if nsol:
+        _solutions_table(s, console)
+        _unproved(s, console)
+        _ambiguities(s, console)
+        _widest(s, console)
+        _coordinates(s, console)
+        if nsol > MAX_COORDINATE_TABLES:
+            console.print(f"... coordinates of the other {nsol - MAX_COORDINATE_TABLES} "
+                          "solutions are in the result file")
+    if s.get("output"):
+        console.print(Text(f"written: {s['output']}", style="dim"))
+    if s["status"] == Status.INFEASIBLE:
+        console.print(Text("which measurements cannot all be true: locsolve diagnose "
+                           + (s.get("file") or "PROBLEM.yaml"), style="bold"))
+
+
+def _headline(s: dict[str, Any], console: Console) -> None:
+    """The title (problem, status, count) and what qualifies it: a search stopped early, no
+    configuration fitting, a solution set that looks continuous."""
+    st = s["stats"]
     title = Text(f"{s['problem']}: ", style="bold")
     title.append(s["status"], style=f"bold {STATUS_STYLE.get(s['status'], '')}")
-    nsol = len(s["solutions"])
     title.append(f" — {count_phrase(s)}")
     console.print(title)
     if s.get("stop_reason"):
@@ -204,22 +231,27 @@ def render(s: dict[str, Any], console: Console) -> None:
         why = s.get("continuum") or "solution boxes touch each other in chains"
         console.print(Text(f"the solution set looks continuous, {why}", style="yellow"))
 
-    if s.get("components") is not None:
-        comps = s["components"]
-        t = Table(title=f"rigid components ({len(comps)})", header_style="bold")
-        for col in ("#", "points", "status", "solutions", "boxes"):
-            t.add_column(col, justify="right" if col != "points" else "left")
-        shown = [c for c in comps if c["solved"]][:MAX_COORDINATE_TABLES * 4]
-        for j, c in enumerate(shown, 1):
-            pts = ", ".join(c["points"][:6]) + (f" ... ({len(c['points'])})"
-                                                if len(c["points"]) > 6 else "")
-            t.add_row(str(j), pts, c["status"], str(c["solutions"]), str(c["boxes"]))
-        console.print(t)
-        bars = sum(not c["solved"] for c in comps)
-        if bars:
-            console.print(f"{plural(bars, 'component')} of fewer than {s['dimension'] + 1} points "
-                          "(their measured ranges only) not listed")
 
+def _components_table(s: dict[str, Any], console: Console) -> None:
+    """The table of the solved rigid components, and a line for the unsolved ones."""
+    comps = s["components"]
+    t = Table(title=f"rigid components ({len(comps)})", header_style="bold")
+    for col in ("#", "points", "status", "solutions", "boxes"):
+        t.add_column(col, justify="right" if col != "points" else "left")
+    shown = [c for c in comps if c["solved"]][:MAX_COORDINATE_TABLES * 4]
+    for j, c in enumerate(shown, 1):
+        pts = ", ".join(c["points"][:6]) + (f" ... ({len(c['points'])})"
+                                            if len(c["points"]) > 6 else "")
+        t.add_row(str(j), pts, c["status"], str(c["solutions"]), str(c["boxes"]))
+    console.print(t)
+    bars = sum(not c["solved"] for c in comps)
+    if bars:
+        console.print(f"{plural(bars, 'component')} of fewer than {s['dimension'] + 1} points "
+                      "(their measured ranges only) not listed")
+
+
+def _search_table(st: dict[str, Any], console: Console) -> None:
+    """The table of the search's box counts and seconds (``st``: the summary's stats)."""
     boxes = Table(title="search", show_header=True, header_style="bold")
     # "local": solution boxes by the local solution test, shown where there are any
     local = st.get("boxes_local", 0)
@@ -232,80 +264,80 @@ def render(s: dict[str, Any], console: Console) -> None:
                   str(st["boxes_internal"]), str(st["boxes_pending"]), str(st["reductions"]),
                   f"{st['seconds']:.3f}")
     console.print(boxes)
-    if not nsol:  # solved by components: their flips
-        _ambiguities(s, console)
 
-    if nsol:
-        t = Table(title="solutions", header_style="bold")
-        t.add_column("#", justify="right")
-        t.add_column("residual", justify="right")
-        t.add_column("width", justify="right")
-        t.add_column("boxes", justify="right")
-        t.add_column("certified")
-        t.add_column("one solution")
+
+def _solutions_table(s: dict[str, Any], console: Console) -> None:
+    """The table of the solutions: residual, width, boxes, certified, one solution, and the
+    signs where the problem has orientations."""
+    t = Table(title="solutions", header_style="bold")
+    t.add_column("#", justify="right")
+    t.add_column("residual", justify="right")
+    t.add_column("width", justify="right")
+    t.add_column("boxes", justify="right")
+    t.add_column("certified")
+    t.add_column("one solution")
+    if s["orientations"]:
+        t.add_column("signs")
+    for j, sol in enumerate(s["solutions"], 1):
+        row: list[str | Text]
+        row = [str(j), f"{sol['residual']:.3g}", f"{sol['max_width']:.3g}", str(sol["boxes"]),
+               Text(sol.get("certified", "no"),
+                    style="green" if sol.get("certified", "no") != "no" else "yellow"),
+               Text(sol.get("proof") or "not proven (a region)",
+                    style="green" if sol.get("proof") else "yellow")]
         if s["orientations"]:
-            t.add_column("signs")
-        for j, sol in enumerate(s["solutions"], 1):
-            row: list[str | Text]
-            row = [str(j), f"{sol['residual']:.3g}", f"{sol['max_width']:.3g}", str(sol["boxes"]),
-                   Text(sol.get("certified", "no"),
-                        style="green" if sol.get("certified", "no") != "no" else "yellow"),
-                   Text(sol.get("proof") or "not proven (a region)",
-                        style="green" if sol.get("proof") else "yellow")]
-            if s["orientations"]:
-                sig = " ".join({1: "+", -1: "-", 0: "0"}[x] for x in sol["signs"])
-                row.append(Text(sig + (" ok" if sol["signs_ok"] else " (differs)"),
-                                style="green" if sol["signs_ok"] else "yellow"))
-            t.add_row(*row)
-        console.print(t)
-        unproved: dict[str, list[int]] = {}
-        for j, sol in enumerate(s["solutions"], 1):
-            if sol.get("certified", "no") == "no":
-                unproved.setdefault(sol.get("certified_reason") or "", []).append(j)
-        for why, which in unproved.items():
-            some = ", ".join(map(str, which[:8])) + (" ..." if len(which) > 8 else "")
-            console.print(Text(f"not certified ({some}): {why or 'no reason recorded'}",
-                               style="yellow"))
-        _ambiguities(s, console)
-        _widest(s, console)
-        q = s["dimension"]
-        axes = list("xyzw"[:q]) if q <= 4 else [f"x{i}" for i in range(q)]
-        for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
-            _uncertainty(s, j, sol, console)
-            est, radius = sol.get("estimate"), sol.get("radius")
-            # ±: a sound bound on the point's distance from the estimate over the solution
-            heading = (f"solution {j}: best estimate ± radius" if est is not None
-                       else f"solution {j}: coordinates")
-            c = Table(title=heading, header_style="bold")
-            c.add_column("point")
+            sig = " ".join({1: "+", -1: "-", 0: "0"}[x] for x in sol["signs"])
+            row.append(Text(sig + (" ok" if sol["signs_ok"] else " (differs)"),
+                            style="green" if sol["signs_ok"] else "yellow"))
+        t.add_row(*row)
+    console.print(t)
+
+
+def _unproved(s: dict[str, Any], console: Console) -> None:
+    """A line per reason some solutions are not certified, with their numbers."""
+    unproved: dict[str, list[int]] = {}
+    for j, sol in enumerate(s["solutions"], 1):
+        if sol.get("certified", "no") == "no":
+            unproved.setdefault(sol.get("certified_reason") or "", []).append(j)
+    for why, which in unproved.items():
+        some = ", ".join(map(str, which[:8])) + (" ..." if len(which) > 8 else "")
+        console.print(Text(f"not certified ({some}): {why or 'no reason recorded'}",
+                           style="yellow"))
+
+
+def _coordinates(s: dict[str, Any], console: Console) -> None:
+    """For each of the first :data:`MAX_COORDINATE_TABLES` solutions: its least certain
+    points and its coordinate table (the best estimate ± radius, or the coordinates)."""
+    q = s["dimension"]
+    axes = list("xyzw"[:q]) if q <= 4 else [f"x{i}" for i in range(q)]
+    for j, sol in enumerate(s["solutions"][:MAX_COORDINATE_TABLES], 1):
+        _uncertainty(s, j, sol, console)
+        est, radius = sol.get("estimate"), sol.get("radius")
+        # ±: a sound bound on the point's distance from the estimate over the solution
+        heading = (f"solution {j}: best estimate ± radius" if est is not None
+                   else f"solution {j}: coordinates")
+        c = Table(title=heading, header_style="bold")
+        c.add_column("point")
+        for axis in axes:
+            c.add_column(axis, justify="right")
+        # the feasible configuration beside the estimate, where the two differ (the
+        # certificate starts from the estimate and often proves it)
+        apart = est is not None and float(np.max(np.abs(
+            np.asarray(est) - np.asarray(sol["coordinates"])), initial=0.0)) > 1e-9
+        if est is not None:
+            c.add_column("±", justify="right")
+        if apart:
             for axis in axes:
-                c.add_column(axis, justify="right")
-            # the feasible configuration beside the estimate, where the two differ (the
-            # certificate starts from the estimate and often proves it)
-            apart = est is not None and float(np.max(np.abs(
-                np.asarray(est) - np.asarray(sol["coordinates"])), initial=0.0)) > 1e-9
+                c.add_column(f"feasible {axis}", justify="right", style="dim")
+        rows = est if est is not None else sol["coordinates"]
+        for i, (label, xyz) in enumerate(zip(s["points"], rows)):
+            cells = [fixed(v) for v in xyz]
             if est is not None:
-                c.add_column("±", justify="right")
+                cells.append(_pm(radius[i] if radius is not None else None))
             if apart:
-                for axis in axes:
-                    c.add_column(f"feasible {axis}", justify="right", style="dim")
-            rows = est if est is not None else sol["coordinates"]
-            for i, (label, xyz) in enumerate(zip(s["points"], rows)):
-                cells = [fixed(v) for v in xyz]
-                if est is not None:
-                    cells.append(_pm(radius[i] if radius is not None else None))
-                if apart:
-                    cells += [fixed(v) for v in sol["coordinates"][i]]
-                c.add_row(label, *cells)
-            console.print(c)
-        if nsol > MAX_COORDINATE_TABLES:
-            console.print(f"... coordinates of the other {nsol - MAX_COORDINATE_TABLES} "
-                          "solutions are in the result file")
-    if s.get("output"):
-        console.print(Text(f"written: {s['output']}", style="dim"))
-    if s["status"] == Status.INFEASIBLE:
-        console.print(Text("which measurements cannot all be true: locsolve diagnose "
-                           + (s.get("file") or "PROBLEM.yaml"), style="bold"))
+                cells += [fixed(v) for v in sol["coordinates"][i]]
+            c.add_row(label, *cells)
+        console.print(c)
 
 
 def _pm(r: float | None) -> str:

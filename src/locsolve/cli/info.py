@@ -63,7 +63,17 @@ def angle_count(angles: dict[str, int]) -> str:
 
 def render(description: dict[str, Any], console: Console) -> None:
     """Print ``description`` (from :func:`locsolve.describe.describe`) as rich tables."""
-    s, g, pairs = description, description["graph"], description["pairs"]
+    s = description
+    _heading(s, console)
+    _facts(s).print(console)
+    if s["distances"]:
+        _pairs_table(s, console)
+    if s["orientations"]:
+        _orientations_table(s, console)
+
+
+def _heading(s: dict[str, Any], console: Console) -> None:
+    """The problem's name (and file), then its description, its paragraphs each on a line."""
     title = Text(s["name"], style="bold")
     if s["file"]:
         title.append(f"  ({s['file']})", style="dim")
@@ -72,6 +82,11 @@ def render(description: dict[str, Any], console: Console) -> None:
         paragraphs = [" ".join(p.split()) for p in s["description"].split("\n\n")]
         console.print(Text("\n".join(p for p in paragraphs if p), style="italic"))
 
+
+def _facts(s: dict[str, Any]) -> _Facts:
+    """The facts of a description: its sizes, counts, anchors, truth, connectivity,
+    rigidity and the solver and expect sections."""
+    g, pairs = s["graph"], s["pairs"]
     facts = _Facts()
     facts.add_row("dimension", str(s["dimension"]))
     facts.add_row("points", Text(f"{len(s['points'])}: " + _some(s["points"])))
@@ -104,53 +119,64 @@ def render(description: dict[str, Any], console: Console) -> None:
         connected.append(f" ({plural(len(g['components']), 'component')}: " + "; ".join(
             ", ".join(c) for c in g["components"]) + ")")
     facts.add_row("connected", connected)
-    if g["rigid"] is None:
-        facts.add_row("rigid", Text(f"not tested: {g['rigidity_skipped']}; --rigidity runs it",
-                                    style="yellow"))
-    else:
-        rigid = _yes(g["rigid"])
-        angles = s["angles"]["total"]
-        rigid.append(f" in {s['dimension']}-D (rigidity rank {g['rigidity_rank']} of "
-                     f"{g['required_rank']}", style="")
-        if angles:
-            rigid.append(f" with {plural(angles, 'angle')}")
-        if g["flexes"]:
-            rigid.append(f"; {plural(g['flexes'], 'flex', 'flexes')}")
-        if angles and g["pairs_flexes"] != g["flexes"]:
-            rigid.append(f"; the measured pairs alone: "
-                         f"{plural(g['pairs_flexes'], 'flex', 'flexes')}")
-        if g["redundant_pairs"]:
-            rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}" if not angles
-                         else f"; {g['redundant_pairs']} redundant (pairs and angles)")
-        rigid.append(f"; generic, seed {g['seed']})")
-        facts.add_row("rigid", rigid)
+    facts.add_row("rigid", _rigid(s))
     for section in ("solver", "expect"):
         if s[section]:
             facts.add_row(section, Text(", ".join(f"{k}={v}" for k, v in s[section].items())))
-    facts.print(console)
+    return facts
 
-    if s["distances"]:
-        table = Table(title="measured pairs", title_justify="left", show_edge=False)
-        table.add_column("pair")
-        table.add_column("distance", justify="right")
-        table.add_column("squared distance", justify="right")
-        for d in s["distances"][:SHOWN_PAIRS]:
-            (lo, hi), (slo, shi) = d["range"], d["squared"]
-            table.add_row(Text("-".join(d["pair"])),
-                          _fmt(lo) if lo == hi else f"[{_fmt(lo)}, {_fmt(hi)}]",
-                          _fmt(slo) if slo == shi else f"[{_fmt(slo)}, {_fmt(shi)}]")
-        console.print(table)
-        if len(s["distances"]) > SHOWN_PAIRS:
-            console.print(f"... {len(s['distances']) - SHOWN_PAIRS} more measured pairs in --json")
-    if s["orientations"]:
-        table = Table(title="orientations (sigma_{F,i,k})", title_justify="left", show_edge=False)
-        table.add_column("face F")
-        table.add_column("apexes i, k")
-        table.add_column("sign", justify="right")
-        for o in s["orientations"]:
-            table.add_row(Text(", ".join(o["face"])), Text(", ".join(o["apexes"])),
-                          f"{o['sign']:+d} ({o['meaning']})")
-        console.print(table)
+
+def _rigid(s: dict[str, Any]) -> Text:
+    """The rigid fact: not tested (and why), or yes or no with the rigidity rank, the
+    flexes and the redundant pairs."""
+    g = s["graph"]
+    if g["rigid"] is None:
+        return Text(f"not tested: {g['rigidity_skipped']}; --rigidity runs it", style="yellow")
+    rigid = _yes(g["rigid"])
+    angles = s["angles"]["total"]
+    rigid.append(f" in {s['dimension']}-D (rigidity rank {g['rigidity_rank']} of "
+                 f"{g['required_rank']}", style="")
+    if angles:
+        rigid.append(f" with {plural(angles, 'angle')}")
+    if g["flexes"]:
+        rigid.append(f"; {plural(g['flexes'], 'flex', 'flexes')}")
+    if angles and g["pairs_flexes"] != g["flexes"]:
+        rigid.append(f"; the measured pairs alone: "
+                     f"{plural(g['pairs_flexes'], 'flex', 'flexes')}")
+    if g["redundant_pairs"]:
+        rigid.append(f"; {plural(g['redundant_pairs'], 'redundant pair')}" if not angles
+                     else f"; {g['redundant_pairs']} redundant (pairs and angles)")
+    rigid.append(f"; generic, seed {g['seed']})")
+    return rigid
+
+
+def _pairs_table(s: dict[str, Any], console: Console) -> None:
+    """The table of the first :data:`SHOWN_PAIRS` measured pairs: each one's distance and
+    squared distance (a value, or a range)."""
+    table = Table(title="measured pairs", title_justify="left", show_edge=False)
+    table.add_column("pair")
+    table.add_column("distance", justify="right")
+    table.add_column("squared distance", justify="right")
+    for d in s["distances"][:SHOWN_PAIRS]:
+        (lo, hi), (slo, shi) = d["range"], d["squared"]
+        table.add_row(Text("-".join(d["pair"])),
+                      _fmt(lo) if lo == hi else f"[{_fmt(lo)}, {_fmt(hi)}]",
+                      _fmt(slo) if slo == shi else f"[{_fmt(slo)}, {_fmt(shi)}]")
+    console.print(table)
+    if len(s["distances"]) > SHOWN_PAIRS:
+        console.print(f"... {len(s['distances']) - SHOWN_PAIRS} more measured pairs in --json")
+
+
+def _orientations_table(s: dict[str, Any], console: Console) -> None:
+    """The table of the orientations: each one's face, apexes and sign (and its meaning)."""
+    table = Table(title="orientations (sigma_{F,i,k})", title_justify="left", show_edge=False)
+    table.add_column("face F")
+    table.add_column("apexes i, k")
+    table.add_column("sign", justify="right")
+    for o in s["orientations"]:
+        table.add_row(Text(", ".join(o["face"])), Text(", ".join(o["apexes"])),
+                      f"{o['sign']:+d} ({o['meaning']})")
+    console.print(table)
 
 
 @click.command(

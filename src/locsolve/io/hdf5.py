@@ -54,8 +54,28 @@ def write_result(result, path: str | os.PathLike, option: str | None = None) -> 
 
 
 def _fill(f: h5py.File, result) -> None:
+    """The whole result file, in its layout's order (the groups, datasets and attributes of
+    ``docs/results-format.md``)."""
     p = result.problem
     n, q = p.n, p.dimension
+    _write_attributes(f, result)
+    _write_problem(f, p)
+    _write_boxes(f, result, n)
+    _write_solutions(f, result)
+    _write_ambiguities(f, result)
+    _write_stats(f, result.stats)
+
+    if getattr(result, "components", None) is not None:
+        _write_components(f, result, q)
+
+    if result.tree is not None:
+        _write_tree(f, result.tree, n)
+
+
+def _write_attributes(f: h5py.File, result) -> None:
+    """The root attributes: the format, the versions, the problem, the status and its
+    reasons."""
+    p = result.problem
     f.attrs["format"] = FORMAT
     f.attrs["format_version"] = FORMAT_VERSION
     f.attrs["locsolve_version"] = __version__
@@ -71,8 +91,12 @@ def _fill(f: h5py.File, result) -> None:
     f.attrs["looks_continuous"] = bool(result.looks_continuous)
     f.attrs["continuum"] = result.continuum or ""
 
+
+def _write_problem(f: h5py.File, p: Problem) -> None:
+    """/problem: the points, the source, the bounds, the measured pairs, the orientations
+    and the angles."""
     g = f.create_group("problem")
-    g.attrs["dimension"] = q
+    g.attrs["dimension"] = p.dimension
     g.create_dataset("points", data=np.array(p.labels, dtype=object), dtype=_STR)
     g.create_dataset("source", data=p.source_text or "", dtype=_STR)
     g.create_dataset("lower", data=p.lower)
@@ -84,6 +108,10 @@ def _fill(f: h5py.File, result) -> None:
         g.create_dataset("orientation_signs", data=np.array([o.sign for o in p.orientations]))
     _write_angles(g, p)
 
+
+def _write_boxes(f: h5py.File, result, n: int) -> None:
+    """/smoothed and /reduced (NaN for a box emptied before), and /tolerances where the
+    result has them."""
     for name, box in (("smoothed", result.smoothed), ("reduced", result.reduced)):
         g = f.create_group(name)
         if box is None:  # emptied before: store NaN so readers see "no box"
@@ -94,6 +122,12 @@ def _fill(f: h5py.File, result) -> None:
     if getattr(result, "tolerances", None) is not None:  # an addition within format_version 1
         f.create_dataset("tolerances", data=np.asarray(result.tolerances, dtype=float))
 
+
+def _write_solutions(f: h5py.File, result) -> None:
+    """/solutions: each solution's box, coordinates, residual, signs, certificate, proof,
+    spread, estimate and radius."""
+    p = result.problem
+    n, q = p.n, p.dimension
     k = len(result.solutions)
     g = f.create_group("solutions")
     sols = result.solutions
@@ -138,28 +172,27 @@ def _fill(f: h5py.File, result) -> None:
     g.create_dataset("radius_frame", data=np.array(
         [_frame_row(getattr(s, "radius_frame", None)) for s in sols],
         dtype=np.int64).reshape(k, 3))
-    _write_ambiguities(f, result)
 
-    st = result.stats
+
+def _write_stats(f: h5py.File, st: Stats) -> None:
+    """/stats: the search's counts and seconds, as attributes."""
     g = f.create_group("stats")
     for key in Stats.COUNTS:
         g.attrs[key] = int(getattr(st, key))
     g.attrs["seconds"] = float(st.seconds)
 
-    if getattr(result, "components", None) is not None:
-        _write_components(f, result, q)
 
-    if result.tree is not None:
-        t = result.tree
-        g = f.create_group("tree")
-        m = len(t)
-        g.create_dataset("parent", data=np.array([x.parent for x in t], dtype=np.int64))
-        g.create_dataset("depth", data=np.array([x.depth for x in t], dtype=np.int64))
-        g.create_dataset("kind", data=np.array([x.kind for x in t], dtype=object), dtype=_STR)
-        g.create_dataset("lower", data=np.array([x.lower for x in t]).reshape(m, n, n),
-                         compression="gzip")
-        g.create_dataset("upper", data=np.array([x.upper for x in t]).reshape(m, n, n),
-                         compression="gzip")
+def _write_tree(f: h5py.File, t: list[TreeNode], n: int) -> None:
+    """/tree: the search tree's parents, depths, kinds and boxes (gzip-compressed)."""
+    g = f.create_group("tree")
+    m = len(t)
+    g.create_dataset("parent", data=np.array([x.parent for x in t], dtype=np.int64))
+    g.create_dataset("depth", data=np.array([x.depth for x in t], dtype=np.int64))
+    g.create_dataset("kind", data=np.array([x.kind for x in t], dtype=object), dtype=_STR)
+    g.create_dataset("lower", data=np.array([x.lower for x in t]).reshape(m, n, n),
+                     compression="gzip")
+    g.create_dataset("upper", data=np.array([x.upper for x in t]).reshape(m, n, n),
+                     compression="gzip")
 
 
 def _points(attrs) -> tuple[int, ...]:

@@ -183,8 +183,44 @@ def _compose_pure(text: str, shown: str) -> Node:
 
 
 def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
+    """The problem of a file's text: its header keys, dimension, points and distances, then
+    its other sections, then the defaults, then its anchors folded in (each error reported
+    in that order)."""
     root = _compose(text, shown)
     r = Reader(shown)
+    top, get = _header(r, root)
+
+    dimension = r.integer(get["dimension"], "dimension", minimum=1)
+    if dimension > MAX_DIMENSION:
+        r.fail(errors.InvalidValueError, get["dimension"], "dimension",
+               f"dimension {dimension} is not supported (at most {MAX_DIMENSION})")
+    labels, index = sections.points(r, get["points"])
+
+    unknown_max = None
+    if "unknown_max" in get:
+        unknown_max = r.number(get["unknown_max"], "unknown_max",
+                               negative_error=errors.NegativeDistanceError)
+
+    lower, upper, measured, sigma = _distances(r, top, get, index, labels, unknown_max)
+
+    problem = Problem(
+        labels=tuple(labels), dimension=dimension, lower=lower, upper=upper, measured=measured,
+        unknown_max=0.0 if unknown_max is None else unknown_max,
+        name=(r.string(get["name"], "name", nonempty=True) if "name" in get
+              else _default_name(shown)),
+        description=r.string(get["description"], "description") if "description" in get else "",
+        source_text=text, path=shown if keep_path else None,
+        sigma=sigma if not np.isnan(sigma).all() else None,
+    )
+    _sections(r, problem, get, index, labels)
+    # last, so that every other error in the file is reported before this one
+    _defaults(r, problem, root, get, unknown_max)
+    return _fold_anchors(r, problem, get)
+
+
+def _header(r: Reader, root: Node) -> tuple[dict[str, tuple[Node, Node]], dict[str, Node]]:
+    """The top-level keys, once the document is a mapping with a supported ``locsolve``
+    format version: key text -> (key node, value node), and key text -> value node."""
     if not isinstance(root, MappingNode):
         r.fail(errors.NotAMappingError, root, "document",
                f"a problem file is a mapping (locsolve: 1, dimension: ..., points: ...), "
@@ -201,19 +237,16 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
                f"{FORMAT_VERSION}; a newer locsolve may read it)")
     top = r.mapping(root, "", allowed=TOP_KEYS, required=("locsolve", "dimension", "points"))
     get = {key: value for key, (_, value) in top.items()}
+    return top, get
 
-    dimension = r.integer(get["dimension"], "dimension", minimum=1)
-    if dimension > MAX_DIMENSION:
-        r.fail(errors.InvalidValueError, get["dimension"], "dimension",
-               f"dimension {dimension} is not supported (at most {MAX_DIMENSION})")
-    labels, index = sections.points(r, get["points"])
+
+def _distances(r: Reader, top: dict[str, tuple[Node, Node]], get: dict[str, Node],
+               index: dict[str, int], labels: list[str], unknown_max: float | None,
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The measured ranges, from ``squared_matrix`` (at the top or under ``distances``) or
+    the ``distances`` list: the lower and upper bounds, the measured pairs and each pair's
+    sigma (NaN where none)."""
     n = len(labels)
-
-    unknown_max = None
-    if "unknown_max" in get:
-        unknown_max = r.number(get["unknown_max"], "unknown_max",
-                               negative_error=errors.NegativeDistanceError)
-
     lower = np.zeros((n, n))
     upper = np.zeros((n, n))
     measured = np.zeros((n, n), dtype=bool)
@@ -235,16 +268,14 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
     sigma = np.full((n, n), np.nan)
     if not r.optional_section(matrix_node) and r.optional_section(distances):
         sections.distance_list(r, distances, index, labels, lower, upper, measured, sigma)
+    return lower, upper, measured, sigma
 
-    problem = Problem(
-        labels=tuple(labels), dimension=dimension, lower=lower, upper=upper, measured=measured,
-        unknown_max=0.0 if unknown_max is None else unknown_max,
-        name=(r.string(get["name"], "name", nonempty=True) if "name" in get
-              else _default_name(shown)),
-        description=r.string(get["description"], "description") if "description" in get else "",
-        source_text=text, path=shown if keep_path else None,
-        sigma=sigma if not np.isnan(sigma).all() else None,
-    )
+
+def _sections(r: Reader, problem: Problem, get: dict[str, Node], index: dict[str, int],
+              labels: list[str]) -> None:
+    """The optional sections onto ``problem``: sigma_factor, orientations, directions,
+    bearings, angles, anchors, truth, solver and expect."""
+    n, dimension = len(labels), problem.dimension
     if "sigma_factor" in get:
         problem.sigma_factor = r.number(get["sigma_factor"], "sigma_factor", positive=True)
     if r.optional_section(get.get("orientations")):
@@ -268,7 +299,13 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
         problem.solver = sections.options(r, get["solver"], "solver", sections.SOLVER_OPTIONS)
     if r.optional_section(get.get("expect")):
         problem.expect = sections.options(r, get["expect"], "expect", sections.EXPECT_OPTIONS)
-    # last, so that every other error in the file is reported before this one
+
+
+def _defaults(r: Reader, problem: Problem, root: Node, get: dict[str, Node],
+              unknown_max: float | None) -> None:
+    """``unknown_max`` (the given one, or by default the sum of the measured distances) and
+    the bounds of the unknown pairs, ``[0, unknown_max**2]``."""
+    n = problem.n
     if unknown_max is None:
         iu = np.triu_indices(n, 1)
         unknown_max = float(np.sqrt(problem.upper[iu][problem.measured[iu]]).sum())
@@ -285,7 +322,6 @@ def _parse(text: str, shown: str, *, keep_path: bool) -> Problem:
     unknown = ~problem.measured & ~np.eye(n, dtype=bool)
     problem.upper[unknown] = unknown_max * unknown_max
     problem.lower[unknown] = 0.0
-    return _fold_anchors(r, problem, get)
 
 
 def _fold_anchors(r: Reader, problem: Problem, get: dict) -> Problem:

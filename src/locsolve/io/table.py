@@ -186,6 +186,33 @@ def read_measurements(path: str, *, dimension: int, k: float | None = None,
     None where not given), ``i`` the point whose frame measured ``k``."""
     header, rows, header_line = read_rows(path)
     names = set(header)
+    _check_columns(header, path, dimension=dimension, k=k, bearing_unit=bearing_unit)
+    default_unit = UNITS[bearing_unit or "rad"]
+    k = DEFAULT_K if k is None else k
+    labels: list[str] = []
+    index: dict[str, int] = {}
+    ranges: dict[tuple[int, int], tuple[float, float, int]] = {}
+    #: standard deviations given by a sigma column (repeated pairs: the combined one)
+    sigmas: dict[tuple[int, int], float] = {}
+    bearings: dict[tuple[int, int], tuple[float, float | None, int]] = {}
+    for row in rows:
+        ends = _ends(row, path, labels, index)
+        lo, hi = _row_range(row, path, names, k, ends, sigmas)
+        _add_range(row, path, names, labels, ends, lo, hi, ranges)
+        if "bearing" in names:
+            _bearing(row, path, (ends[0], ends[1]), labels, bearings, default_unit)
+    if not ranges:
+        raise errors.EmptyFileError("no measurements below the header", path=path,
+                                    line=header_line, column=1, field="file")
+    return labels, ranges, sigmas, bearings
+
+
+def _check_columns(header: dict[str, _Cell], path: str, *, dimension: int, k: float | None,
+                   bearing_unit: str | None) -> None:
+    """Refuse a header that is no measurement form (:data:`MEASUREMENT_FORMS`, with the
+    optional :data:`BEARING_COLUMNS`), a bearing column outside 2-D, and a ``--sigma`` or
+    ``--bearing-unit`` the table has no column for."""
+    names = set(header)
     if names - set(BEARING_COLUMNS) not in MEASUREMENT_FORMS:
         unknown = [header[c] for c in header if c not in {"a", "b", "distance", "sigma",
                                                          "lower", "upper", *BEARING_COLUMNS}]
@@ -213,70 +240,76 @@ def read_measurements(path: str, *, dimension: int, k: float | None = None,
                                  option="sigma")
     if "bearing" not in names and bearing_unit is not None:
         raise errors.OptionError("the table has no bearing column", option="bearing_unit")
-    default_unit = UNITS[bearing_unit or "rad"]
-    k = DEFAULT_K if k is None else k
-    labels: list[str] = []
-    index: dict[str, int] = {}
-    ranges: dict[tuple[int, int], tuple[float, float, int]] = {}
-    #: standard deviations given by a sigma column (repeated pairs: the combined one)
-    sigmas: dict[tuple[int, int], float] = {}
-    bearings: dict[tuple[int, int], tuple[float, float | None, int]] = {}
-    for row in rows:
-        ends = []
-        for col in ("a", "b"):
-            c = row[col]
-            if not c.text:
-                raise errors.WrongTypeError("empty cell: a point name is needed", path=path,
-                                            line=c.line, column=c.column, field=col)
-            if c.text not in index:
-                index[c.text] = len(labels)
-                labels.append(c.text)
-            ends.append(index[c.text])
-        if ends[0] == ends[1]:
-            c = row["b"]
-            raise errors.RepeatedPointError(f"pair {c.text}-{c.text}: the same point twice",
-                                            path=path, line=c.line, column=c.column, field="b")
-        if "distance" in names:
-            d = _number(row["distance"], path, "distance", negative=False)
-            s = _number(row["sigma"], path, "sigma", negative=False) if (
-                "sigma" in names and row["sigma"].text) else 0.0
-            lo, hi = max(0.0, d - k * s), d + k * s
-            if "sigma" in names and row["sigma"].text:
-                key = (min(ends), max(ends))
-                old = sigmas.get(key)
-                sigmas[key] = s if old is None or s == 0 or old == 0 else (
-                    min(s, old) if min(s, old) == 0 else (s ** -2 + old ** -2) ** -0.5)
-        else:
-            lo = _number(row["lower"], path, "lower", negative=False)
-            hi = _number(row["upper"], path, "upper", negative=False)
-            if lo > hi:
-                c = row["upper"]
-                raise errors.EmptyRangeError(f"empty range: lower {lo:g} is above upper {hi:g}",
-                                             path=path, line=c.line, column=c.column,
-                                             field="upper")
-        if not math.isfinite(hi * hi):
-            c = row["distance" if "distance" in names else "upper"]
-            raise errors.NonFiniteError("the squared distance overflows", path=path,
-                                        line=c.line, column=c.column, field="distance")
-        key = (min(ends), max(ends))
-        line = row["a"].line
-        if key in ranges:
-            plo, phi, pline = ranges[key]
-            if max(lo, plo) > min(hi, phi):
-                c = row["distance" if "distance" in names else "lower"]
-                a, b = labels[key[0]], labels[key[1]]
-                raise errors.DisjointRangesError(
-                    f"pair {a}-{b}: range [{lo:g}, {hi:g}] does not meet [{plo:g}, {phi:g}] "
-                    f"of line {pline}", path=path, line=c.line, column=c.column,
-                    field="distance" if "distance" in names else "lower")
-            lo, hi, line = max(lo, plo), min(hi, phi), pline
-        ranges[key] = (lo, hi, line)
-        if "bearing" in names:
-            _bearing(row, path, (ends[0], ends[1]), labels, bearings, default_unit)
-    if not ranges:
-        raise errors.EmptyFileError("no measurements below the header", path=path,
-                                    line=header_line, column=1, field="file")
-    return labels, ranges, sigmas, bearings
+
+
+def _ends(row: dict[str, _Cell], path: str, labels: list[str], index: dict[str, int]) -> list[int]:
+    """The indices of a row's two points (``a``, ``b``), each new name added to ``labels``
+    and ``index``; refused where a name is empty or the two are the same point."""
+    ends = []
+    for col in ("a", "b"):
+        c = row[col]
+        if not c.text:
+            raise errors.WrongTypeError("empty cell: a point name is needed", path=path,
+                                        line=c.line, column=c.column, field=col)
+        if c.text not in index:
+            index[c.text] = len(labels)
+            labels.append(c.text)
+        ends.append(index[c.text])
+    if ends[0] == ends[1]:
+        c = row["b"]
+        raise errors.RepeatedPointError(f"pair {c.text}-{c.text}: the same point twice",
+                                        path=path, line=c.line, column=c.column, field="b")
+    return ends
+
+
+def _row_range(row: dict[str, _Cell], path: str, names: set[str], k: float, ends: list[int],
+               sigmas: dict[tuple[int, int], float]) -> tuple[float, float]:
+    """A row's distance range ``(lo, hi)``: ``distance +- k sigma`` clipped at 0 (the sigma
+    added to ``sigmas``), or ``lower, upper``; refused where it is empty or its square
+    overflows."""
+    if "distance" in names:
+        d = _number(row["distance"], path, "distance", negative=False)
+        s = _number(row["sigma"], path, "sigma", negative=False) if (
+            "sigma" in names and row["sigma"].text) else 0.0
+        lo, hi = max(0.0, d - k * s), d + k * s
+        if "sigma" in names and row["sigma"].text:
+            key = (min(ends), max(ends))
+            old = sigmas.get(key)
+            sigmas[key] = s if old is None or s == 0 or old == 0 else (
+                min(s, old) if min(s, old) == 0 else (s ** -2 + old ** -2) ** -0.5)
+    else:
+        lo = _number(row["lower"], path, "lower", negative=False)
+        hi = _number(row["upper"], path, "upper", negative=False)
+        if lo > hi:
+            c = row["upper"]
+            raise errors.EmptyRangeError(f"empty range: lower {lo:g} is above upper {hi:g}",
+                                         path=path, line=c.line, column=c.column,
+                                         field="upper")
+    if not math.isfinite(hi * hi):
+        c = row["distance" if "distance" in names else "upper"]
+        raise errors.NonFiniteError("the squared distance overflows", path=path,
+                                    line=c.line, column=c.column, field="distance")
+    return lo, hi
+
+
+def _add_range(row: dict[str, _Cell], path: str, names: set[str], labels: list[str],
+               ends: list[int], lo: float, hi: float,
+               ranges: dict[tuple[int, int], tuple[float, float, int]]) -> None:
+    """Add a row's range of its pair to ``ranges``: a pair given before keeps the
+    intersection and its first line; refused where the two ranges do not meet."""
+    key = (min(ends), max(ends))
+    line = row["a"].line
+    if key in ranges:
+        plo, phi, pline = ranges[key]
+        if max(lo, plo) > min(hi, phi):
+            c = row["distance" if "distance" in names else "lower"]
+            a, b = labels[key[0]], labels[key[1]]
+            raise errors.DisjointRangesError(
+                f"pair {a}-{b}: range [{lo:g}, {hi:g}] does not meet [{plo:g}, {phi:g}] "
+                f"of line {pline}", path=path, line=c.line, column=c.column,
+                field="distance" if "distance" in names else "lower")
+        lo, hi, line = max(lo, plo), min(hi, phi), pline
+    ranges[key] = (lo, hi, line)
 
 
 def _bearing(row: dict[str, _Cell], path: str, pair: tuple[int, int], labels: list[str],
