@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from locsolve.hitting import hitting_sets
 from locsolve.problem import SIGN_WORDS, Problem
 
 #: per sub-solve budget by default: boxes, seconds
@@ -392,40 +393,6 @@ def test_drop(task) -> dict[str, Any]:
     core = checker.core(kept, v, near) if v.kind == INFEASIBLE else None
     return {"drop": tuple(drop), "kind": v.kind, "how": v.how, "detail": v.detail,
             "core": core, "counts": checker.counts, "seconds": time.perf_counter() - t0}
-
-
-# --- hitting sets -----------------------------------------------------------------------------
-
-def hitting_sets(cores: list[frozenset[int]], size: int,
-                 skip: Callable[[frozenset[int]], bool] = lambda h: False) -> list[frozenset[int]]:
-    """The minimal hitting sets of ``cores`` with exactly ``size`` members (Reiter's tree:
-    branch on the members of the first core not yet hit), those for which ``skip`` is true
-    left out; most frequent members first."""
-    freq: dict[int, int] = {}
-    for c in cores:
-        for j in c:
-            freq[j] = freq.get(j, 0) + 1
-    out: set[frozenset[int]] = set()
-    seen: set[frozenset[int]] = set()
-
-    def hits(h):
-        return all(c & h for c in cores)
-
-    def walk(h: frozenset[int]) -> None:
-        if h in seen:
-            return
-        seen.add(h)
-        unhit = next((c for c in cores if not c & h), None)
-        if unhit is None:
-            if len(h) == size and all(not hits(h - {j}) for j in h) and not skip(h):
-                out.add(h)
-            return
-        if len(h) < size:
-            for j in unhit:
-                walk(h | {j})
-
-    walk(frozenset())
-    return sorted(out, key=lambda h: (-sum(freq[j] for j in h), sorted(h)))
 
 
 # --- the diagnosis ----------------------------------------------------------------------------
