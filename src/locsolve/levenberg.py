@@ -111,6 +111,7 @@ class _Fit:
         self.free = free
         self.nf = len(free)
         self.iu, self.ju, self.value, self.weight = iu, ju, value, weight
+        self._var_iu, self._var_ju = self.var[iu], self.var[ju]  # the pair rows' variables
         self.prior, self.prior_at, self.prior_weight = prior, prior_at, prior_weight
         self.mu = 0.0
         #: angle rows ``angle_weight * (theta - value)`` (None: no angles)
@@ -177,8 +178,8 @@ class _Fit:
         r = np.concatenate([r, pr])
         if not jacobian:
             return r
-        vi = np.concatenate([self.var[p[0]] for p in parts])
-        vj = np.concatenate([self.var[p[1]] for p in parts])
+        vi = np.concatenate([self._var_iu] + [self.var[p[0]] for p in parts[1:]])
+        vj = np.concatenate([self._var_ju] + [self.var[p[1]] for p in parts[1:]])
         G = np.concatenate([p[2] for p in parts])
         return r, vi, vj, G
 
@@ -449,20 +450,22 @@ def _reseat(fit: _Fit, X: np.ndarray, tables) -> np.ndarray | None:
     own rows' cost by more than 1 (a local minimum of the whole is often one point on the
     wrong side of its neighbours); None when no point moves."""
     nb, nv, nw = tables
+    # the points that may move: free, and not held by an anchor's prior (each point's
+    # candidates and costs are its own rows' alone: the others' were never used)
+    rows = np.setdiff1d(fit.free, fit.prior)
+    nb, nv, nw = nb[rows], nv[rows], nw[rows]
     cand = _trilaterations(X, nb, nv, fit.q)
     if cand.shape[1] == 0:
         return None
-    here = _point_costs(X, nb, nv, nw, X[:, None, :])[:, 0]
+    here = _point_costs(X, nb, nv, nw, X[rows][:, None, :])[:, 0]
     with np.errstate(invalid="ignore"):
         there = _point_costs(X, nb, nv, nw, np.nan_to_num(cand, nan=0.0))
     there[np.isnan(cand).any(axis=-1)] = np.inf
     best = np.argmin(there, axis=1)
-    gain = here - there[np.arange(fit.n), best]
-    move = np.zeros(fit.n, dtype=bool)
-    move[fit.free] = gain[fit.free] > 1.0
-    move[fit.prior] = False  # an anchor's prior holds it: not a trilateration's
+    gain = here - there[np.arange(len(rows)), best]
+    move = gain > 1.0
     if not move.any():
         return None
     Y = X.copy()
-    Y[move] = cand[move, best[move]]
+    Y[rows[move]] = cand[move, best[move]]
     return Y

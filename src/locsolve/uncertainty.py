@@ -35,12 +35,14 @@ seen to go.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from itertools import product
 
 import numpy as np
 
 from locsolve.angles import all_angles, cos_table
 from locsolve.bounds.interval import angles_possible, down, iv_angle_boxes, up
+from locsolve.embed import upper_pairs as _pairs
 from locsolve.problem import Problem
 
 #: sweeps of the contraction stop when the total width of the boxes shrinks by less than this
@@ -83,9 +85,10 @@ def _revise(alo, ahi, blo, bhi, L, U):
     q = alo.shape[-1]
     # forward: d = a - b, s_k = d_k^2
     dlo, dhi = down(alo - bhi), up(ahi - blo)
-    slo = np.where(dlo > 0, dlo * dlo, np.where(dhi < 0, dhi * dhi, 0.0))
+    lo2, hi2 = dlo * dlo, dhi * dhi
+    slo = np.where(dlo > 0, lo2, np.where(dhi < 0, hi2, 0.0))
     slo = np.maximum(down(slo), 0.0)
-    shi = up(np.maximum(dlo * dlo, dhi * dhi))
+    shi = up(np.maximum(lo2, hi2))
     new_lo, new_hi = np.empty(dlo.shape), np.empty(dlo.shape)
     for k in range(q):
         others = [m for m in range(q) if m != k]
@@ -156,38 +159,72 @@ def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int, angles=None):
     edges) and the distances are rounded outward."""
     n, q = Xlo.shape
     K = table.shape[1]
-    edges, cells = _cell_edges(Xlo, Xhi, grid)
-    axis = np.arange(q)
+    edges, _ = _cell_edges(Xlo, Xhi, grid)
     by_angles = None if angles is None else angle_cells(Xlo, Xhi, angles, grid)
     out_lo, out_hi = Xlo.copy(), Xhi.copy()
-    rows = max(1, BLOCK // max(K * len(cells) * q, 1))
+    rows = max(1, BLOCK // max(K * grid ** q * q, 1))
     for a in range(0, n, rows):
         I = np.arange(a, min(n, a + rows))
-        clo = edges[I][:, axis, cells]  # (b, C, q)
-        chi = edges[I][:, axis, cells + 1]
         J = table[I]
         pad = J < 0
         Jc = np.maximum(J, 0)
         blo, bhi = Xlo[Jc], Xhi[Jc]  # (b, K, q)
         L = np.where(pad, 0.0, lower[I[:, None], Jc])
         U = np.where(pad, np.inf, upper[I[:, None], Jc])
-        dlo = down(clo[:, None, :, :] - bhi[:, :, None, :])  # (b, K, C, q)
-        dhi = up(chi[:, None, :, :] - blo[:, :, None, :])
-        near = np.where(dlo > 0, dlo * dlo, np.where(dhi < 0, dhi * dhi, 0.0))
-        near = np.maximum(down(near), 0.0)
-        far = up(np.maximum(dlo * dlo, dhi * dhi))
-        s_lo, s_hi = near[..., 0], far[..., 0]
-        for k in range(1, q):
-            s_lo, s_hi = down(s_lo + near[..., k]), up(s_hi + far[..., k])
+        s_lo, s_hi = _cell_distances(edges[I], grid, blo, bhi)  # (b, K, C)
         ok = ((s_lo <= U[:, :, None]) & (s_hi >= L[:, :, None])).all(axis=1)  # (b, C)
         if by_angles is not None:
             ok &= by_angles[I]
         some = ok.any(axis=1)  # none left: no configuration; the box is kept
-        lo = np.where(ok[:, :, None], clo, np.inf).min(axis=1)
-        hi = np.where(ok[:, :, None], chi, -np.inf).max(axis=1)
+        lo, hi = _hull_of_cells(ok, edges[I], grid)
         out_lo[I] = np.where(some[:, None], np.maximum(out_lo[I], lo), out_lo[I])
         out_hi[I] = np.where(some[:, None], np.minimum(out_hi[I], hi), out_hi[I])
     return out_lo, out_hi
+
+
+def _hull_of_cells(ok, edges, grid: int):
+    """(b, q) twice: the hull of the cells ``ok`` (b, C) of each point's grid (``edges`` (b,
+    q, grid + 1)), inf / -inf where none is.  Along axis k the hull runs from the lowest to
+    the highest edge of the k-th indices that some cell left holds: the same edges as the
+    least and largest over the cells left, the extremes of the same numbers."""
+    b, q = edges.shape[0], edges.shape[1]
+    grid_ok = ok.reshape((b,) + (grid,) * q)
+    lo, hi = np.empty((b, q)), np.empty((b, q))
+    for k in range(q):
+        others = tuple(1 + m for m in range(q) if m != k)
+        held = grid_ok.any(axis=others) if others else grid_ok  # (b, grid)
+        lo[:, k] = np.where(held, edges[:, k, :grid], np.inf).min(axis=1)
+        hi[:, k] = np.where(held, edges[:, k, 1:], -np.inf).max(axis=1)
+    return lo, hi
+
+
+def _cell_distances(edges, grid: int, blo, bhi):
+    """(b, K, C) enclosures of the squared distances between each cell of the b points'
+    grids (their ``edges`` (b, q, grid + 1)) and the boxes ``[blo, bhi]`` (b, K, q) of their K
+    pairs, cells in the order of :func:`_cell_edges`, every operation rounded outward.
+
+    A cell's difference along axis k depends only on its k-th index: the squared differences
+    are made per axis on (b, K, grid) and summed over the axes by broadcasting, the terms of
+    each cell in the order of the axes, so each cell's bounds are those of its own difference
+    and squares, the same operations on the same numbers."""
+    b, q = edges.shape[0], edges.shape[1]
+    s_lo = s_hi = None
+    for k in range(q):
+        dlo = down(edges[:, None, k, :grid] - bhi[:, :, k, None])  # (b, K, G)
+        dhi = up(edges[:, None, k, 1:] - blo[:, :, k, None])
+        lo2, hi2 = dlo * dlo, dhi * dhi
+        near = np.maximum(down(np.where(dlo > 0, lo2, np.where(dhi < 0, hi2, 0.0))), 0.0)
+        far = up(np.maximum(lo2, hi2))
+        shape = (b, blo.shape[1]) + (1,) * k + (grid,) + (1,) * (q - 1 - k)
+        near, far = near.reshape(shape), far.reshape(shape)
+        if s_lo is None:
+            s_lo, s_hi = near, far
+        else:
+            s_lo, s_hi = down(s_lo + near), up(s_hi + far)
+    assert s_lo is not None and s_hi is not None  # q >= 1
+    cells = grid ** q
+    return (np.broadcast_to(s_lo, (b, blo.shape[1]) + (grid,) * q).reshape(b, -1, cells),
+            np.broadcast_to(s_hi, (b, blo.shape[1]) + (grid,) * q).reshape(b, -1, cells))
 
 
 def _cell_edges(Xlo, Xhi, grid: int):
@@ -198,7 +235,15 @@ def _cell_edges(Xlo, Xhi, grid: int):
     edges = Xlo[:, :, None] + (Xhi - Xlo)[:, :, None] * frac  # (n, q, G + 1)
     edges = np.minimum(np.maximum(edges, Xlo[:, :, None]), Xhi[:, :, None])  # monotone, in
     edges[:, :, 0], edges[:, :, -1] = Xlo, Xhi
-    return edges, np.array(list(product(range(grid), repeat=q)), dtype=np.intp)
+    return edges, _cells(grid, q)
+
+
+@lru_cache(maxsize=16)
+def _cells(grid: int, q: int) -> np.ndarray:
+    """(grid^q, q) the cells' indices along each axis, the first axis slowest (read-only)."""
+    cells = np.array(list(product(range(grid), repeat=q)), dtype=np.intp).reshape(-1, q)
+    cells.flags.writeable = False
+    return cells
 
 
 def angle_cells(Xlo, Xhi, angles, grid: int) -> np.ndarray:
@@ -315,7 +360,7 @@ def gauge_box(lower, upper, q: int):
     n = lower.shape[0]
     if n < 2:
         return None
-    iu, ju = np.triu_indices(n, 1)
+    iu, ju = _pairs(n)
     scale = float(np.max(upper[iu, ju]))
     if not scale > 0:
         return None
@@ -391,11 +436,12 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     D = _sample_directions(fit, E, rng, samples)
     if D is None:
         return out
-    meets = _box_test(problem, lower, upper)
-    iu, ju = np.triu_indices(n, 1)
+    meets = _box_test(problem, lower, upper, E, fit.free)
+    iu, ju = _pairs(n)
     size = float(np.sqrt(max(float(upper[iu, ju].max(initial=0.0)), np.finfo(float).tiny)))
-    for k in range(D.shape[1]):
-        Y = _farthest(E, fit.free, D[:, k].reshape(-1, q), meets, size, rng)
+    found = _farthest_all(E, fit.free, [D[:, k].reshape(-1, q) for k in range(D.shape[1])],
+                          meets, size, rng)
+    for Y in found:
         if Y is None:
             continue
         if views is None:
@@ -438,53 +484,140 @@ def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.nda
     return np.hstack([D, draws])
 
 
-def _box_test(problem: Problem, lower, upper):
-    """``meets(Y)``: whether Y is a configuration of the box: every pair in ``[lower, upper]``
-    with no tolerance, the orientation signs kept, every angle in its range and the anchors
-    within reach."""
+def _box_test(problem: Problem, lower, upper, base=None, moving=None):
+    """``meets(Ys)``: for each configuration of ``Ys`` (m, n, q), whether it is one of the
+    box: every pair in ``[lower, upper]`` with no tolerance, the orientation signs kept,
+    every angle in its range and the anchors within reach ((m,) bool; the pairs and anchors
+    tested for all at once, the signs and angles of those that pass one by one).
+
+    With ``base`` (n, q) and ``moving`` (indices): every configuration tested is ``base``
+    outside the points ``moving``, so the pairs and anchors of the others are tested once, on
+    ``base`` (the same numbers, the same verdict), and only those of a moving point each time."""
     from locsolve.anchors import reach
     from locsolve.estimate import _signs_kept
 
     n, q = lower.shape[0], problem.dimension
-    iu, ju = np.triu_indices(n, 1)
-    L, U = lower[iu, ju], upper[iu, ju]
+    iu, ju = _pairs(n)
     held = np.array(sorted(problem.anchors), dtype=np.intp)  # anchors, their positions, reach
     at_anchor = np.array([problem.anchors[i] for i in held], dtype=np.float64).reshape(-1, q)
     reaches = np.array([reach(problem, i) for i in held], dtype=np.float64)
     angles = all_angles(problem)
     table = cos_table(angles) if angles else None
+    signed = any(o.sign != 0 for o in problem.orientations)
+    still = True  # the verdict on what does not move
+    if base is not None and moving is not None:
+        move = np.zeros(n, dtype=bool)
+        move[np.asarray(moving, dtype=np.intp)] = True
+        pair_moves, held_moves = move[iu] | move[ju], move[held]
+        B = np.asarray(base, dtype=np.float64)[None]
+        still = bool(_pairs_meet(B, iu[~pair_moves], ju[~pair_moves],
+                                 lower[iu[~pair_moves], ju[~pair_moves]],
+                                 upper[iu[~pair_moves], ju[~pair_moves]], q)[0]
+                     and _anchors_meet(B, held[~held_moves], at_anchor[~held_moves],
+                                       reaches[~held_moves], q)[0])
+        iu, ju = iu[pair_moves], ju[pair_moves]
+        held, at_anchor, reaches = held[held_moves], at_anchor[held_moves], reaches[held_moves]
+    L, U = lower[iu, ju], upper[iu, ju]
 
-    def meets(Y):
-        d = Y[iu] - Y[ju]
-        s = np.einsum("pk,pk->p", d, d)
-        if not ((s >= L) & (s <= U)).all() or not _signs_kept(problem, Y):
-            return False
-        if table is not None and not _angles_kept(Y, table):
-            return False
-        off = Y[held] - at_anchor
-        return bool((np.sqrt(np.einsum("pk,pk->p", off, off)) <= reaches).all())
+    def meets(Ys):
+        m = Ys.shape[0]
+        if m == 0 or not still:
+            return np.zeros(m, dtype=bool)
+        ok = _pairs_meet(Ys, iu, ju, L, U, q) & _anchors_meet(Ys, held, at_anchor, reaches, q)
+        if signed or table is not None:
+            for j in np.flatnonzero(ok):
+                if (signed and not _signs_kept(problem, Ys[j])) or (
+                        table is not None and not _angles_kept(Ys[j], table)):
+                    ok[j] = False
+        return ok
 
     return meets
+
+
+def _pairs_meet(Ys, iu, ju, L, U, q: int) -> np.ndarray:
+    """(m,) whether each configuration of Ys (m, n, q) has the squared distance of every pair
+    (iu, ju) in its range ``[L, U]`` (no tolerance)."""
+    m = Ys.shape[0]
+    if len(iu) == 0:
+        return np.ones(m, dtype=bool)
+    d = (Ys[:, iu] - Ys[:, ju]).reshape(-1, q)
+    s = np.einsum("pk,pk->p", d, d).reshape(m, -1)
+    return ((s >= L) & (s <= U)).all(axis=1)
+
+
+def _anchors_meet(Ys, held, at_anchor, reaches, q: int) -> np.ndarray:
+    """(m,) whether each configuration of Ys keeps the anchors ``held`` within reach of their
+    places."""
+    m = Ys.shape[0]
+    if len(held) == 0:
+        return np.ones(m, dtype=bool)
+    off = (Ys[:, held] - at_anchor).reshape(-1, q)
+    return (np.sqrt(np.einsum("pk,pk->p", off, off)).reshape(m, -1) <= reaches).all(axis=1)
 
 
 def _farthest(E, free, h, meets, size: float, rng: np.random.Generator):
     """The configuration farthest along ``E + alpha h`` (h moves the points ``free``, a random
     sign) that :func:`_box_test`'s ``meets`` accepts: doubling from a millionth of the scale,
     then :data:`SAMPLE_BISECTIONS` bisections; None where not even the first step is."""
-    top = float(np.abs(h).max())
-    if not (np.isfinite(h).all() and top > 0):
-        return None
+    return _farthest_all(E, free, [h], meets, size, rng)[0]
 
-    def at(alpha):
-        Y = E.copy()
-        Y[free] += alpha * h
-        return Y
 
-    sign = 1.0 if rng.random() < 0.5 else -1.0
-    lo, hi = 0.0, sign * 1e-6 * size / top  # a first step of a millionth of the scale
-    while abs(hi) * top < size and meets(at(hi)):
-        lo, hi = hi, 2.0 * hi
+#: the most doublings of a walk (from the least float step to overflow: more never happen)
+_DOUBLINGS = 2100
+
+
+def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> list:
+    """:func:`_farthest` of each direction of ``hs`` in turn (the same signs drawn from
+    ``rng`` in the same order, the same steps tested, the same configurations returned),
+    walked together: every doubling of every walk tested at once (the first that fails ends
+    a walk, as one by one), then each bisection of all walks at once."""
+    E = np.asarray(E, dtype=np.float64)
+    walks = []  # (index, h, top, first step)
+    out: list = [None] * len(hs)
+    for k, h in enumerate(hs):
+        top = float(np.abs(h).max())
+        if not (np.isfinite(h).all() and top > 0):
+            continue  # no sign drawn: as one by one
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        walks.append((k, h, top, sign * 1e-6 * size / top))  # a millionth of the scale
+    if not walks:
+        return out
+    H = np.array([w[1] for w in walks], dtype=np.float64)  # (walks, nf, q)
+    base = E[free]
+
+    def at(alphas, which):
+        """``E`` with ``Y[free] += alpha * h`` for each step ``alpha`` of walk ``which``:
+        the same elementwise operations, every configuration at once."""
+        Ys = np.repeat(E[None], len(alphas), axis=0)
+        Ys[:, free] = base[None] + np.asarray(alphas, dtype=np.float64)[:, None, None] * H[which]
+        return Ys
+
+    # the doublings: hi, 2 hi, 4 hi, ... while below the scale, each tested
+    steps: list[tuple[list[float], float]] = []
+    for _, _, top, step in walks:
+        chain: list[float] = []
+        while abs(step) * top < size and len(chain) < _DOUBLINGS:
+            chain.append(step)
+            step = 2.0 * step
+        steps.append((chain, step))
+    counts = [len(chain) for chain, _ in steps]
+    passed = meets(at([a for chain, _ in steps for a in chain],
+                      np.repeat(np.arange(len(walks)), counts)))
+    lo, hi = np.zeros(len(walks)), np.zeros(len(walks))
+    start = 0
+    for j, (chain, last) in enumerate(steps):
+        ok = passed[start:start + len(chain)]
+        start += len(chain)
+        first = len(chain) if ok.all() else int(np.argmin(ok))  # the first that fails
+        lo[j] = 0.0 if first == 0 else chain[first - 1]
+        hi[j] = chain[first] if first < len(chain) else last
+    every = np.arange(len(walks))
     for _ in range(SAMPLE_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if meets(at(mid)) else (lo, mid)
-    return None if lo == 0.0 else at(lo)
+        ok = meets(at(mid, every))
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    Ys = at(lo, every)
+    for j, w in enumerate(walks):
+        if lo[j] != 0.0:
+            out[w[0]] = Ys[j]
+    return out
