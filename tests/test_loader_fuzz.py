@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -229,3 +230,13 @@ def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch
                  good.replace("[A, B, C]", "[A,\tB, C]"), good + "name: \ud800\n"):
         out = both(text)
         assert isinstance(out, LocsolveError), (text, out)
+
+
+@pytest.mark.parametrize("text", ["locsolve: 1\ndimension: 2\npoints: [A, B]\ndescription: >#\n  x\n",
+                                  "locsolve: 1\ndimension: 2\npoints: [A,\tB]\n"])
+def test_what_libyaml_would_let_through_is_refused_as_the_pure_composer_does(text):
+    """libyaml composes every file now (small ones too: a batch's snapshots); where it is laxer
+    than the pure-Python composer (a block scalar's header followed by ``#``, a tab) the file
+    still gets the pure composer's error."""
+    out = _load(text)
+    assert isinstance(out, LocsolveError) and "YAML syntax error" in str(out), out

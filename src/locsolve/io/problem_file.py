@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -133,17 +134,19 @@ def loads_problem(text: str, path: str = "<string>") -> Problem:
 
 
 #: libyaml's composer where PyYAML was built with it: ten times faster on a large file (3000
-#: points, 16 773 pairs: 13 s -> 1 s).  Only for files of at least _FAST_MIN_CHARS characters
-#: and without a tab: libyaml is laxer in corners (a tab after ``key:`` or in a flow list,
-#: ``>#``), and a small file gains nothing; anything it fails on, errors and characters it
-#: cannot encode alike, is recomposed by the pure-Python composer, whose messages and marks the
-#: tests pin
+#: points, 16 773 pairs: 13 s -> 1 s) and on a batch's small ones (a 1.2 KB snapshot: 5.1 ->
+#: 0.3 ms).  Not for a text with a tab or a block scalar's header followed by ``#`` (``>#``):
+#: libyaml is laxer there (a tab after ``key:`` or in a flow list, ``>#``, which the pure
+#: composer refuses); anything it fails on, errors and characters it cannot encode alike, is
+#: recomposed by the pure-Python composer, whose messages and marks the tests pin
 _FAST_LOADER = getattr(yaml, "CSafeLoader", None)
-_FAST_MIN_CHARS = 1 << 16
+_FAST_MIN_CHARS = 0
+_LAX = re.compile(r"[|>][-+0-9]*#")
 
 
 def _compose(text: str, shown: str) -> Node:
-    if _FAST_LOADER is not None and len(text) >= _FAST_MIN_CHARS and "\t" not in text:
+    if (_FAST_LOADER is not None and len(text) >= _FAST_MIN_CHARS and "\t" not in text
+            and not _LAX.search(text)):
         try:
             root = yaml.compose(text, Loader=_FAST_LOADER)
         except (yaml.YAMLError, UnicodeError, ValueError):
