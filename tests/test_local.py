@@ -7,10 +7,12 @@ inside a solution box."""
 from __future__ import annotations
 
 import functools
+import itertools
 
 import numpy as np
 import pytest
 
+from graph_reference import aligned_gap, branch_realizations, brute_force_flips, pebble_components
 from locsolve.bnp import local, prepare, solve
 from locsolve.bnp.local import apart, feasible_point, first_order_widths, mirrors, one_solution
 from locsolve.embed import kabsch, pull, refine, squared_distances
@@ -164,6 +166,31 @@ def test_apart_tells_a_flip_from_one_region():
     assert not apart(A, C, p.measured, p.lower, p.upper)
 
 
+def _network_202():
+    return network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
+
+
+#: the configurations of generated 2-D 30, seed 202, counted without the solver
+#: (test_the_2d_30_network_has_four_configurations_by_trilateration)
+REGIONS_202 = 4
+
+
+def test_the_2d_30_network_has_four_configurations_by_trilateration():
+    """The count the two tests below hold the solver to, not taken from the solver:
+    trilateration over every branch with each partial configuration pulled into its ranges
+    (tests/graph_reference.py) finds the same four configurations for every merge distance
+    from 0.05 to 0.2 (at 0.02 a region shows as points up to 0.04 apart), the truth among
+    them, no two within 0.3 of each other."""
+    p = _network_202()
+    counts = {}
+    for merge in (0.05, 0.2):
+        configs = branch_realizations(p.lower, p.upper, p.measured, 2, merge=merge)
+        counts[merge] = len(configs)
+    assert counts == {0.05: REGIONS_202, 0.2: REGIONS_202}
+    assert min(aligned_gap(a, b) for a, b in itertools.combinations(configs, 2)) > 0.3
+    assert min(aligned_gap(np.asarray(p.truth), x) for x in configs) < 0.05
+
+
 def test_the_probe_keeps_two_flips_within_the_factor_apart(monkeypatch):
     """Generated 2-D network of 30 points (study_local's seed 202): point P16 has two positions
     whose box spans only 7.9 first-order widths, within the factor 8; the probe for a second
@@ -175,13 +202,13 @@ def test_the_probe_keeps_two_flips_within_the_factor_apart(monkeypatch):
     has a configuration, the flips' twin check's, and so a region key; it was reported as 3,
     a known undercount by one), with the local test or without it; the two wide ones are
     regions that may hold more, the two narrow ones proven single at the tolerance."""
-    p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
+    p = _network_202()
     r = solve(p, time_limit=60)
-    assert str(r.status) == "complete" and len(r.solutions) == 4
+    assert str(r.status) == "complete" and len(r.solutions) == REGIONS_202
     assert all(s.certified == "feasible" for s in r.solutions)
     assert sorted(s.proof for s in r.solutions) == ["", "", "narrow", "narrow"]
     off = solve(p, time_limit=60, local=False)
-    assert len(off.solutions) == 4
+    assert len(off.solutions) == REGIONS_202
     monkeypatch.setattr(prepare, "one_solution",
                         functools.partial(local.one_solution, probes=0, mirror=False))
     assert len(solve(p, time_limit=60).solutions) == 1  # the control: the probe is what splits
@@ -218,12 +245,35 @@ def test_a_sparse_3d_network_is_two_solutions_in_a_few_boxes(tmp_path):
     """bench_scale's 3-D 20 network: its one solution's fixpoint box spans about 5 first-order
     widths, a box holding it and a second configuration (a flip of P18 and its neighbours, 0.7
     apart) about 13; without the test the search bisected one solution into thousands of boxes
-    (incomplete after 600 s)."""
+    (incomplete after 600 s).
+
+    The count is not the solver's: trilateration over every branch, each partial configuration
+    pulled into its ranges (tests/graph_reference.py, no locsolve), finds two configurations
+    0.70 apart, one the truth, the same two for any merge distance from 0.05 to 0.3 (below
+    0.05 a region shows as two points 0.013 apart); each lies in its own solution box.  "A few
+    boxes": every solution box is one the local test accepted, and the search without the test
+    has not finished within ten times the boxes this one took."""
     p = network(20, 3, radius=0.6386960907306721, noise_distance=1e-3, seed=0)
+    found = {merge: branch_realizations(p.lower, p.upper, p.measured, 3, merge=merge)
+             for merge in (0.05, 0.3)}
+    configs = found[0.3]
+    assert len(found[0.05]) == len(configs) == 2
+    gap = min(aligned_gap(a, b) for a, b in itertools.combinations(configs, 2))
+    assert gap > 2 * 0.3  # apart by more than twice any merge distance tried
+    assert min(aligned_gap(np.asarray(p.truth), x) for x in configs) < 0.05  # the truth
     r = solve(p, time_limit=120)
     assert str(r.status) == "complete"
-    assert len(r.solutions) == 2
-    assert r.stats.boxes_total <= 9 and r.stats.boxes_local >= 1
+    assert len(r.solutions) == len(configs)
+    for x in configs:  # each configuration in exactly one box, the two in different boxes
+        S = squared_distances(x)
+        holds = [bool(np.all((S >= s.lower - 1e-9) & (S <= s.upper + 1e-9))) for s in r.solutions]
+        assert sum(holds) == 1, holds
+    st = r.stats
+    assert st.boxes_total == st.boxes_solution + st.boxes_empty + st.boxes_internal
+    assert st.boxes_total == 2 * st.boxes_internal + 1  # each internal box bisected in two
+    assert st.boxes_local == st.boxes_solution == len(configs)
+    plain = solve(p, max_boxes=10 * st.boxes_total, local=False)
+    assert str(plain.status) == "incomplete" and len(plain.solutions) < len(configs)
     assert all(s.certified == "feasible" and s.residual == 0.0 for s in r.solutions)
     a, b = (np.asarray(s.coordinates) for s in r.solutions)
     R, t = kabsch(a, b)
@@ -408,7 +458,7 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
     from locsolve.bnp.search import Budget, search
     from locsolve.options import Options
 
-    p = network(30, 2, radius=0.380999060763646, noise_distance=1e-3, seed=202)
+    p = _network_202()
     S = setup_of(p, Options.from_problem(p))
     with monkeypatch.context() as m:
         m.setattr(local, "joined", lambda *a, **k: False)
@@ -422,9 +472,9 @@ def test_no_path_joins_regions_an_unflattenable_triangle_keeps_apart(monkeypatch
         if b.point is not None:
             by_key.setdefault(local.region_key(b.point, tri), b.point)
     points = list(by_key.values())
-    assert len(points) == 4
-    for a in range(4):
-        for b in range(a + 1, 4):
+    assert len(points) == REGIONS_202
+    for a in range(len(points)):
+        for b in range(a + 1, len(points)):
             assert not joined(points[a], points[b], lo, hi, S.measured)
 
 
@@ -476,11 +526,17 @@ def test_a_probe_joined_by_a_path_refuses_nothing(monkeypatch):
     # the plain Gaussian noise this case was drawn with (generate truncates it now)
     p = network(200, 2, radius=0.1024304471844337, noise_distance=1e-3, seed=0,
                 noise="untruncated")
-    big = max(rigid_components(p.measured, 2), key=len)
-    assert len(big) == 49
+    # the components and the flips, each against a solver-independent reference
+    # (tests/graph_reference.py): the pebble game's rigid components, and the hinges of the
+    # component found by removing every pair of its points
+    comps = rigid_components(p.measured, 2)
+    assert {frozenset(c) for c in comps} == set(pebble_components(p.measured))
+    big = max(comps, key=len)
+    assert len(big) == max(len(c) for c in pebble_components(p.measured)) == 49
     sub = components.subproblem(p, big, 0)
     S = setup_of(sub, Options.from_problem(sub))
-    assert len(S.flips) == 4
+    flips = brute_force_flips(sub.measured, 2)
+    assert {(f.points, f.hinge) for f in S.flips} == flips and len(flips) == 4
     lo, hi = search(S, [Box(*S.root)], Budget(1)).reduced
     kw = dict(q=2, measured=S.measured, data_lower=S.root[0], data_upper=S.root[1],
               widths=S.widths, factor=S.options.local_factor, flips=[])
