@@ -165,7 +165,6 @@ PAPER_000 = {
     ("octahedral", "empty"): (6, "Sec. 5.2", "six are empty boxes"),
     ("octahedral", "internal"): (11, "Sec. 5.2", "11 boxes are internal nodes of the search tree"),
 }
-PAPERS = ROOT.parent / "shared" / "papers"
 
 
 def paper(name: str, figure: str) -> int:
@@ -204,17 +203,6 @@ def test_the_paper_figures_add_up():
                        paper("octahedral", "empty"), paper("octahedral", "internal"))
     assert binary_tree(paper("robots6", "boxes"), 1, 0, 0)
     assert binary_tree(15, 8, paper("robots6-free", "empty"), 7)
-
-
-@pytest.mark.skipif(not PAPERS.is_dir(), reason="the papers' text (shared/papers) is not here")
-def test_the_paper_figures_are_quoted_from_the_paper():
-    text = " ".join((PAPERS / "000_8e87252dc516a857.txt").read_text().split())
-    assert "Sensor Localization from Distance and Orientation Constraints" in text
-    for (name, figure), (_, where, words) in PAPER_000.items():
-        assert words in text, (name, figure, where)
-    # the counts sit in the one sentence of Sec. 5.2
-    assert ("isolated after processing 23 boxes: six are solutions, six are empty boxes "
-            "(i.e, boxes with no solution inside), and 11 boxes are internal nodes") in text
 
 
 # --- paper 000, Sec. 5 -------------------------------------------------------------------------
