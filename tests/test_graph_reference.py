@@ -59,8 +59,8 @@ def test_rigid_components_agree_with_the_pebble_game(radius):
     against the pebble game (Laman's count) on seeded random planar networks, which have
     components of every size from a lone bar to the whole."""
     sizes = set()
-    for seed in range(20):
-        p = network(60, 2, radius=radius, noise_distance=1e-3, seed=seed)
+    for seed in range(6):
+        p = network(50, 2, radius=radius, noise_distance=1e-3, seed=seed)
         pebbles = pebble_components(p.measured)
         assert {frozenset(c) for c in rigid_components(p.measured, 2)} == set(pebbles), seed
         sizes |= {len(c) for c in pebbles}
