@@ -3,6 +3,7 @@
 
     python scripts/bench_frameworks.py [--dims 2,3] [--sizes 6,7,8] [--seeds 40]
                                        [--reference 0] [--time-limit 60] [--json OUT]
+                                       [--problems FILE...]
 
 For each dimension, size and seed: ``locsolve.generate.framework`` (points on a grid in the
 unit square or cube, a minimally rigid graph grown by Henneberg steps with edge splits, exact
@@ -12,7 +13,8 @@ the first K seeds of each size are also counted by the solver-independent multi-
 Levenberg-Marquardt of ``tests/corpus_reference.py`` (every point free, 2000 starts), and the
 two counts are compared.  Prints one row per (dimension, size) -- median and largest seconds,
 the most solutions, incomplete runs, certified / total -- then the cases with the most
-solutions; writes every case as JSON.
+solutions; writes every case as JSON.  ``--problems``: framework files to solve and time as
+well (published ones), one row each.
 """
 
 from __future__ import annotations
@@ -58,6 +60,22 @@ def case(dim: int, size: int, seed: int, time_limit: float, ref=None) -> dict:
     return row
 
 
+def problem_case(path: str, time_limit: float) -> dict:
+    """A framework from a problem file, solved and timed as :func:`case` does."""
+    from locsolve.io import load_problem
+
+    p = load_problem(path)
+    wall, cpu = time.perf_counter(), time.process_time()
+    r = solve(p, time_limit=time_limit)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return dict(problem=p.name, dim=p.dimension, size=p.n,
+                pairs=int(np.triu(p.measured, 1).sum()), status=str(r.status),
+                solutions=len(r.solutions),
+                unique=sum(s.certified == "unique" for s in r.solutions),
+                boxes=r.stats.boxes_total, sweeps=r.stats.reductions, newton=r.stats.newton,
+                seconds=round(wall, 4), cpu_seconds=round(cpu, 4))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dims", default="2,3")
@@ -66,6 +84,7 @@ def main() -> None:
     ap.add_argument("--reference", type=int, default=0, metavar="K")
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--json", default="bench-frameworks.json")
+    ap.add_argument("--problems", nargs="*", default=[], metavar="FILE")
     a = ap.parse_args()
     ref = reference() if a.reference else None
     rows = []
@@ -107,7 +126,17 @@ def main() -> None:
         best.add_row(*(str(r[c]) for c in ("dim", "size", "seed", "pairs", "solutions",
                                            "unique", "boxes", "sweeps", "newton", "seconds")))
     console.print(best)
-    Path(a.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    files = [problem_case(f, a.time_limit) for f in a.problems]
+    if files:
+        published = Table(title="framework files")
+        keys = ("problem", "dim", "size", "pairs", "status", "solutions", "unique", "boxes",
+                "sweeps", "newton", "seconds", "cpu_seconds")
+        for c in keys:
+            published.add_column(c, no_wrap=True)
+        for r in files:
+            published.add_row(*(str(r[c]) for c in keys))
+        console.print(published)
+    Path(a.json).write_text(json.dumps(rows + files, indent=1) + "\n", encoding="utf-8")
     print(f"written: {a.json}")
 
 

@@ -86,7 +86,7 @@ class Options:
     newton_points: int = _opt(
         60, "count", "Krawczyk steps only up to this many points (their linear algebra grows as "
         "the cube of the coordinates).")
-    stall: float = _opt(0.01, "fraction", "A box is reduced to its fixpoint when no range "
+    stall: float = _opt(0.05, "fraction", "A box is reduced to its fixpoint when no range "
                         "shrinks by more than this fraction of its width in a sweep.")
     cycle_stall: float = _opt(
         0.01, "fraction", "With a subset of the axes per sweep, a box's reduction also ends "

@@ -81,15 +81,23 @@ class SearchRecord:
     infeasible_points: tuple[int, ...] = ()
     #: why the search stopped with boxes pending (None when it ran out of boxes)
     stop_reason: str | None = None
+    #: for pending boxes (by path): the width up to which Newton is tried in them, from their
+    #: parent (``bounds.contract``'s ``newton_retry``); a search of them takes it along
+    retry: dict[tuple[int, ...], float] = field(default_factory=dict)
 
 
-def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
-    """Process ``boxes`` and their descendants depth first, within ``budget``."""
+def search(setup: Setup, boxes: list[Box], budget: Budget,
+           retry: dict[tuple[int, ...], float] | None = None) -> SearchRecord:
+    """Process ``boxes`` and their descendants depth first, within ``budget``.  ``retry``:
+    the Newton widths of some of the boxes, by path (a record's ``retry``, so that the search
+    of a record's pending boxes is the search their parent's would have been)."""
     opts = setup.options
     rec = SearchRecord()
     st = rec.stats
     pending = list(reversed(boxes))  # a stack: the first box is processed first
     stop = budget.stop_reason
+    # the width up to which Newton is tried in a pending box, from its parent (by path)
+    retry = {b.path: retry[b.path] for b in boxes if b.path in retry} if retry else {}
 
     while pending:
         if st.boxes_total >= budget.max_boxes:
@@ -100,15 +108,18 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             rec.stop_reason = reason
             break
         box = pending.pop()
+        newton_retry = retry.pop(box.path, None)
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
                      newton_slow=setup.newton_slow, newton_width=opts.newton_width,
                      cycle_stall=opts.cycle_stall or None,
-                     focus=box.split, extra=setup.extra)
+                     focus=box.split, extra=setup.extra, newton_retry=newton_retry)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again
             pending.append(Box(c.lower, c.upper, box.path))
+            if c.retry is not None:
+                retry[box.path] = c.retry
             rec.stop_reason = stop() or "interrupted"
             break
         if box.path == ():
@@ -137,6 +148,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
         elif len(pending) + 2 > opts.max_pending:
             # the queue is full: keep the box, unsplit, as pending; its sweeps are given back
             pending.append(Box(c.lower, c.upper, box.path))
+            if (r := newton_retry) is not None:
+                retry[box.path] = r
             st.reductions -= c.sweeps
             st.newton -= c.newton
             rec.stop_reason = f"pending-box queue full ({opts.max_pending} boxes)"
@@ -151,6 +164,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             first, second = (right, left) if _holds(right, point) else (left, right)
             pending.append(second)
             pending.append(first)
+            if c.retry is not None:
+                retry[left.path] = retry[right.path] = c.retry
         st.boxes_total += 1
         if opts.save_tree:
             rec.tree.append((box.path, kind, c.lower, c.upper))
@@ -158,6 +173,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget) -> SearchRecord:
             budget.progress(st.boxes_total, len(pending), len(rec.solutions))
 
     rec.pending = pending[::-1]  # in the order this search would take them
+    rec.retry = {b.path: retry[b.path] for b in rec.pending if b.path in retry}
     if not rec.pending:
         rec.stop_reason = None
     return rec
@@ -189,3 +205,4 @@ def _root_reason(setup: Setup, c) -> Reason:
     if why is None:
         return Reason("projection range reduction emptied the root box")
     return Reason(f"projection range reduction emptied the root box: {why}", why.points)
+

@@ -25,8 +25,8 @@ from locsolve.result import Result
 
 
 def _search_part(task):
-    setup, boxes, max_boxes, stop = task
-    return search(setup, boxes, Budget.of(setup, max_boxes, should_stop=stop))
+    setup, boxes, max_boxes, stop, retry = task
+    return search(setup, boxes, Budget.of(setup, max_boxes, should_stop=stop), retry)
 
 
 #: seconds between two looks of the watcher at the caller's ``should_stop()``
@@ -78,14 +78,18 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     records: list[SearchRecord] = []
     frontier = [] if setup.root is None else [Box(*setup.root)]
     stop_reason = None
+    # the Newton widths of the frontier's boxes, from their parents (SearchRecord.retry): each
+    # subtree is searched as the serial search would search it
+    retry: dict[tuple[int, ...], float] = {}
 
     def take(record: SearchRecord) -> None:
         nonlocal left, stop_reason
         left -= record.stats.boxes_total
         frontier.extend(record.pending)
+        retry.update(record.retry)
         if record.stop_reason and not record.stop_reason.startswith("box budget"):
             stop_reason = record.stop_reason  # a time limit, a signal, a full queue: global
-        record.pending, record.stop_reason = [], None
+        record.pending, record.stop_reason, record.retry = [], None, {}
         records.append(record)
         if progress is not None:
             progress(setup.options.max_boxes - left, len(frontier),
@@ -93,7 +97,9 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
 
     # breadth first until there are enough open boxes to share out
     while frontier and len(frontier) < parts and left > 0 and stop_reason is None:
-        take(search(setup, [frontier.pop(0)], Budget.of(setup, 1, should_stop=should_stop)))
+        box = frontier.pop(0)
+        take(search(setup, [box], Budget.of(setup, 1, should_stop=should_stop),
+                    {box.path: retry.pop(box.path)} if box.path in retry else None))
     with _watching(should_stop) as flag:
 
         def tasks(groups, share):
@@ -102,7 +108,8 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
                 if stop_reason is not None or flag() is not None:
                     frontier.extend(g)  # not started: pending as they are
                 else:
-                    yield setup, g, share, flag
+                    yield setup, g, share, flag, {b.path: retry.pop(b.path) for b in g
+                                                  if b.path in retry}
 
         while frontier and left > 0 and stop_reason is None:
             frontier.sort(key=lambda b: b.path)

@@ -803,6 +803,7 @@ typedef struct {
     double *olo, *ohi;   /* this axis's back-projection, m^2 */
     double *tlo, *thi, *mag, *dlo, *dhi, *xl, *xh, *yl, *yh, *wq;
     BackScratch W;
+    double *glo, *ghi;   /* an ordered level's current box, m^2 */
     double *block;
 } Level;
 
@@ -810,6 +811,8 @@ typedef struct {
     const Consts *C;
     int levels;
     int safe; /* the box is not finite and bounded: NaN-exact kernels only (see reduce_box) */
+    int ordered; /* bit lev: the boxes of level lev take their axes one after the other
+                  * (reduce_box; the module's sweep sets bit 0 only, as numpy has it) */
     Level L[8];
     const int64_t *sign_ptr; /* leaves + 1, or NULL */
     const int32_t *sign_ent;
@@ -830,7 +833,7 @@ static int level_init(Level *L, int m)
     if (axes_init(&L->X, m) < 0)
         return -1;
     size_t k = m > 2 ? (size_t)m - 2 : 0, mc = m > 1 ? (size_t)m - 1 : 0;
-    size_t total = 4 * mc * mc + 2 * (size_t)m * m + 3 * k + 4 * k * k + 8 * k + 5 * k;
+    size_t total = 4 * mc * mc + 4 * (size_t)m * m + 3 * k + 4 * k * k + 8 * k + 5 * k;
     L->block = malloc(sizeof(double) * (total + 1));
     if (!L->block)
         return -1;
@@ -857,6 +860,8 @@ static int level_init(Level *L, int m)
     L->yl = p, p += k;
     L->yh = p, p += k;
     L->wq = p, p += k;
+    L->glo = p, p += (size_t)m * m;
+    L->ghi = p, p += (size_t)m * m;
     return 0;
 }
 
@@ -968,7 +973,11 @@ static void merge(int exact, int mm, double *restrict olo, double *restrict ohi,
  * the NaN-exact kernels, empty boxes included. */
 static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_ssize_t leaf,
                       const int64_t *sel, Py_ssize_t nsel, double *olo, double *ohi,
-                      const int32_t *prow, int c)
+                      const int32_t *prow, int c);
+
+static int reduce_axes(Sweep *S, int lev, const double *lo, const double *hi, Py_ssize_t leaf,
+                       const int64_t *sel, Py_ssize_t nsel, double *olo, double *ohi,
+                       const int32_t *prow, int c)
 {
     Level *L = &S->L[lev];
     const int m = L->m, mm = m * m;
@@ -1041,6 +1050,44 @@ static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_
     return empty;
 }
 
+/* Whether the box is outside the fast path (not finite, or above BOUND in size: some step
+ * could overflow, see reduce_box). */
+static int unsafe_box(const double *l, const double *h, Py_ssize_t nn)
+{
+    const double BOUND = 1e30;
+    for (Py_ssize_t x = 0; x < nn; x++)
+        if (!(fabs(l[x]) <= BOUND && fabs(h[x]) <= BOUND))
+            return 1;
+    return 0;
+}
+
+/* The box at level ``lev`` (see reduce_axes).  An ordered level (bit lev of S->ordered, only
+ * without chosen pivots) takes its axes one after the other, in the order of sel (or all of
+ * them in axes_of order), each reducing the box the previous ones left: exactly the one-axis
+ * reduction (reduce_axes with that axis alone) of that box, as contract.sweep_numpy(...,
+ * ordered=True) computes it; the first axis that empties the box ends it, its result
+ * returned.  Without axes, the box as reduce_axes leaves it. */
+static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_ssize_t leaf,
+                      const int64_t *sel, Py_ssize_t nsel, double *olo, double *ohi,
+                      const int32_t *prow, int c)
+{
+    Level *L = &S->L[lev];
+    Py_ssize_t n_ax = sel ? nsel : L->X.A;
+    if (lev == S->levels || !(S->ordered >> lev & 1) || n_ax == 0 || S->piv)
+        return reduce_axes(S, lev, lo, hi, leaf, sel, nsel, olo, ohi, prow, c);
+    const size_t bytes = sizeof(double) * (size_t)L->m * L->m;
+    for (Py_ssize_t q = 0; q < n_ax; q++) {
+        int64_t ax = sel ? sel[q] : (int64_t)q;
+        if (reduce_axes(S, lev, q ? L->glo : lo, q ? L->ghi : hi, leaf, &ax, 1, olo, ohi, prow, c))
+            return 1;
+        if (q + 1 < n_ax) {
+            memcpy(L->glo, olo, bytes);
+            memcpy(L->ghi, ohi, bytes);
+        }
+    }
+    return 0;
+}
+
 static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_t itemsize,
                       const char *what)
 {
@@ -1058,22 +1105,24 @@ static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_
 }
 
 PyDoc_STRVAR(sweep_doc,
-"sweep(lo, hi, out_lo, out_hi, levels, monotone, sel, sign_ptr, sign_ent, consts[, pivots]) -> bool\n\n"
+"sweep(lo, hi, out_lo, out_hi, levels, monotone, sel, sign_ptr, sign_ent, consts[, pivots[, ordered]]) -> bool\n\n"
 "One sweep of the n x n box (lo, hi), float64 C-contiguous; writes the reduced box to\n"
 "out_lo/out_hi and returns its emptiness. levels: projections down to the line; monotone:\n"
 "bool; sel: int64 first-level axes (or None: all); sign_ptr (int64, leaves + 1) and sign_ent\n"
 "(int32, (E, 4) rows j, i, k, which) or None; consts: (REL, ATOL, OPERAND_REL, SLACK,\n"
-"MIN_AXIS); pivots: int32 (len(sel), P - 1) chosen combinations (contract.choose) or None.");
+"MIN_AXIS); pivots: int32 (len(sel), P - 1) chosen combinations (contract.choose) or None;\n"
+"ordered: the first-level axes one after the other, each reducing the box the previous ones\n"
+"left (Gauss-Seidel; not with pivots), instead of all of them on the same box.");
 
 static PyObject *py_sweep(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *o_lo, *o_hi, *o_olo, *o_ohi, *o_sel, *o_ptr, *o_ent, *o_piv = Py_None;
-    int levels, monotone;
+    int levels, monotone, ordered = 0;
     Consts C;
-    if (!PyArg_ParseTuple(args, "OOOOipOOO(ddddd)|O", &o_lo, &o_hi, &o_olo, &o_ohi, &levels,
+    if (!PyArg_ParseTuple(args, "OOOOipOOO(ddddd)|Oi", &o_lo, &o_hi, &o_olo, &o_ohi, &levels,
                           &monotone, &o_sel, &o_ptr, &o_ent, &C.rel, &C.atol, &C.operand_rel,
-                          &C.slack, &C.min_axis, &o_piv))
+                          &C.slack, &C.min_axis, &o_piv, &ordered))
         return NULL;
     C.monotone = monotone;
     Py_buffer b_lo = {0}, b_hi = {0}, b_olo = {0}, b_ohi = {0}, b_sel = {0}, b_ptr = {0},
@@ -1134,6 +1183,15 @@ static PyObject *py_sweep(PyObject *self, PyObject *args)
         S.piv = pv;
         S.npiv = (int)np_;
     }
+    if (ordered && S.piv) {
+        PyErr_SetString(PyExc_ValueError, "sweep: an ordered sweep takes no pivots");
+        goto done;
+    }
+    if (ordered != 0 && ordered != 1) {
+        PyErr_SetString(PyExc_ValueError, "sweep: ordered is 0 or 1");
+        goto done;
+    }
+    S.ordered = ordered; /* the first level (contract.sweep_numpy's ordered) */
     if (o_ptr != Py_None) {
         if (get_buffer(o_ptr, &b_ptr, "qlLQ", 8, "sign_ptr") < 0)
             goto done;
@@ -1146,12 +1204,7 @@ static PyObject *py_sweep(PyObject *self, PyObject *args)
     S.C = &C;
     S.levels = levels;
     /* finite and at most BOUND in size: no step can overflow (see reduce_box) */
-    {
-        const double BOUND = 1e30, *l = (const double *)b_lo.buf, *h = (const double *)b_hi.buf;
-        for (Py_ssize_t x = 0; x < nn; x++)
-            if (!(fabs(l[x]) <= BOUND && fabs(h[x]) <= BOUND))
-                S.safe = 1;
-    }
+    S.safe = unsafe_box((const double *)b_lo.buf, (const double *)b_hi.buf, nn);
     started = 1;
     for (int lev = 0; lev <= levels; lev++)
         if (level_init(&S.L[lev], n - lev) < 0) {
@@ -1219,6 +1272,89 @@ done:
     return PyBool_FromLong(empty);
 }
 
+PyDoc_STRVAR(project_doc,
+"project(lo, hi, a, b, consts, out_lo, out_hi, t) -> (valid, empty, Dl, Dh)\n\n"
+"projection.project (monotone) of the n x n box (lo, hi) along the one axis (a, b), a < b,\n"
+"NaN-exact: writes the child box ((n-1) x (n-1): point 0 the merged a = b, then the other\n"
+"points in order) to out_lo/out_hi and the other points' t_i to t (2 x (n-2): lower, upper\n"
+"rows); returns whether the axis is long enough to project along, whether the projection\n"
+"proved the box empty, and the axis length's bounds (info.D).  Bitwise numpy's.");
+
+static PyObject *py_project(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *o_lo, *o_hi, *o_clo, *o_chi, *o_t;
+    int a, b;
+    Consts C;
+    if (!PyArg_ParseTuple(args, "OOii(ddddd)OOO", &o_lo, &o_hi, &a, &b, &C.rel, &C.atol,
+                          &C.operand_rel, &C.slack, &C.min_axis, &o_clo, &o_chi, &o_t))
+        return NULL;
+    C.monotone = 1;
+    Py_buffer b_lo = {0}, b_hi = {0}, b_clo = {0}, b_chi = {0}, b_t = {0};
+    PyObject *result = NULL;
+    int *o = NULL;
+    double *scratch = NULL;
+    if (get_buffer(o_lo, &b_lo, "d", 8, "lo") < 0)
+        goto done;
+    if (get_buffer(o_hi, &b_hi, "d", 8, "hi") < 0)
+        goto done;
+    if (get_buffer(o_clo, &b_clo, "d", 8, "out_lo") < 0)
+        goto done;
+    if (get_buffer(o_chi, &b_chi, "d", 8, "out_hi") < 0)
+        goto done;
+    if (get_buffer(o_t, &b_t, "d", 8, "t") < 0)
+        goto done;
+    Py_ssize_t nn = b_lo.len / 8;
+    int n = (int)llround(sqrt((double)nn));
+    if ((Py_ssize_t)n * n != nn || b_hi.len != b_lo.len || n < 3) {
+        PyErr_SetString(PyExc_ValueError, "project: lo, hi must be n x n, n >= 3");
+        goto done;
+    }
+    const int k = n - 2, mc = n - 1;
+    if (b_clo.len != 8 * (Py_ssize_t)mc * mc || b_chi.len != b_clo.len
+        || b_t.len != 16 * (Py_ssize_t)k || b_clo.readonly || b_chi.readonly || b_t.readonly) {
+        PyErr_SetString(PyExc_ValueError, "project: out_lo, out_hi (n-1) x (n-1), t 2 x (n-2), writable");
+        goto done;
+    }
+    if (a < 0 || b <= a || b >= n) {
+        PyErr_SetString(PyExc_ValueError, "project: need 0 <= a < b < n");
+        goto done;
+    }
+    o = malloc(sizeof(int) * ((size_t)k + 4)); /* + 4: read by fours */
+    scratch = malloc(sizeof(double) * (2 * (size_t)k * k + 6 * (size_t)k + 1));
+    if (!o || !scratch) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (int i = 0, q = 0; i < n; i++)
+        if (i != a && i != b)
+            o[q++] = i;
+    for (int q = k; q < k + 4; q++)
+        o[q] = 0;
+    double *t = (double *)b_t.buf, *p = scratch;
+    Info I = {0, 0, 0.0, 0.0, t, t + k, p, p + (size_t)k * k, p + 2 * (size_t)k * k,
+              NULL, NULL, NULL, NULL, NULL};
+    p += 2 * (size_t)k * k + k;
+    I.xl = p, p += k;
+    I.xh = p, p += k;
+    I.yl = p, p += k;
+    I.yh = p, p += k;
+    I.wq = p;
+    project_safe(&C, (const double *)b_lo.buf, (const double *)b_hi.buf, n, a, b, o,
+                 (double *)b_clo.buf, (double *)b_chi.buf, &I);
+    result = Py_BuildValue("(OOdd)", I.valid ? Py_True : Py_False, I.empty ? Py_True : Py_False,
+                           I.Dl, I.Dh);
+done:
+    free(o);
+    free(scratch);
+    PyBuffer_Release(&b_lo);
+    PyBuffer_Release(&b_hi);
+    PyBuffer_Release(&b_clo);
+    PyBuffer_Release(&b_chi);
+    PyBuffer_Release(&b_t);
+    return result;
+}
+
 PyDoc_STRVAR(set_isa_doc,
 "set_isa(name) -> str\n\n"
 "Which row kernel of Algorithm 1 runs: \"avx2\" (where the processor has it) or \"scalar\";\n"
@@ -1268,6 +1404,7 @@ static PyObject *py_isa(PyObject *self, PyObject *unused)
 
 static PyMethodDef methods[] = {
     {"sweep", py_sweep, METH_VARARGS, sweep_doc},
+    {"project", py_project, METH_VARARGS, project_doc},
     {"set_isa", py_set_isa, METH_O, set_isa_doc},
     {"isa", py_isa, METH_NOARGS, "isa() -> str: the row kernel in use, \"avx2\" or \"scalar\"."},
     {NULL, NULL, 0, NULL},

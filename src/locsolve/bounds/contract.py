@@ -241,17 +241,20 @@ def focus_axes(n: int, points) -> np.ndarray:
 
 
 def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
-          axes: np.ndarray | None = None):
+          axes: np.ndarray | None = None, ordered: bool = False):
     """One pass of every projection combination (or of part ``part`` of them when the plan
     takes ``axes_per_sweep`` first-level axes per sweep, or of the combinations
     :func:`choose` picks when it has ``pivots``); returns ``(lower, upper, empty)``.
     ``axes`` (sorted first-level axes) overrides the part's.
 
     All combinations of the pass reduce the same box and their back-projected results are
-    intersected (Jacobi order).  Runs the compiled kernel where it is built, else
-    :func:`sweep_numpy`; both give bitwise the same result.  A plan with regions sweeps each
-    region's sub-box instead (:func:`_region_sweep`; ``sweep_numpy`` itself sweeps the whole
-    box).
+    intersected (Jacobi order); ``ordered`` (plans without ``pivots``): the first-level axes
+    one after the other instead, each reducing the box the previous ones left (Gauss-Seidel
+    order: every axis's reduction is a necessary condition on the box it is given, so the
+    pass is sound as well, and it converges in fewer passes).  Runs the compiled kernel
+    where it is built, else :func:`sweep_numpy`; both give bitwise the same result.  A plan
+    with regions sweeps each region's sub-box instead (:func:`_region_sweep`; ``sweep_numpy``
+    itself sweeps the whole box).
     """
     if plan.regions is not None and axes is None:
         return _region_sweep(plan, lower, upper, part)
@@ -261,8 +264,11 @@ def sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
             if len(axes) == 0:
                 return _unreduced(lower, upper)
             return kernel.sweep(plan, lower, upper, axes, piv)
-        return kernel.sweep(plan, lower, upper, plan.axes(part) if axes is None else axes)
-    return sweep_numpy(plan, lower, upper, part, axes)
+        axes = plan.axes(part) if axes is None else axes
+        if ordered:
+            return kernel.sweep(plan, lower, upper, axes, None, True)
+        return kernel.sweep(plan, lower, upper, axes)
+    return sweep_numpy(plan, lower, upper, part, axes, ordered=ordered)
 
 
 def _region_sweep(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int):
@@ -303,8 +309,22 @@ def _leaf_pivots(rows: np.ndarray, m: int, c: np.ndarray | None = None) -> np.nd
 
 
 def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
-                axes: np.ndarray | None = None):
-    """:func:`sweep` as one numpy batch of all the pass's combinations."""
+                axes: np.ndarray | None = None, ordered: bool = False):
+    """:func:`sweep` as one numpy batch of all the pass's combinations (``ordered``: one
+    batch per first-level axis, each on the box the previous one left; the first that
+    empties the box ends the pass)."""
+    if ordered and plan.levels > 0 and plan.pivots is None:
+        if axes is None:
+            axes = plan.axes(part)
+        if axes is None:
+            axes = np.arange(len(axes_of(plan.n)[0]))
+        if len(axes):
+            lo, hi, empty = lower, upper, False
+            for ax in axes:
+                lo, hi, empty = sweep_numpy(plan, lo, hi, axes=np.array([ax], dtype=np.int64))
+                if empty:
+                    break
+            return lo, hi, empty
     lo, hi = lower[None], upper[None]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         if plan.levels == 0:
@@ -380,16 +400,20 @@ def _chosen_levels(plan, axes, piv, clo, chi):
 class Sweep:
     """One sweep of the projection combinations of ``plan`` (Sec. 4.2): all of them, part
     ``part`` of them when the plan takes a subset of the axes per sweep, or the first-level
-    ``axes`` given."""
+    ``axes`` given.  Without chosen pivots, in Gauss-Seidel order (:func:`sweep`'s
+    ``ordered``): the same fixpoint in about a third fewer sweeps (the 8-point 3-D framework
+    of 64 embeddings, stall 0.01: 5825 sweeps instead of 8352, 751 boxes instead of 759)."""
 
     name = "projection"
 
     def __init__(self, plan: Plan):
         self.plan = plan
+        self.ordered = plan.pivots is None and plan.levels > 0
 
     def __call__(self, lower: np.ndarray, upper: np.ndarray, *, part: int = 0,
                  axes: np.ndarray | None = None) -> Step:
-        lo, hi, empty = sweep(self.plan, lower, upper, part=part, axes=axes)
+        lo, hi, empty = sweep(self.plan, lower, upper, part=part, axes=axes,
+                              ordered=self.ordered)
         return Step(lo, hi, bool(empty))
 
 
@@ -408,6 +432,10 @@ class Contraction:
     newton: int = 0
     #: the ``extra`` contractor that emptied the box (its ``name``), when one did
     by: str | None = None
+    #: the width up to which Newton is tried next (``contract``'s ``newton_retry``): halved
+    #: below the width of a box where a step gained nothing, so a box's halves, hardly
+    #: narrower, do not try again in vain
+    retry: float | None = None
 
 
 def _shrink(w_old, w_new, floor) -> float | None:
@@ -470,7 +498,8 @@ def _endgame(newton: Krawczyk, lo, hi, floor) -> _End:
     if step.empty:
         return _End(lo, hi, step.steps, None, done=True, empty=True)
     gain = _shrink(hi - lo, step.upper - step.lower, floor)
-    return _End(step.lower, step.upper, step.steps, gain, done=gain is None)
+    done = gain is None or bool((step.upper - step.lower <= floor).all())
+    return _End(step.lower, step.upper, step.steps, gain, done=done)
 
 
 def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
@@ -478,9 +507,11 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
              newton_width: float = 0.1, cycle_stall: float | None = None,
              focus: tuple[int, int] | None = None,
-             extra: Sequence[Contractor] = ()) -> Contraction:
+             extra: Sequence[Contractor] = (),
+             newton_retry: float | None = None) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width (with a
-    subset of the axes per sweep, smoothing runs four times a cycle of sweeps).
+    subset of the axes per sweep, smoothing runs four times a cycle of sweeps; with all of
+    them, before the first sweep only).
 
     ``floor``: widths below it count as converged (so exact data does not sweep forever at the
     rounding floor); one value or an (n, n) array of them.  ``stop()`` is polled before every
@@ -488,7 +519,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     hundreds of them.  ``newton_slow``: when a sweep shrinks no range by more than this
     fraction (projection converging linearly) and no range is wider than ``newton_width``, a
     Krawczyk step follows (:func:`_endgame`; None: never); after a step that gains nothing,
-    the next waits until the box is half as wide.
+    the next waits until the box is half as wide.  ``newton_retry``: that width from the box's
+    parent (``Contraction.retry``; None: ``newton_width``).
 
     ``cycle_stall`` (plans that take a subset of the first-level axes per sweep): the reduction
     also ends after a full cycle of the axes (``plan.parts()`` sweeps) that shrank the box's
@@ -506,44 +538,54 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     first = (focus_axes(plan.n, focus) if focus is not None and parts > 1
              and plan.regions is None else None)
     offset = 0 if first is None else 1
-    retry = newton_width  # Newton is tried on boxes no wider than this
+    # Newton is tried on boxes no wider than this
+    retry = newton_width if newton_retry is None else min(newton_width, newton_retry)
+
+    def out(lo, hi, empty: bool, conflict: Conflict | None = None, stopped: bool = False,
+            by: str | None = None) -> Contraction:
+        return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
+                           newton=newton_steps, by=by, retry=retry)
+
     # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost as
-    # much as a sweep's projections at 100 points, and one sweep moves few ranges)
-    every = max(1, parts // 4)
+    # much as a sweep's projections at 100 points, and one sweep moves few ranges); with every
+    # axis in each sweep, before the first sweep only: after a sweep smoothing hardly moves a
+    # range (Algorithm 1 keeps the triangle inequalities of every projection; 8-point 3-D
+    # frameworks: the same boxes to within 0.3 % without it, 8 % less time)
+    every = max(1, parts // 4) if parts > 1 else max_sweeps + 1
     while True:
         if sweeps % every == 0:
             smoothed = smoothing(lo, hi)
             lo, hi = smoothed.lower, smoothed.upper
             if smoothed.empty:
-                return Contraction(lo, hi, True, sweeps, smoothed.conflict, newton=newton_steps)
+                return out(lo, hi, True, smoothed.conflict)
         if sweeps >= max_sweeps:
-            return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+            return out(lo, hi, False)
         if stop is not None and stop():
-            return Contraction(lo, hi, False, sweeps, stopped=True, newton=newton_steps)
+            return out(lo, hi, False, stopped=True)
         if (cycle_stall is not None and parts > 1 and sweeps >= offset
                 and (sweeps - offset) % parts == 0):
             if _stalled(cycle_w, hi - lo, floor, cycle_stall):
-                return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+                return out(lo, hi, False)
             cycle_w = hi - lo
         swept = (projection(lo, hi, axes=first) if sweeps < offset
                  else projection(lo, hi, part=sweeps - offset))
         sweeps += 1
         if swept.empty:  # the box the sweep emptied (what it made of it means nothing)
-            return Contraction(lo, hi, True, sweeps, newton=newton_steps)
+            return out(lo, hi, True)
         nlo, nhi, emptied = _then(extra, swept.lower, swept.upper)
         if emptied is not None:
-            return Contraction(lo, hi, True, sweeps, newton=newton_steps, by=emptied)
+            return out(lo, hi, True, by=emptied)
         shrink = _shrink(hi - lo, nhi - nlo, floor)
         lo, hi = nlo, nhi
         if shrink is None:
-            return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+            return out(lo, hi, False)
         width = float((hi - lo).max())
         if (newton_slow is not None and shrink < newton_slow and width <= retry
                 and plan.levels > 0):
             end = _endgame(newton, lo, hi, floor)
             newton_steps += end.steps
             if end.done:
-                return Contraction(end.lower, end.upper, end.empty, sweeps, newton=newton_steps)
+                return out(end.lower, end.upper, end.empty)
             lo, hi = end.lower, end.upper
             if end.gain is not None:
                 shrink = max(shrink, end.gain)
@@ -552,4 +594,4 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         quiet = quiet + 1 if shrink < stall else 0
         # with a subset of the axes per sweep, stall only after a quiet full cycle
         if quiet >= parts:
-            return Contraction(lo, hi, False, sweeps, newton=newton_steps)
+            return out(lo, hi, False)

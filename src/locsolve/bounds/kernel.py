@@ -44,11 +44,13 @@ def name() -> str:
 
 
 def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None,
-          pivots: np.ndarray | None = None):
+          pivots: np.ndarray | None = None, ordered: bool = False):
     """One sweep of the box with the compiled kernel: ``(lower, upper, empty)``.
 
     ``axes``: the sorted first-level axes to use (None: all); ``pivots``: the chosen pivots
-    of each of them (``contract.choose``; None: every combination and pivot).
+    of each of them (``contract.choose``; None: every combination and pivot); ``ordered``:
+    the axes one after the other, each on the box the previous ones left (Gauss-Seidel,
+    without pivots: ``contract.sweep_numpy(..., ordered=True)``).
     """
     lo = np.ascontiguousarray(lower, dtype=np.float64)
     hi = np.ascontiguousarray(upper, dtype=np.float64)
@@ -59,5 +61,5 @@ def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None,
     if pivots is not None:
         pivots = np.ascontiguousarray(pivots, dtype=np.int32)
     empty = compiled.sweep(lo, hi, out_lo, out_hi, plan.levels, plan.mode == "monotone", axes,
-                           ptr, ent, CONSTANTS, pivots)
+                           ptr, ent, CONSTANTS, pivots, int(ordered))
     return out_lo, out_hi, empty

@@ -16,10 +16,15 @@ operator proves never loses a configuration of the box.
 
 Krawczyk: for any real matrix ``M`` (k x P), every zero ``x`` in ``X`` of ``F(x) = s(x) - S``
 (one row per pair, ``S`` the pair's range) lies in
-``K = c - M F(c) + (I - M J(X)) (X - c)``, with ``J(X)`` the interval Jacobian over ``X``
-(mean-value form, row by row).  ``M`` is the weighted least-squares inverse at the midpoint, so
-over-determined systems use every pair.  All interval products are midpoint-radius with the
-rounding error of each dot product added (Rump 1999), so the enclosure is rigorous.
+``K = c - M F(c) + (I - M S) (X - c)``, with ``S`` an enclosure of the slopes of ``F`` between
+``c`` and the points of ``X``: ``F`` is quadratic, so its slope between ``c`` and ``x`` is exactly
+its Jacobian at ``(x + c) / 2``, and ``S`` is the interval Jacobian over ``(X + c) / 2``, half
+as wide as the Jacobian over ``X`` (the mean-value form).  ``M`` is the weighted least-squares
+inverse at the midpoint, each pair weighted by 1 / width^2 (the wide ranges of unmeasured pairs
+then hardly enter ``M F(c)``; with 1 / width they did, and the step contracted only linearly
+near a solution of exact data), so over-determined systems use every pair.  All interval
+products are midpoint-radius with the rounding error of each dot product added (Rump 1999), so
+the enclosure is rigorous.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from locsolve.bounds import kernel
 from locsolve.bounds.interval import abs_mul, mid_rad, mul_real_interval, square_iv, widen
 from locsolve.bounds.projection import axes_of, project
 from locsolve.numerics import ATOL, MIN_AXIS, SLACK, U, crossed
@@ -47,6 +53,25 @@ class NewtonStep:
 def _axis_index(m: int, a: int | np.integer, b: int | np.integer) -> int:
     aa, bb, _ = axes_of(m)
     return int(np.flatnonzero((aa == min(a, b)) & (bb == max(a, b)))[0])
+
+
+def project_axis(lo, hi, a: int, b: int):
+    """``projection.project`` of one box along its one axis (a, b), a < b:
+    ``(child_lo, child_hi, (t_lo, t_hi), (D_lo, D_hi))``, the child (m-1) x (m-1) (point 0 the
+    merged a = b, then the other points in order), the other points' t_i and the axis length.
+    The compiled kernel's ``project`` where it is built (bitwise the same, without numpy's
+    overhead on one small box: ``tests/test_sweep_order.py``), else numpy's."""
+    m = lo.shape[0]
+    if kernel.compiled is not None:
+        clo, chi = np.empty((m - 1, m - 1)), np.empty((m - 1, m - 1))
+        t = np.empty((2, m - 2))
+        _, _, Dl, Dh = kernel.compiled.project(
+            np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64),
+            int(a), int(b), kernel.CONSTANTS, clo, chi, t)
+        return clo, chi, (t[0], t[1]), (Dl, Dh)
+    c1, c2, info = project(lo[None], hi[None], sel=np.array([_axis_index(m, a, b)]))
+    return (c1[0], c2[0], (info.T[0][0, 0], info.T[1][0, 0]),
+            (float(info.D[0][0, 0]), float(info.D[1][0, 0])))
 
 
 def y_sides(abs_lo, abs_hi, ref_lo, ref_hi, s_lo, s_hi):
@@ -79,14 +104,13 @@ def coordinate_box(lo, hi, q: int):
         return None
     Xlo, Xhi = np.zeros((n, q)), np.zeros((n, q))
     free = np.zeros((n, q), dtype=bool)
-    c1, c2, info = project(lo[None], hi[None], sel=np.array([_axis_index(n, a, b)]))
+    # the plane (3-D) or line (2-D) orthogonal to ab
+    child_lo, child_hi, T, (Dl, Dh) = project_axis(lo, hi, int(a), int(b))
     others = axes_of(n)[2][_axis_index(n, a, b)]
-    Dl, Dh = info.D[0][0, 0], info.D[1][0, 0]
     Xlo[b, 0], Xhi[b, 0] = Dl, Dh
     free[b, 0] = True
-    Xlo[others, 0], Xhi[others, 0] = info.T[0][0, 0], info.T[1][0, 0]
+    Xlo[others, 0], Xhi[others, 0] = T
     free[others, 0] = True
-    child_lo, child_hi = c1[0], c2[0]  # the plane (3-D) or line (2-D) orthogonal to ab
     if q == 2:
         c = _last_axis(child_lo, child_hi, others, Xlo, Xhi, free, axis=1)
         return Xlo, Xhi, free, (int(a), int(b), c)
@@ -96,14 +120,14 @@ def coordinate_box(lo, hi, q: int):
     if np.sqrt(max(H[k - 1], 0.0)) <= MIN_AXIS:
         return None
     m1 = child_lo.shape[0]
-    g1, g2, info2 = project(child_lo[None], child_hi[None], sel=np.array([_axis_index(m1, 0, k)]))
+    g1, g2, T2, D2 = project_axis(child_lo, child_hi, 0, k)
     others2 = axes_of(m1)[2][_axis_index(m1, 0, k)]  # child indices, 1.. (0 is ab)
     c = others[k - 1]
-    Xlo[c, 1], Xhi[c, 1] = info2.D[0][0, 0], info2.D[1][0, 0]
+    Xlo[c, 1], Xhi[c, 1] = D2
     free[c, 1] = True
-    Xlo[others[others2 - 1], 1], Xhi[others[others2 - 1], 1] = info2.T[0][0, 0], info2.T[1][0, 0]
+    Xlo[others[others2 - 1], 1], Xhi[others[others2 - 1], 1] = T2
     free[others[others2 - 1], 1] = True
-    d = _last_axis(g1[0], g2[0], others[others2 - 1], Xlo, Xhi, free, axis=2)
+    d = _last_axis(g1, g2, others[others2 - 1], Xlo, Xhi, free, axis=2)
     return Xlo, Xhi, free, (int(a), int(b), int(c), d)
 
 
@@ -129,9 +153,10 @@ def _last_axis(line_lo, line_hi, points, Xlo, Xhi, free, *, axis: int) -> int | 
 
 
 def _operator(Xlo, Xhi, q: int, iu, ju, S_lo, S_hi, w, cols):
-    """The Krawczyk operator ``K = c - M F(c) + (I - M J(X)) (X - c)`` over the coordinate box
-    (its free coordinates ``cols``), enclosed with every rounding: ``(K_lo, K_hi)``, or None
-    where the weighted midpoint system is singular."""
+    """The Krawczyk operator ``K = c - M F(c) + (I - M S) (X - c)`` over the coordinate box
+    (its free coordinates ``cols``), with ``S`` the slopes of F between c and X (the Jacobian
+    over ``(X + c) / 2``), enclosed with every rounding: ``(K_lo, K_hi)``, or None where the
+    weighted midpoint system is singular."""
     n = Xlo.shape[0]
     k = len(cols)
     c = 0.5 * (Xlo + Xhi)
@@ -155,10 +180,16 @@ def _operator(Xlo, Xhi, q: int, iu, ju, S_lo, S_hi, w, cols):
         return None
     if not np.isfinite(M).all():
         return None
-    # interval Jacobian over X: 2 (X_i - X_j) per coordinate, as midpoint-radius
-    # (outward: a difference rounds by u of its value, more than the radius covers)
-    DX_lo = np.nextafter(Xlo[iu] - Xhi[ju], -np.inf)
-    DX_hi = np.nextafter(Xhi[iu] - Xlo[ju], np.inf)
+    # the slope of the quadratic F between c and any x of X is exactly the Jacobian at their
+    # midpoint, s(x) - s(c) = J((x + c) / 2) (x - c): so J over Y = (X + c) / 2, half as wide
+    # as X (Y's bounds one ulp outward: the sum rounds by half an ulp, the halving is exact
+    # or, subnormal, rounds by half of the smallest one)
+    Ylo = np.nextafter(0.5 * (Xlo + c), -np.inf)
+    Yhi = np.nextafter(0.5 * (Xhi + c), np.inf)
+    # 2 (Y_i - Y_j) per coordinate, as midpoint-radius (outward: a difference rounds by u of
+    # its value, more than the radius covers)
+    DX_lo = np.nextafter(Ylo[iu] - Yhi[ju], -np.inf)
+    DX_hi = np.nextafter(Yhi[iu] - Ylo[ju], np.inf)
     Dc, Dr = mid_rad(2.0 * DX_lo, 2.0 * DX_hi)
     Jc = np.zeros((len(iu), n, q))
     Jr = np.zeros((len(iu), n, q))
@@ -166,7 +197,7 @@ def _operator(Xlo, Xhi, q: int, iu, ju, S_lo, S_hi, w, cols):
     Jc[rows, ju], Jr[rows, ju] = -Dc, Dr
     Jc = Jc.reshape(len(iu), n * q)[:, cols]
     Jr = Jr.reshape(len(iu), n * q)[:, cols]
-    # R = I - M J(X)
+    # R = I - M S
     Rc, Rr = mul_real_interval(M, Jc, Jr)
     Rc = np.eye(k) - Rc
     Rr = (Rr + 4.0 * U * np.abs(Rc)) * (1.0 + 4.0 * U)
@@ -195,8 +226,10 @@ def krawczyk(lo, hi, q: int, *, iterations: int = 4, weight_floor: float = 1e-12
     n = lo.shape[0]
     iu, ju = np.triu_indices(n, 1)
     S_lo, S_hi = lo[iu, ju], hi[iu, ju]
-    # weight each pair by its precision: the narrow (measured) ranges carry the system
-    w = 1.0 / (S_hi - S_lo + weight_floor)
+    # weight each pair by its precision, 1 / width^2 (as the inverse variance of a
+    # least-squares fit): the narrow (measured) ranges carry the system, and the wide ones of
+    # unmeasured pairs add next to nothing to the radius of M F(c)
+    w = 1.0 / (S_hi - S_lo + weight_floor) ** 2
     cols = np.flatnonzero(free.ravel())
     inside = False
     steps = 0
