@@ -27,14 +27,15 @@ from locsolve.embed import squared_distances
 from locsolve.executors import executor
 from locsolve.generate import framework
 from test_bnp_soundness import inside, random_problem
-from test_sweep_kernel import assert_same, draw
+from test_sweep_kernel import assert_same, built, draw  # noqa: F401  (built: a fixture)
 
 try:
     from locsolve.bounds import _sweep
 except ImportError:  # reported by test_sweep_kernel.test_kernel_is_built
     _sweep = None
 
-needs_kernel = pytest.mark.skipif(_sweep is None, reason="locsolve.bounds._sweep not built")
+# the kernel's tests fail, not skip, where pip could not build it (test_sweep_kernel.built)
+needs_kernel = pytest.mark.usefixtures("built")
 
 
 def _compiled(plan, lo, hi, part):
