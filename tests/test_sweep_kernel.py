@@ -75,13 +75,37 @@ def isa(request):
     _sweep.set_isa(prev)
 
 
-def compiled_sweep(plan, lo, hi, part):
+def compiled_sweep(plan, lo, hi, part, ordered: bool = False):
     ptr, ent = plan.sign_table()
     out_lo, out_hi = np.empty_like(lo), np.empty_like(hi)
+    extra = (None, 1) if ordered else ()  # no chosen pivots, Gauss-Seidel order
     empty = _sweep.sweep(np.ascontiguousarray(lo), np.ascontiguousarray(hi), out_lo, out_hi,
                          plan.levels, plan.mode == "monotone", plan.axes(part), ptr, ent,
-                         kernel.CONSTANTS)
+                         kernel.CONSTANTS, *extra)
     return out_lo, out_hi, empty
+
+
+def compare_sweeps(plan, lo, hi, seed: int, steps: int, ordered: bool = False) -> int:
+    """``steps`` sweeps from ``lo, hi``, compiled against numpy, each from numpy's result (an
+    emptied box ends them), then three random sub-boxes of the last box (many empty somewhere
+    inside): every result bit for bit the same.  Returns how many emptied."""
+    emptied = 0
+    rng = np.random.default_rng(seed)
+    for step in range(steps):
+        want = sweep_numpy(plan, lo, hi, part=step, ordered=ordered)
+        assert_same(compiled_sweep(plan, lo, hi, step, ordered), want, f"seed {seed} step {step}")
+        if want[2]:
+            emptied += 1
+            break
+        lo, hi = want[0], want[1]
+    for rep in range(3):
+        u, v = rng.random(lo.shape), rng.random(lo.shape)
+        u, v = np.triu(u, 1) + np.triu(u, 1).T, np.triu(v, 1) + np.triu(v, 1).T
+        a, b = lo + (hi - lo) * np.minimum(u, v), lo + (hi - lo) * np.maximum(u, v)
+        want = sweep_numpy(plan, a, b, part=rep, ordered=ordered)
+        emptied += bool(want[2])
+        assert_same(compiled_sweep(plan, a, b, rep, ordered), want, f"seed {seed} sub-box {rep}")
+    return emptied
 
 
 def assert_same(got, want, what):
@@ -140,22 +164,7 @@ def test_compiled_sweep_is_bitwise_numpy(q, mode, subset, isa):
         if not ok:
             continue
         plan = make_plan(n, q, orientations, mode=mode, axes_per_sweep=subset, seed=seed)
-        rng = np.random.default_rng(seed)
-        for step in range(8):
-            want = sweep_numpy(plan, lo, hi, part=step)
-            assert_same(compiled_sweep(plan, lo, hi, step), want, f"seed {seed} step {step}")
-            if want[2]:
-                emptied += 1
-                break
-            lo, hi = want[0], want[1]
-        # arbitrary sub-boxes of the last box: many are empty somewhere inside
-        for rep in range(3):
-            u, v = rng.random(lo.shape), rng.random(lo.shape)
-            u, v = np.triu(u, 1) + np.triu(u, 1).T, np.triu(v, 1) + np.triu(v, 1).T
-            a, b = lo + (hi - lo) * np.minimum(u, v), lo + (hi - lo) * np.maximum(u, v)
-            want = sweep_numpy(plan, a, b, part=rep)
-            emptied += bool(want[2])
-            assert_same(compiled_sweep(plan, a, b, rep), want, f"seed {seed} sub-box {rep}")
+        emptied += compare_sweeps(plan, lo, hi, seed, steps=8)
     assert emptied >= 5, emptied  # the emptiness paths ran too
 
 

@@ -19,7 +19,7 @@ import pytest
 from locsolve.bnp import solve
 from locsolve.bnp.split import split_solve
 from locsolve.bounds import kernel
-from locsolve.bounds.contract import contract, make_plan, sweep, sweep_numpy
+from locsolve.bounds.contract import contract, make_plan, sweep
 from locsolve.bounds.newton import coordinate_box, krawczyk, project_axis
 from locsolve.bounds.projection import axes_of, project
 from locsolve.bounds.smoothing import smooth
@@ -27,7 +27,7 @@ from locsolve.embed import squared_distances
 from locsolve.executors import executor
 from locsolve.generate import framework
 from test_bnp_soundness import inside, random_problem
-from test_sweep_kernel import assert_same, built, draw  # noqa: F401  (built: a fixture)
+from test_sweep_kernel import built, compare_sweeps, draw  # noqa: F401  (built: a fixture)
 
 try:
     from locsolve.bounds import _sweep
@@ -36,15 +36,6 @@ except ImportError:  # reported by test_sweep_kernel.test_kernel_is_built
 
 # the kernel's tests fail, not skip, where pip could not build it (test_sweep_kernel.built)
 needs_kernel = pytest.mark.usefixtures("built")
-
-
-def _compiled(plan, lo, hi, part):
-    ptr, ent = plan.sign_table()
-    out_lo, out_hi = np.empty_like(lo), np.empty_like(hi)
-    empty = _sweep.sweep(np.ascontiguousarray(lo), np.ascontiguousarray(hi), out_lo, out_hi,
-                         plan.levels, plan.mode == "monotone", plan.axes(part), ptr, ent,
-                         kernel.CONSTANTS, None, 1)
-    return out_lo, out_hi, empty
 
 
 @needs_kernel
@@ -60,21 +51,7 @@ def test_ordered_sweep_is_bitwise_numpy(q, mode, subset):
         if not ok:
             continue
         plan = make_plan(n, q, orientations, mode=mode, axes_per_sweep=subset, seed=seed)
-        rng = np.random.default_rng(seed)
-        for step in range(6):
-            want = sweep_numpy(plan, lo, hi, part=step, ordered=True)
-            assert_same(_compiled(plan, lo, hi, step), want, f"seed {seed} step {step}")
-            if want[2]:
-                emptied += 1
-                break
-            lo, hi = want[0], want[1]
-        for rep in range(3):
-            u, v = rng.random(lo.shape), rng.random(lo.shape)
-            u, v = np.triu(u, 1) + np.triu(u, 1).T, np.triu(v, 1) + np.triu(v, 1).T
-            a, b = lo + (hi - lo) * np.minimum(u, v), lo + (hi - lo) * np.maximum(u, v)
-            want = sweep_numpy(plan, a, b, part=rep, ordered=True)
-            emptied += bool(want[2])
-            assert_same(_compiled(plan, a, b, rep), want, f"seed {seed} sub-box {rep}")
+        emptied += compare_sweeps(plan, lo, hi, seed, steps=6, ordered=True)
     assert emptied >= 5, emptied
 
 

@@ -36,6 +36,7 @@ from locsolve.bounds.interval import (
     iv_sub,
     up,
 )
+from locsolve.bounds.newton import coordinate_box
 from locsolve.numerics import REL, SLACK
 
 
@@ -132,8 +133,6 @@ class Turns:
         self.signs = np.asarray(signs, dtype=np.intp)
 
     def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
-        from locsolve.bounds.newton import coordinate_box
-
         box = coordinate_box(lower, upper, 2)
         if box is None:
             return Step(lower, upper, False, applied=False)
