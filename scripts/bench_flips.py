@@ -10,7 +10,10 @@ each case: the flips (locsolve.flips), the solve's status, solutions, proven one
 seconds (the flip analysis's share too), and for the truth and each of its 2^k flip twins
 (built here by reflecting the moving points through the hinge's line or plane, not by the
 solver) the solutions whose box holds it.  ``distinct`` says whether the truth and each twin
-can be assigned different solutions.  Each case runs in its own process.
+can be assigned different solutions.  The networks of :data:`MANY` (points of ``dimension``
+neighbours on a rigid core: 2^9 and 2^12 twins) are solved twice, with the default
+``flip_limit`` (each flip pinned, each solution standing for its twins) and with one above
+their twins (enumerated).  Each case runs in its own process.
 """
 
 from __future__ import annotations
@@ -88,6 +91,51 @@ def one(name: str, time_limit: float) -> dict:
             "seconds": seconds, "twins_in": where, "distinct": distinct}
 
 
+#: networks of many flips (tests/flip_cases.py: a generated core and points of ``dimension``
+#: neighbours on it): (dimension, core points, leaves, radius, seed), solved with the default
+#: flip_limit (pinned) and with a limit above their twins (enumerated)
+MANY = {
+    "2d-31-nine-leaves": (2, 22, 9, 0.45, 1),
+    "2d-60-twelve-leaves": (2, 48, 12, 0.3, 2),
+}
+
+
+def one_many(name: str, time_limit: float) -> dict:
+    """A network of :data:`MANY`: pinned and enumerated, and whether the truth's twin that
+    keeps every pin (our reflections) is in a solution of the pinned search."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    from flip_cases import with_leaves
+    from locsolve.bnp import solve
+    from locsolve.report import count_phrase, summary
+
+    q, core, leaves, radius, seed = MANY[name]
+    p = with_leaves(core, leaves, q, radius=radius, seed=seed)
+    row: dict = {"case": name, "dim": q, "n": p.n, "pairs": int(p.measured.sum() // 2)}
+    for mode, limit in (("pinned", 256), ("enumerated", 2 ** (leaves + 1))):
+        t0 = time.perf_counter()
+        r = solve(p, time_limit=time_limit, flip_limit=limit)
+        C = p.truth
+        for x in r.pins:
+            if _side(C, x) < 0:
+                f = r.ambiguities[x.flip]
+                C = reflect_own(C, f.hinge, f.points)
+        s = ((C[:, None] - C[None]) ** 2).sum(-1)
+        pad = 1e-9 * (1.0 + s)
+        held = any(((s >= S.lower - pad) & (s <= S.upper + pad)).all() for S in r.solutions)
+        row[mode] = {"status": str(r.status), "solutions": len(r.solutions), "twins": r.twins,
+                     "pins_proven": sum(r.pins_proven), "pins": len(r.pins),
+                     "boxes": r.stats.boxes_total, "seconds": time.perf_counter() - t0,
+                     "count": count_phrase(summary(r)), "truth_twin_held": held}
+    return row
+
+
+def _side(X: np.ndarray, pin) -> float:
+    H = X[list(pin.hinge)]
+    E = (H[1:] - H[0]).T
+    det = [np.linalg.det(np.column_stack([E, X[v] - H[0]])) for v in (pin.moving, pin.rest)]
+    return float(np.sign(det[0] * det[1]))
+
+
 def _assignable(where: list[list[int]]) -> bool:
     """Whether each configuration can be given its own solution (a matching, by brute force:
     at most 2^k <= 16 configurations here)."""
@@ -106,9 +154,10 @@ def main() -> None:
     ap.add_argument("--only", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.only:
-        print(json.dumps(one(args.only, args.time_limit)))
+        run = one_many if args.only in MANY else one
+        print(json.dumps(run(args.only, args.time_limit)))
         return
-    names = list(CASES) if args.cases == "all" else args.cases.split(",")
+    names = list(CASES) + list(MANY) if args.cases == "all" else args.cases.split(",")
     rows = []
     for name in names:
         out = subprocess.run([sys.executable, __file__, "--only", name, "--time-limit",

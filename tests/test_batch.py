@@ -70,7 +70,8 @@ def test_cli_batch_reports_bad_file_and_writes_the_others(tmp_path, files):
     assert [r["status"] for r in rows] == ["complete", "complete", "error", "infeasible"]
     for r in rows:
         assert set(r) == {"file", "problem", "status", "solutions", "solutions_proven",
-                          "components", "boxes", "seconds", "result", "error"}
+                          "twins_per_solution", "components", "boxes", "seconds", "result",
+                          "error"}
     assert rows[1]["solutions"] == 8 and rows[2]["result"] is None
     assert rows[1]["solutions_proven"] == 8  # robots6-free: 8 boxes within their widths
 

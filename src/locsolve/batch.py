@@ -120,7 +120,8 @@ class BatchStop:
 
 def _row(path: str, **values) -> dict[str, Any]:
     row: dict[str, Any] = {"file": path, "problem": Path(path).stem, "status": None,
-                           "solutions": None, "solutions_proven": None, "components": None,
+                           "solutions": None, "solutions_proven": None, "twins_per_solution": None,
+                           "components": None,
                            "boxes": None, "seconds": None, "result": None, "error": None}
     row.update(values)
     return row
@@ -149,6 +150,8 @@ def solve_one(task: tuple) -> dict[str, Any]:
         return _row(path, status=str(Status.ERROR), error=str(err))
     return _row(path, status=str(r.status), solutions=len(r.solutions),
                 solutions_proven=sum(s.single for s in r.solutions),
+                # with pinned flips: how many configurations each solution stands for
+                twins_per_solution=r.twins,
                 # solved by rigid components: the count of each solved one (None otherwise)
                 components=(None if r.components is None else
                             [len(c.solutions) for c in r.components if c.solved]),

@@ -26,6 +26,8 @@ import numpy as np
 #: in 3-D, every pair of points seeds the hinge search up to this many points (above, the
 #: pairs within two hops: C(n, 2) cut-vertex searches cost about 1 s at 80 points)
 ALL_PAIRS_UP_TO = 60
+#: points of each side of a flip tried for its pin (:func:`pins`), nearest the hinge first
+CANDIDATES = 16
 
 
 @dataclass(frozen=True)
@@ -251,3 +253,82 @@ def simplices(flips: list[Flip], measured: np.ndarray, per_side: int = 3) -> np.
     if not flips:
         return np.zeros((0, 0), dtype=np.intp)
     return np.concatenate([a for f in flips for a in flip_simplices(f, measured, per_side)])
+
+
+@dataclass(frozen=True)
+class Pin:
+    """An orientation sign that holds one flip (``flip``, an index into the flips) on one
+    side: ``moving`` (a point of the flip's side) and ``rest`` (a point of the other side)
+    on the same side of the hyperplane of ``hinge``.  Its flip's reflection moves ``moving``
+    alone of the pin's points, so it turns the pin over; every other pinned flip moves all
+    of the pin's points or none (:func:`pins`), so it keeps it."""
+
+    flip: int
+    hinge: tuple[int, ...]
+    moving: int
+    rest: int
+
+    @property
+    def points(self) -> tuple[int, ...]:
+        """The hinge, then the moving point and the rest point (a row of the pin test)."""
+        return self.hinge + (self.moving, self.rest)
+
+
+def height(s: np.ndarray, hinge, v: int) -> float:
+    """The distance of point ``v`` from the hyperplane of ``hinge``, from squared distances
+    ``s`` (a Gram matrix about the hinge's first point; 0 where they do not span it)."""
+    pts = list(hinge[1:]) + [v]
+    o = hinge[0]
+    G = 0.5 * (s[o, pts][:, None] + s[o, pts][None, :] - s[np.ix_(pts, pts)])
+    base = float(np.linalg.det(G[:-1, :-1])) if len(pts) > 1 else 1.0
+    if base <= 0.0:
+        return 0.0
+    return float(np.sqrt(max(float(np.linalg.det(G)) / base, 0.0)))
+
+
+def pins(flips: list[Flip], measured: np.ndarray, s: np.ndarray | None = None
+         ) -> tuple[Pin, ...] | None:
+    """One :class:`Pin` per flip such that no other flip's reflection moves some of a pin's
+    points but not all (each pin's points lie in one flip's moving side and hinge, or in its
+    rest and hinge), or None where some flip has no such pin (flips that move one another's
+    hinges).  Then each configuration of the data turns into exactly one that keeps every
+    pin by reflecting the flips whose pins it breaks, in any fixed order: the configurations
+    are those that keep the pins and their 2^k flip twins.
+
+    Of the candidates, first the points measured to most of the hinge, then (``s``: squared
+    distances, estimates) the farthest from its hyperplane: a pin whose apexes are far off
+    it is decided by a wide box (a point nearly on the hinge's line decides nothing)."""
+    measured = np.asarray(measured, dtype=bool)
+    n = len(measured)
+    out = []
+    for k, f in enumerate(flips):
+        hinge = set(f.hinge)
+        moving = set(f.points)
+        others = [(set(g.points), set(g.hinge)) for j, g in enumerate(flips) if j != k]
+        if not _fits(hinge, others):
+            return None
+        near = [[v for v in _ranked(side, f.hinge, measured, s) if _fits(hinge | {v}, others)]
+                [:CANDIDATES] for side in (moving, set(range(n)) - moving - hinge)]
+        pin = next((Pin(k, f.hinge, m, r) for m in near[0] for r in near[1]
+                    if _fits(hinge | {m, r}, others)), None)
+        if pin is None:
+            return None
+        out.append(pin)
+    return tuple(out)
+
+
+def _fits(points: set[int], others: list[tuple[set[int], set[int]]]) -> bool:
+    """Whether each flip of ``others`` ((moving, hinge) sets) moves all of ``points`` or none:
+    they lie in its moving side and hinge, or off its moving side."""
+    return all(points <= m | h or not points & m for m, h in others)
+
+
+def _ranked(side: set[int], hinge: tuple[int, ...], measured: np.ndarray,
+            s: np.ndarray | None) -> list[int]:
+    """``side``'s points, those measured to most of the hinge first, then the farthest
+    from its hyperplane (by the squared distances ``s``, where given)."""
+    def key(v: int) -> tuple:
+        far = 0.0 if s is None else -height(s, hinge, v)
+        return (-int(measured[v, list(hinge)].sum()), far, v)
+
+    return sorted(side, key=key)

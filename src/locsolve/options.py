@@ -73,6 +73,12 @@ class Options:
         "each range is within the larger of its width and local_factor times the first-order "
         "width of the solution region there, and no second configuration apart from it is found "
         "(bnp/local.py).", cli=True)
+    flip_limit: int = _opt(
+        256, "count", "Flip twins enumerated as solution boxes: when the flips of the measured "
+        "graph (locsolve/flips.py) multiply to more configurations than this, each flip is "
+        "pinned to one side by an orientation sign of its hinge and two points (bounds/pins.py), "
+        "the search finds the configurations that keep every pin, and each is reported with "
+        "its 2^k flip twins (exact reflections) instead of searching for them.", cli=True)
     certify: bool = _opt(True, "flag", "Prove each solution (certify/certificate.py): unique for exact "
                          "data, feasible (a configuration meeting every range) otherwise.",
                          cli=True)

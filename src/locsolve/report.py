@@ -114,12 +114,25 @@ def summary(result, *, output: str | None = None) -> dict[str, Any]:
                          "hinge": [p.labels[i] for i in f.hinge],
                          "text": f.describe(p.labels)}
                         for f in getattr(result, "ambiguities", None) or []],
+        "pins": _pins(result),
+        "twins_per_solution": int(getattr(result, "twins", 1)),
         "orientations": [{"face": [p.labels[i] for i in o.face],
                           "apexes": [p.labels[i] for i in o.apexes], "sign": o.sign}
                          for o in p.orientations],
         "stats": result.stats.as_dict(),
         "components": _components(result),
     }
+
+
+def _pins(result) -> list[dict[str, Any]]:
+    """The flips pinned to one side (``Result.pins``): which flip, the hinge, the two
+    points held on one side of it, and whether the search proved it kept everywhere."""
+    labels = result.problem.labels
+    proven = list(getattr(result, "pins_proven", None) or [])
+    return [{"flip": int(x.flip), "hinge": [labels[i] for i in x.hinge],
+             "moving": labels[x.moving], "rest": labels[x.rest],
+             "proven": bool(proven[j]) if j < len(proven) else False}
+            for j, x in enumerate(getattr(result, "pins", None) or [])]
 
 
 def _rows(X) -> list | None:
@@ -144,6 +157,7 @@ def _components(result) -> list[dict[str, Any]] | None:
     labels = result.problem.labels
     return [{"points": [labels[i] for i in c.points], "status": str(c.status),
              "solved": bool(c.solved), "solutions": len(c.solutions),
+             "twins_per_solution": int(getattr(c, "twins", 1)),
              "boxes": int(c.stats.boxes_total), "stop_reason": c.stop_reason,
              # each solution of the component, in its own frame (the order of its points)
              "coordinates": [np.asarray(x.coordinates).tolist() for x in c.solutions],
@@ -161,10 +175,30 @@ def count_phrase(s: dict[str, Any]) -> str:
     if comps is not None and not sols:
         return components_phrase(s)
     regions = sum(not x.get("proof") for x in sols)
+    if s.get("pins"):
+        return pinned_phrase(s, regions)
     if not regions:
         return plural(len(sols), "solution")
     return (f"at least {plural(len(sols), 'solution')} ({len(sols) - regions} proven single, "
             f"{plural(regions, 'region')} that may hold more)")
+
+
+def pinned_phrase(s: dict[str, Any], regions: int) -> str:
+    """The count of a search with pinned flips: each solution found stands for itself and
+    its ``twins_per_solution`` flip twins (exact reflections, proven apart), e.g. ``at least
+    1024 solutions (2 found with 9 flips pinned, x 512 flip twins each; 2 regions that may
+    hold more)``; exactly that many where every solution and every pin is proven."""
+    n, twins, k = len(s["solutions"]), int(s.get("twins_per_solution") or 1), len(s["pins"])
+    proven = sum(bool(x.get("proven")) for x in s["pins"])
+    parts = [f"{n} found with {plural(k, 'flip')} pinned, x {twins} flip twins each"]
+    if proven < k:
+        parts.append(f"{plural(k - proven, 'pin')} not proven kept: "
+                     "those twins may be one region with theirs")
+    if regions:
+        parts.append(f"{plural(regions, 'region')} that may hold more")
+    exact = not regions and proven == k
+    return (f"{'' if exact else 'at least '}{plural(n * twins, 'solution')} "
+            f"({'; '.join(parts)})")
 
 
 def components_phrase(s: dict[str, Any]) -> str:
@@ -172,6 +206,9 @@ def components_phrase(s: dict[str, Any]) -> str:
     each; L09 not determined`` (each solved component's count; the points in no solved
     component, which move freely against the rest)."""
     solved = [c for c in s["components"] if c["solved"]]
+    # with pinned flips a component's solutions stand for their twins too
+    solved = [dict(c, solutions=c["solutions"] * (c.get("twins_per_solution") or 1))
+              for c in solved]
     counts = sorted({c["solutions"] for c in solved})
     if len(counts) == 1:
         each = plural(counts[0], "solution") + (" each" if len(solved) > 1 else "")
@@ -391,15 +428,25 @@ def _ambiguities(s: dict[str, Any], console: Console) -> None:
                        f"every measured range: up to {2 ** min(len(flips), 62)} "
                        "configurations unless a path joins the twins or the ranges of the "
                        "other pairs part them):", style="yellow"))
-    for f in flips[:MAX_COORDINATE_TABLES]:
-        console.print(f"  {f['text']}")
+    pinned = {x["flip"]: x for x in s.get("pins") or []}
+    for j, f in enumerate(flips[:MAX_COORDINATE_TABLES]):
+        pin = pinned.get(j)
+        console.print(f"  {f['text']}" + ("" if pin is None else
+                      f"; pinned: {pin['moving']} on {pin['rest']}'s side"
+                      + ("" if pin["proven"] else " (not proven kept)")))
     if len(flips) > MAX_COORDINATE_TABLES:
         console.print(f"  ... {len(flips) - MAX_COORDINATE_TABLES} more in --json")
+    if pinned:
+        console.print(Text(f"the solutions keep every pin; each of them and its flip twins "
+                           f"(the moving points reflected through the hinge) are "
+                           f"{s.get('twins_per_solution', 1)} configurations "
+                           "(--flip-limit: more than this many flip twins are not searched)",
+                           style="yellow"))
 
 
 def _batch_count(row: dict[str, Any]) -> str:
     """A batch row's count: ``3``, or ``>=3`` where some solution is a region that may hold
-    more (``solutions_proven`` below the count)."""
+    more (``solutions_proven`` below the count); ``1 x 512 twins`` with pinned flips."""
     n = row.get("solutions")
     if n is None:
         return ""
@@ -407,7 +454,9 @@ def _batch_count(row: dict[str, Any]) -> str:
     if parts and not n:  # solved by rigid components: each one's count
         return f"{len(parts)} parts: " + "+".join(map(str, parts))
     proven = row.get("solutions_proven")
-    return f">={n}" if proven is not None and proven < n else str(n)
+    text = f">={n}" if proven is not None and proven < n else str(n)
+    twins = row.get("twins_per_solution") or 1
+    return text if twins == 1 else f"{text} x {twins} twins"
 
 
 def render_batch(rows: list[dict[str, Any]], console: Console, *, title: str) -> None:

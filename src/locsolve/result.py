@@ -110,6 +110,8 @@ class Component:
     infeasible_points: tuple[int, ...] = ()
     #: a component of fewer than dimension + 1 points is only its measured ranges: not solved
     solved: bool = True
+    #: with pinned flips (``Result.twins``): the configurations each solution stands for
+    twins: int = 1
 
 
 @dataclass
@@ -151,6 +153,19 @@ class Result:
     #: the flips of the measured graph (locsolve/flips.py): each a cluster that reflects
     #: through a hinge keeping every measured range, so k of them allow up to 2^k solutions
     ambiguities: list = field(default_factory=list)
+    #: the flips pinned to one side (``flips.Pin``: its flip is ``ambiguities[pin.flip]``)
+    #: where they multiply to more configurations than ``flip_limit``: the solutions are
+    #: those that keep every pin, each standing for itself and its flip twins
+    pins: list = field(default_factory=list)
+    #: per pin: proven kept in every solution box of a complete search (then no
+    #: configuration flattens it, and twins that differ in it are different regions)
+    pins_proven: list[bool] = field(default_factory=list)
+
+    @property
+    def twins(self) -> int:
+        """How many configurations, proven apart, each solution stands for: 2 to the number
+        of proven pins (1 without pins)."""
+        return 2 ** sum(bool(p) for p in self.pins_proven)
 
     def determined(self) -> list[bool] | None:
         """Per point: is it in a solved component (of at least dimension + 1 points), i.e.

@@ -105,7 +105,7 @@ def solve_components(problem: Problem, setup: Setup, *, progress=None,
         left -= r.stats.boxes_total
         done[k] = Component(tuple(points), r.status, r.solutions, r.stats,
                             stop_reason=r.stop_reason, infeasible_reason=r.infeasible_reason,
-                            infeasible_points=r.infeasible_points)
+                            infeasible_points=r.infeasible_points, twins=r.twins)
         # the component's flips, in the problem's indices
         flips[k] = [Flip(points=tuple(points[i] for i in f.points),
                          hinge=tuple(points[i] for i in f.hinge)) for f in r.ambiguities]

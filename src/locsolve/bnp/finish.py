@@ -23,6 +23,7 @@ from locsolve.bnp.prepare import Setup
 from locsolve.bnp.search import PENDING, SearchRecord
 from locsolve.bounds.contract import contract
 from locsolve.bounds.newton import coordinate_box
+from locsolve.bounds.pins import Pins
 from locsolve.certify import NO, UNIQUE, Certificate, certify, gauge_solution
 from locsolve.embed import align_to_anchors, embed_box, orientation_sign, residual
 from locsolve.numerics import MERGE_FLOOR
@@ -230,7 +231,26 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
         tolerance=setup.tolerance,
         tolerances=setup.tolerances,
         ambiguities=list(setup.flips),
+        pins=list(setup.pins),
+        pins_proven=_pins_proven(setup, solutions, status),
     )
+
+
+def _pins_proven(setup: Setup, solutions: list[Solution], status: Status) -> list[bool]:
+    """Per pin (``setup.pins``): whether the complete search proved it kept in every
+    solution box (``bounds.pins.Pins.sides``).  Then no configuration of the data flattens
+    the pin's simplices: one that did would be taken by reflections of the other flips
+    (which keep its flatness) to one that keeps every pin, in some solution box.  So a
+    configuration and its twin by that flip are in different regions."""
+    if not setup.pins:
+        return []
+    if status != Status.COMPLETE or not solutions:
+        return [False] * len(setup.pins)
+    test = Pins(np.array([p.points for p in setup.pins]), setup.dimension)
+    kept = np.ones(len(setup.pins), dtype=bool)
+    for sol in solutions:
+        kept &= test.sides(sol.lower / setup.scale, sol.upper / setup.scale) > 0
+    return [bool(k) for k in kept]
 
 
 def finish_components(problem: Problem, setup: Setup, parts: list[Component],

@@ -232,11 +232,12 @@ def _plan(n: int, q: int):
     return make_plan(n, q)
 
 
-def _no_realization(lower: np.ndarray, upper: np.ndarray, q: int) -> bool:
+def _no_realization(lower: np.ndarray, upper: np.ndarray, q: int, plan=None) -> bool:
     """Whether the small box ``[lower, upper]`` is proven to hold no configuration in q
-    dimensions: every box of a branch and prune of at most :data:`FLAT_BOXES` is emptied."""
+    dimensions (of ``plan``'s orientation signs, when given): every box of a branch and
+    prune of at most :data:`FLAT_BOXES` is emptied."""
     from locsolve.bounds.contract import contract
-    plan = _plan(len(lower), q)
+    plan = _plan(len(lower), q) if plan is None else plan
     floor = 1e-12 * (1.0 + float(upper.max()))
     queue, boxes = [Box(lower.copy(), upper.copy())], 0
     while queue:

@@ -19,12 +19,19 @@ from locsolve.bnp.local import flat_free, one_solution, twin_in_box, unflattenab
 from locsolve.bounds.angle import Angles, Turns
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.contractors import Contractor
+from locsolve.bounds.pins import Pins
 from locsolve.bounds.smoothing import shortest_paths, smooth
 from locsolve.embed import upper_pairs
-from locsolve.flips import Flip, find_flips, simplices
+from locsolve.flips import Flip, Pin, find_flips, pins, simplices
 from locsolve.graph import Rigidity, is_connected, near_pairs, regions, rigidity
 from locsolve.options import Options
 from locsolve.problem import Problem
+
+#: a pin left open in a solution box is bisected on its apexes' pair down to this fraction of
+#: the pair's solution width (the twin of a flip 4 h_m h_r apart in squared distance is
+#: parted from the pinned side well within a width; a pin that stays open there may be one
+#: region with its twin, a near-flat simplex)
+PIN_SPLIT = 1.0 / 16.0
 
 
 @dataclass
@@ -76,6 +83,10 @@ class Setup:
     #: the orientation signs in use: the problem's and those its signed angles imply
     #: (``locsolve.angles.orientations``)
     orientations: tuple = ()
+    #: the flips held on one side (``flips.pins``): where the flips multiply to more than
+    #: ``options.flip_limit`` configurations, the search keeps only those that keep every pin
+    #: (the test is among ``extra``) and each solution stands for its 2^k flip twins
+    pins: tuple[Pin, ...] = ()
 
     def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None
                   ) -> tuple[np.ndarray | None, tuple | None]:
@@ -88,6 +99,30 @@ class Setup:
             return None, None
         return twin_in_box(lower, upper, q=self.dimension, measured=self.graph,
                            flips=list(self.flips), widths=self.widths, stop=stop)
+
+    def pin_verdict(self, lower: np.ndarray, upper: np.ndarray
+                    ) -> tuple[bool, tuple[int, int] | None]:
+        """For a box taken as a solution: ``(broken, pair)``.  ``broken``: some pin is proven
+        broken by every configuration of the box (``bnp.pinning.sides``), which then holds
+        only flip twins (none of the pinned search).  ``pair``: the apexes of the first pin
+        the box leaves open whose range is wider than :data:`PIN_SPLIT` of its solution
+        width, to bisect (a local-test box is wide on far pairs, the apexes' among them:
+        split there, the sides show), else None: the box stands."""
+        if not self.pins:
+            return False, None
+        from locsolve.bnp.pinning import sides
+
+        test = next(c for c in self.extra if isinstance(c, Pins))
+        found = sides(test, lower, upper)
+        if (found < 0).any():
+            return True, None
+        w = self.widths
+        for pin, side in zip(self.pins, found):
+            m, r = pin.moving, pin.rest
+            width = w[m, r] if isinstance(w, np.ndarray) else w
+            if side == 0 and upper[m, r] - lower[m, r] > PIN_SPLIT * width:
+                return False, (min(m, r), max(m, r))
+        return False, None
 
     def key_simplices(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """(k, dimension + 1) simplices that cannot flatten anywhere in the box (the hull of
@@ -289,6 +324,10 @@ def prepare(problem: Problem, options: Options) -> Setup:
     deadline = None if options.time_limit is None else time.time() + options.time_limit
     rig, pairs_rigid, flips = graph_facts(problem.measured, problem.dimension, triples,
                                           orientations, None if turned is None else turned[0])
+    pinned = pin_flips(flips, problem.measured, options.flip_limit,
+                       None if conflict is not None else 0.5 * (lo + hi))
+    if pinned:
+        extra += (Pins(np.array([p.points for p in pinned]), problem.dimension),)
     newton_slow = None
     if (options.newton and problem.n <= options.newton_points and problem.dimension in (2, 3)
             and pairs_rigid):
@@ -310,4 +349,15 @@ def prepare(problem: Problem, options: Options) -> Setup:
                  measured=problem.measured.copy() if local else None, flips=flips,
                  flip_simplices=simplices(list(flips), problem.measured) if flips else None,
                  graph=problem.measured.copy() if flips and interval else None,
-                 extra=extra, orientations=orientations)
+                 extra=extra, orientations=orientations, pins=pinned)
+
+
+def pin_flips(flips: tuple[Flip, ...], measured: np.ndarray, limit: int,
+              s: np.ndarray | None = None) -> tuple[Pin, ...]:
+    """The pins of ``flips`` (``flips.pins``) where they multiply to more than ``limit``
+    configurations, else none (the search enumerates the twins as solutions; so it does
+    where the flips cannot be pinned apart: they move one another's hinges).  ``s``: the
+    smoothed box's midpoints, to choose pins far off their hinges."""
+    if not flips or 2 ** min(len(flips), 62) <= limit:
+        return ()
+    return pins(list(flips), measured, s) or ()

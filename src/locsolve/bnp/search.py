@@ -137,6 +137,14 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
         elif not c.empty:
             point, passed, pair = setup.one_solution(c.lower, c.upper,
                                                      lambda: stop() is not None)
+        if within or passed:
+            # pinned flips (flip_limit): a box of twins only is empty here, an open pin split
+            broken, pin = setup.pin_verdict(c.lower, c.upper)
+            if broken:
+                c.empty = True
+            elif pin is not None:
+                within = passed = False
+                pair = pin
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY

@@ -337,6 +337,7 @@ def _write_components(f: h5py.File, result, q: int) -> None:
         h.attrs["infeasible_reason"] = c.infeasible_reason or ""
         h.attrs["infeasible_points"] = np.asarray(c.infeasible_points, dtype=np.int64)
         h.attrs["solved"] = bool(c.solved)
+        h.attrs["twins_per_solution"] = int(getattr(c, "twins", 1))
         p, k = len(c.points), len(c.solutions)
         h.create_dataset("points", data=np.array(c.points, dtype=np.int64))
         h.create_dataset("lower", data=np.array([s.lower for s in c.solutions]).reshape(k, p, p))
@@ -366,24 +367,36 @@ def _read_components(f) -> list[Component] | None:
                              sols, stats, stop_reason=_text(h.attrs["stop_reason"]) or None,
                              infeasible_reason=_text(h.attrs["infeasible_reason"]) or None,
                              infeasible_points=_points(h.attrs),
-                             solved=bool(h.attrs["solved"])))
+                             solved=bool(h.attrs["solved"]),
+                             twins=int(h.attrs.get("twins_per_solution", 1))))
     return out
 
 
 def _write_ambiguities(f, result) -> None:
-    """``/ambiguities/J/points`` and ``/ambiguities/J/hinge`` (labels), one group per flip."""
+    """``/ambiguities/J/points`` and ``/ambiguities/J/hinge`` (labels), one group per flip;
+    a pinned flip also ``/ambiguities/J/pin`` (its hinge, moving and rest point) with the
+    attribute ``pin_proven``, and the group the attribute ``twins_per_solution``."""
     flips = getattr(result, "ambiguities", None) or []
     if not flips:
         return
     labels = result.problem.labels
     g = f.create_group("ambiguities")
     g.attrs["count"] = len(flips)
+    g.attrs["twins_per_solution"] = int(getattr(result, "twins", 1))
+    pins = {p.flip: (p, proven) for p, proven in
+            zip(getattr(result, "pins", None) or [], getattr(result, "pins_proven", None) or [])}
+
+    def labelled(h, name, idx) -> None:
+        h.create_dataset(name, data=np.array([labels[i] for i in idx], dtype=object),
+                         shape=(len(idx),), dtype=_STR)
+
     for j, fl in enumerate(flips):
         h = g.create_group(str(j))
         for name in ("points", "hinge"):
-            idx = getattr(fl, name)
-            h.create_dataset(name, data=np.array([labels[i] for i in idx], dtype=object),
-                             shape=(len(idx),), dtype=_STR)
+            labelled(h, name, getattr(fl, name))
+        if j in pins:
+            labelled(h, "pin", pins[j][0].points)
+            h.attrs["pin_proven"] = bool(pins[j][1])
 
 
 def _read_ambiguities(f, labels) -> list:
@@ -395,6 +408,23 @@ def _read_ambiguities(f, labels) -> list:
     return [Flip(points=tuple(index[_text(x)] for x in g[str(j)]["points"][()]),
                  hinge=tuple(index[_text(x)] for x in g[str(j)]["hinge"][()]))
             for j in range(int(g.attrs["count"]))]
+
+
+def _read_pins(f, labels) -> tuple[list, list[bool]]:
+    """The pinned flips of ``/ambiguities`` (files without pins: none)."""
+    from locsolve.flips import Pin
+    if "ambiguities" not in f:
+        return [], []
+    g = f["ambiguities"]
+    index = {name: i for i, name in enumerate(labels)}
+    pins, proven = [], []
+    for j in range(int(g.attrs["count"])):
+        h = g[str(j)]
+        if "pin" in h:
+            pts = tuple(index[_text(x)] for x in h["pin"][()])
+            pins.append(Pin(j, pts[:-2], pts[-2], pts[-1]))
+            proven.append(bool(h.attrs["pin_proven"]))
+    return pins, proven
 
 
 def _result(f) -> Result:
@@ -438,6 +468,7 @@ def _result(f) -> Result:
             t["parent"][()], t["depth"][()], t["kind"][()], t["lower"][()], t["upper"][()])]
     parameters = json.loads(_text(f.attrs.get("parameters", "{}")))
     attrs = {k: (_text(v) if isinstance(v, (str, bytes)) else v) for k, v in f.attrs.items()}
+    pins, pins_proven = _read_pins(f, problem.labels)
     return Result(
         problem=problem,
         status=Status(_text(f.attrs["status"])),
@@ -457,4 +488,6 @@ def _result(f) -> Result:
         file=attrs,
         components=_read_components(f),
         ambiguities=_read_ambiguities(f, problem.labels),
+        pins=pins,
+        pins_proven=pins_proven,
     )
