@@ -61,7 +61,7 @@ STAGES = (("prepare", "prepare.py", "prepare"), ("search", "search.py", "search"
           ("finish", "finish.py", "finish"), ("estimate", "finish.py", "_estimate"),
           ("certificate", "finish.py", "_certificate"),
           ("enclosure", "uncertainty.py", "enclosure"),
-          ("sampled radius", "uncertainty.py", "sampled_radius"),
+          ("sampled radius", "sampling.py", "sampled_radius"),
           ("uncertainty (both)", "finish.py", "_uncertain"))
 
 

@@ -27,7 +27,8 @@ from locsolve.bounds.smoothing import smooth
 from locsolve.embed import embed_box, pull, squared_distances
 from locsolve.estimate import best_estimate
 from locsolve.problem import Problem
-from locsolve.uncertainty import enclosure, radius, sampled_radius
+from locsolve.sampling import sampled_radius
+from locsolve.uncertainty import enclosure, radius
 
 
 def network(n: int, dim: int, seed: int, sigma: float = 0.01, degree: float | None = None):

@@ -17,13 +17,9 @@ from locsolve.bounds.interval import down, up
 from locsolve.estimate import _signs_kept, fit_model
 from locsolve.flips import find_flips
 from locsolve.graph import is_connected, rigidity
+from locsolve.sampling import SAMPLE_BISECTIONS, _angles_kept, _box_test, _farthest_all, _sample_directions
 from locsolve.uncertainty import (
-    SAMPLE_BISECTIONS,
-    _angles_kept,
-    _box_test,
     _cell_edges,
-    _farthest_all,
-    _sample_directions,
     cell_sweep,
     initial_boxes,
     neighbour_table,

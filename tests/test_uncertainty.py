@@ -1,7 +1,8 @@
-"""Each point's uncertainty (locsolve/uncertainty.py): the enclosure holds every configuration
-of the box (randomized, 2-D and 3-D, with and without anchor sigma; without anchors in the
-gauge frame), the vectorized sweep is the plain loop's, the sampled inner bound stays below
-the outer one, and the outer one is tight enough to be read."""
+"""Each point's uncertainty (locsolve/uncertainty.py; the sampled inner bound
+locsolve/sampling.py): the enclosure holds every configuration of the box (randomized, 2-D and
+3-D, with and without anchor sigma; without anchors in the gauge frame), the vectorized sweep
+is the plain loop's, the sampled inner bound stays below the outer one, and the outer one is
+tight enough to be read."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from locsolve.bounds.smoothing import smooth
 from locsolve.embed import embed_box, squared_distances
 from locsolve.estimate import best_estimate
 from locsolve.generate import network
+from locsolve.sampling import sampled_radius
 from locsolve.uncertainty import (
     cell_sweep,
     enclosure,
@@ -24,7 +26,6 @@ from locsolve.uncertainty import (
     initial_boxes,
     neighbour_table,
     radius,
-    sampled_radius,
     sweep,
 )
 

@@ -46,7 +46,7 @@ from locsolve.levenberg import (
     _reseat,
     angle_residuals,
 )
-from locsolve.levenberg import _damping as _damping  # re-exported: locsolve.uncertainty's steps
+from locsolve.levenberg import _damping as _damping  # re-exported: locsolve.sampling's steps
 from locsolve.levenberg import _step as _step
 from locsolve.problem import Problem
 

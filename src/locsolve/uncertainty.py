@@ -1,4 +1,5 @@
-"""Each point's uncertainty over one solution: how far it can be from the estimate.
+"""Each point's uncertainty over one solution, the outer bound: how far it can be from the
+estimate in any configuration of the solution's box.
 
 Outer bound (sound): :func:`enclosure` boxes the coordinates of every configuration whose
 squared distances lie in the solution box ``[lower, upper]`` (every pair) and whose fixed
@@ -28,9 +29,8 @@ Without anchors the frame is free and the boxes would be unbounded: :func:`gauge
 the gauge-fixed coordinate box of :func:`locsolve.bounds.newton.coordinate_box` (point a at the
 origin, b on the +x axis, c, d on the positive side of the last axes).
 
-Inner bound (sampled): :func:`sampled_radius` moves the estimate along directions of the fit's
-Gaussian approximation as far as it stays a configuration of the box: how far each point was
-seen to go.
+The inner bound (configurations of the box found that far away) is
+:func:`locsolve.sampling.sampled_radius`.
 """
 
 from __future__ import annotations
@@ -40,10 +40,8 @@ from itertools import product
 
 import numpy as np
 
-from locsolve.angles import all_angles, cos_table
 from locsolve.bounds.interval import angles_possible, down, iv_angle_boxes, up
 from locsolve.embed import upper_pairs as _pairs
-from locsolve.problem import Problem
 
 #: sweeps of the contraction stop when the total width of the boxes shrinks by less than this
 GAIN = 0.01
@@ -51,9 +49,6 @@ GAIN = 0.01
 SWEEPS = 100
 #: elements of one block of the (rows, n, q) arrays of a sweep (memory: a few tens of MB)
 BLOCK = 1 << 18
-#: the sampled directions: the damping of J^T J (relative to its diagonal: the frame of a
-#: problem without anchors is free), and the bisections of the last step out to the box
-SAMPLE_DAMPING, SAMPLE_BISECTIONS = 1e-9, 10
 #: cells per axis of a point's box in :func:`cell_sweep`, by dimension
 GRID = {1: 16, 2: 8, 3: 4}
 #: each point's cells are tested against the fixed points and its this many narrowest pairs
@@ -388,236 +383,3 @@ def gauge_radius(lower, upper, q: int, X):
     Xlo, Xhi, frame = box
     r = np.max([radius(Xlo, Xhi, Z) for Z in gauge_frame(X, frame)], axis=0)
     return r, frame
-
-
-def _angles_kept(Y, table) -> bool:
-    """Whether every angle's cosine at Y is within its interval (``angles.cos_table``)."""
-    pts, c_lo, c_hi = table
-    u, v = Y[pts[:, 1]] - Y[pts[:, 0]], Y[pts[:, 2]] - Y[pts[:, 0]]
-    m = np.sqrt(np.einsum("kq,kq->k", u, u) * np.einsum("kq,kq->k", v, v))
-    if not (m > 0).all():
-        return False
-    c = np.einsum("kq,kq->k", u, v) / m
-    return bool(((c >= c_lo) & (c <= c_hi)).all())
-
-
-def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
-                   samples: int = 32, *, frame=None) -> np.ndarray:
-    """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
-    estimate over configurations of the box; 0 where none was found.
-
-    Each sample is a direction of motion from the estimate in the metric of the fit's
-    ``J^T J`` there (one factorization serves every sample): half are draws of the fit's
-    Gaussian approximation (covariance ``(J^T J)^-1``), half push one random point in a random
-    direction (``(J^T J)^-1 e``).  Along it the configuration goes as far as it stays a
-    configuration of the box (doubling, then bisection): every pair in ``[lower, upper]``
-    with no tolerance, every angle in its range (signed ones' signs: the orientation signs
-    they imply), the anchors within reach and the orientation signs kept.  In the
-    anchors' frame; without anchors in the gauge frame of :func:`gauge_radius` (``frame``: its
-    points; found from the box when None)."""
-    from locsolve.estimate import fit_model
-
-    lower = np.asarray(lower, dtype=np.float64)
-    upper = np.asarray(upper, dtype=np.float64)
-    E = np.asarray(estimate, dtype=np.float64)
-    n, q = E.shape
-    out = np.zeros(n)
-    views = None
-    if not problem.anchors:
-        if frame is None:
-            box = gauge_box(lower, upper, q)
-            if box is None:
-                return out
-            frame = box[2]
-        views = gauge_frame(E, frame)
-    fit = fit_model(problem)
-    if fit.nf == 0 or samples <= 0:
-        return out
-    D = _sample_directions(fit, E, rng, samples)
-    if D is None:
-        return out
-    meets = _box_test(problem, lower, upper, E, fit.free)
-    iu, ju = _pairs(n)
-    size = float(np.sqrt(max(float(upper[iu, ju].max(initial=0.0)), np.finfo(float).tiny)))
-    found = _farthest_all(E, fit.free, [D[:, k].reshape(-1, q) for k in range(D.shape[1])],
-                          meets, size, rng)
-    for Y in found:
-        if Y is None:
-            continue
-        if views is None:
-            d = np.linalg.norm(Y - E, axis=1)
-        else:  # both in the gauge frame: the nearer of the estimate's mirror images
-            Z = gauge_frame(Y, frame)[0]
-            d = np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0)
-        out = np.maximum(out, d)
-    return out
-
-
-def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.ndarray | None:
-    """(nf q, samples) directions of motion from E in the metric of the fit's ``J^T J``:
-    ``samples - samples // 2`` pushes of one random point in a random direction (``(J^T J)^-1
-    e``) and, where ``J^T J`` is factorized densely, ``samples // 2`` draws of the Gaussian
-    approximation (covariance ``(J^T J)^-1``); None where it is singular."""
-    from locsolve.estimate import DENSE_LIMIT, _damping, _step
-
-    q = fit.q
-    _, _, parts, blocks = fit.system(E)
-    diag = _damping(blocks)
-    N = fit.nf * q
-    pushes = samples - samples // 2
-    RHS = np.zeros((N, pushes))
-    who = rng.choice(fit.nf, size=pushes)
-    e = rng.normal(size=(pushes, q))
-    for k in range(pushes):
-        RHS[who[k] * q:(who[k] + 1) * q, k] = e[k] / np.linalg.norm(e[k])
-    A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
-    if A is None:  # conjugate gradients, pushes only
-        return np.column_stack([_step(fit, parts, blocks, diag, -RHS[:, k].reshape(-1, q),
-                                      SAMPLE_DAMPING).ravel() for k in range(pushes)])
-    A = A + np.diag(SAMPLE_DAMPING * diag.ravel())
-    try:
-        C = np.linalg.cholesky(A)  # A = C C^T: C^-T z is a draw of N(0, A^-1)
-        D = np.linalg.solve(A, RHS)
-        draws = np.linalg.solve(C.T, rng.normal(size=(N, samples // 2)))
-    except np.linalg.LinAlgError:
-        return None
-    return np.hstack([D, draws])
-
-
-def _box_test(problem: Problem, lower, upper, base=None, moving=None):
-    """``meets(Ys)``: for each configuration of ``Ys`` (m, n, q), whether it is one of the
-    box: every pair in ``[lower, upper]`` with no tolerance, the orientation signs kept,
-    every angle in its range and the anchors within reach ((m,) bool; the pairs and anchors
-    tested for all at once, the signs and angles of those that pass one by one).
-
-    With ``base`` (n, q) and ``moving`` (indices): every configuration tested is ``base``
-    outside the points ``moving``, so the pairs and anchors of the others are tested once, on
-    ``base`` (the same numbers, the same verdict), and only those of a moving point each time."""
-    from locsolve.anchors import reach
-    from locsolve.estimate import _signs_kept
-
-    n, q = lower.shape[0], problem.dimension
-    iu, ju = _pairs(n)
-    held = np.array(sorted(problem.anchors), dtype=np.intp)  # anchors, their positions, reach
-    at_anchor = np.array([problem.anchors[i] for i in held], dtype=np.float64).reshape(-1, q)
-    reaches = np.array([reach(problem, i) for i in held], dtype=np.float64)
-    angles = all_angles(problem)
-    table = cos_table(angles) if angles else None
-    signed = any(o.sign != 0 for o in problem.orientations)
-    still = True  # the verdict on what does not move
-    if base is not None and moving is not None:
-        move = np.zeros(n, dtype=bool)
-        move[np.asarray(moving, dtype=np.intp)] = True
-        pair_moves, held_moves = move[iu] | move[ju], move[held]
-        B = np.asarray(base, dtype=np.float64)[None]
-        still = bool(_pairs_meet(B, iu[~pair_moves], ju[~pair_moves],
-                                 lower[iu[~pair_moves], ju[~pair_moves]],
-                                 upper[iu[~pair_moves], ju[~pair_moves]], q)[0]
-                     and _anchors_meet(B, held[~held_moves], at_anchor[~held_moves],
-                                       reaches[~held_moves], q)[0])
-        iu, ju = iu[pair_moves], ju[pair_moves]
-        held, at_anchor, reaches = held[held_moves], at_anchor[held_moves], reaches[held_moves]
-    L, U = lower[iu, ju], upper[iu, ju]
-
-    def meets(Ys):
-        m = Ys.shape[0]
-        if m == 0 or not still:
-            return np.zeros(m, dtype=bool)
-        ok = _pairs_meet(Ys, iu, ju, L, U, q) & _anchors_meet(Ys, held, at_anchor, reaches, q)
-        if signed or table is not None:
-            for j in np.flatnonzero(ok):
-                if (signed and not _signs_kept(problem, Ys[j])) or (
-                        table is not None and not _angles_kept(Ys[j], table)):
-                    ok[j] = False
-        return ok
-
-    return meets
-
-
-def _pairs_meet(Ys, iu, ju, L, U, q: int) -> np.ndarray:
-    """(m,) whether each configuration of Ys (m, n, q) has the squared distance of every pair
-    (iu, ju) in its range ``[L, U]`` (no tolerance)."""
-    m = Ys.shape[0]
-    if len(iu) == 0:
-        return np.ones(m, dtype=bool)
-    d = (Ys[:, iu] - Ys[:, ju]).reshape(-1, q)
-    s = np.einsum("pk,pk->p", d, d).reshape(m, -1)
-    return ((s >= L) & (s <= U)).all(axis=1)
-
-
-def _anchors_meet(Ys, held, at_anchor, reaches, q: int) -> np.ndarray:
-    """(m,) whether each configuration of Ys keeps the anchors ``held`` within reach of their
-    places."""
-    m = Ys.shape[0]
-    if len(held) == 0:
-        return np.ones(m, dtype=bool)
-    off = (Ys[:, held] - at_anchor).reshape(-1, q)
-    return (np.sqrt(np.einsum("pk,pk->p", off, off)).reshape(m, -1) <= reaches).all(axis=1)
-
-
-def _farthest(E, free, h, meets, size: float, rng: np.random.Generator):
-    """The configuration farthest along ``E + alpha h`` (h moves the points ``free``, a random
-    sign) that :func:`_box_test`'s ``meets`` accepts: doubling from a millionth of the scale,
-    then :data:`SAMPLE_BISECTIONS` bisections; None where not even the first step is."""
-    return _farthest_all(E, free, [h], meets, size, rng)[0]
-
-
-#: the most doublings of a walk (from the least float step to overflow: more never happen)
-_DOUBLINGS = 2100
-
-
-def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> list:
-    """:func:`_farthest` of each direction of ``hs`` in turn (the same signs drawn from
-    ``rng`` in the same order, the same steps tested, the same configurations returned),
-    walked together: every doubling of every walk tested at once (the first that fails ends
-    a walk, as one by one), then each bisection of all walks at once."""
-    E = np.asarray(E, dtype=np.float64)
-    walks = []  # (index, h, top, first step)
-    out: list = [None] * len(hs)
-    for k, h in enumerate(hs):
-        top = float(np.abs(h).max())
-        if not (np.isfinite(h).all() and top > 0):
-            continue  # no sign drawn: as one by one
-        sign = 1.0 if rng.random() < 0.5 else -1.0
-        walks.append((k, h, top, sign * 1e-6 * size / top))  # a millionth of the scale
-    if not walks:
-        return out
-    H = np.array([w[1] for w in walks], dtype=np.float64)  # (walks, nf, q)
-    base = E[free]
-
-    def at(alphas, which):
-        """``E`` with ``Y[free] += alpha * h`` for each step ``alpha`` of walk ``which``:
-        the same elementwise operations, every configuration at once."""
-        Ys = np.repeat(E[None], len(alphas), axis=0)
-        Ys[:, free] = base[None] + np.asarray(alphas, dtype=np.float64)[:, None, None] * H[which]
-        return Ys
-
-    # the doublings: hi, 2 hi, 4 hi, ... while below the scale, each tested
-    steps: list[tuple[list[float], float]] = []
-    for _, _, top, step in walks:
-        chain: list[float] = []
-        while abs(step) * top < size and len(chain) < _DOUBLINGS:
-            chain.append(step)
-            step = 2.0 * step
-        steps.append((chain, step))
-    counts = [len(chain) for chain, _ in steps]
-    passed = meets(at([a for chain, _ in steps for a in chain],
-                      np.repeat(np.arange(len(walks)), counts)))
-    lo, hi = np.zeros(len(walks)), np.zeros(len(walks))
-    start = 0
-    for j, (chain, last) in enumerate(steps):
-        ok = passed[start:start + len(chain)]
-        start += len(chain)
-        first = len(chain) if ok.all() else int(np.argmin(ok))  # the first that fails
-        lo[j] = 0.0 if first == 0 else chain[first - 1]
-        hi[j] = chain[first] if first < len(chain) else last
-    every = np.arange(len(walks))
-    for _ in range(SAMPLE_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        ok = meets(at(mid, every))
-        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    Ys = at(lo, every)
-    for j, w in enumerate(walks):
-        if lo[j] != 0.0:
-            out[w[0]] = Ys[j]
-    return out

@@ -413,7 +413,7 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
     """The estimate in the frame of the solution's coordinates, and each point's radius: in
     the anchors' frame with anchors (:func:`locsolve.uncertainty.enclosure`), else in the
     gauge frame of :func:`locsolve.uncertainty.gauge_radius`."""
-    from locsolve import uncertainty
+    from locsolve import sampling, uncertainty
     from locsolve.anchors import reach
     from locsolve.angles import all_angles, cos_table
     from locsolve.embed import kabsch
@@ -441,7 +441,7 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
     if sol.radius is not None and problem.n <= INNER_POINTS and (
             setup.deadline is None or time.time() < setup.deadline):
         rng = np.random.default_rng(setup.options.seed)
-        sol.radius_inner = uncertainty.sampled_radius(
+        sol.radius_inner = sampling.sampled_radius(
             problem, sol.lower, sol.upper, E, rng, samples=INNER_SAMPLES,
             frame=sol.radius_frame or None)
 
