@@ -1,5 +1,6 @@
 """Wording of the messages a new user meets: the size limit states the figures of the problem's
-dimension, install hints use the README's form for a clone, a missing dask names --scheduler."""
+dimension, install hints use the README's form for a clone, a missing dask names --scheduler,
+a bad solver option reads the same from Python, a problem file and the command line."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from click.testing import CliRunner
 
 from locsolve.bnp.limits import MAX_POINTS, MAX_SWEEP_ENTRIES, max_points, sweep_entries
 from locsolve.cli import main
-from locsolve.options import Options
+from locsolve.errors import OptionError
+from locsolve.options import Options, check
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -72,4 +74,34 @@ def test_missing_dask_is_an_option_error_of_scheduler(tmp_path, monkeypatch):
     assert result.exit_code == 2
     (line,) = result.stderr.splitlines()
     assert line.startswith("--scheduler: needs dask.distributed: pip install ")
+    assert not (tmp_path / "x.h5").exists()
+
+
+@pytest.mark.parametrize("name, text, flag, message", [
+    ("max_boxes", "0", "--max-boxes", "must be at least 1, got 0"),
+    ("stall", "1.5", "--stall", "must be > 0 and < 1, got 1.5"),
+    ("pivots", "some", "--pivots", "must be a whole number, all or auto, got "),
+    ("projection", "cubic", "--projection", "must be one of monotone, interval, got 'cubic'"),
+    ("time_limit", "nan", "--time-limit", "must be a finite number, got nan"),
+])
+def test_a_bad_solver_option_reads_the_same_in_every_layer(tmp_path, name, text, flag, message):
+    """One rule per option (locsolve.options.RULES): only the location differs, the parameter
+    for Python, FILE:LINE:COL: solver.name for a file, the flag on the command line."""
+    value = {"0": 0, "1.5": 1.5, "nan": float("nan")}.get(text, text)
+    with pytest.raises(OptionError) as lib:
+        check(name, value)
+    assert str(lib.value).startswith(f"{name}: {message}")
+    path = tmp_path / "bad.yaml"
+    path.write_text("locsolve: 1\ndimension: 1\npoints: [A, B]\n"
+                    f"distances: [{{pair: [A, B], value: 1}}]\nsolver:\n  {name}: {text}\n",
+                    encoding="utf-8")
+    result = cli("solve", str(path), "-o", str(tmp_path / "x.h5"))
+    assert result.exit_code == 2
+    (line,) = result.stderr.splitlines()
+    assert line.startswith(f"{path}:6:{len(name) + 5}: solver.{name}: {message}"), line
+    if name in ("max_boxes", "pivots", "projection", "time_limit"):  # the flags of solve
+        result = cli("solve", str(path), "-o", str(tmp_path / "x.h5"), flag, text)
+        assert result.exit_code == 2
+        (line,) = result.stderr.splitlines()
+        assert line.startswith(f"{flag}: {message}"), line
     assert not (tmp_path / "x.h5").exists()

@@ -6,6 +6,13 @@ the loader (``io/sections.py``) accepts exactly the fields marked ``file`` and t
 (``cli/solve.py``) offers exactly those marked ``cli``, so an accepted key always takes effect.
 The search policy (solution criterion, merging, embedding, flex verdict, axes per sweep) is
 named here rather than written as literals in the driver.
+
+:data:`RULES` is the one statement of how each option's values are checked (its :class:`Rule`:
+the type of value, the bounds or choices, and the message of each way to break them).  The
+three layers that take options read their input (a Python value, a YAML node, a flag's text)
+and apply the rule; each adds only its location and its error kind: :func:`check` an
+:class:`OptionError` naming the parameter, the loader a :class:`~locsolve.errors.ProblemError`
+at ``FILE:LINE:COL: solver.name``, the command line an :class:`OptionError` naming the flag.
 """
 
 from __future__ import annotations
@@ -16,12 +23,114 @@ from typing import Any
 
 from locsolve.errors import OptionError
 
+#: what is wrong with a value that breaks its rule: not the type of value the option takes,
+#: not finite, or outside its bounds or choices (the loader raises WrongTypeError,
+#: NonFiniteError and InvalidValueError for them, the library and the CLI an OptionError)
+TYPE, FINITE, RANGE = "type", "finite", "range"
+
+
+class RuleError(ValueError):
+    """A value that breaks its option's :class:`Rule`: :attr:`problem` is TYPE, FINITE or
+    RANGE, :attr:`requirement` the message without the value (``must be at least 1``)."""
+
+    def __init__(self, problem: str, requirement: str) -> None:
+        super().__init__(requirement)
+        self.problem = problem
+        self.requirement = requirement
+
+    def got(self, shown: str) -> str:
+        """The message with the value as the layer shows it: ``must be at least 1, got 0``."""
+        return f"{self.requirement}, got {shown}"
+
+
+@dataclass(frozen=True)
+class Rule:
+    """How the values of one option (of one kind, in KIND_RULES) are checked, and what each
+    message says.
+
+    ``takes`` is the type of value: ``flag`` (true or false), ``choice`` (one of ``words``),
+    ``whole`` (an int of at least ``low``; ``words`` are taken besides a number) or ``number``
+    (a finite float above ``low`` and below ``high``).  ``optional``: the library's None (the
+    automatic default) is taken too, for options whose default is None.
+    """
+
+    kind: str
+    takes: str
+    low: float = 0
+    high: float = math.inf
+    words: tuple[str, ...] = ()
+    optional: bool = False
+
+    @property
+    def expects(self) -> str:
+        """What a value must be: the requirement of a TYPE failure."""
+        if self.takes == "flag":
+            return "true or false"
+        if self.takes == "choice":
+            return "one of " + ", ".join(self.words)
+        what = "a whole number" if self.takes == "whole" else "a number"
+        return f"{what}, {' or '.join(self.words)}" if self.words else what
+
+    @property
+    def bounds(self) -> str:
+        """The range a value of the right type must be in: the requirement of a RANGE failure."""
+        if self.takes in ("flag", "choice"):
+            return self.expects
+        if self.takes == "whole":
+            return f"at least {self.low:g}"
+        return f"> {self.low:g}" + (f" and < {self.high:g}" if self.high < math.inf else "")
+
+    def broken(self, problem: str) -> RuleError:
+        """The error of a value with that ``problem``."""
+        return RuleError(problem, "must be " + {TYPE: self.expects, FINITE: "a finite number",
+                                                RANGE: self.bounds}[problem])
+
+    def check(self, value: Any) -> Any:
+        """``value`` as the option holds it (a whole number as int, a number as float), else
+        :class:`RuleError`.  Python values: a bool is not a number, a float is not whole."""
+        if self.takes == "flag":
+            if not isinstance(value, bool):
+                raise self.broken(TYPE)
+            return value
+        if isinstance(value, str) and value in self.words:
+            return value
+        if self.takes == "choice":
+            raise self.broken(RANGE if isinstance(value, str) else TYPE)
+        if isinstance(value, bool) or not isinstance(value, int if self.takes == "whole"
+                                                     else (int, float)):
+            raise self.broken(TYPE)
+        if self.takes == "whole":
+            if value < self.low:
+                raise self.broken(RANGE)
+            return int(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an int too large for a float
+            number = math.inf if value > 0 else -math.inf
+        if not math.isfinite(number):
+            raise self.broken(FINITE)
+        if not self.low < number < self.high:
+            raise self.broken(RANGE)
+        return number
+
+
+#: the rule of each kind of option (a choice's words are its field's ``choices``)
+KIND_RULES = {
+    "positive": Rule("positive", "number"),
+    "fraction": Rule("fraction", "number", high=1.0),
+    "count": Rule("count", "whole", low=1),
+    "nonnegative": Rule("nonnegative", "whole", low=0),
+    "choice": Rule("choice", "choice"),
+    "flag": Rule("flag", "flag"),
+    "axes": Rule("axes", "whole", low=1, words=("all", "auto")),
+}
 #: kinds of option values: what the loader reads, the CLI parses and :func:`check` accepts
-KINDS = ("positive", "fraction", "count", "nonnegative", "choice", "flag", "axes")
+KINDS = tuple(KIND_RULES)
 
 
 def _opt(default, kind: str, help: str, *, cli: bool = False, file: bool = True,
          choices: tuple[str, ...] = ()):
+    assert kind in KIND_RULES and (kind == "choice") == bool(choices), kind
     return field(default=default, metadata={"kind": kind, "help": help, "cli": cli,
                                             "file": file, "choices": choices})
 
@@ -191,6 +300,11 @@ class Options:
 
 
 SPECS = {f.name: f for f in fields(Options)}
+#: the rule of every option: its kind's, with its choices, optional when its default is None
+RULES = {f.name: replace(KIND_RULES[f.metadata["kind"]],
+                         words=f.metadata["choices"] or KIND_RULES[f.metadata["kind"]].words,
+                         optional=f.default is None)
+         for f in SPECS.values()}
 
 
 def default(name: str) -> Any:
@@ -199,42 +313,17 @@ def default(name: str) -> Any:
 
 
 def check(name: str, value: Any) -> Any:
-    """``value`` for option ``name`` if it is valid, else :class:`OptionError`
-    (``--option: what is wrong``)."""
-    if name not in SPECS:
-        raise OptionError(f"unknown solver option (known: {', '.join(SPECS)})", option=name)
-    f = SPECS[name]
-    kind, choices = f.metadata["kind"], f.metadata["choices"]
-    if value is None and f.default is None:
+    """``value`` for option ``name`` if its :data:`RULES` entry takes it, else
+    :class:`OptionError` (``name: what is wrong, got value``)."""
+    if name not in RULES:
+        raise OptionError(f"unknown solver option (known: {', '.join(RULES)})", option=name)
+    rule = RULES[name]
+    if value is None and rule.optional:
         return None
-
-    def bad(what: str):
-        return OptionError(f"{what}, got {value!r}", option=name)
-
-    if kind == "flag":
-        if not isinstance(value, bool):
-            raise bad("must be true or false")
-        return value
-    if kind == "choice":
-        if value not in choices:
-            raise bad(f"must be one of {', '.join(choices)}")
-        return value
-    if kind == "axes" and value in ("all", "auto"):
-        return value
-    if kind in ("count", "nonnegative", "axes"):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise bad("must be a whole number" + (", all or auto" if kind == "axes" else ""))
-        if value < (0 if kind == "nonnegative" else 1):
-            raise bad("must be at least " + ("0" if kind == "nonnegative" else "1"))
-        return int(value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise bad("must be a number")
-    value = float(value)
-    if not math.isfinite(value):
-        raise bad("must be a finite number")
-    if value <= 0 or (kind == "fraction" and value >= 1):
-        raise bad("must be > 0" + (" and < 1" if kind == "fraction" else ""))
-    return value
+    try:
+        return rule.check(value)
+    except RuleError as err:
+        raise OptionError(err.got(repr(value)), option=name) from None
 
 
 def make(**values) -> Options:

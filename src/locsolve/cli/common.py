@@ -43,6 +43,12 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+def _metavar(rule: opts.Rule) -> str:
+    """``N``, ``X`` or the words a flag takes: N|all|auto, monotone|interval..."""
+    number = {"whole": ("N",), "number": ("X",)}.get(rule.takes, ())
+    return "|".join(number + rule.words)
+
+
 def solver_flags(command):
     """Add a flag for every solver option marked ``cli`` in :mod:`locsolve.options`, with its
     help text.  Values arrive as text and are checked by :func:`solver_options`, so a bad
@@ -59,38 +65,38 @@ def solver_flags(command):
         elif kind == "flag":
             decl = click.option(_flag(f.name), f.name, is_flag=True, default=None, help=help_text)
         else:
-            metavar = "|".join(f.metadata["choices"]) if kind == "choice" else (
-                "N|all|auto" if kind == "axes" else ("N" if kind in ("count", "nonnegative")
-                                                     else "X"))
-            decl = click.option(_flag(f.name), f.name, metavar=metavar, help=help_text)
+            decl = click.option(_flag(f.name), f.name, metavar=_metavar(opts.RULES[f.name]),
+                                help=help_text)
         command = decl(command)
     return command
 
 
-def _parse(name: str, text):
-    """A flag's text as the option's value (checked by :func:`locsolve.options.check`)."""
-    kind = opts.SPECS[name].metadata["kind"]
-    if not isinstance(text, str) or kind == "choice":
-        return text
-    if kind == "axes" and text in ("all", "auto"):
+def _parse(rule: opts.Rule, text):
+    """A flag's text as a value of its rule's type (``int()`` for a whole number, ``float()``
+    for a number; words and choices stay text, click gives flags as booleans), else
+    :class:`~locsolve.options.RuleError`."""
+    if not isinstance(text, str) or text in rule.words or rule.takes not in ("whole", "number"):
         return text
     try:
-        return int(text) if kind in ("count", "nonnegative", "axes") else float(text)
+        return int(text) if rule.takes == "whole" else float(text)
     except ValueError:
-        raise OptionError(f"not a {'whole ' if kind != 'positive' and kind != 'fraction' else ''}"
-                          f"number: {text!r}", option=_flag(name)) from None
+        raise rule.broken(opts.TYPE) from None
 
 
 def solver_options(flags: dict) -> dict:
-    """The solver options given on the command line (None: not given), checked."""
+    """The solver options given on the command line (None: not given), each checked by its
+    rule (:data:`locsolve.options.RULES`); a bad one is an :class:`OptionError` of its flag,
+    showing the text as given (or the number read from it: ``got -1.0``)."""
     out = {}
     for name, text in flags.items():
         if text is None:
             continue
+        rule, value = opts.RULES[name], text
         try:
-            out[name] = opts.check(name, _parse(name, text))
-        except OptionError as err:
-            raise OptionError(err.message, option=_flag(name)) from None
+            value = _parse(rule, text)
+            out[name] = rule.check(value)
+        except opts.RuleError as err:
+            raise OptionError(err.got(repr(value)), option=_flag(name)) from None
     return out
 
 

@@ -8,13 +8,14 @@ values, raising the :mod:`locsolve.errors` class of the first rule the section b
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from locsolve import errors
 from locsolve.io.nodes import Reader, join, kind, short
-from locsolve.options import SPECS
+from locsolve.options import FINITE, RANGE, RULES, SPECS, TYPE, Rule, RuleError
 from locsolve.problem import SIGN_WORDS, Angle, Bearing, Direction, Orientation
 from locsolve.result import Status
 
@@ -450,10 +451,6 @@ def coordinates(r: Reader, node: Node, field: str, index: dict[str, int], labels
     return out
 
 
-def _positive_float(r: Reader, node: Node, field: str) -> float:
-    return r.number(node, field, positive=True)
-
-
 def _nonnegative_int(r: Reader, node: Node, field: str) -> int:
     return r.integer(node, field, minimum=0)
 
@@ -481,34 +478,57 @@ def _methods(r: Reader, node: Node, field: str) -> list[str]:
     return out
 
 
-def _fraction(r: Reader, node: Node, field: str) -> float:
-    value = r.number(node, field, positive=True)
-    if value >= 1:
-        r.fail(errors.InvalidValueError, node, field, f"must be < 1, got {short(node)}")
+#: the error class of each way a value breaks its option's rule (locsolve.options.Rule)
+_RULE_ERRORS = {TYPE: errors.WrongTypeError, FINITE: errors.NonFiniteError,
+                RANGE: errors.InvalidValueError}
+_YAML_TAG = "tag:yaml.org,2002:"
+
+
+def _rule_value(r: Reader, node: Node, field: str, rule: Rule) -> Any:
+    """What ``node`` holds as a value of the rule's type, for the rule to check: a choice
+    is the text of any plain scalar (``on`` is a YAML boolean), a number may be plain text
+    Python reads as one (``1e-3``, text to YAML 1.1), a whole number an integral float
+    (``1e5``).  A node that holds no such value comes back as itself, which no rule takes."""
+    if not isinstance(node, ScalarNode):
+        return node
+    tag = node.tag.removeprefix(_YAML_TAG)
+    if rule.takes == "choice":
+        return node.value if tag in ("str", "int", "float", "bool", "timestamp") else node
+    if rule.takes == "flag":
+        return r._construct(node, field) if tag == "bool" else node
+    if tag == "str" and node.value in rule.words:
+        return node.value
+    value: Any = node
+    if tag in ("int", "float"):
+        value = r._construct(node, field)
+    elif tag == "str" and not node.style:  # plain: None, or '' from libyaml
+        try:
+            value = float(node.value)
+        except ValueError:
+            pass
+    if (rule.takes == "whole" and isinstance(value, float) and math.isfinite(value)
+            and value == int(value)):
+        return int(value)
     return value
 
 
-def _axes(r: Reader, node: Node, field: str) -> int | str:
-    if isinstance(node, ScalarNode) and node.tag.endswith(":str") and node.value in ("all", "auto"):
-        return node.value
-    return r.integer(node, field, minimum=1)
+def _solver_option(rule: Rule):
+    """The reader of a ``solver:`` key: the node's value if its rule takes it, else the
+    rule's message at the node, with the value as written (its kind for a TYPE failure)."""
+    def read(r: Reader, node: Node, field: str) -> Any:
+        value = _rule_value(r, node, field, rule)
+        try:
+            return rule.check(value)
+        except RuleError as err:
+            shown = (kind(node) if err.problem == TYPE
+                     else repr(value) if isinstance(value, str) else short(node))
+            r.fail(_RULE_ERRORS[err.problem], node, field, err.got(shown))
+    return read
 
 
-#: how the loader reads each kind of solver option (locsolve.options.KINDS)
-_OPTION_READERS = {
-    "positive": _positive_float,
-    "fraction": _fraction,
-    "count": _positive_int,
-    "nonnegative": _nonnegative_int,
-    "flag": Reader.boolean,
-    "axes": _axes,
-}
 #: the ``solver:`` keys: exactly the options marked for problem files
-SOLVER_OPTIONS = {
-    f.name: (_choice(*f.metadata["choices"]) if f.metadata["kind"] == "choice"
-             else _OPTION_READERS[f.metadata["kind"]])
-    for f in SPECS.values() if f.metadata["file"]
-}
+SOLVER_OPTIONS = {name: _solver_option(RULES[name])
+                  for name, f in SPECS.items() if f.metadata["file"]}
 EXPECT_OPTIONS = {
     "status": _choice(Status.COMPLETE, Status.INCOMPLETE, Status.INFEASIBLE),
     "solutions": _nonnegative_int,
