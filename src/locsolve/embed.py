@@ -81,26 +81,42 @@ def damped_step(N: np.ndarray, b: np.ndarray) -> np.ndarray | None:
         return None
 
 
+def range_targets(L: np.ndarray, H: np.ndarray, margin: float):
+    """``(tlo, thi, sw)`` of a pull into the pairs' ranges ``[L, H]``: the targets, each range
+    shrunk by ``margin`` of its width, and the rows' scale, 1 / width (floored at 1e-12 of the
+    largest bound: exact pairs)."""
+    w = H - L
+    sw = 1.0 / np.maximum(w, 1e-12 * max(float(H.max()), TINY))
+    return L + margin * w, H - margin * w, sw
+
+
+def range_normal(X: np.ndarray, iu, ju, d, s, targets) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`normal_equations` of a pull's range rows: the violations ``sw (s - clip(s, tlo,
+    thi))`` of the targets (``targets``: :func:`range_targets`) by the squared distances ``s``
+    of the pairs (iu, ju), ``d`` their differences (a squared distance inside its target has a
+    zero residual, and its row holds it there to first order)."""
+    tlo, thi, sw = targets
+    r = sw * (s - np.clip(s, tlo, thi))
+    return normal_equations(X.shape[0], X.shape[1], iu, ju, 2.0 * d * sw[:, None], r)
+
+
 def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float = 0.01,
          iterations: int = 50, stop=None) -> np.ndarray:
     """Gauss-Newton on the violations of every pair's range ``[lower, upper]`` shrunk by
-    ``margin`` of its width (a squared distance inside its range is a zero row, which holds it
-    there to first order), until every squared distance is strictly inside its range.  The
-    ranges-only form of the certificate's pull, in the normal equations (any n).  ``stop()``
-    (a budget) is polled before every step."""
+    ``margin`` of its width (:func:`range_normal`), until every squared distance is strictly
+    inside its range.  The ranges-only form of the certificate's pull
+    (:func:`locsolve.certify.witness.pull`, on the same rows), in the normal equations (any
+    n).  ``stop()`` (a budget) is polled before every step."""
     n, q = X.shape
     iu, ju = upper_pairs(n)
     L, H = lower[iu, ju], upper[iu, ju]
-    w = H - L
-    tlo, thi = L + margin * w, H - margin * w
-    sw = 1.0 / np.maximum(w, 1e-12 * max(float(H.max()), np.finfo(float).tiny))
+    targets = range_targets(L, H, margin)
     for _ in range(iterations):
         d = X[iu] - X[ju]
         s = np.einsum("pk,pk->p", d, d)
         if ((s > L) & (s < H)).all() or (stop is not None and stop()):
             break
-        r = sw * (s - np.clip(s, tlo, thi))
-        step = damped_step(*normal_equations(n, q, iu, ju, 2.0 * d * sw[:, None], r))
+        step = damped_step(*range_normal(X, iu, ju, d, s, targets))
         if step is None:
             break
         X = X + step.reshape(n, q)
@@ -110,13 +126,15 @@ def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float =
 
 
 def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20,
-           damped: bool = False) -> np.ndarray:
+           damped: bool = False, rtol: float = REFINE_STEP_RTOL) -> np.ndarray:
     """Gauss-Newton steps on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over pairs i < j.
 
     Each step is the least-squares step of minimum norm, from the normal equations: the
     Jacobian has 2q entries a row, so J^T J (nq x nq) and J^T r are summed pair by pair and
     the small system is solved by ``lstsq`` (the dense (pairs x nq) one cost seconds per step
     at 100 points), or with ``damped`` by :func:`damped_step` (faster, nearly the same step).
+    Stops after a step below ``rtol`` of the coordinates (the certificate's fit of exact
+    pairs, :mod:`locsolve.certify.exact`, asks for 4 u, a little tighter).
     """
     n, q = X.shape
     iu, ju = upper_pairs(n)
@@ -134,20 +152,24 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
         if step is None:
             break
         X = X + step.reshape(n, q)
-        if np.abs(step).max() <= REFINE_STEP_RTOL * (1.0 + np.abs(X).max()):
+        if np.abs(step).max() <= rtol * (1.0 + np.abs(X).max()):
             break
     return X
 
 
-def reflect(X: np.ndarray, face, points) -> np.ndarray:
-    """X with ``points`` reflected through the hyperplane of ``face`` (a point in 1-D, a line
-    in 2-D, a plane in 3-D)."""
+def hyperplane(X: np.ndarray, face) -> tuple[np.ndarray, np.ndarray]:
+    """``(f1, normal)``: a point of the hyperplane of ``face`` (a point in 1-D, a line in 2-D, a
+    plane in 3-D) and its unit normal."""
     f1 = X[face[0]]
     edges = np.array([X[f] - f1 for f in face[1:]]).reshape(len(face) - 1, X.shape[1])
     if edges.shape[0] == 0:
-        normal = np.ones(1)
-    else:
-        normal = np.linalg.svd(edges)[2][-1]
+        return f1, np.ones(1)
+    return f1, np.linalg.svd(edges)[2][-1]
+
+
+def reflect(X: np.ndarray, face, points) -> np.ndarray:
+    """X with ``points`` reflected through the hyperplane of ``face``."""
+    f1, normal = hyperplane(X, face)
     Y = X.copy()
     Y[points] = X[points] - 2.0 * ((X[points] - f1) @ normal)[..., None] * normal
     return Y

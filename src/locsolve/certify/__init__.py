@@ -10,8 +10,8 @@ their pipeline with the embedding; what is proved of each box is ours).
   flips for the signs) and :mod:`~locsolve.certify.exact` (the certificate of exact data);
 - :mod:`~locsolve.certify.algebraic`: exact witnesses (rationals and towers of square roots)
   for exact data;
-- :mod:`~locsolve.certify.gauge`: one frame for the solutions of a solve, and what moving a
-  certificate into it costs;
+- :mod:`~locsolve.certify.gauge`: one frame for the solutions of a solve (with the roles
+  given, the frame of the square system too), and what moving a certificate into it costs;
 - :mod:`~locsolve.certify.motion`: how far a rigid motion computed in floating point moves an
   enclosure.
 

@@ -17,19 +17,12 @@ import numpy as np
 from locsolve.bounds.interval import mid_rad, up
 from locsolve.certify.algebraic import exact_values, planar_witness, spatial_witness
 from locsolve.certify.checks import Checks, box_meets, point_meets
+from locsolve.certify.gauge import to_gauge
 from locsolve.certify.kinds import FEASIBLE, UNIQUE, Certificate, no
-from locsolve.certify.system import (
-    System,
-    existence,
-    gauge_box,
-    into_gauge,
-    own_gauge,
-    select_rows,
-    uniqueness,
-)
-from locsolve.certify.witness import MARGINS, fit, pull
-from locsolve.embed import squared_distances
-from locsolve.numerics import TINY
+from locsolve.certify.system import System, existence, gauge_box, own_gauge, select_rows, uniqueness
+from locsolve.certify.witness import MARGINS, pull
+from locsolve.embed import refine, squared_distances
+from locsolve.numerics import TINY, U
 
 #: a selected square subsystem whose Jacobian is worse conditioned than this is "singular"
 MAX_CONDITION = 1e12
@@ -129,7 +122,7 @@ def _fitted(n, coordinates, length, gauge, scaled: Checks, exact, square):
     """The embedding in the gauge (scaled units), fitted to the exact pairs (mixed data: first
     the other pairs pulled strictly inside their ranges)."""
     iu, ju, lo_s = scaled.iu, scaled.ju, scaled.lo
-    Z = into_gauge(np.asarray(coordinates, dtype=float) / length, gauge)
+    Z = to_gauge(np.asarray(coordinates, dtype=float) / length, gauge)
     if not square:  # mixed data: first the other pairs strictly inside their ranges
         T_lo, T_hi = scaled.square(n)
         Z = pull(Z, T_lo, T_hi, margin=MARGINS[0], signs=scaled.signs, angles=scaled.angles)
@@ -139,7 +132,7 @@ def _fitted(n, coordinates, length, gauge, scaled: Checks, exact, square):
     target[ex_i, ex_j] = target[ex_j, ex_i] = lo_s[exact]
     weight = np.full((n, n), 0.0 if square else 1e-6)
     weight[ex_i, ex_j] = weight[ex_j, ex_i] = 1.0
-    return into_gauge(fit(Z, target, weight, iterations=20), gauge)
+    return to_gauge(refine(Z, target, weight, iterations=20, damped=True, rtol=4 * U), gauge)
 
 
 def _chosen_system(Z, free, scaled: Checks, exact, square, k):

@@ -21,6 +21,10 @@ A point closer than :data:`DEGENERATE` (relative to the configuration's size) to
 or to the line of the earlier roles, is skipped and the next point takes the role.  With
 anchors the anchors' frame is the frame (:func:`locsolve.embed.align_to_anchors`) and nothing
 here applies.
+
+The same frame with the roles given, ``to_gauge(X, gauge)``, is the frame of a certificate's
+square system (:mod:`locsolve.certify.exact`): there the points ``(a, b, c[, d])`` come from
+the box (:func:`locsolve.certify.system.gauge_box`), not from X.
 """
 
 from __future__ import annotations
@@ -57,12 +61,12 @@ def roles(X: np.ndarray) -> tuple[int, ...]:
     return tuple(chosen)
 
 
-def frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def frame(X: np.ndarray, gauge=None) -> tuple[np.ndarray, np.ndarray]:
     """``(origin, B)``: the gauge maps a point x to ``(x - origin) @ B`` (B orthogonal, its
-    columns the gauge's axes in the embedding's frame)."""
+    columns the gauge's axes in the embedding's frame); ``gauge``: see :func:`to_gauge`."""
     X = np.asarray(X, dtype=np.float64)
     _n, q = X.shape
-    chosen = roles(X)
+    chosen = _chosen(X, gauge)
     origin = X[chosen[0]].copy() if chosen else np.zeros(q)
     axes: list[np.ndarray] = []
     for i in chosen[1:]:
@@ -80,7 +84,7 @@ def frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if np.linalg.norm(v) > 0.5:
             axes.append(v / np.linalg.norm(v))
     B = np.array(axes).T if axes else np.eye(q)
-    if q == 3:
+    if q == 3 and len(chosen) < 4:  # (a given fourth role is the z axis already)
         if np.linalg.det(B) < 0:
             B[:, 2] = -B[:, 2]  # z = x × y, unless the fourth role says otherwise
         fourth = _fourth_role(X - origin, B, chosen)
@@ -103,14 +107,27 @@ def _fourth_role(Y: np.ndarray, B: np.ndarray, chosen) -> int | None:
     return None
 
 
-def to_gauge(X: np.ndarray) -> np.ndarray:
-    """``X`` (n, q) in the gauge frame (see the module docstring)."""
+def _chosen(X: np.ndarray, gauge) -> tuple[int, ...]:
+    """The points that take the roles: ``gauge`` (its first q + 1) when given, else
+    :func:`roles`."""
+    return roles(X) if gauge is None else tuple(int(i) for i in gauge[:X.shape[1] + 1])
+
+
+def to_gauge(X: np.ndarray, gauge=None) -> np.ndarray:
+    """``X`` (n, q) in the gauge frame (see the module docstring).
+
+    ``gauge``: the points that take the roles, ``(first, second[, third[, fourth]])``, given
+    instead of read off X (no point is skipped as degenerate: the caller chose them apart);
+    each orients one axis, so a fourth role (3-D) is the z axis itself, its point at z > 0.
+    The box of such coordinates over a whole box of squared distances is
+    :func:`locsolve.bounds.newton.coordinate_box`'s: it encloses, this moves one
+    configuration."""
     X = np.asarray(X, dtype=np.float64)
     if X.size == 0:
         return X.copy()
-    origin, B = frame(X)
+    origin, B = frame(X, gauge)
     Y = (X - origin) @ B
-    chosen = roles(X)
+    chosen = _chosen(X, gauge)
     # the coordinates the roles fix are zero exactly, not rounding noise
     if chosen:
         Y[chosen[0]] = 0.0

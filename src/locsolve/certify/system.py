@@ -2,7 +2,8 @@
 ``F(z) = s_E(z) - S_E`` on gauge-fixed coordinates ``z``, the Krawczyk proofs of a zero
 (existence, by epsilon-inflation) and of at most one zero in a box (uniqueness), the choice of
 its ``k`` well-conditioned pairs, and the gauge that fixes ``z`` (from the solution box, or
-read off a configuration).
+read off a configuration; a configuration is moved into it by
+:func:`locsolve.certify.gauge.to_gauge` with these roles).
 """
 
 from __future__ import annotations
@@ -167,6 +168,8 @@ def select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
 # --- gauge -----------------------------------------------------------------------------------
 
 def _coordinate_box_1d(lo, hi):
+    """:func:`locsolve.bounds.newton.coordinate_box` of a line (q = 1), which that one does
+    not do: only a certificate needs it (the solver's Newton step and spreads are 2-D, 3-D)."""
     n = lo.shape[0]
     a, b = np.unravel_index(int(np.argmax(np.triu(lo, 1))), lo.shape)
     if math.sqrt(max(lo[a, b], 0.0)) <= MIN_AXIS:
@@ -193,28 +196,11 @@ def gauge_box(lo, hi, q):
     return box
 
 
-def into_gauge(X: np.ndarray, gauge) -> np.ndarray:
-    """X moved into the gauge: a at 0, b on +x, c with y > 0 (3-D: in the xy-plane), d at
-    z > 0; the fixed coordinates are exactly 0.  (The gauge ``(a, b, ...)`` is given here;
-    :func:`locsolve.certify.gauge.to_gauge`, the frame of reported solutions, picks its own.)"""
-    q = X.shape[1]
-    Y = X - X[gauge[0]]
-    basis: list[np.ndarray] = []
-    for g in gauge[1:q + 1]:
-        v = Y[g].copy()
-        for e in basis:
-            v = v - (v @ e) * e
-        basis.append(v / np.linalg.norm(v))
-    Z = Y @ np.array(basis).T
-    Z[gauge[0]] = 0.0
-    for j in range(1, q + 1):  # point gauge[j] has zero coordinates beyond axis j - 1
-        Z[gauge[j], j:] = 0.0
-    return Z
-
-
 def own_gauge(X: np.ndarray):
     """A gauge read off a configuration: the farthest pair, then the points farthest from
-    the line (and plane) of the chosen ones."""
+    the line (and plane) of the chosen ones (best conditioned for the square system, where
+    :func:`locsolve.certify.gauge.roles` takes the first points in index order, so that
+    reported solutions compare), and the mask of its free coordinates."""
     n, q = X.shape
     s = squared_distances(X)
     a, b = np.unravel_index(int(np.argmax(s)), s.shape)

@@ -1,8 +1,9 @@
 """The witness search of interval data (:mod:`locsolve.certify.certificate`, ``feasible``):
 damped Gauss-Newton pulls of a configuration into the ranges, the angles and the orientation
-signs (:func:`pull`, and :func:`fit` to target squared distances), discrete flips of an apex
-(or its flap) through its face for the signs continuous steps cannot reach, and
-:func:`witness`, the first starting point so pulled that provably meets every check.
+signs (:func:`pull`: the range rows, the normal equations and the damped step are
+:mod:`locsolve.embed`'s, the angle and sign rows and the fixed points this module's), discrete
+flips of an apex (or its flap) through its face for the signs continuous steps cannot reach,
+and :func:`witness`, the first starting point so pulled that provably meets every check.
 """
 
 from __future__ import annotations
@@ -11,47 +12,20 @@ import numpy as np
 
 from locsolve.certify.checks import Checks, point_meets
 from locsolve.certify.motion import align
-from locsolve.embed import reflect, squared_distances, upper_pairs
+from locsolve.embed import (
+    damped_step,
+    hyperplane,
+    range_normal,
+    range_targets,
+    reflect,
+    squared_distances,
+    upper_pairs,
+)
 from locsolve.graph import angle_rows
-from locsolve.numerics import DAMPING, TINY, U
+from locsolve.numerics import TINY
 
 #: fractions of a range's width kept clear of its ends when a witness is pulled into it
 MARGINS = (0.25, 0.05, 0.005)
-
-
-def _gauss_newton_step(X, iu, ju, r_of_s, sw):
-    """One damped Gauss-Newton step on the residuals ``sw * r_of_s(s)`` of the pairs (the
-    damping takes care of the rigid motions, a null space of the Jacobian)."""
-    n, q = X.shape
-    d = X[iu] - X[ju]
-    s = np.einsum("pk,pk->p", d, d)
-    r = sw * r_of_s(s)
-    rows = np.arange(len(iu))
-    J = np.zeros((len(iu), n, q))
-    J[rows, iu] = 2.0 * d * sw[:, None]
-    J[rows, ju] = -2.0 * d * sw[:, None]
-    J = J.reshape(len(iu), n * q)
-    N = J.T @ J
-    lam = DAMPING * float(np.trace(N)) / (n * q) + TINY
-    try:
-        step = np.linalg.solve(N + lam * np.eye(n * q), -(J.T @ r))
-    except np.linalg.LinAlgError:
-        return X, 0.0
-    return X + step.reshape(n, q), float(np.abs(step).max())
-
-
-def fit(X, target, weight, *, iterations=20):
-    """Gauss-Newton on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over the pairs of weight > 0."""
-    n = X.shape[0]
-    iu, ju = upper_pairs(n)
-    keep = weight[iu, ju] > 0
-    iu, ju = iu[keep], ju[keep]
-    sw, t = np.sqrt(weight[iu, ju]), target[iu, ju]
-    for _ in range(iterations):
-        X, size = _gauss_newton_step(X, iu, ju, lambda s: s - t, sw)
-        if not np.isfinite(X).all() or size <= 4 * U * (1.0 + np.abs(X).max()):
-            break
-    return X
 
 
 def _cofactors(A: np.ndarray) -> np.ndarray:
@@ -92,24 +66,6 @@ def _sign_terms(X, signs):
     return g, G
 
 
-def _pair_normal(n, q, iu, ju, g, r):
-    """``(J^T J, J^T r)`` of the pair rows ``J[p, i] = g[p], J[p, j] = -g[p]`` (a row per
-    pair, nonzero on the coordinates of its two points), assembled block by block: the
-    dense Jacobian's product costs pairs x (n q)^2, this pairs x q^2."""
-    m = n * q
-    B = np.einsum("pa,pb->pab", g, g).reshape(len(iu), q * q)  # (pairs, q*q)
-    a = np.arange(q)
-    ca, cb = np.repeat(a, q), np.tile(a, q)  # the q*q components (a, b) of a block
-    ri, rj = iu[:, None] * q + ca, ju[:, None] * q + ca  # rows of the blocks' entries
-    ci, cj = iu[:, None] * q + cb, ju[:, None] * q + cb
-    flat = np.concatenate([ri * m + ci, rj * m + cj, ri * m + cj, rj * m + ci], axis=None)
-    N = np.bincount(flat, weights=np.concatenate([B, B, -B, -B], axis=None), minlength=m * m)
-    gr = g * r[:, None]
-    rows = np.concatenate([iu[:, None] * q + a, ju[:, None] * q + a], axis=None)
-    rhs = np.bincount(rows, weights=np.concatenate([gr, -gr], axis=None), minlength=m)
-    return N.reshape(m, m), rhs
-
-
 def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None):
     """Gauss-Newton on the violations of the ranges shrunk by ``margin`` of their widths (the
     squared distances projected onto them, the configuration re-fitted), of the angles'
@@ -117,7 +73,12 @@ def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None
     orientation signs (``-sigma det_1 det_2`` pushed above a small positive value), until the
     configuration is safely inside the ranges themselves (a millionth of a width clear) with
     every sign held.  ``fixed`` (n bools): points that do not move (exact anchors in place);
-    the pairs between two of them are left to the final check."""
+    the pairs between two of them are left to the final check.
+
+    The range rows and the damped step are :mod:`locsolve.embed`'s; its pull is not called,
+    since this one stops a millionth of a width inside (embed's: strictly inside; a witness
+    stays clear so that the rigorous check, with its rounding, still finds it inside), adds
+    angle and sign rows, holds the fixed points and runs 200 steps, not 50."""
     n, q = X.shape
     iu, ju = upper_pairs(n)
     if fixed is not None and fixed.any():
@@ -127,10 +88,9 @@ def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None
     else:
         free = None
     L, H = lo[iu, ju], hi[iu, ju]
+    targets = range_targets(L, H, margin)
     w = H - L
-    tlo, thi = L + margin * w, H - margin * w
     safe_lo, safe_hi = L + 1e-6 * w, H - 1e-6 * w
-    sw = 1.0 / np.maximum(w, 1e-12 * max(float(H.max()), TINY))
     size = 2.0 * float(np.abs(X - X.mean(axis=0)).max()) + TINY
     # a sign row is the distance (in coordinates) to the sign's boundary, g / |grad g|, in
     # units comparable to the range rows (a move of d changes s by about 2 size d)
@@ -154,8 +114,7 @@ def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None
         if (((s > safe_lo) & (s < safe_hi)).all() and (dist > safe).all()
                 and (cos is None or ((cos > cs_lo) & (cos < cs_hi)).all())):
             break
-        r = sw * (s - np.clip(s, tlo, thi))
-        N, rhs = _pair_normal(n, q, iu, ju, 2.0 * d * sw[:, None], r)
+        N, rhs = range_normal(X, iu, ju, d, s, targets)
         if cos is not None:
             out = (cos < ct_lo) | (cos > ct_hi)
             if out.any():
@@ -167,22 +126,26 @@ def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None
             Js = kappa * (G[bad].reshape(int(bad.sum()), n * q) / gn[bad, None])
             N += Js.T @ Js
             rhs += Js.T @ (kappa * (dist[bad] - want))
-        if free is not None:
-            N, rhs = N[np.ix_(free, free)], rhs[free]
-        m = N.shape[0]
-        lam = DAMPING * float(np.trace(N)) / m + TINY
-        try:
-            step = np.linalg.solve(N + lam * np.eye(m), -rhs)
-        except np.linalg.LinAlgError:
+        step = _free_step(N, rhs, free)
+        if step is None:
             break
-        if free is not None:
-            full = np.zeros(n * q)
-            full[free] = step
-            step = full
         X = X + step.reshape(n, q)
         if not np.isfinite(X).all():
             break
     return X
+
+
+def _free_step(N, rhs, free):
+    """:func:`locsolve.embed.damped_step` of the normal equations restricted to the ``free``
+    coordinates (a mask, None: all), zero on the others; None when singular."""
+    if free is None:
+        return damped_step(N, rhs)
+    step = damped_step(N[np.ix_(free, free)], rhs[free])
+    if step is None:
+        return None
+    full = np.zeros(len(rhs))
+    full[free] = step
+    return full
 
 
 def _cosines(X, points):
@@ -195,9 +158,7 @@ def _cosines(X, points):
 def _flap(X, face, apex, near):
     """The apex and the points joined to it (``near``) on its side of the face's hyperplane:
     what a flip through a hinge moves together."""
-    f1 = X[face[0]]
-    edges = np.array([X[f] - f1 for f in face[1:]]).reshape(len(face) - 1, X.shape[1])
-    normal = np.ones(1) if edges.shape[0] == 0 else np.linalg.svd(edges)[2][-1]
+    f1, normal = hyperplane(X, face)
     side = (X - f1) @ normal
     same = np.flatnonzero((np.sign(side) == np.sign(side[apex])) & near[apex])
     return sorted(set(same.tolist()) - set(face) | {int(apex)})
