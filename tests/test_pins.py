@@ -188,3 +188,26 @@ def test_the_command_line_reports_pinned_flips(tmp_path):
     shown = CliRunner().invoke(main, ["show", str(out)])
     assert shown.exit_code == 0, shown.output
     assert "pinned" in shown.output and "4 flip twins each" in shown.output
+
+
+def pinned_twin(X: np.ndarray, result) -> np.ndarray:
+    """The twin of X that keeps every pin of ``result`` (our reflections, in pin order)."""
+    for x in result.pins:
+        if side(X, x.hinge, x.moving, x.rest) < 0:
+            f = result.ambiguities[x.flip]
+            X = own_reflection(X, f.hinge, f.points)
+    return X
+
+
+@pytest.mark.parametrize("dim,core,leaves,radius,seed",
+                         [(2, 12, 3, 0.6, s) for s in (1, 2, 3)]
+                         + [(3, 12, 2, 0.8, s) for s in (0, 1, 2)])
+def test_the_pinned_search_keeps_the_truths_pinned_twin(kernel, dim, core, leaves, radius, seed):
+    """Soundness with known truth, under both kernels: the twin of the truth that keeps
+    every pin is in a solution box of the pinned search, and every pin is proven."""
+    p = with_leaves(core, leaves, dim, radius=radius, seed=seed)
+    k = len(find_flips(p.measured, dim))
+    r = solve(p, flip_limit=1, time_limit=60)
+    assert str(r.status) == "complete" and r.components is None
+    assert len(r.pins) == k and r.twins == 2 ** k
+    assert containing(r, pinned_twin(p.truth, r))

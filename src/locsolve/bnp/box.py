@@ -26,9 +26,10 @@ class Box:
 
 
 def split(box: Box, widths: float | np.ndarray | None = None,
-          pair: tuple[int, int] | None = None) -> tuple[Box, Box]:
+          pair: tuple[int, int] | None = None, at: float | None = None) -> tuple[Box, Box]:
     """Bisect the widest range (or the range of ``pair``), measured in distance, at its
-    midpoint in distance.  With per-pair solution ``widths`` (an array), each range's width
+    midpoint in distance (or, with ``pair``, at the squared distance ``at`` where it is
+    inside the range).  With per-pair solution ``widths`` (an array), each range's width
     counts in proportion to the smallest of them over its own (the same choice when every
     pair has one width)."""
     lower, upper = box.lower, box.upper
@@ -43,6 +44,8 @@ def split(box: Box, widths: float | np.ndarray | None = None,
             w = w * (widths.min() / widths)
         i, k = np.unravel_index(int(np.argmax(w)), w.shape)
     mid = (0.5 * (dl[i, k] + dh[i, k])) ** 2
+    if pair is not None and at is not None and lower[i, k] < at < upper[i, k]:
+        mid = at
     left_hi = upper.copy()
     left_hi[i, k] = left_hi[k, i] = mid
     right_lo = lower.copy()

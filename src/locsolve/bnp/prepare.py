@@ -21,7 +21,7 @@ from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.contractors import Contractor
 from locsolve.bounds.pins import Pins
 from locsolve.bounds.smoothing import shortest_paths, smooth
-from locsolve.embed import upper_pairs
+from locsolve.embed import reflect, upper_pairs
 from locsolve.flips import Flip, Pin, find_flips, pins, simplices
 from locsolve.graph import Rigidity, is_connected, near_pairs, regions, rigidity
 from locsolve.options import Options
@@ -100,29 +100,38 @@ class Setup:
         return twin_in_box(lower, upper, q=self.dimension, measured=self.graph,
                            flips=list(self.flips), widths=self.widths, stop=stop)
 
-    def pin_verdict(self, lower: np.ndarray, upper: np.ndarray
-                    ) -> tuple[bool, tuple[int, int] | None]:
-        """For a box taken as a solution: ``(broken, pair)``.  ``broken``: some pin is proven
-        broken by every configuration of the box (``bnp.pinning.sides``), which then holds
-        only flip twins (none of the pinned search).  ``pair``: the apexes of the first pin
-        the box leaves open whose range is wider than :data:`PIN_SPLIT` of its solution
-        width, to bisect (a local-test box is wide on far pairs, the apexes' among them:
-        split there, the sides show), else None: the box stands."""
+    def pin_verdict(self, lower: np.ndarray, upper: np.ndarray, point: np.ndarray | None = None
+                    ) -> tuple[bool, tuple[int, int] | None, float | None]:
+        """For a box taken as a solution: ``(broken, pair, at)``.  ``broken``: some pin is
+        proven broken by every configuration of the box (``bnp.pinning.sides``), which then
+        holds only flip twins (none of the pinned search).  ``pair``: the apexes of the first
+        pin the box leaves open whose range is wider than :data:`PIN_SPLIT` of its solution
+        width, to bisect, else None (the box stands).  ``at``: where to cut it, halfway (in
+        distance) between the box's configuration ``point`` and its twin by that flip, which
+        are on the two sides (None: the midpoint of the range): the half of the twins is then
+        proven broken, where a cut at the range's middle can leave a slice of neither to
+        bisect until it empties."""
         if not self.pins:
-            return False, None
+            return False, None, None
         from locsolve.bnp.pinning import sides
 
         test = next(c for c in self.extra if isinstance(c, Pins))
         found = sides(test, lower, upper)
         if (found < 0).any():
-            return True, None
+            return True, None, None
         w = self.widths
         for pin, side in zip(self.pins, found):
             m, r = pin.moving, pin.rest
             width = w[m, r] if isinstance(w, np.ndarray) else w
             if side == 0 and upper[m, r] - lower[m, r] > PIN_SPLIT * width:
-                return False, (min(m, r), max(m, r))
-        return False, None
+                at = None
+                if point is not None:
+                    f = self.flips[pin.flip]
+                    Y = reflect(point, list(f.hinge), list(f.points))
+                    here, there = (float(np.linalg.norm(Z[m] - Z[r])) for Z in (point, Y))
+                    at = (0.5 * (here + there)) ** 2
+                return False, (min(m, r), max(m, r)), at
+        return False, None, None
 
     def key_simplices(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """(k, dimension + 1) simplices that cannot flatten anywhere in the box (the hull of

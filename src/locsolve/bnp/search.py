@@ -128,7 +128,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
                 why = _root_reason(setup, c)
                 rec.infeasible_reason, rec.infeasible_points = why.text, why.points
         within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
-        point, passed, pair = None, False, None
+        point, passed, pair, at = None, False, None, None
         if within:
             # a box within its widths that holds a proven flip's twins is two solutions
             point, pair = setup.twin_pair(c.lower, c.upper, lambda: stop() is not None)
@@ -139,7 +139,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
                                                      lambda: stop() is not None)
         if within or passed:
             # pinned flips (flip_limit): a box of twins only is empty here, an open pin split
-            broken, pin = setup.pin_verdict(c.lower, c.upper)
+            broken, pin, at = setup.pin_verdict(c.lower, c.upper, point)
             if broken:
                 c.empty = True
             elif pin is not None:
@@ -166,7 +166,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
             st.boxes_internal += 1
             kind = INTERNAL
             # the pair the local test refused the box on, if any, else the widest range
-            left, right = split(Box(c.lower, c.upper, box.path), setup.widths, pair)
+            left, right = split(Box(c.lower, c.upper, box.path), setup.widths, pair, at=at)
             # the half that holds the local test's configuration first (a search stopped by
             # its budget then reports the solution there; a complete one is the same)
             first, second = (right, left) if _holds(right, point) else (left, right)
