@@ -19,6 +19,7 @@ import numpy as np
 from locsolve.anchors import trilaterate
 from locsolve.bnp.box import Box, split
 from locsolve.bnp.local import region_key
+from locsolve.bnp.pinning import sides
 from locsolve.bnp.prepare import Setup
 from locsolve.bnp.search import PENDING, SearchRecord
 from locsolve.bounds.contract import contract
@@ -238,7 +239,7 @@ def finish(problem: Problem, setup: Setup, records: list[SearchRecord]) -> Resul
 
 def _pins_proven(setup: Setup, solutions: list[Solution], status: Status) -> list[bool]:
     """Per pin (``setup.pins``): whether the complete search proved it kept in every
-    solution box (``bounds.pins.Pins.sides``).  Then no configuration of the data flattens
+    solution box (``bnp.pinning.sides``).  Then no configuration of the data flattens
     the pin's simplices: one that did would be taken by reflections of the other flips
     (which keep its flatness) to one that keeps every pin, in some solution box.  So a
     configuration and its twin by that flip are in different regions."""
@@ -249,7 +250,7 @@ def _pins_proven(setup: Setup, solutions: list[Solution], status: Status) -> lis
     test = Pins(np.array([p.points for p in setup.pins]), setup.dimension)
     kept = np.ones(len(setup.pins), dtype=bool)
     for sol in solutions:
-        kept &= test.sides(sol.lower / setup.scale, sol.upper / setup.scale) > 0
+        kept &= sides(test, sol.lower / setup.scale, sol.upper / setup.scale) > 0
     return [bool(k) for k in kept]
 
 
