@@ -96,7 +96,7 @@ def one(name: str, time_limit: float) -> dict:
 #: flip_limit (pinned) and with a limit above their twins (enumerated)
 MANY = {
     "2d-31-nine-leaves": (2, 22, 9, 0.45, 1),
-    "2d-60-twelve-leaves": (2, 48, 12, 0.3, 2),
+    "2d-60-twelve-leaves": (2, 48, 12, 0.33, 2),
 }
 
 
