@@ -291,7 +291,7 @@ CASES = [
     Case("bearing-angle-text", HEAD + ONE_DISTANCE
          + "bearings:\n  - {pair: [A, B], angle: »north}\n", errors.WrongTypeError,
          "bearings[0].angle"),
-    # --- angles (more, with their messages: tests/test_angles_io.py) --------------------------
+    # --- angles (more, with their messages: tests/io/test_angles_io.py) --------------------------
     Case("angle-unknown-key", HEAD + ONE_DISTANCE
          + "angles:\n  - {at: A, between: [B, C], value: 1, »colour: red}\n",
          errors.UnknownKeyError, "angles[0].colour"),

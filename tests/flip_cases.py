@@ -1,4 +1,4 @@
-"""Networks with many independent flips, built with truth (for tests/test_pins.py and
+"""Networks with many independent flips, built with truth (for tests/bnp/test_pins.py and
 scripts/bench_flips.py): a generated rigid core and ``leaves`` points each measured to
 exactly ``dimension`` core points, well off their line or plane.  Each leaf is a flip of
 its own (its twin meets every range), so the network has 2^leaves configurations."""

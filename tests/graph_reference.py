@@ -1,4 +1,4 @@
-"""Solver-independent references for counts that tests/test_local.py used to pin from the
+"""Solver-independent references for counts that tests/bnp/test_local.py used to pin from the
 solver's own output (issue 26, item 2).  Plain Python and numpy; nothing of ``locsolve``:
 
 * :func:`pebble_components`: the rigid components of a planar graph by the (2, 3) pebble game

@@ -5,7 +5,7 @@
  * measured graph without R: in 3-D that is one Hopcroft-Tarjan search per pair of points,
  * thousands of them, each a Python loop over every edge.  This is the same search,
  * flips.cut_vertices line for line (iterative, the same visiting order), in C: it returns
- * the same sets (tests/test_flips.py checks it against the Python function).
+ * the same sets (tests/bnp/test_flips.py checks it against the Python function).
  *
  * cut_table(indptr, indices, seeds, out): the graph in CSR form (int64 indptr of n + 1
  * entries, int64 indices), seeds an int64 (m, k) array of removed points, out a uint8 (m, n)

@@ -207,7 +207,7 @@ class CoordinateLengthError(ProblemError):
 
 class TableError(LocsolveError):
     """A measurements or anchors table (CSV, TSV) that cannot be converted (not a problem
-    file: its own rules, covered by tests/test_convert.py)."""
+    file: its own rules, covered by tests/io/test_convert.py)."""
 
 
 class TableHeaderError(TableError):

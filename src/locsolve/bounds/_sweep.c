@@ -6,7 +6,7 @@
  * the projection levels.  Every bound is computed with the very IEEE double operations of the
  * numpy code, in the same order (no reassociation, no fused multiply-add: see setup.py), and
  * min/max propagate NaN as np.minimum/np.maximum do, so the results are bitwise those of the
- * numpy path (tests/test_sweep_kernel.py checks it).  Read the numpy code for the mathematics;
+ * numpy path (tests/bounds/test_sweep_kernel.py checks it).  Read the numpy code for the mathematics;
  * the comments here only say which numpy line a loop mirrors.
  *
  * The combinations of one sweep are independent (each one alone is a necessary condition and

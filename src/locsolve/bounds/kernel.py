@@ -4,7 +4,7 @@
 (projection, Algorithm 1 on the line, back-projection, intersection over the combinations) as
 loops over one box, one axis and one point or pair at a time, with the same floating-point
 operations in the same order, so that its results are bitwise those of numpy
-(``tests/test_sweep_kernel.py``).  What it saves is numpy's per-call overhead on tiny arrays
+(``tests/bounds/test_sweep_kernel.py``).  What it saves is numpy's per-call overhead on tiny arrays
 (small problems: ~150 calls per level on 4 x 4 boxes) and its temporaries on large ones.
 
 It is built by ``pip install`` (``setup.py``) where a C compiler is found; without one, or with

@@ -60,7 +60,7 @@ def project_axis(lo, hi, a: int, b: int):
     ``(child_lo, child_hi, (t_lo, t_hi), (D_lo, D_hi))``, the child (m-1) x (m-1) (point 0 the
     merged a = b, then the other points in order), the other points' t_i and the axis length.
     The compiled kernel's ``project`` where it is built (bitwise the same, without numpy's
-    overhead on one small box: ``tests/test_sweep_order.py``), else numpy's."""
+    overhead on one small box: ``tests/bounds/test_sweep_order.py``), else numpy's."""
     m = lo.shape[0]
     if kernel.compiled is not None:
         clo, chi = np.empty((m - 1, m - 1)), np.empty((m - 1, m - 1))
