@@ -103,8 +103,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
         if st.boxes_total >= budget.max_boxes:
             rec.stop_reason = f"box budget reached ({budget.max_boxes} boxes)"
             break
-        reason = stop()
-        if reason is not None:
+        if (reason := stop()) is not None:
             rec.stop_reason = reason
             break
         box = pending.pop()
@@ -112,8 +111,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
                      newton_slow=setup.newton_slow, newton_width=opts.newton_width,
-                     cycle_stall=opts.cycle_stall or None,
-                     focus=box.split, extra=setup.extra, newton_retry=newton_retry)
+                     cycle_stall=opts.cycle_stall or None, focus=box.split, extra=setup.extra,
+                     newton_retry=newton_retry)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again
@@ -127,24 +126,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
             if c.empty:
                 why = _root_reason(setup, c)
                 rec.infeasible_reason, rec.infeasible_points = why.text, why.points
-        within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
-        point, passed, pair, at = None, False, None, None
-        if within:
-            # a box within its widths that holds a proven flip's twins is two solutions
-            point, pair = setup.twin_pair(c.lower, c.upper, lambda: stop() is not None)
-            within = pair is None
-            passed = within and point is not None  # its configuration is kept (region keys)
-        elif not c.empty:
-            point, passed, pair = setup.one_solution(c.lower, c.upper,
-                                                     lambda: stop() is not None)
-        if within or passed:
-            # pinned flips (flip_limit): a box of twins only is empty here, an open pin split
-            broken, pin, at = setup.pin_verdict(c.lower, c.upper, point)
-            if broken:
-                c.empty = True
-            elif pin is not None:
-                within = passed = False
-                pair = pin
+        within, passed, point, pair, at = _verdict(setup, c, lambda: stop() is not None)
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY
@@ -167,8 +149,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
             kind = INTERNAL
             # the pair the local test refused the box on, if any, else the widest range
             left, right = split(Box(c.lower, c.upper, box.path), setup.widths, pair, at=at)
-            # the half that holds the local test's configuration first (a search stopped by
-            # its budget then reports the solution there; a complete one is the same)
+            # the half holding the local test's configuration first (a stopped search reports it)
             first, second = (right, left) if _holds(right, point) else (left, right)
             pending.append(second)
             pending.append(first)
@@ -185,6 +166,32 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
     if not rec.pending:
         rec.stop_reason = None
     return rec
+
+
+def _verdict(setup: Setup, c, stop) -> tuple[bool, bool, np.ndarray | None, tuple | None,
+                                             float | None]:
+    """What a reduced box ``c`` is: ``(within, passed, point, pair, at)``: within its widths,
+    passed by the local solution test, the configuration found in it, and for a box to split
+    the pair (and the squared distance ``at`` where to cut it, None: the middle) that the
+    tests name.  A box of pinned twins only is made empty here (``c.empty``)."""
+    within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
+    point, passed, pair, at = None, False, None, None
+    if within:
+        # a box within its widths that holds a proven flip's twins is two solutions
+        point, pair = setup.twin_pair(c.lower, c.upper, stop)
+        within = pair is None
+        passed = within and point is not None  # its configuration is kept (region keys)
+    elif not c.empty:
+        point, passed, pair = setup.one_solution(c.lower, c.upper, stop)
+    if within or passed:
+        # pinned flips (flip_limit): a box of twins only is empty here, an open pin split
+        broken, pin, at = setup.pin_verdict(c.lower, c.upper, point)
+        if broken:
+            c.empty = True
+        elif pin is not None:
+            within = passed = False
+            pair = pin
+    return within, passed, point, pair, at
 
 
 def _holds(box: Box, point: np.ndarray | None) -> bool:
