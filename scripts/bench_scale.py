@@ -1,21 +1,25 @@
 #!/usr/bin/env python
 """How bnp scales with the network size (issue 13).
 
-    python scripts/bench_scale.py [--cases all|2d|3d|complete|sparse|flex] [--time-limit 120]
-                                  [--only DIM:N[:KIND]] [--json bench-scale.json]
+    python scripts/bench_scale.py [--cases all|2d|large|3d|complete|sparse|flex]
+                                  [--time-limit 120] [--only DIM:N[:KIND]]
+                                  [--json bench-scale.json]
 
 Cases: 2-D networks of 20, 30, 50, 100 and 200 points at the radius that gives about 10
-neighbours each, complete 2-D graphs of 20, 30 and 50 points, 3-D networks of 10, 20, 30 and
-50 points at about 12 neighbours each (10 points: the complete graph, 9 each), the 3-D networks
-of 10, 20 and 30 points of the earlier radius formula (*sparse*: 5.2, 8.2 and 9.7 neighbours;
-each case the first seed from 0 whose network is connected and generically rigid), and one
+neighbours each (series *large*: 500 and 1000 points, beyond the generator's own limit, up to
+the most points a region-by-region solve takes), complete 2-D graphs of 20, 30 and 50 points,
+3-D networks of 10, 20, 30 and 50 points at about 12 neighbours each (10 points: the complete
+graph, 9 each), the 3-D networks of 10, 20 and 30 points of the earlier radius formula
+(*sparse*: 5.2, 8.2 and 9.7 neighbours; each case the first seed from 0 whose network is
+connected and generically rigid), and one
 2-D network of 200 points at about 6 neighbours that is not rigid (solved by its
 components).  The radius is the one at which the exact fraction of pairs within it
 (:func:`near_fraction`) gives that many neighbours on average.  Points uniform in the unit \
 square/cube, ranges value +- 3
 sigma with sigma = 1e-3 (locsolve.generate.network), default options and a time limit.
 
-Each case runs in its own process (its peak memory is that process's maximum resident set).
+Each case runs in its own process (its peak memory is that process's maximum resident set),
+after the size check the command line makes without --force (a refused case is reported so).
 Reports pairs, status, solutions (for a network solved by components: its components and the
 points they determine), boxes, sweeps, seconds, ms per sweep, peak memory, and the exponent of
 the cost per sweep between successive sizes of a series (log ratio of ms/sweep over log ratio
@@ -42,6 +46,7 @@ from rich.table import Table  # noqa: E402
 
 SERIES = {
     "2d": [(2, n, "radius") for n in (20, 30, 50, 100, 200)],
+    "large": [(2, n, "radius") for n in (500, 1000)],
     "complete": [(2, n, "complete") for n in (20, 30, 50)],
     "3d": [(3, n, "radius") for n in (10, 20, 30, 50)],
     "sparse": [(3, n, "sparse") for n in (10, 20, 30)],
@@ -82,8 +87,21 @@ def sparse_radius(n: int, q: int, degree: float) -> float:
     return 1.2 * (degree / ((n - 1) * 4.0 / 3.0 * math.pi)) ** (1.0 / 3.0)
 
 
+def network(n: int, q: int, **kw):
+    """``locsolve.generate.network`` up to the most points a solve takes: the generator stops
+    at ``MAX_NODES`` (the whole-box limit, 200 points), a network reduced region by region is
+    solved up to ``limits.MAX_REGION_POINTS``."""
+    from unittest import mock
+
+    from locsolve import generate, scenario_limits
+    from locsolve.bnp.limits import MAX_REGION_POINTS
+
+    most = max(scenario_limits.MAX_NODES, MAX_REGION_POINTS)
+    with mock.patch.object(scenario_limits, "MAX_NODES", most):
+        return generate.network(n, q, **kw)
+
+
 def make(q: int, n: int, kind: str):
-    from locsolve.generate import network
     from locsolve.graph import is_connected, rigidity
 
     if kind == "complete":
@@ -103,14 +121,21 @@ def make(q: int, n: int, kind: str):
 def one(q: int, n: int, kind: str, time_limit: float) -> dict:
     """Solve one case in this process; the row."""
     from locsolve.bnp import solve
+    from locsolve.bnp.limits import check_size
+    from locsolve.errors import ProblemSizeError
 
     p, seed, radius = make(q, n, kind)
+    base = {"dim": q, "n": n, "kind": kind, "seed": seed, "radius": radius,
+            "pairs": int(p.measured.sum() // 2)}
+    try:  # as the command line does without --force
+        check_size(p)
+    except ProblemSizeError as e:
+        return dict(base, status="refused", error=str(e))
     t0 = time.perf_counter()
     r = solve(p, time_limit=time_limit)
     dt = time.perf_counter() - t0
     st = r.stats
-    row = {"dim": q, "n": n, "kind": kind, "seed": seed, "radius": radius,
-           "pairs": int(p.measured.sum() // 2), "status": str(r.status),
+    row = {**base, "status": str(r.status),
            "solutions": len(r.solutions), "boxes": st.boxes_total, "empty": st.boxes_empty,
            "sweeps": st.reductions, "seconds": dt,
            "ms_per_sweep": 1e3 * dt / max(st.reductions, 1),
@@ -151,10 +176,13 @@ def main() -> None:
                        "error": (out.stderr.strip().splitlines() or ["?"])[-1]}
             else:
                 row = json.loads(out.stdout.strip().splitlines()[-1])
-                if prev is not None and row["sweeps"] and prev["sweeps"]:
+                if row["status"] == "refused":
+                    pass
+                elif prev is not None and row["sweeps"] and prev["sweeps"]:
                     row["exponent"] = (math.log(row["ms_per_sweep"] / prev["ms_per_sweep"])
                                        / math.log(row["n"] / prev["n"]))
-                prev = row
+                if row["status"] != "refused":
+                    prev = row
             row["series"] = name
             rows.append(row)
             print(json.dumps(row), flush=True)
@@ -164,9 +192,9 @@ def main() -> None:
     for c in cols:
         t.add_column(c, justify="right")
     for r in rows:
-        if r["status"] == "error":
-            t.add_row(r["series"], str(r["dim"]), str(r["n"]), "", "error: " + r["error"][:40],
-                      *[""] * 7)
+        if r["status"] in ("error", "refused"):
+            t.add_row(r["series"], str(r["dim"]), str(r["n"]), str(r.get("pairs", "")),
+                      r["status"] + ": " + r["error"][:40], *[""] * 7)
             continue
         sols = str(r["solutions"])
         if "components" in r:

@@ -21,16 +21,18 @@ from itertools import combinations
 
 import numpy as np
 
+from locsolve import embed
 from locsolve.bnp.box import Box, split
 from locsolve.embed import (
     cholesky_embed,
+    damped_step,
     kabsch,
     orientation_determinants,
-    pull,
-    refine,
+    range_targets,
     reflect,
     residual,
     squared_distances,
+    upper_pairs,
 )
 from locsolve.flips import Flip, find_flips, flip_simplices
 from locsolve.graph import edges, required_rank, rigidity_matrix
@@ -51,18 +53,296 @@ SPLITS = 4
 RANK_RTOL = 1e-8
 
 
-def first_order_widths(X: np.ndarray, measured: np.ndarray, widths: np.ndarray
-                       ) -> np.ndarray | None:
+#: above this many points the local test takes its large-network forms (:func:`pull`,
+#: :func:`refine`, :func:`first_order_widths` with ``pairs``, :func:`feasible_point`'s
+#: ``keep``): the same quantities as for small networks, computed without the dense (pairs x
+#: n q) and (n q x n q) work per pair (500 points: 124 750 pairs, 1000 coordinates), and so
+#: rounded differently; up to it, bitwise what they always were
+LARGE_POINTS = 100
+#: a large pull (:func:`pull`) ends, as stalled on a fold, when its largest violation of the
+#: ranges fell by less than this fraction over :data:`STALL_STEPS` steps (the repairs of
+#: :func:`feasible_point` then place the points of the fold again)
+STALL_FRACTION = 0.05
+STALL_STEPS = 5
+#: ... over this many steps of the whole (each a dense solve of all n q coordinates)
+GLOBAL_STALL_STEPS = 2
+#: configurations of a box's parent that a large network's local test pulls into the box
+#: before it fits one anew (:func:`feasible_point`'s ``keep``)
+STARTS = 2
+#: a large refine (:func:`refine`) ends after a step below this fraction of the coordinates
+#: (the small one's ``REFINE_STEP_RTOL``, 1e-15, is never met by a fit of inconsistent
+#: midpoints: it takes every one of its iterations)
+REFINE_RTOL = 1e-10
+#: power iterations that estimate the largest eigenvalue of a large rigidity system, and
+#: random vectors whose inverse iterations bound its smallest (:func:`_pair_widths`: the
+#: rank test of the SVD it replaces)
+POWER_STEPS = 30
+PROBE_VECTORS = 4
+
+
+def large(n: int) -> bool:
+    """Whether a network of n points takes the large-network forms (:data:`LARGE_POINTS`)."""
+    return n > LARGE_POINTS
+
+
+def normal_equations(n: int, q: int, iu, ju, g, r) -> tuple[np.ndarray, np.ndarray]:
+    """``embed.normal_equations`` for rows of distinct pairs (iu, ju), assembled by
+    assignment and ``np.bincount`` instead of ``np.add.at`` (500 points, every pair: 30 ms
+    instead of 2 s a step): each off-diagonal block is one pair's, each diagonal block the
+    sum over the point's pairs.  The same matrix, summed in another order."""
+    outer = g[:, :, None] * g[:, None, :]  # (P, q, q)
+    H = np.zeros((n, n, q, q))
+    H[iu, ju] = -outer
+    H[ju, iu] = -outer
+    diag = np.zeros((n, q, q))
+    for a in range(q):
+        for c in range(a, q):
+            v = np.bincount(iu, outer[:, a, c], n) + np.bincount(ju, outer[:, a, c], n)
+            diag[:, a, c] = diag[:, c, a] = v
+    H[np.arange(n), np.arange(n)] = diag
+    gr = g * r[:, None]
+    b = np.stack([np.bincount(iu, gr[:, c], n) - np.bincount(ju, gr[:, c], n)
+                  for c in range(q)], axis=1)
+    return H.transpose(0, 2, 1, 3).reshape(n * q, n * q), b.reshape(n * q)
+
+
+def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float = 0.01,
+         iterations: int = 50, stop=None) -> np.ndarray:
+    """``embed.pull`` (Gauss-Newton on the violations of every pair's range shrunk by
+    ``margin`` of its width, until every squared distance is strictly inside its range).
+
+    For a large network (:func:`large`) the steps move only the points of the ranges missed
+    and their neighbours (:func:`_ties`: ranges among the narrowest), the others held where
+    they are, on the rows of the pairs with an end among them (whose squared distances alone
+    change), while that is fewer than half the points and the largest violation keeps
+    falling (a twin pulled into a box moves its cluster, not 1000 coordinates); then the
+    whole, as ``embed.pull`` with :func:`normal_equations`.  Either ends, as stalled on a
+    fold, when the largest violation fell by less than :data:`STALL_FRACTION` over
+    :data:`STALL_STEPS` steps (:data:`GLOBAL_STALL_STEPS` of the whole; 500 points: 50 steps
+    took one from 0.61 to 0.57)."""
+    n, q = X.shape
+    if not large(n):
+        return embed.pull(X, lower, upper, margin=margin, iterations=iterations, stop=stop)
+    iu, ju = upper_pairs(n)
+    L, H = lower[iu, ju], upper[iu, ju]
+    tlo, thi, sw = range_targets(L, H, margin)
+    ties = _ties(lower, upper, q)
+    worst: list[float] = []
+    local = True
+    X = np.array(X, dtype=np.float64)
+    rows: slice | np.ndarray = slice(None)  # the pairs whose squared distances last moved
+    s, miss = np.empty(len(iu)), np.empty(len(iu))
+    for _ in range(iterations):
+        d = X[iu[rows]] - X[ju[rows]]
+        s[rows] = sr = np.einsum("pk,pk->p", d, d)
+        miss[rows] = np.maximum(L[rows] - sr, sr - H[rows])  # >= 0: not strictly inside
+        top = float(miss.max())
+        if top < 0.0 or (stop is not None and stop()):
+            break
+        out = np.flatnonzero(miss >= 0.0)
+        worst.append(max(top, 0.0))
+        steps = STALL_STEPS if local else GLOBAL_STALL_STEPS
+        if (len(worst) > steps
+                and worst[-1] > (1.0 - STALL_FRACTION) * worst[-1 - steps]):
+            if not local:
+                break
+            local, worst = False, worst[-1:]
+        moving = None
+        if local:
+            moving = np.zeros(n, dtype=bool)
+            moving[iu[out]] = moving[ju[out]] = True
+            moving |= ties[moving].any(axis=0)
+            if 2 * int(moving.sum()) > n:
+                local, moving, worst = False, None, worst[-1:]
+        rows = slice(None) if moving is None else _rows_of(n, moving)
+        a, b = iu[rows], ju[rows]
+        d = X[a] - X[b]
+        sr = s[rows]
+        r = sw[rows] * (sr - np.clip(sr, tlo[rows], thi[rows]))
+        g = 2.0 * d * sw[rows][:, None]
+        if moving is None:
+            step = damped_step(*normal_equations(n, q, a, b, g, r))
+            if step is None:
+                break
+            X = X + step.reshape(n, q)
+        else:
+            step = _moving_step(n, q, a, b, g, r, moving)
+            if step is None:
+                break
+            X[moving] += step
+        if not np.isfinite(X).all():
+            break
+    return X
+
+
+def _rows_of(n: int, points: np.ndarray) -> np.ndarray:
+    """The indices (into ``upper_pairs(n)``, each once) of the pairs with an end in
+    ``points`` (an (n,) mask): each of them with each other point, and the pairs among them;
+    pair (i, k), i < k, is number i (2 n - i - 1) / 2 + k - i - 1."""
+    a = np.flatnonzero(points)
+    f = np.flatnonzero(~points)
+    i, k = np.repeat(a, len(f)), np.tile(f, len(a))
+    x, y = np.triu_indices(len(a), 1)
+    i, k = np.concatenate([i, a[x]]), np.concatenate([k, a[y]])
+    lo, hi = np.minimum(i, k), np.maximum(i, k)
+    return lo * (2 * n - lo - 1) // 2 + hi - lo - 1
+
+
+def _ties(lower: np.ndarray, upper: np.ndarray, q: int) -> np.ndarray:
+    """(n, n) bool: the pairs whose ranges tie a point to its neighbours in a large pull
+    (:func:`pull`): at most 4 times the (q n)-th narrowest range wide (a rigid network has
+    at least q n - q (q + 1) / 2 measured, narrow ranges; 500 points: the measured pairs and
+    a few near ones)."""
+    n = len(lower)
+    iu, ju = upper_pairs(n)
+    w = (upper - lower)[iu, ju]
+    k = min(q * n, len(w) - 1)
+    ref = float(np.partition(w, k)[k]) if len(w) else 0.0
+    ties = np.zeros((n, n), dtype=bool)
+    sel = w <= 4.0 * ref
+    ties[iu[sel], ju[sel]] = ties[ju[sel], iu[sel]] = True
+    return ties
+
+
+def _moving_step(n: int, q: int, iu, ju, g, r, moving: np.ndarray) -> np.ndarray | None:
+    """The damped Gauss-Newton step ((k, q)) of the ``moving`` points alone (k of them), the
+    others held, from the rows (iu, ju) of the pairs with an end among them: their normal
+    equations in the unknowns of those points (:func:`normal_equations` on the moving points
+    and one point that stands for every held one, whose rows and columns are then
+    dropped)."""
+    idx = np.full(n, -1, dtype=np.intp)
+    k = int(moving.sum())
+    idx[moving] = np.arange(k)
+    a, b = idx[iu], idx[ju]
+    a, b = np.where(a < 0, k, a), np.where(b < 0, k, b)
+    # (a held end is point k; a pair of two moving points is one of distinct pairs, so the
+    # blocks among the moving points are assigned once; those with point k are dropped)
+    N, rhs = normal_equations(k + 1, q, a, b, g, r)
+    step = damped_step(N[:k * q, :k * q], rhs[:k * q])
+    return None if step is None else step.reshape(k, q)
+
+
+def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20
+           ) -> np.ndarray:
+    """``embed.refine(..., damped=True)``; for a large network with its normal equations by
+    :func:`normal_equations`, ended at a step below :data:`REFINE_RTOL`."""
+    n, q = X.shape
+    if not large(n):
+        return embed.refine(X, target, weight, iterations=iterations, damped=True)
+    iu, ju = upper_pairs(n)
+    sel = weight[iu, ju] > 0
+    iu, ju = iu[sel], ju[sel]
+    w = np.sqrt(weight[iu, ju])
+    X = X.copy()
+    for _ in range(iterations):
+        diff = X[iu] - X[ju]
+        r = w * (np.einsum("ij,ij->i", diff, diff) - target[iu, ju])
+        if not np.isfinite(r).all():
+            break
+        step = damped_step(*normal_equations(n, q, iu, ju, 2.0 * diff * w[:, None], r))
+        if step is None:
+            break
+        X = X + step.reshape(n, q)
+        if np.abs(step).max() <= REFINE_RTOL * (1.0 + np.abs(X).max()):
+            break
+    return X
+
+
+def trivial_motions(X: np.ndarray) -> np.ndarray:
+    """(n q, k) an orthonormal basis of the infinitesimal rigid motions of X (translations
+    and rotations: k = q (q + 1) / 2 for points in general position, fewer where X is
+    degenerate)."""
+    n, q = X.shape
+    cols = []
+    for c in range(q):
+        t = np.zeros((n, q))
+        t[:, c] = 1.0
+        cols.append(t.ravel())
+    Y = X - X.mean(axis=0)
+    for a in range(q):
+        for c in range(a + 1, q):
+            t = np.zeros((n, q))
+            t[:, a], t[:, c] = -Y[:, c], Y[:, a]
+            cols.append(t.ravel())
+    U, sv, _ = np.linalg.svd(np.array(cols).T, full_matrices=False)
+    return U[:, sv > 1e-12 * sv.max()]
+
+
+def _pair_widths(X: np.ndarray, pairs: np.ndarray, mpairs: np.ndarray, w: np.ndarray
+                 ) -> np.ndarray | None:
+    """First-order widths of the squared distances of ``pairs`` (K, 2) at X for the measured
+    pairs ``mpairs`` (m, 2) of widths ``w``: c_p = r_p R^+ = (R (R^T R)^+ r_p^T)^T, with
+    (R^T R)^+ r_p the solution of (R^T R + mu T T^T) y = r_p (T the rigid motions, to which
+    r_p is orthogonal, mu the mean eigenvalue of R^T R: on the other directions the matrix is
+    R^T R, so y is exactly (R^T R)^+ r_p when X is infinitesimally rigid).  None when it is
+    not, to the rank test of the SVD (the smallest eigenvalue of the system below
+    RANK_RTOL^2 of the largest: the largest by power iteration, the smallest bounded by
+    inverse iterations, :data:`PROBE_VECTORS`)."""
+    n, q = X.shape
+    i, k = mpairs[:, 0], mpairs[:, 1]
+    dm = X[i] - X[k]  # R's rows: +dm at i, -dm at k (half the gradients, as rigidity_matrix)
+    M = normal_equations(n, q, i, k, dm, np.zeros(len(dm)))[0]  # R^T R
+    T = trivial_motions(X)
+    if T.shape[1] != q * (q + 1) // 2:
+        return None  # X is degenerate (on a line, in 3-D): no rigid configuration
+    mu = float(np.trace(M)) / len(M)
+    if not mu > 0:
+        return None
+    M += mu * (T @ T.T)
+    rng = np.random.default_rng(0)
+    top = rng.standard_normal(len(M))
+    for _ in range(POWER_STEPS):
+        top = M @ top
+        top /= np.linalg.norm(top)
+    lam_max = float(top @ (M @ top))
+    K = len(pairs)
+    d = X[pairs[:, 0]] - X[pairs[:, 1]]  # r_p: +d at i, -d at k (half the gradient, as R)
+    B = np.zeros((n, q, K))
+    B[pairs[:, 0], :, np.arange(K)] = d
+    B[pairs[:, 1], :, np.arange(K)] = -d
+    V = rng.standard_normal((len(M), PROBE_VECTORS))
+    try:  # one factorization for the pairs' rows and the probes of the smallest eigenvalue
+        Z = np.linalg.solve(M, np.concatenate([B.reshape(n * q, K), V], axis=1))
+    except np.linalg.LinAlgError:
+        return None
+    # one inverse iteration: |v| / |M^-1 v| is at least the smallest eigenvalue, and for a
+    # random v at most about sqrt(n q) times it (so the test is the SVD's or stricter)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        lam_min = float((np.linalg.norm(V, axis=0) / np.linalg.norm(Z[:, K:], axis=0)).min())
+    if not (np.isfinite(lam_min) and lam_min > RANK_RTOL ** 2 * lam_max):
+        return None
+    Y = Z[:, :K].reshape(n, q, K)
+    C = np.einsum("mq,mqk->km", dm, Y[i] - Y[k])  # (K, m): the rows c_p = (R y_p)^T
+    return np.abs(C) @ w
+
+
+def first_order_widths(X: np.ndarray, measured: np.ndarray, widths: np.ndarray,
+                       pairs: np.ndarray | None = None) -> np.ndarray | None:
     """(n, n) first-order width of each squared distance at the configuration X (n, q) for
     measured ranges of (n, n) ``widths``: sum_k |c_pk| widths_k with c_p = r_p R^+ (R the
     rigidity matrix of the measured pairs at X, r_p the row pair p would have).  None when X is
-    not infinitesimally rigid (a flex has no finite width)."""
+    not infinitesimally rigid (a flex has no finite width).
+
+    ``pairs`` ((K, 2), i < k): those pairs' widths only (the others 0), by
+    :func:`_pair_widths` for a large network: the local test needs them only where a range
+    is wider than its solution width (500 points: 51 of 124 750 pairs)."""
     n, q = X.shape
-    pairs = edges(measured)
-    m = len(pairs)
+    pairs_m = edges(measured)
+    m = len(pairs_m)
     need = required_rank(n, q)
     if m < need:
         return None
+    if pairs is not None and large(n):
+        pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
+        W = np.zeros((n, n))
+        if len(pairs) == 0:
+            return W
+        got = _pair_widths(X, pairs, pairs_m, widths[pairs_m[:, 0], pairs_m[:, 1]])
+        if got is None:
+            return None
+        W[pairs[:, 0], pairs[:, 1]] = W[pairs[:, 1], pairs[:, 0]] = got
+        return W
+    pairs = pairs_m
     R = rigidity_matrix(X, pairs)  # half the gradients: the factor 2 cancels in r_p R^+
     U, s, Vt = np.linalg.svd(R, full_matrices=False)
     if s[need - 1] <= RANK_RTOL * s[0]:
@@ -79,8 +359,8 @@ def first_order_widths(X: np.ndarray, measured: np.ndarray, widths: np.ndarray
 
 
 def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray, *,
-                   start: np.ndarray | None = None, iterations: int = 50,
-                   repairs: int | None = None, stop=None) -> np.ndarray | None:
+                   start=None, iterations: int = 50, repairs: int | None = None, stop=None,
+                   keep: bool = False, anew: bool = True) -> np.ndarray | None:
     """A configuration whose squared distances are all inside the box ``[lower, upper]``, or
     None when none was found: ``start`` (default: the Cholesky embedding of the box's
     midpoint) fitted to the midpoints of the pairs ``fit`` (the measured ones; damped
@@ -89,11 +369,41 @@ def feasible_point(lower: np.ndarray, upper: np.ndarray, q: int, fit: np.ndarray
     then pulled into the box where it still misses; where the pull stalls, up to ``repairs``
     rounds (default :data:`REPAIRS`) place the points of the missed ranges again
     (:func:`replace_points`) and pull again.  ``stop()`` is polled in every pull step and
-    for every point placed."""
+    for every point placed.  ``keep``: ``start`` is a list of configurations (those the
+    local test found in the box's parent): the first already inside the box is the answer
+    (the reduction keeps a configuration of a half inside it), else the :data:`STARTS`
+    nearest to the box are pulled into it, before it is fitted anew (not with ``anew``
+    False: None then).  A large network whose fit from the embedding fails is fitted again
+    from the embedding fitted to every pair's midpoint first."""
     repairs = REPAIRS if repairs is None else repairs
+    if keep:
+        starts = sorted(((residual(Y, lower, upper), j) for j, Y in enumerate(start or ())))
+        for miss, j in starts[:STARTS]:
+            if miss == 0.0:
+                return start[j]
+            X = pull(start[j], lower, upper, margin=0.1, iterations=iterations, stop=stop)
+            if residual(X, lower, upper) == 0.0:
+                return X
+        if not anew:
+            return None
+        start = None
     mid = 0.5 * (lower + upper)
-    X = cholesky_embed(mid, q)[0] if start is None else start
-    X = refine(X, mid, fit.astype(np.float64), damped=True)
+    X0 = cholesky_embed(mid, q)[0] if start is None else start
+    got = _fitted(X0, lower, upper, mid, fit, iterations, repairs, stop)
+    if got is None and start is None and large(len(lower)) and not (stop is not None and stop()):
+        # 1000 points: the measured pairs alone fitted a fold of 244 points that no repair
+        # undid; every pair fitted first (each to its midpoint, alike) gives the shape
+        every = np.ones_like(mid)
+        np.fill_diagonal(every, 0.0)
+        got = _fitted(refine(X0, mid, every), lower, upper, mid, fit, iterations, repairs,
+                      stop)
+    return got
+
+
+def _fitted(X, lower, upper, mid, fit, iterations: int, repairs: int, stop
+            ) -> np.ndarray | None:
+    """:func:`feasible_point` from X: fitted, pulled and repaired."""
+    X = refine(X, mid, fit.astype(np.float64))
     if residual(X, lower, upper) == 0.0:
         return X
     X = pull(X, lower, upper, margin=0.1, iterations=iterations, stop=stop)
@@ -434,22 +744,30 @@ def _other_side(keys: np.ndarray | None, X: np.ndarray, Y: np.ndarray) -> bool:
 
 
 def twin_in_box(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
-                flips: list[Flip], widths, stop=None
-                ) -> tuple[np.ndarray | None, tuple | None]:
+                flips: list[Flip], widths, stop=None, start: list | None = None,
+                seen: list | None = None) -> tuple[np.ndarray | None, tuple | None]:
     """``(X, pair)``: a configuration X of the box (:func:`feasible_point`, None when none
     was found) and, when the twin of X by one of ``flips`` (each proven in another region:
     :func:`twins_apart`) is also in the box once pulled into it, the pair on which the two
-    differ most against its width (the bisection that parts them), else None."""
-    # no repairs: a box this narrow is near one configuration (an embedding fits it)
-    X = feasible_point(lower, upper, q, measured, repairs=0, stop=stop)
+    differ most against its width (the bisection that parts them), else None.  ``start``
+    and ``seen``: as :func:`one_solution`'s, for a large network."""
+    # no repairs: a box this narrow is near one configuration (an embedding fits it; not
+    # always a large network's: 1000 points, a fold of 244 points)
+    big = large(len(lower))
+    X = feasible_point(lower, upper, q, measured, repairs=None if big else 0, stop=stop,
+                       start=start if big else None, keep=big)
     if X is None:
         return None, None
+    if seen is not None:
+        seen.append(X)
     n = len(lower)
     iu = np.triu_indices(n, 1)
     w = widths[iu] if isinstance(widths, np.ndarray) else widths
     SX = squared_distances(X)
     for f, Y in _twins_in_box(X, lower, upper, measured, flips, stop):
         if _other_side(twin_keys(f, lower, upper, measured), X, Y):
+            if seen is not None:
+                seen.append(Y)
             return X, _differ_most(SX, Y, iu, w)
     return X, None
 
@@ -491,7 +809,8 @@ def _differ_most(SX: np.ndarray, Y: np.ndarray, iu, w) -> tuple[int, int]:
 def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.ndarray,
                  data_lower: np.ndarray, data_upper: np.ndarray, widths, factor: float,
                  probes: int = PROBES, mirror: bool = True, flips: list[Flip] | None = None,
-                 stop=None) -> tuple[np.ndarray | None, bool, tuple | None]:
+                 stop=None, start: list | None = None, seen: list | None = None
+                 ) -> tuple[np.ndarray | None, bool, tuple | None]:
     """``(X, passed, pair)``: whether the box ``[lower, upper]`` passes the local solution test
     (module docstring), the configuration X inside it that the test found (None when it found
     none; the search visits first the half that holds it), and for a box refused with a reason
@@ -515,17 +834,32 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     their first-order width, X (or else the quarter's embedding) fitted into the quarter of the
     box at the end of that pair's range away from X (with the measured pairs).  One
     configuration :func:`apart` from X refuses the box (two flips of one point can lie within
-    8 first-order widths: bench network 2-D 30 seed 202 at 7.4)."""
+    8 first-order widths: bench network 2-D 30 seed 202 at 7.4).
+
+    A large network (:func:`large`) starts from ``start`` (the configurations the test found
+    in the box's parent, one kept where the box holds it: :func:`feasible_point`'s ``keep``),
+    takes the first-order widths of the pairs wider than their solution widths only (no
+    other pair's enters the test) and probes a quarter with X pulled into it only.
+    ``seen``: a list the configurations found in the box are appended to (X, and last the
+    second one that refused it, if one did)."""
     n = len(lower)
     iu = np.triu_indices(n, 1)
     ext = (upper - lower)[iu]
     w = widths[iu] if isinstance(widths, np.ndarray) else widths
     if not (ext <= 2.0 * factor * w).all():
         return None, False, None
-    X = feasible_point(lower, upper, q, measured, stop=stop)
+    big = large(n)
+    X = feasible_point(lower, upper, q, measured, stop=stop,
+                       start=start if big else None, keep=big)
     if X is None or (stop is not None and stop()):
         return X, False, None
-    W = first_order_widths(X, measured, data_upper - data_lower)
+    if seen is not None:
+        seen.append(X)
+    wide = None
+    if big:
+        at = np.flatnonzero(ext > w)
+        wide = np.stack([iu[0][at], iu[1][at]], axis=1)
+    W = first_order_widths(X, measured, data_upper - data_lower, pairs=wide)
     if W is None:
         return X, False, None
     over = ext / np.maximum(np.maximum(w, factor * W[iu]), np.finfo(float).tiny)
@@ -545,15 +879,19 @@ def one_solution(lower: np.ndarray, upper: np.ndarray, *, q: int, measured: np.n
     flips = find_flips(measured, q) if flips is None else flips
     for f, Y in (_twins_in_box(X, lower, upper, measured, flips, stop) if mirror else ()):
         if _other_side(twin_keys(f, lower, upper, measured), X, Y) or second(Y):
+            if seen is not None:
+                seen.append(Y)
             return X, False, _differ_most(SX, Y, iu, w)
-    ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
+    with np.errstate(over="ignore"):  # (W is 0 where a large network's is not needed)
+        ratio = np.where(ext > w, ext / np.maximum(W[iu], np.finfo(float).tiny), 0.0)
     stopped, pair = _probe_quarters(X, SX[iu], ratio, ext, iu, lower, upper, q=q,
-                                    measured=measured, probes=probes, second=second, stop=stop)
+                                    measured=measured, probes=probes, second=second, stop=stop,
+                                    seen=seen)
     return X, not stopped and pair is None, pair
 
 
 def _probe_quarters(X, s, ratio, ext, iu, lower, upper, *, q, measured, probes, second,
-                    stop) -> tuple[bool, tuple | None]:
+                    stop, seen: list | None = None) -> tuple[bool, tuple | None]:
     """``(stopped, pair)``: for each of the ``probes`` pairs widest against their first-order
     width (``ratio``), X (or else the quarter's embedding) fitted into the quarter of the box
     at the end of that pair's range away from X (``s``: X's squared distances), with the
@@ -572,13 +910,20 @@ def _probe_quarters(X, s, ratio, ext, iu, lower, upper, *, q, measured, probes, 
         else:
             hi[i, j] = hi[j, i] = lower[i, j] + 0.25 * ext[k]
         # no repairs: most probes find nothing (the region does not reach that end)
-        Y = feasible_point(lo, hi, q, fit, start=X, iterations=PROBE_ITERATIONS, repairs=0,
-                           stop=stop)
-        if Y is None:  # from the quarter's own embedding, which may land on another side
-            Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, repairs=0,
-                               stop=stop)
+        if large(len(X)):  # X pulled into the quarter only (its own embedding: a global
+            # fit of n q coordinates for a probe that mostly finds nothing)
+            Y = feasible_point(lo, hi, q, fit, start=[X], keep=True, anew=False,
+                               iterations=PROBE_ITERATIONS, repairs=0, stop=stop)
+        else:
+            Y = feasible_point(lo, hi, q, fit, start=X, iterations=PROBE_ITERATIONS,
+                               repairs=0, stop=stop)
+            if Y is None:  # from the quarter's own embedding, which may land on another side
+                Y = feasible_point(lo, hi, q, fit, iterations=PROBE_ITERATIONS, repairs=0,
+                                   stop=stop)
         if stop is not None and stop():
             return True, None
         if Y is not None and second(Y):
+            if seen is not None:
+                seen.append(Y)
             return False, (int(i), int(j))
     return False, None

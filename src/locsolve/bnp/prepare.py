@@ -15,7 +15,14 @@ from functools import cached_property
 import numpy as np
 
 from locsolve import angles as angle_data
-from locsolve.bnp.local import flat_free, one_solution, twin_in_box, unflattenable
+from locsolve.bnp.local import (
+    feasible_point,
+    flat_free,
+    large,
+    one_solution,
+    twin_in_box,
+    unflattenable,
+)
 from locsolve.bounds.angle import Angles, Turns
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.contractors import Contractor
@@ -88,17 +95,36 @@ class Setup:
     #: (the test is among ``extra``) and each solution stands for its 2^k flip twins
     pins: tuple[Pin, ...] = ()
 
-    def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None
+    def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None,
+                  start: list | None = None, seen: list | None = None
                   ) -> tuple[np.ndarray | None, tuple | None]:
         """For a box within its solution widths: ``(X, pair)``, a configuration X in the box
         (None when none was found or there are no flips) and, when the box also holds the
         twin of X by a flip proven in another region there (``local.twin_in_box``), the
         pair to bisect to part them (else None).  Two such twins are different solutions
-        however close they are (issue 22)."""
+        however close they are (issue 22).  ``start`` and ``seen``: as :meth:`one_solution`'s;
+        a large network without flips still gets its X (:meth:`point_in`)."""
         if not self.flips or self.graph is None:
-            return None, None
+            X = self.point_in(lower, upper, start or [], stop)
+            if X is not None and seen is not None:
+                seen.append(X)
+            return X, None
         return twin_in_box(lower, upper, q=self.dimension, measured=self.graph,
-                           flips=list(self.flips), widths=self.widths, stop=stop)
+                           flips=list(self.flips), widths=self.widths, stop=stop, start=start,
+                           seen=seen)
+
+    def point_in(self, lower: np.ndarray, upper: np.ndarray, starts: list, stop=None
+                 ) -> np.ndarray | None:
+        """A large network's configuration inside a box within its solution widths, from the
+        configurations its parent's test found (``starts``) or fitted anew
+        (``local.feasible_point``), so that the finish need not embed the box (1000 points:
+        47 s); None where the network is small, the local test does not apply (a fit of
+        measured ranges that are not intervals) or none was found."""
+        graph = self.measured if self.measured is not None else self.graph
+        if graph is None or not large(len(lower)):
+            return None
+        return feasible_point(lower, upper, self.dimension, graph, start=starts, keep=True,
+                              stop=stop)
 
     def pin_verdict(self, lower: np.ndarray, upper: np.ndarray, point: np.ndarray | None = None
                     ) -> tuple[bool, tuple[int, int] | None, float | None]:
@@ -162,19 +188,21 @@ class Setup:
         array where the widths differ by pair."""
         return self.tol if self.tolerances is None else self.tolerances / self.scale
 
-    def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None
+    def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None,
+                     start: list | None = None, seen: list | None = None
                      ) -> tuple[np.ndarray | None, bool, tuple | None]:
         """``(X, passed, pair)`` of the local solution test of a box wider than its solution
         widths (:func:`locsolve.bnp.local.one_solution`; X in internal units, ``pair`` the
         range to bisect for a refused box, or None), ``(None, False, None)`` where the test
-        does not apply."""
+        does not apply.  ``start``: the configurations the parent box's test found, where
+        a large network's test starts; ``seen``: a list the test's own are appended to."""
         if self.measured is None or self.root is None:
             return None, False, None
         lo, hi = self.root
         return one_solution(lower, upper, q=self.dimension, measured=self.measured,
                             data_lower=lo, data_upper=hi, widths=self.widths,
                             factor=self.options.local_factor, flips=list(self.flips),
-                            stop=stop)
+                            stop=stop, start=start, seen=seen)
 
     @cached_property
     def floor(self) -> float | np.ndarray:
@@ -234,21 +262,45 @@ def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
     return None if (widths <= tolerance).all() else widths
 
 
+#: the region covers of :func:`region_cover` kept for this many graphs (the size limit asks
+#: for one before the solve's prepare does: computed once)
+REGION_COVERS = 4
+_covers: dict = {}
+
+
+def region_cover(problem: Problem, options: Options, signed: bool
+                 ) -> list[np.ndarray] | None:
+    """The regions of :func:`use_regions` (``graph.regions``), or None where region sweeps
+    do not pay or do not apply: at most ``regions_above`` points, a dimension other than 2
+    and 3, orientation signs in use (``signed``), regions that cannot hold a pair's
+    neighbours or more regions than pay (a cycle over them may cost at most half a cycle
+    over the whole box: regions x m^4 against n^4; a dense network needs too many).  Kept
+    for the last :data:`REGION_COVERS` graphs (the answer depends on the graph, the size and
+    the limit alone)."""
+    n, q, m = problem.n, problem.dimension, options.region_points
+    if n <= options.regions_above or q not in (2, 3) or signed or not q + 2 <= m < n:
+        return None
+    limit = int(n ** 4 / (2.0 * m ** 4))
+    measured = np.asarray(problem.measured, dtype=bool)
+    key = (measured.shape, measured.tobytes(), m, limit)
+    if key not in _covers:
+        if len(_covers) >= REGION_COVERS:
+            _covers.pop(next(iter(_covers)))  # the oldest
+        _covers[key] = regions(measured, m, limit=limit)
+    cover = _covers[key]
+    return None if cover is None else [r.copy() for r in cover]
+
+
 def use_regions(plan: Plan, problem: Problem, options: Options) -> None:
-    """Give ``plan`` region sweeps (docs/method.md, "Large problems") where they pay: above
-    ``regions_above`` points, without orientation signs, and only when a cycle over the regions
-    costs at most half a cycle over the whole box (regions x m^4 against n^4: a dense network
-    needs too many regions).  The caller asks only where far pairs have path widths
+    """Give ``plan`` region sweeps (docs/method.md, "Large problems") where they pay
+    (:func:`region_cover`).  The caller asks only where far pairs have path widths
     (:func:`path_tolerances`): a pair in no region is reduced by smoothing alone, which cannot
     bring it below one uniform tolerance."""
-    n, q, m = problem.n, problem.dimension, options.region_points
-    if n <= options.regions_above or q not in (2, 3) or plan.signs or not q + 2 <= m < n:
-        return
-    cover = regions(problem.measured, m, limit=int(n ** 4 / (2.0 * m ** 4)))
+    cover = region_cover(problem, options, bool(plan.signs))
     if cover is None:
         return
     plan.regions = cover
-    plan.region_plans = [make_plan(len(r), q, mode=options.projection,
+    plan.region_plans = [make_plan(len(r), problem.dimension, mode=options.projection,
                                    axes_per_sweep=options.axes(len(r)), seed=options.seed,
                                    pivots=options.pivot_count(len(r))) for r in cover]
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from locsolve.bnp.box import Box, is_solution, split
+from locsolve.bnp.local import large
 from locsolve.bnp.prepare import Setup
 from locsolve.bounds.contract import contract
 from locsolve.bounds.explain import Reason, explain_empty
@@ -64,6 +65,18 @@ class Budget:
         return None
 
 
+@dataclass(frozen=True)
+class Carry:
+    """What a box takes from its parent besides its ranges: work its search need not redo."""
+
+    #: plans with regions: the regions settled at the end of the parent's reduction
+    #: (``bounds.contract``'s ``settled``), None: none
+    settled: np.ndarray | None = None
+    #: large networks (``local.large``): the configurations the parent's local solution
+    #: test found in the parent (internal units), where the box's own test starts
+    starts: tuple[np.ndarray, ...] = ()
+
+
 @dataclass
 class SearchRecord:
     """What one search did: raw solution boxes, boxes left pending, statistics and tree."""
@@ -84,13 +97,18 @@ class SearchRecord:
     #: for pending boxes (by path): the width up to which Newton is tried in them, from their
     #: parent (``bounds.contract``'s ``newton_retry``); a search of them takes it along
     retry: dict[tuple[int, ...], float] = field(default_factory=dict)
+    #: for pending boxes (by path): what else they take from their parent (:class:`Carry`);
+    #: a search of them takes it along
+    carry: dict[tuple[int, ...], Carry] = field(default_factory=dict)
 
 
 def search(setup: Setup, boxes: list[Box], budget: Budget,
-           retry: dict[tuple[int, ...], float] | None = None) -> SearchRecord:
+           retry: dict[tuple[int, ...], float] | None = None,
+           carry: dict[tuple[int, ...], Carry] | None = None) -> SearchRecord:
     """Process ``boxes`` and their descendants depth first, within ``budget``.  ``retry``:
-    the Newton widths of some of the boxes, by path (a record's ``retry``, so that the search
-    of a record's pending boxes is the search their parent's would have been)."""
+    the Newton widths of some of the boxes, by path, and ``carry`` what else they take from
+    their parents (a record's ``retry`` and ``carry``, so that the search of a record's
+    pending boxes is the search their parent's would have been)."""
     opts = setup.options
     rec = SearchRecord()
     st = rec.stats
@@ -98,6 +116,8 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
     stop = budget.stop_reason
     # the width up to which Newton is tried in a pending box, from its parent (by path)
     retry = {b.path: retry[b.path] for b in boxes if b.path in retry} if retry else {}
+    # what a pending box takes from its parent (by path)
+    carry = {b.path: carry[b.path] for b in boxes if b.path in carry} if carry else {}
 
     while pending:
         if st.boxes_total >= budget.max_boxes:
@@ -108,11 +128,12 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
             break
         box = pending.pop()
         newton_retry = retry.pop(box.path, None)
+        got = carry.pop(box.path, Carry())
         c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
                      max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
                      newton_slow=setup.newton_slow, newton_width=opts.newton_width,
                      cycle_stall=opts.cycle_stall or None, focus=box.split, extra=setup.extra,
-                     newton_retry=newton_retry)
+                     newton_retry=newton_retry, settled=got.settled)
         st.reductions += c.sweeps
         st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again
@@ -126,7 +147,9 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
             if c.empty:
                 why = _root_reason(setup, c)
                 rec.infeasible_reason, rec.infeasible_points = why.text, why.points
-        within, passed, point, pair, at = _verdict(setup, c, lambda: stop() is not None)
+        seen: list[np.ndarray] = []  # the configurations a large network's test found
+        within, passed, point, pair, at = _verdict(setup, c, lambda: stop() is not None,
+                                                   got.starts, seen)
         if c.empty:
             st.boxes_empty += 1
             kind = EMPTY
@@ -155,6 +178,9 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
             pending.append(first)
             if c.retry is not None:
                 retry[left.path] = retry[right.path] = c.retry
+            starts = tuple(seen) if large(len(c.lower)) else ()
+            if c.settled is not None or starts:
+                carry[left.path] = carry[right.path] = Carry(c.settled, starts)
         st.boxes_total += 1
         if opts.save_tree:
             rec.tree.append((box.path, kind, c.lower, c.upper))
@@ -163,26 +189,36 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
 
     rec.pending = pending[::-1]  # in the order this search would take them
     rec.retry = {b.path: retry[b.path] for b in rec.pending if b.path in retry}
+    rec.carry = {b.path: carry[b.path] for b in rec.pending if b.path in carry}
     if not rec.pending:
         rec.stop_reason = None
     return rec
 
 
-def _verdict(setup: Setup, c, stop) -> tuple[bool, bool, np.ndarray | None, tuple | None,
-                                             float | None]:
+def _verdict(setup: Setup, c, stop, starts: tuple = (), seen: list | None = None
+             ) -> tuple[bool, bool, np.ndarray | None, tuple | None, float | None]:
     """What a reduced box ``c`` is: ``(within, passed, point, pair, at)``: within its widths,
     passed by the local solution test, the configuration found in it, and for a box to split
     the pair (and the squared distance ``at`` where to cut it, None: the middle) that the
-    tests name.  A box of pinned twins only is made empty here (``c.empty``)."""
+    tests name.  A box of pinned twins only is made empty here (``c.empty``).
+
+    A large network's tests (``local.large``) start from ``starts`` (the configurations its
+    parent's test found) and append theirs to ``seen``; a box they refuse because it holds
+    a second configuration apart from the first is cut halfway (in distance) between the
+    two on the pair they name, so that each half holds one (the middle of the range can
+    leave both in one half: 500 points, the same pair bisected again and again)."""
     within = not c.empty and is_solution(c.lower, c.upper, setup.widths)
     point, passed, pair, at = None, False, None, None
+    big = {"start": list(starts), "seen": seen} if large(len(c.lower)) else {}
     if within:
         # a box within its widths that holds a proven flip's twins is two solutions
-        point, pair = setup.twin_pair(c.lower, c.upper, stop)
+        point, pair = setup.twin_pair(c.lower, c.upper, stop, **big)
         within = pair is None
         passed = within and point is not None  # its configuration is kept (region keys)
     elif not c.empty:
-        point, passed, pair = setup.one_solution(c.lower, c.upper, stop)
+        point, passed, pair = setup.one_solution(c.lower, c.upper, stop, **big)
+    if big and seen is not None and len(seen) > 1 and pair is not None:
+        at = _between(seen[0], seen[-1], pair)
     if within or passed:
         # pinned flips (flip_limit): a box of twins only is empty here, an open pin split
         broken, pin, at = setup.pin_verdict(c.lower, c.upper, point)
@@ -192,6 +228,12 @@ def _verdict(setup: Setup, c, stop) -> tuple[bool, bool, np.ndarray | None, tupl
             within = passed = False
             pair = pin
     return within, passed, point, pair, at
+
+
+def _between(X: np.ndarray, Y: np.ndarray, pair: tuple[int, int]) -> float:
+    """The squared distance halfway, in distance, between X's and Y's on ``pair``."""
+    i, k = pair
+    return (0.5 * (float(np.linalg.norm(X[i] - X[k])) + float(np.linalg.norm(Y[i] - Y[k])))) ** 2
 
 
 def _holds(box: Box, point: np.ndarray | None) -> bool:

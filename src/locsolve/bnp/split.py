@@ -18,15 +18,15 @@ from locsolve.bnp import components
 from locsolve.bnp.box import Box
 from locsolve.bnp.finish import finish
 from locsolve.bnp.prepare import prepare
-from locsolve.bnp.search import Budget, SearchRecord, search
+from locsolve.bnp.search import Budget, Carry, SearchRecord, search
 from locsolve.executors import StopFlag
 from locsolve.options import Options
 from locsolve.result import Result
 
 
 def _search_part(task):
-    setup, boxes, max_boxes, stop, retry = task
-    return search(setup, boxes, Budget.of(setup, max_boxes, should_stop=stop), retry)
+    setup, boxes, max_boxes, stop, retry, carry = task
+    return search(setup, boxes, Budget.of(setup, max_boxes, should_stop=stop), retry, carry)
 
 
 #: seconds between two looks of the watcher at the caller's ``should_stop()``
@@ -81,15 +81,18 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     # the Newton widths of the frontier's boxes, from their parents (SearchRecord.retry): each
     # subtree is searched as the serial search would search it
     retry: dict[tuple[int, ...], float] = {}
+    # and what else they take from their parents (SearchRecord.carry)
+    carry: dict[tuple[int, ...], Carry] = {}
 
     def take(record: SearchRecord) -> None:
         nonlocal left, stop_reason
         left -= record.stats.boxes_total
         frontier.extend(record.pending)
         retry.update(record.retry)
+        carry.update(record.carry)
         if record.stop_reason and not record.stop_reason.startswith("box budget"):
             stop_reason = record.stop_reason  # a time limit, a signal, a full queue: global
-        record.pending, record.stop_reason, record.retry = [], None, {}
+        record.pending, record.stop_reason, record.retry, record.carry = [], None, {}, {}
         records.append(record)
         if progress is not None:
             progress(setup.options.max_boxes - left, len(frontier),
@@ -99,7 +102,8 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
     while frontier and len(frontier) < parts and left > 0 and stop_reason is None:
         box = frontier.pop(0)
         take(search(setup, [box], Budget.of(setup, 1, should_stop=should_stop),
-                    {box.path: retry.pop(box.path)} if box.path in retry else None))
+                    {box.path: retry.pop(box.path)} if box.path in retry else None,
+                    {box.path: carry.pop(box.path)} if box.path in carry else None))
     with _watching(should_stop) as flag:
 
         def tasks(groups, share):
@@ -108,8 +112,9 @@ def split_solve(problem, ex, *, parts: int | None = None, progress=None, should_
                 if stop_reason is not None or flag() is not None:
                     frontier.extend(g)  # not started: pending as they are
                 else:
-                    yield setup, g, share, flag, {b.path: retry.pop(b.path) for b in g
-                                                  if b.path in retry}
+                    yield (setup, g, share, flag,
+                           {b.path: retry.pop(b.path) for b in g if b.path in retry},
+                           {b.path: carry.pop(b.path) for b in g if b.path in carry})
 
         while frontier and left > 0 and stop_reason is None:
             frontier.sort(key=lambda b: b.path)

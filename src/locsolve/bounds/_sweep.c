@@ -1355,6 +1355,188 @@ done:
     return result;
 }
 
+/* ---- bound smoothing (locsolve.bounds.smoothing._pass) -----------------------------------
+ *
+ * One Floyd-Warshall pass over a list of pivots, in place, with numpy's very operations for
+ * each pivot j, in its order:
+ *     hi = minimum(hi, hi[:, j, None] + hi[None, j, :])
+ *     lo = maximum(lo, lo[:, j, None] - hi[None, j, :])
+ *     lo = maximum(lo, lo[None, j, :] - hi[:, j, None])
+ * Each numpy line reads row and column j as they were before it, so the three are one
+ * update of each element (i, k) from six vectors of length n: row and column j of hi before
+ * the pivot (hr, hc), after its first line (hr2, hc2), column j of lo before it (lc) and row j
+ * of lo after its second line (lr2); every element then reads only itself and those vectors,
+ * and the pass is bitwise numpy's in any order of the elements.  SMOOTH_BLOCK pivots are
+ * applied per visit of an element (the vectors of pivot p are its row and column after the
+ * block's earlier pivots, O(block^2 n)): one pass over memory per block instead of three per
+ * pivot. */
+
+#define SMOOTH_BLOCK 8
+
+typedef struct {
+    double *hr, *hc, *hr2, *hc2, *lc, *lr2;
+} PivotVec;
+
+/* element (i, k) after pivot p: (h, l) from the vectors */
+INLINE void smooth_elem(const PivotVec *V, Py_ssize_t i, Py_ssize_t k, double *h, double *l)
+{
+    *h = mn(*h, V->hc[i] + V->hr[k]);
+    *l = mx(*l, V->lc[i] - V->hr2[k]);
+    *l = mx(*l, V->lr2[k] - V->hc2[i]);
+}
+
+/* The element loop of a block where no NaN can occur (``safe``: plain comparisons, which
+ * the compiler vectorizes; with no NaN operand they pick what mn/mx pick, ties included), or
+ * NaN-exact. */
+#define SMOOTH_ROWS(MIN_T, MAX_T)                                                            \
+    for (Py_ssize_t i = 0; i < n; i++) {                                                     \
+        double *hrow = hi + i * n, *lrw = lo + i * n;                                        \
+        for (int q = 0; q < P; q++) {                                                        \
+            const PivotVec *W = &V[q];                                                       \
+            double hci = W->hc[i], lci = W->lc[i], hc2i = W->hc2[i];                         \
+            const double *hr = W->hr, *hr2 = W->hr2, *lr2 = W->lr2;                          \
+            for (Py_ssize_t k = 0; k < n; k++) {                                             \
+                double h = hrow[k], l = lrw[k];                                              \
+                double t = hci + hr[k];                                                      \
+                h = MIN_T(h, t);                                                             \
+                t = lci - hr2[k];                                                            \
+                l = MAX_T(l, t);                                                             \
+                t = lr2[k] - hc2i;                                                           \
+                l = MAX_T(l, t);                                                             \
+                hrow[k] = h;                                                                 \
+                lrw[k] = l;                                                                  \
+            }                                                                                \
+        }                                                                                    \
+    }
+
+#define FAST_MIN(a, b) ((a) < (b) ? (a) : (b))
+#define FAST_MAX(a, b) ((a) > (b) ? (a) : (b))
+
+static void smooth_block(double *lo, double *hi, Py_ssize_t n, const Py_ssize_t *J, int P,
+                         double *work, int safe)
+{
+    PivotVec V[SMOOTH_BLOCK];
+    /* per pivot: rows and columns of lo and hi as they are when it comes */
+    double *lrow = work, *p = work + n;
+    for (int q = 0; q < P; q++) {
+        V[q].hr = p, p += n;
+        V[q].hc = p, p += n;
+        V[q].hr2 = p, p += n;
+        V[q].hc2 = p, p += n;
+        V[q].lc = p, p += n;
+        V[q].lr2 = p, p += n;
+    }
+    for (int q = 0; q < P; q++) {
+        Py_ssize_t j = J[q];
+        PivotVec *W = &V[q];
+        /* row j and column j of hi and lo now: as stored, then through pivots 0..q-1 */
+        for (Py_ssize_t x = 0; x < n; x++) {
+            double hr = hi[j * n + x], hc = hi[x * n + j];
+            double lr = lo[j * n + x], lc = lo[x * n + j];
+            for (int r = 0; r < q; r++) {
+                smooth_elem(&V[r], j, x, &hr, &lr);
+                smooth_elem(&V[r], x, j, &hc, &lc);
+            }
+            W->hr[x] = hr;
+            W->hc[x] = hc;
+            W->lc[x] = lc;
+            lrow[x] = lr;
+        }
+        double hcj = W->hc[j], hrj = W->hr[j], lcj = W->lc[j];
+        for (Py_ssize_t x = 0; x < n; x++) {
+            W->hr2[x] = mn(W->hr[x], hcj + W->hr[x]);
+            W->hc2[x] = mn(W->hc[x], W->hc[x] + hrj);
+        }
+        for (Py_ssize_t x = 0; x < n; x++)
+            W->lr2[x] = mx(lrow[x], lcj - W->hr2[x]);
+    }
+    if (safe) {
+        SMOOTH_ROWS(FAST_MIN, FAST_MAX)
+    } else {
+        SMOOTH_ROWS(mn, mx)
+    }
+}
+
+PyDoc_STRVAR(smooth_doc,
+"smooth_pass(lo, hi, first, last[, pivots]) -> None\n\n"
+"One bound-smoothing pass (smoothing._pass) over the pivots first..last-1 (or the int64\n"
+"pivots given, in their order) of the n x n distance bounds lo, hi (float64, C-contiguous,\n"
+"written in place): bitwise numpy's.");
+
+static PyObject *py_smooth_pass(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *o_lo, *o_hi, *o_piv = Py_None;
+    Py_ssize_t first, last;
+    if (!PyArg_ParseTuple(args, "OOnn|O", &o_lo, &o_hi, &first, &last, &o_piv))
+        return NULL;
+    Py_buffer b_lo = {0}, b_hi = {0}, b_piv = {0};
+    int have_piv = 0;
+    PyObject *result = NULL;
+    double *work = NULL;
+    Py_ssize_t *J = NULL;
+    if (get_buffer(o_lo, &b_lo, "d", 8, "lo") < 0)
+        goto done;
+    if (get_buffer(o_hi, &b_hi, "d", 8, "hi") < 0)
+        goto done;
+    if (o_piv != Py_None) {
+        if (get_buffer(o_piv, &b_piv, "qlL", 8, "pivots") < 0)
+            goto done;
+        have_piv = 1;
+    }
+    if (b_lo.readonly || b_hi.readonly) {
+        PyErr_SetString(PyExc_ValueError, "smooth_pass: lo and hi must be writable");
+        goto done;
+    }
+    Py_ssize_t nn = b_lo.len / 8, n = 0;
+    while (n * n < nn)
+        n++;
+    if (n * n != nn || b_hi.len != b_lo.len || first < 0 || last > n || first > last) {
+        PyErr_SetString(PyExc_ValueError, "smooth_pass: two n x n boxes and 0 <= first <= last <= n");
+        goto done;
+    }
+    Py_ssize_t count = have_piv ? b_piv.len / 8 : last - first;
+    J = malloc(sizeof(Py_ssize_t) * (size_t)(count + 1));
+    work = malloc(sizeof(double) * (size_t)(n + 1) * (6 * SMOOTH_BLOCK + 1));
+    if (work == NULL || J == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (Py_ssize_t x = 0; x < count; x++) {
+        J[x] = have_piv ? (Py_ssize_t)((const int64_t *)b_piv.buf)[x] : first + x;
+        if (J[x] < 0 || J[x] >= n) {
+            PyErr_SetString(PyExc_ValueError, "smooth_pass: a pivot out of range");
+            goto done;
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    /* no NaN can arise in the pass when every lower bound is finite and no upper bound is
+     * NaN or -inf: hi only takes sums of its own entries (never inf - inf), lo differences of
+     * a finite bound and an upper one (finite or -inf) and stays finite */
+    const double *L = (const double *)b_lo.buf, *H = (const double *)b_hi.buf;
+    int safe = 1;
+    for (Py_ssize_t x = 0; x < nn; x++)
+        if (!isfinite(L[x]) || H[x] != H[x] || H[x] == -INFINITY) {
+            safe = 0;
+            break;
+        }
+    for (Py_ssize_t x = 0; x < count; x += SMOOTH_BLOCK) {
+        int P = (int)((count - x) < SMOOTH_BLOCK ? (count - x) : SMOOTH_BLOCK);
+        smooth_block((double *)b_lo.buf, (double *)b_hi.buf, n, J + x, P, work, safe);
+    }
+    Py_END_ALLOW_THREADS
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    free(work);
+    free(J);
+    PyBuffer_Release(&b_lo);
+    PyBuffer_Release(&b_hi);
+    if (have_piv)
+        PyBuffer_Release(&b_piv);
+    return result;
+}
+
 PyDoc_STRVAR(set_isa_doc,
 "set_isa(name) -> str\n\n"
 "Which row kernel of Algorithm 1 runs: \"avx2\" (where the processor has it) or \"scalar\";\n"
@@ -1405,6 +1587,7 @@ static PyObject *py_isa(PyObject *self, PyObject *unused)
 static PyMethodDef methods[] = {
     {"sweep", py_sweep, METH_VARARGS, sweep_doc},
     {"project", py_project, METH_VARARGS, project_doc},
+    {"smooth_pass", py_smooth_pass, METH_VARARGS, smooth_doc},
     {"set_isa", py_set_isa, METH_O, set_isa_doc},
     {"isa", py_isa, METH_NOARGS, "isa() -> str: the row kernel in use, \"avx2\" or \"scalar\"."},
     {NULL, NULL, 0, NULL},

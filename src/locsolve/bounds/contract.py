@@ -17,8 +17,8 @@ import numpy as np
 from locsolve.bounds import kernel
 from locsolve.bounds.contractors import Contractor, Krawczyk, Smoothing, Step
 from locsolve.bounds.line import reduce_line
-from locsolve.bounds.projection import axes_of, backproject, project
-from locsolve.bounds.smoothing import Conflict
+from locsolve.bounds.projection import axes_of, axis_count, axis_ends, backproject, project
+from locsolve.bounds.smoothing import Conflict, smooth
 from locsolve.numerics import MIN_AXIS, crossed
 
 
@@ -57,7 +57,7 @@ class Plan:
             return max(p.parts() for p in self.region_plans)
         if self.axes_per_sweep is None or self.levels == 0:
             return 1
-        A = len(axes_of(self.n)[0])
+        A = axis_count(self.n)
         return -(-A // self.axes_per_sweep)
 
     @property
@@ -114,7 +114,7 @@ def make_plan(n: int, dimension: int, orientations=(), *, mode: str = "monotone"
         leaves *= m * (m - 1) // 2
         m -= 1
     plan = Plan(n, dimension, mode, leaves=leaves)
-    A0 = len(axes_of(n)[0]) if n >= 2 else 0
+    A0 = axis_count(n)
     if axes_per_sweep is not None and dimension > 1 and 0 < axes_per_sweep < A0:
         plan.axes_per_sweep = int(axes_per_sweep)
         plan.order = np.random.default_rng(seed).permutation(A0)
@@ -201,7 +201,7 @@ def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
     """
     n, P = plan.n, plan.pivots
     assert P is not None  # called for a plan with pivots only
-    a_all, b_all, _ = axes_of(n)
+    a_all, b_all = axis_ends(n)
     lo = np.maximum(np.asarray(lower, dtype=np.float64), 0.0)
     W = np.asarray(upper, dtype=np.float64) - lo
     W = np.where(np.isnan(W), np.inf, W)
@@ -234,7 +234,7 @@ def choose(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
 
 def focus_axes(n: int, points) -> np.ndarray:
     """The first-level axes (sorted indices into ``axes_of(n)``) with an end in ``points``."""
-    a, b, _ = axes_of(n)
+    a, b = axis_ends(n)
     pts = np.zeros(n, dtype=bool)
     pts[list(points)] = True
     return np.nonzero(pts[a] | pts[b])[0].astype(np.int64)
@@ -317,7 +317,7 @@ def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
         if axes is None:
             axes = plan.axes(part)
         if axes is None:
-            axes = np.arange(len(axes_of(plan.n)[0]))
+            axes = np.arange(axis_count(plan.n))
         if len(axes):
             lo, hi, empty = lower, upper, False
             for ax in axes:
@@ -330,7 +330,7 @@ def sweep_numpy(plan: Plan, lower: np.ndarray, upper: np.ndarray, part: int = 0,
         if plan.levels == 0:
             lo, hi, empty = reduce_line(lo, hi, plan.signs)
             return lo[0], hi[0], bool(empty[0])
-        A = len(axes_of(plan.n)[0])
+        A = axis_count(plan.n)
         per = plan.leaves // A
         piv = None
         if plan.pivots is not None:
@@ -418,6 +418,113 @@ class Sweep:
 
 
 
+class RegionSweep:
+    """The projection sweep of a plan with regions, as a contraction runs it: each region's
+    sub-box in turn, smoothed (where it changed since its last sweep), swept with its own
+    plan and intersected into the box before the next region reads it (Gauss-Seidel: each
+    step is a necessary condition on the box it is given), and only the regions that still
+    have work.  Leaving a region out of a sweep is sound (any subset of points and
+    combinations is).
+
+    A region *settles* by the rules that end a reduction, applied to it alone: after
+    :meth:`Plan.parts` sweeps of its own (a full cycle of its axes) none of which shrank one
+    of its ranges by more than ``stall`` of its width (above ``floor``), with no such shrink
+    by the others in between, or after a full cycle that shrank its ranges by less than
+    ``cycle_stall`` on average.  A settled region is swept again once its sub-box has shrunk
+    by more than ``stall`` on some range since (by the other regions, smoothing, an
+    ``extra`` contractor).  ``settled``: the regions settled at the end of the parent box's
+    reduction, compared with the box as given; those that hold the pair ``bisected`` (both
+    its ends) start unsettled.  :attr:`idle` says that no region had work: the reduction
+    ends, as after a quiet cycle.  Each region takes the parts of its cycle in turn, counted
+    by its own sweeps.
+    """
+
+    name = "projection"
+
+    def __init__(self, plan: Plan, lower: np.ndarray, upper: np.ndarray, *, stall: float,
+                 floor, cycle_stall: float | None = None, settled: np.ndarray | None = None,
+                 bisected: tuple[int, int] | None = None):
+        assert plan.regions is not None and plan.region_plans is not None
+        self.plan, self.stall, self.cycle_stall = plan, stall, cycle_stall
+        self.regions: list[np.ndarray] = plan.regions
+        self.subs = [np.ix_(r, r) for r in plan.regions]
+        R = len(self.subs)
+        floor = np.asarray(floor, dtype=np.float64)
+        self.floors = [floor[ix] if floor.ndim else floor for ix in self.subs]
+        self.settled = (np.zeros(R, dtype=bool) if settled is None
+                        else np.array(settled, dtype=bool))
+        assert self.settled.shape == (R,)
+        if bisected is not None:  # the regions that hold the pair just bisected have work
+            i, k = bisected
+            self.settled &= ~np.array([bool(np.isin([i, k], reg).all()) for reg in plan.regions])
+        # the widths each region's sub-box is compared with: where it settled (or the box as
+        # given), after its last sweep
+        self.ref: list[np.ndarray | None] = [
+            (upper[ix] - lower[ix]) if self.settled[r] else None for r, ix in enumerate(self.subs)]
+        self.quiet = np.zeros(R, dtype=np.int64)
+        self.count = np.zeros(R, dtype=np.int64)
+        # each region's widths when its current cycle of parts began
+        self.cycle: list[np.ndarray | None] = [None] * R
+        self.idle = False
+        #: region sweeps run (each one region's sub-box)
+        self.runs = 0
+        #: (n,) the points of the regions swept so far (and of the pair ``bisected``)
+        self.touched = np.zeros(plan.n, dtype=bool)
+        if bisected is not None:
+            self.touched[list(bisected)] = True
+
+    def _moved(self, r: int, w: np.ndarray) -> bool:
+        """Whether region r's sub-box, of widths ``w``, shrank by more than the stall since
+        its reference widths."""
+        ref = self.ref[r]
+        if ref is None:
+            return True
+        g = _shrink(ref, w, self.floors[r])
+        return g is not None and g >= self.stall
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray, *, part: int = 0,
+                 axes: np.ndarray | None = None) -> Step:
+        lo, hi = lower.copy(), upper.copy()
+        active = 0
+        for r, (ix, sub) in enumerate(zip(self.subs, self.plan.region_plans or ())):
+            slo, shi = lo[ix], hi[ix]
+            w = shi - slo
+            moved = self._moved(r, w)
+            if self.settled[r]:
+                if not moved:
+                    continue
+                self.settled[r] = False
+            if moved:
+                self.quiet[r] = 0
+            active += 1
+            self.runs += 1
+            self.touched[self.regions[r]] = True
+            parts = sub.parts()
+            if self.count[r] % parts == 0:
+                self.cycle[r] = w
+            if moved:  # (a sweep keeps the triangle inequalities of its own projections)
+                slo, shi, conflict = smooth(slo, shi)
+                if conflict is not None:
+                    return Step(lo, hi, True)
+            rlo, rhi, empty = sweep(sub, slo, shi, int(self.count[r] % parts))
+            self.count[r] += 1
+            if empty:
+                return Step(lo, hi, True)
+            g = _shrink(w, rhi - rlo, self.floors[r])
+            self.quiet[r] = self.quiet[r] + 1 if g is None or g < self.stall else 0
+            nlo, nhi = np.maximum(slo, rlo), np.minimum(shi, rhi)
+            lo[ix], hi[ix] = nlo, nhi
+            self.ref[r] = nhi - nlo
+            if self.quiet[r] >= parts or (self.cycle_stall is not None and parts > 1
+                                          and self.count[r] % parts == 0
+                                          and _stalled(self.cycle[r], nhi - nlo,
+                                                       self.floors[r], self.cycle_stall)):
+                self.settled[r] = True
+        self.idle = active == 0
+        empty = bool(crossed(lo, hi).any())
+        return Step(lo, np.maximum(hi, lo), empty)
+
+
 @dataclass
 class Contraction:
     lower: np.ndarray
@@ -436,6 +543,11 @@ class Contraction:
     #: below the width of a box where a step gained nothing, so a box's halves, hardly
     #: narrower, do not try again in vain
     retry: float | None = None
+    #: plans with regions: which regions were settled at the end (:class:`RegionSweep`),
+    #: for the box's halves (``contract``'s ``settled``); None without regions
+    settled: np.ndarray | None = None
+    #: plans with regions: region sweeps run (one region's sub-box each)
+    region_sweeps: int = 0
 
 
 def _shrink(w_old, w_new, floor) -> float | None:
@@ -508,7 +620,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              newton_width: float = 0.1, cycle_stall: float | None = None,
              focus: tuple[int, int] | None = None,
              extra: Sequence[Contractor] = (),
-             newton_retry: float | None = None) -> Contraction:
+             newton_retry: float | None = None,
+             settled: np.ndarray | None = None) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width (with a
     subset of the axes per sweep, smoothing runs four times a cycle of sweeps; with all of
     them, before the first sweep only).
@@ -529,9 +642,21 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
 
     The reductions are the contractors of :mod:`locsolve.bounds.contractors` (smoothing, the
     sweep, Krawczyk); ``extra`` ones run after every sweep, in order, and count towards its
-    shrink (:func:`_then`: a new sound reduction plugs in there)."""
-    smoothing, projection, newton = Smoothing(), Sweep(plan), Krawczyk(plan.dimension)
+    shrink (:func:`_then`: a new sound reduction plugs in there).
+
+    A plan with regions sweeps them with :class:`RegionSweep` (each region smoothed before its
+    sweep, only the regions with work); the whole box is smoothed before the first sweep
+    (unless ``settled`` is given: the box is a half of a box whose reduction ended with that
+    smoothing, and the regions in ``settled`` are settled in it) and once more before the
+    reduction ends (the far pairs, in no region, are reduced by it alone; in a half, over the
+    points of the regions swept only)."""
     lo, hi, cycle_w = lower.copy(), upper.copy(), None
+    regional = plan.regions is not None
+    smoothing, newton = Smoothing(), Krawczyk(plan.dimension)
+    projection: Sweep | RegionSweep = (
+        RegionSweep(plan, lo, hi, stall=stall, floor=floor, cycle_stall=cycle_stall,
+                    settled=settled, bisected=focus)
+        if regional else Sweep(plan))
     sweeps = quiet = newton_steps = 0
     parts = plan.parts()
     # the box's first sweep: the axes through the ends of the range just bisected
@@ -543,8 +668,21 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
 
     def out(lo, hi, empty: bool, conflict: Conflict | None = None, stopped: bool = False,
             by: str | None = None) -> Contraction:
+        if not isinstance(projection, RegionSweep):
+            return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
+                               newton=newton_steps, by=by, retry=retry)
+        if not (empty or stopped) and sweeps > 0:
+            # the far pairs: reduced by smoothing the whole box only, once the regions are
+            # done (in a half of a box whose reduction ended so, only the triangles with a
+            # vertex in a region swept here: the others' ranges are as that smoothing left
+            # them)
+            pivots = None if settled is None else np.flatnonzero(projection.touched)
+            smoothed = Smoothing(pivots)(lo, hi)
+            lo, hi = smoothed.lower, smoothed.upper
+            empty, conflict = smoothed.empty, smoothed.conflict
         return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
-                           newton=newton_steps, by=by, retry=retry)
+                           newton=newton_steps, by=by, retry=retry,
+                           settled=projection.settled.copy(), region_sweeps=projection.runs)
 
     # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost as
     # much as a sweep's projections at 100 points, and one sweep moves few ranges); with every
@@ -552,8 +690,10 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     # range (Algorithm 1 keeps the triangle inequalities of every projection; 8-point 3-D
     # frameworks: the same boxes to within 0.3 % without it, 8 % less time)
     every = max(1, parts // 4) if parts > 1 else max_sweeps + 1
+    if regional:  # the whole box before the first sweep only (the regions smooth their own)
+        every = max_sweeps + 1
     while True:
-        if sweeps % every == 0:
+        if sweeps % every == 0 and not (regional and settled is not None):
             smoothed = smoothing(lo, hi)
             lo, hi = smoothed.lower, smoothed.upper
             if smoothed.empty:
@@ -572,6 +712,8 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         sweeps += 1
         if swept.empty:  # the box the sweep emptied (what it made of it means nothing)
             return out(lo, hi, True)
+        if isinstance(projection, RegionSweep) and projection.idle:
+            return out(lo, hi, False)  # no region has work left: as after a quiet cycle
         nlo, nhi, emptied = _then(extra, swept.lower, swept.upper)
         if emptied is not None:
             return out(lo, hi, True, by=emptied)

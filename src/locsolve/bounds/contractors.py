@@ -49,12 +49,16 @@ class Contractor(Protocol):
 
 
 class Smoothing:
-    """Bound smoothing (Porta et al. 2016, Sec. 4.1: the triangle inequalities)."""
+    """Bound smoothing (Porta et al. 2016, Sec. 4.1: the triangle inequalities); with
+    ``pivots``, those with a vertex among them only (``smoothing.smooth``)."""
 
     name = "smoothing"
 
+    def __init__(self, pivots: np.ndarray | None = None):
+        self.pivots = pivots
+
     def __call__(self, lower: np.ndarray, upper: np.ndarray) -> Step:
-        lo, hi, conflict = smooth(lower, upper)
+        lo, hi, conflict = smooth(lower, upper, pivots=self.pivots)
         return Step(lo, hi, conflict is not None, conflict=conflict)
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from locsolve.bounds.line import reduce_line
-from locsolve.bounds.projection import axes_of, project
+from locsolve.bounds.projection import axis_ends, others_of, project
 from locsolve.numerics import SLACK
 
 
@@ -44,7 +44,7 @@ def explain_empty(plan, lower, upper, labels) -> Reason | None:
     n = plan.n
     if plan.levels == 0 or n < 3:
         return None
-    a, b, others = axes_of(n)
+    a, b = axis_ends(n)  # (each axis's other points as it is tried: no (A, n-2) table)
     A = len(a)
     per = plan.leaves // A
     lo, hi = lower[None], upper[None]
@@ -54,7 +54,7 @@ def explain_empty(plan, lower, upper, labels) -> Reason | None:
             clo, chi, _info = project(lo, hi, mode=plan.mode, sel=np.array([ax]))
             members = np.zeros((n - 1, n), dtype=bool)
             members[0, [a[ax], b[ax]]] = True
-            members[np.arange(1, n - 1), others[ax]] = True
+            members[np.arange(1, n - 1), others_of(n, a[ax], b[ax])[0]] = True
             path = [f"{labels[a[ax]]}-{labels[b[ax]]}"]
             on_path = {int(a[ax]), int(b[ax])}
             if plan.levels == 1:
@@ -65,7 +65,7 @@ def explain_empty(plan, lower, upper, labels) -> Reason | None:
                               members, labels, on_path)
             # 3-D: the second-level axis of this child that empties it alone
             m = n - 1
-            a2, b2, o2 = axes_of(m)
+            a2, b2 = axis_ends(m)
             for j in range(len(a2)):
                 glo, ghi, _ = project(clo, chi, mode=plan.mode, sel=np.array([j]))
                 leaf = leaves[j:j + 1]
@@ -74,7 +74,7 @@ def explain_empty(plan, lower, upper, labels) -> Reason | None:
                     continue
                 sub = np.zeros((m - 1, n), dtype=bool)
                 sub[0] = members[a2[j]] | members[b2[j]]
-                sub[np.arange(1, m - 1)] = members[o2[j]]
+                sub[np.arange(1, m - 1)] = members[others_of(m, a2[j], b2[j])[0]]
                 path2 = path + [f"{_name(members[a2[j]], labels)}-{_name(members[b2[j]], labels)}"]
                 on_path2 = on_path | set(np.flatnonzero(members[a2[j]] | members[b2[j]]).tolist())
                 return _words(path2, _triangle(glo[0], ghi[0], _signs(plan, leaf)), sub, labels,

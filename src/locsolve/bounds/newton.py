@@ -35,7 +35,7 @@ import numpy as np
 
 from locsolve.bounds import kernel
 from locsolve.bounds.interval import abs_mul, mid_rad, mul_real_interval, square_iv, widen
-from locsolve.bounds.projection import axes_of, project
+from locsolve.bounds.projection import axis_ends, others_of, project
 from locsolve.numerics import ATOL, MIN_AXIS, SLACK, U, crossed
 
 
@@ -51,7 +51,7 @@ class NewtonStep:
 
 
 def _axis_index(m: int, a: int | np.integer, b: int | np.integer) -> int:
-    aa, bb, _ = axes_of(m)
+    aa, bb = axis_ends(m)
     return int(np.flatnonzero((aa == min(a, b)) & (bb == max(a, b)))[0])
 
 
@@ -106,7 +106,7 @@ def coordinate_box(lo, hi, q: int):
     free = np.zeros((n, q), dtype=bool)
     # the plane (3-D) or line (2-D) orthogonal to ab
     child_lo, child_hi, T, (Dl, Dh) = project_axis(lo, hi, int(a), int(b))
-    others = axes_of(n)[2][_axis_index(n, a, b)]
+    others = others_of(n, [min(a, b)], [max(a, b)])[0]
     Xlo[b, 0], Xhi[b, 0] = Dl, Dh
     free[b, 0] = True
     Xlo[others, 0], Xhi[others, 0] = T
@@ -121,7 +121,7 @@ def coordinate_box(lo, hi, q: int):
         return None
     m1 = child_lo.shape[0]
     g1, g2, T2, D2 = project_axis(child_lo, child_hi, 0, k)
-    others2 = axes_of(m1)[2][_axis_index(m1, 0, k)]  # child indices, 1.. (0 is ab)
+    others2 = others_of(m1, [0], [k])[0]  # child indices, 1.. (0 is ab)
     c = others[k - 1]
     Xlo[c, 1], Xhi[c, 1] = D2
     free[c, 1] = True

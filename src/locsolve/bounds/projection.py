@@ -27,12 +27,41 @@ from locsolve.numerics import ATOL, MIN_AXIS, OPERAND_REL, REL, SLACK, crossed
 
 
 @cache
+def axis_ends(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ends ``(a, b)`` (A,) of every axis of m points, a < b, in ``np.triu_indices`` order
+    (read-only: shared by every caller): what a plan of many points needs without the
+    (A, m-2) table of :func:`axes_of` (500 points: 124 750 x 498 indices, 0.5 GB, and 28 s
+    and 1.5 GB of Python lists to build it)."""
+    a, b = np.triu_indices(m, 1)
+    a.flags.writeable = b.flags.writeable = False
+    return a, b
+
+
+def axis_count(m: int) -> int:
+    """The number of axes of m points, C(m, 2)."""
+    return m * (m - 1) // 2 if m >= 2 else 0
+
+
+def others_of(m: int, a, b) -> np.ndarray:
+    """(len(a), m-2) the points other than a < b of each axis, in order (the rows of
+    :func:`axes_of`'s table for the axes asked only)."""
+    a = np.asarray(a, dtype=np.intp).reshape(-1, 1)
+    b = np.asarray(b, dtype=np.intp).reshape(-1, 1)
+    j = np.arange(max(m - 2, 0), dtype=np.intp)[None, :]
+    o = j + (j >= a)
+    return o + (o >= b)
+
+
+#: above this many points :func:`_axes` makes the rows of the selected axes only (not the
+#: whole table of :func:`axes_of`, kept for every size asked)
+TABLE_POINTS = 64
+
+
+@cache
 def axes_of(m: int):
     """All axes of m points: ``(a, b, others)`` with shapes (A,), (A,), (A, m-2)."""
-    a, b = np.triu_indices(m, 1)
-    others = np.array([[i for i in range(m) if i != x and i != y] for x, y in zip(a, b)],
-                      dtype=np.intp).reshape(len(a), m - 2)
-    return a, b, others
+    a, b = axis_ends(m)
+    return a, b, others_of(m, a, b)
 
 
 @dataclass
@@ -50,6 +79,10 @@ class Projected:
 
 
 def _axes(m, sel):
+    if sel is not None and m > TABLE_POINTS:
+        a, b = axis_ends(m)
+        a, b = a[sel], b[sel]
+        return a, b, others_of(m, a, b)
     a, b, others = axes_of(m)
     if sel is None:
         return a, b, others
