@@ -40,6 +40,10 @@ MERGE_FLOOR = 1e-9
 ORIENTATION_RTOL = 1e-9
 #: Gauss-Newton refinement of an embedding stops when a step is this small relative to X
 REFINE_STEP_RTOL = 1e-15
+#: a configuration counts as infinitesimally rigid when the smallest of its ``required_rank``
+#: singular values is at least this fraction of the largest (below it the first-order widths
+#: of the local solution test are meaningless)
+RANK_RTOL = 1e-8
 
 
 def crossed(lo, hi, slack=SLACK):

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import math
 
-from locsolve.bnp.limits import MAX_POINTS
+from locsolve.bnp.limits import MAX_REGION_POINTS
 from locsolve.errors import OptionError
 from locsolve.io.problem_file import MAX_DIMENSION
 
-#: the most nodes of a network: the most points the solver takes (``bnp/limits.py``)
-MAX_NODES = MAX_POINTS
+#: the most nodes of a network: the most points the solver takes, a network reduced region by
+#: region (``bnp/limits.py``; one reduced as a whole takes at most 200)
+MAX_NODES = MAX_REGION_POINTS
 #: the most orientation signs of a network (about 6 MB of YAML, well below what the loader
 #: reads; the solver checks every sign of every box)
 MAX_ORIENTATIONS = 100_000
@@ -39,7 +40,7 @@ def check_request(nodes: int, dim: int, *, square: float = 1.0, orient_fraction:
     naming the option."""
     if nodes > MAX_NODES:
         raise OptionError(f"{nodes:,} nodes: at most {MAX_NODES}, the most points the solver "
-                          "takes (locsolve.bnp.limits.MAX_POINTS)", option="nodes")
+                          "takes (locsolve.bnp.limits.MAX_REGION_POINTS)", option="nodes")
     if dim > MAX_DIMENSION:
         raise OptionError(f"dimension {dim:,}: at most {MAX_DIMENSION}, the most a problem file "
                           "may have", option="dim")

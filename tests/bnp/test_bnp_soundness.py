@@ -76,8 +76,9 @@ def test_truth_survives_every_reduction(q, mode, subset, kernel):
 @pytest.mark.parametrize("q", [1, 2, 3])
 def test_truth_inside_some_solution_box(q, kernel):
     outcomes = {"complete": 0, "incomplete": 0}
-    # the numpy pipeline (ten to forty times slower a sweep) on the first half of the seeds
-    for seed in range(50 if kernel != "numpy" else 25):
+    # the numpy pipeline (ten to forty times slower a sweep) on the first eight seeds
+    # (it is the compiled kernel's bit for bit: tests/bounds/test_sweep_kernel.py)
+    for seed in range(50 if kernel != "numpy" else 8):
         p, s = random_problem(7000 + 100 * q + seed, q)
         r = solve(p, max_boxes=150 if q < 3 else 50, save_tree=True)
         assert r.status in outcomes, (seed, r.status, r.infeasible_reason)

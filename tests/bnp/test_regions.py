@@ -1,4 +1,4 @@
-"""Region sweeps for large sparse networks (graph.regions, contract._region_sweep).
+"""Region sweeps for large sparse networks (graph.regions, sweeps._region_sweep).
 
 Each sweep reduces overlapping sub-boxes that hold every near pair; checked: the hop counts
 against a plain breadth-first search, the cover, the truth kept through region sweeps (exact

@@ -1,4 +1,4 @@
-"""Chosen combinations (``pivots``: contract.choose): Algorithm 1 at a few pivots per leaf,
+"""Chosen combinations (``pivots``: sweeps.choose): Algorithm 1 at a few pivots per leaf,
 chosen by what they contribute, and in 3-D only the second-level axes through them.
 
 Soundness with known truth (seeded random networks, 2-D and 3-D, exact and interval data,
@@ -153,7 +153,7 @@ def test_plans_of_small_problems_are_unchanged():
 @pytest.mark.parametrize("q", [2, 3])
 def test_focus_sweep_is_sound_and_bitwise_numpy(q, monkeypatch):
     """The first sweep of a bisected box takes the axes through the ends of the bisected range
-    (contract.focus_axes): the truth stays inside, with and without chosen pivots, and the
+    (sweeps.focus_axes): the truth stays inside, with and without chosen pivots, and the
     compiled kernel gives numpy's result bit for bit."""
     from locsolve.bounds.contract import focus_axes
 

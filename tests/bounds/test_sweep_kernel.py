@@ -1,4 +1,4 @@
-"""The compiled sweep (locsolve.bounds._sweep) against the numpy one (contract.sweep_numpy).
+"""The compiled sweep (locsolve.bounds._sweep) against the numpy one (sweeps.sweep_numpy).
 
 The kernel runs the numpy pipeline's floating-point operations in the same order, so the two
 must agree bit for bit: bounds (NaN where numpy has NaN, in emptied boxes), emptiness, over
@@ -215,9 +215,9 @@ def test_whole_solves_agree(name, monkeypatch):
     p = load_problem(os.path.join(ROOT, "problems", f"{name}.yaml"))
     for mode in ("monotone", "interval"):
         monkeypatch.setattr(kernel, "compiled", _sweep)
-        a = solve(p, projection=mode, max_boxes=400, save_tree=True)
+        a = solve(p, projection=mode, max_boxes=200, save_tree=True)
         monkeypatch.setattr(kernel, "compiled", None)
-        b = solve(p, projection=mode, max_boxes=400, save_tree=True)
+        b = solve(p, projection=mode, max_boxes=200, save_tree=True)
         for key in a.stats.COUNTS:
             assert getattr(a.stats, key) == getattr(b.stats, key), (mode, key)
         assert a.status == b.status

@@ -123,8 +123,8 @@ def test_usage_errors_exit_2():
 
 
 @pytest.mark.parametrize("args, prefix", [
-    (["--nodes", "1000000", "--dim", "2"], "--nodes: 1,000,000 nodes: at most 200, the most points"),
-    (["--nodes", "201", "--dim", "2"], "--nodes: 201 nodes: at most 200"),
+    (["--nodes", "1000000", "--dim", "2"], "--nodes: 1,000,000 nodes: at most 2000, the most points"),
+    (["--nodes", "2001", "--dim", "2"], "--nodes: 2,001 nodes: at most 2000"),
     (["--nodes", "200", "--dim", "2", "--orient-fraction", "0.5"],
      "--orient-fraction: 0.5 of the 388,109,700 (face, apex pair) choices of 200 points in 2-D "
      "is 194,054,850 signs: at most 100,000"),
@@ -144,10 +144,10 @@ def test_huge_requests_are_refused_before_allocating(tmp_path, monkeypatch, args
 
 
 def test_the_limits_are_those_of_the_library(monkeypatch):
-    from locsolve.bnp.limits import MAX_POINTS
+    from locsolve.bnp.limits import MAX_REGION_POINTS
     from locsolve.errors import OptionError
 
-    assert generate.MAX_NODES == MAX_POINTS
+    assert generate.MAX_NODES == MAX_REGION_POINTS
     monkeypatch.setattr(np.random, "default_rng", None)
     with pytest.raises(OptionError, match="^nodes: "):
         generate.network(10**6, 2)
@@ -156,8 +156,8 @@ def test_the_limits_are_those_of_the_library(monkeypatch):
 
 
 def test_the_largest_network_is_generated(tmp_path):
-    problem = generate.network(generate.MAX_NODES, 3, radius=0.3, seed=1)
-    assert problem.n == 200 and problem.measured.any()
+    problem = generate.network(generate.MAX_NODES, 2, radius=0.05, seed=1)
+    assert problem.n == 2000 and problem.measured.any()
 
 
 def test_internal_error_under_debug_does_not_ask_for_debug(monkeypatch, tmp_path):
@@ -383,7 +383,7 @@ def test_campaign_help_has_examples():
     (["--room", "15x8x3"], "--room: 3 sides for a 2-D room: give 2 (e.g. 15x8)"),
     (["--room", "wide"], "--room: 'wide': the sides in metres, e.g. 15x8"),
     (["--room", "15x0"], "--room: 15x0: each side above 0"),
-    (["--poses", "50"], "--poses: 12 landmarks + 4 robots x 50 poses is 212 points: at most 200"),
+    (["--poses", "500"], "--poses: 12 landmarks + 4 robots x 500 poses is 2,012 points: at most 2000"),
     (["--sigma-min", "0.3"], "--sigma-max: 0.2: must be at least the smallest sigma (0.3)"),
 ])
 def test_campaign_bad_options_are_one_line_and_write_nothing(tmp_path, args, prefix):

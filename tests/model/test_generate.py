@@ -423,7 +423,7 @@ def test_campaign_refuses_what_it_cannot_do():
     for kwargs, flag in [({"dim": 4}, "--dim"), ({"room": (15, 8, 3)}, "--room"),
                          ({"room": (15, -8)}, "--room"), ({"landmarks": 2}, "--landmarks"),
                          ({"dim": 3, "landmarks": 3}, "--landmarks"), ({"robots": 0}, "--robots"),
-                         ({"poses": 50}, "--poses"), ({"radius": 0}, "--radius"),
+                         ({"poses": 500}, "--poses"), ({"radius": 0}, "--radius"),
                          ({"sigma_min": 0}, "--sigma-min"),
                          ({"sigma_min": 0.3, "sigma_max": 0.2}, "--sigma-max"),
                          ({"anchor_sigma": -1}, "--anchor-sigma"), ({"outliers": 2}, "--outliers"),

@@ -58,7 +58,7 @@ NUMPY_SWEEP_ARRAYS = 24
 def _leaves(n: int, q: int, axes_per_sweep: int | None = None,
             pivots: int | None = None) -> tuple[int, int]:
     """``(leaves, m)``: the leaf combinations of one sweep and the points of each leaf."""
-    if q - 1 not in (1, 2):  # chosen combinations are for 2-D and 3-D (contract.make_plan)
+    if q - 1 not in (1, 2):  # chosen combinations are for 2-D and 3-D (plan.make_plan)
         pivots = None
     leaves, m = 1, n
     for level in range(q - 1):
@@ -105,10 +105,10 @@ def memory_estimate(n: int, q: int, options: Options | None = None, *,
     arrays (:data:`PAIR_ARRAYS` and :data:`BOXES`), a large network's dense local test
     (:data:`DENSE_MATRICES`, ``local.large``), a plan's orientation-sign masks (``signed``:
     the points behind each leaf point and two masks of the leaf pairs, bools, per leaf of
-    every combination: ``contract.make_plan``) and, where the compiled kernel is not built
+    every combination: ``plan.make_plan``) and, where the compiled kernel is not built
     (``compiled`` False), the numpy batch of one sweep of the whole box or of a region
     (``regions``: the cover of a region-by-region reduction)."""
-    from locsolve.bnp.local import large
+    from locsolve.bnp.large_network import large
 
     options = options or Options()
     entries = n * n
@@ -120,7 +120,7 @@ def memory_estimate(n: int, q: int, options: Options | None = None, *,
         leaves, m = _leaves(n, q)
         total += leaves * (m * n + 2 * m * m + 4 * n + 24 * m)
     if not compiled:  # one batch: the combinations of a sweep (with chosen pivots, the
-        # first level's: ``contract._chosen_levels`` goes on axis by axis)
+        # first level's: ``sweeps._chosen_levels`` goes on axis by axis)
         size = n if not regions else max(len(r) for r in regions)
         pivots = options.pivot_count(size)
         leaves, m = _leaves(size, q if pivots is None else min(q, 2), options.axes(size),

@@ -15,14 +15,8 @@ from functools import cached_property
 import numpy as np
 
 from locsolve import angles as angle_data
-from locsolve.bnp.local import (
-    feasible_point,
-    flat_free,
-    large,
-    one_solution,
-    twin_in_box,
-    unflattenable,
-)
+from locsolve.bnp.large_network import large
+from locsolve.bnp.local import feasible_point, flat_free, one_solution, twin_in_box, unflattenable
 from locsolve.bounds.angle import Angles, Turns
 from locsolve.bounds.contract import Plan, make_plan
 from locsolve.bounds.contractors import Contractor

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from locsolve.bnp.box import Box, is_solution, split
-from locsolve.bnp.local import large
+from locsolve.bnp.large_network import large
 from locsolve.bnp.prepare import Setup
 from locsolve.bounds.contract import contract
 from locsolve.bounds.explain import Reason, explain_empty

@@ -9,7 +9,7 @@ any ``extra`` contractors after each sweep, so a new reduction is a class here a
 that list, not an edit of the loop.
 
 - :class:`Smoothing`: the triangle inequalities (``bounds.smoothing``);
-- :class:`locsolve.bounds.contract.Sweep`: one pass of the projection combinations of a plan,
+- :class:`locsolve.bounds.sweeps.Sweep`: one pass of the projection combinations of a plan,
   or a part of them (beside its plan and ``sweep``, the compiled kernel behind it);
 - :class:`Krawczyk`: the interval Newton step on gauge-fixed coordinates (``bounds.newton``);
   it does not apply to every box (``Step.applied`` False: the box unchanged).
@@ -75,3 +75,28 @@ class Krawczyk:
         if step is None:
             return Step(lower, upper, False, applied=False)
         return Step(step.lower, step.upper, step.empty, steps=step.steps)
+
+
+def shrink(w_old, w_new, floor) -> float | None:
+    """Largest relative shrink of a range wider than ``floor`` (None: all below it)."""
+    big = w_old > floor
+    if not big.any():
+        return None
+    return float(((w_old - w_new)[big] / w_old[big]).max())
+
+
+def cycle_gain(w_old, w_new, floor) -> float | None:
+    """Mean relative shrink of the ranges wider than ``floor`` (None: all below it)."""
+    big = w_old > floor
+    if not big.any():
+        return None
+    return float(((w_old - w_new)[big] / w_old[big]).mean())
+
+
+def stalled(cycle_w, widths, floor, limit: float) -> bool:
+    """Whether the full cycle of sweeps since the widths ``cycle_w`` (None: the first cycle)
+    shrank the ranges by less than ``limit`` on average (:func:`cycle_gain`)."""
+    if cycle_w is None:
+        return False
+    gain = cycle_gain(cycle_w, widths, floor)
+    return gain is None or gain < limit

@@ -1,6 +1,6 @@
 """The compiled reduction sweep (``_sweep.c``) and when it is used.
 
-``_sweep.c`` runs the numpy pipeline of :func:`locsolve.bounds.contract.sweep_numpy`
+``_sweep.c`` runs the numpy pipeline of :func:`locsolve.bounds.sweeps.sweep_numpy`
 (projection, Algorithm 1 on the line, back-projection, intersection over the combinations) as
 loops over one box, one axis and one point or pair at a time, with the same floating-point
 operations in the same order, so that its results are bitwise those of numpy
@@ -48,9 +48,9 @@ def sweep(plan, lower: np.ndarray, upper: np.ndarray, axes: np.ndarray | None,
     """One sweep of the box with the compiled kernel: ``(lower, upper, empty)``.
 
     ``axes``: the sorted first-level axes to use (None: all); ``pivots``: the chosen pivots
-    of each of them (``contract.choose``; None: every combination and pivot); ``ordered``:
+    of each of them (``sweeps.choose``; None: every combination and pivot); ``ordered``:
     the axes one after the other, each on the box the previous ones left (Gauss-Seidel,
-    without pivots: ``contract.sweep_numpy(..., ordered=True)``).
+    without pivots: ``sweeps.sweep_numpy(..., ordered=True)``).
     """
     lo = np.ascontiguousarray(lower, dtype=np.float64)
     hi = np.ascontiguousarray(upper, dtype=np.float64)

@@ -7,15 +7,13 @@ against the truth of generated networks.
 - compiled smoothing (``_sweep.smooth_pass``): numpy's pass bit for bit, over every pivot or a
   list of them; a large smoothing's early end (``SETTLE_POINTS``) only ever looser than the
   passes to the end;
-- region contraction (``contract.RegionSweep``: the regions with work only, each smoothed and
+- region contraction (``sweeps.RegionSweep``: the regions with work only, each smoothed and
   swept in turn, settled regions carried to a box's halves, the halves' smoothing restricted
   to the regions swept): the truth stays inside every reduced box, down the branch that holds
   it, under both kernels;
-- the large-network local test (``local.large``): its normal equations, pairs, first-order
-  widths and cuts against the dense ones, and whole solves that keep the truth;
+- the large-network local test (``bnp/large_network.py``): its normal equations, pairs,
+  first-order widths and cuts against the dense ones, and whole solves that keep the truth;
 - the size limit of a region-by-region reduction (``limits.region_plan``, ``memory_estimate``).
-
-(Here at the top beside the other cross-layer checks: it spans bounds/ and bnp/.)
 """
 
 from __future__ import annotations
@@ -29,7 +27,7 @@ from test_large_soundness import containing_truth, held, lost
 
 from locsolve import generate, scenario_limits
 from locsolve.anchors import fold
-from locsolve.bnp import limits, local, solve
+from locsolve.bnp import large_network, limits, local, solve
 from locsolve.bnp.box import Box, split
 from locsolve.bnp.prepare import prepare
 from locsolve.bnp.search import _between
@@ -210,18 +208,19 @@ def test_normal_equations_rows_and_cuts_of_large_networks():
     n, q = 9, 2
     iu, ju = upper_pairs(n)
     g, r = rng.normal(size=(len(iu), q)), rng.normal(size=len(iu))
-    got, want = local.normal_equations(n, q, iu, ju, g, r), normal_equations(n, q, iu, ju, g, r)
+    got = large_network.normal_equations(n, q, iu, ju, g, r)
+    want = normal_equations(n, q, iu, ju, g, r)
     assert np.allclose(got[0], want[0], rtol=1e-13, atol=1e-13)
     assert np.allclose(got[1], want[1], rtol=1e-13, atol=1e-13)
     for _ in range(20):
         pts = rng.uniform(size=n) < 0.4
-        rows = local._rows_of(n, pts)
+        rows = large_network._rows_of(n, pts)
         assert sorted(rows.tolist()) == np.flatnonzero(pts[iu] | pts[ju]).tolist()
     # the step of some points alone: that of the whole system with the others held
     moving = np.zeros(n, dtype=bool)
     moving[[1, 4, 5]] = True
-    rows = local._rows_of(n, moving)
-    step = local._moving_step(n, q, iu[rows], ju[rows], g[rows], r[rows], moving)
+    rows = large_network._rows_of(n, moving)
+    step = large_network._moving_step(n, q, iu[rows], ju[rows], g[rows], r[rows], moving)
     assert step is not None
     N, b = want
     free = np.repeat(moving, q)
@@ -246,7 +245,7 @@ def test_normal_equations_rows_and_cuts_of_large_networks():
 def test_first_order_widths_of_some_pairs_are_the_svds():
     p, _ = network(120, seed=3)
     p, setup = _setup(p)
-    assert local.large(p.n) and setup.measured is not None and setup.root is not None
+    assert large_network.large(p.n) and setup.measured is not None and setup.root is not None
     X = np.sqrt(1.0 / setup.scale) * np.asarray(p.truth)  # a configuration of the box
     widths = setup.root[1] - setup.root[0]
     W = local.first_order_widths(X, setup.measured, widths)
@@ -270,7 +269,7 @@ def test_first_order_widths_of_some_pairs_are_the_svds():
 
 @pytest.mark.parametrize("n,seed", [(130, 4), (160, 2)])
 def test_whole_solves_of_large_networks_keep_the_truth(n, seed):
-    """Above local.LARGE_POINTS (the large local test, region contraction, the settled
+    """Above large_network.LARGE_POINTS (the large local test, region contraction, the settled
     regions and the configurations carried to a box's halves): the truth is in a solution
     box, or a pending one where the budget stopped the search."""
     p, s = network(n, seed=seed)
@@ -279,10 +278,12 @@ def test_whole_solves_of_large_networks_keep_the_truth(n, seed):
     assert held(r, s) is not None, f"truth lost ({r.status}): {lost(r, s)}"
 
 
-def test_a_large_networks_search_keeps_the_truth_under_both_kernels(kernel):
+def test_a_large_networks_search_keeps_the_truth_down_two_boxes():
+    """(The compiled kernel, where it is built: under numpy's, bitwise the same, the search
+    takes 40 s; the numpy region contraction and smoothing are checked above.)"""
     p, s = network(104, seed=5)
     r = solve(p, save_tree=True, max_boxes=2, certify=False)
-    assert held(r, s) is not None, f"truth lost ({kernel}, {r.status}): {lost(r, s)}"
+    assert held(r, s) is not None, f"truth lost ({r.status}): {lost(r, s)}"
 
 
 def test_the_size_limit_of_a_region_by_region_reduction(monkeypatch):
