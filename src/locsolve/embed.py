@@ -126,7 +126,7 @@ def pull(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, margin: float =
 
 
 def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations: int = 20,
-           damped: bool = False, rtol: float = REFINE_STEP_RTOL) -> np.ndarray:
+           damped: bool = False, rtol: float = REFINE_STEP_RTOL, assemble=None) -> np.ndarray:
     """Gauss-Newton steps on sum w_ij (|x_i - x_j|^2 - target_ij)^2 over pairs i < j.
 
     Each step is the least-squares step of minimum norm, from the normal equations: the
@@ -134,7 +134,9 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
     the small system is solved by ``lstsq`` (the dense (pairs x nq) one cost seconds per step
     at 100 points), or with ``damped`` by :func:`damped_step` (faster, nearly the same step).
     Stops after a step below ``rtol`` of the coordinates (the certificate's fit of exact
-    pairs, :mod:`locsolve.certify.exact`, asks for 4 u, a little tighter).
+    pairs, :mod:`locsolve.certify.exact`, asks for 4 u, a little tighter).  ``assemble``:
+    the normal equations' assembly, same signature as :func:`normal_equations` (a large
+    network's: ``bnp.large_network.normal_equations``).
     """
     n, q = X.shape
     iu, ju = upper_pairs(n)
@@ -147,7 +149,7 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
         r = w * (np.einsum("ij,ij->i", diff, diff) - target[iu, ju])
         if not np.isfinite(r).all():
             break
-        H, b = normal_equations(n, q, iu, ju, 2.0 * diff * w[:, None], r)
+        H, b = (assemble or normal_equations)(n, q, iu, ju, 2.0 * diff * w[:, None], r)
         step = damped_step(H, b) if damped else np.linalg.lstsq(H, -b, rcond=None)[0]
         if step is None:
             break

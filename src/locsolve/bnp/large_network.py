@@ -186,26 +186,10 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
            ) -> np.ndarray:
     """``embed.refine(..., damped=True)``; for a large network with its normal equations by
     :func:`normal_equations`, ended at a step below :data:`REFINE_RTOL`."""
-    n, q = X.shape
-    if not large(n):
+    if not large(len(X)):
         return embed.refine(X, target, weight, iterations=iterations, damped=True)
-    iu, ju = upper_pairs(n)
-    sel = weight[iu, ju] > 0
-    iu, ju = iu[sel], ju[sel]
-    w = np.sqrt(weight[iu, ju])
-    X = X.copy()
-    for _ in range(iterations):
-        diff = X[iu] - X[ju]
-        r = w * (np.einsum("ij,ij->i", diff, diff) - target[iu, ju])
-        if not np.isfinite(r).all():
-            break
-        step = damped_step(*normal_equations(n, q, iu, ju, 2.0 * diff * w[:, None], r))
-        if step is None:
-            break
-        X = X + step.reshape(n, q)
-        if np.abs(step).max() <= REFINE_RTOL * (1.0 + np.abs(X).max()):
-            break
-    return X
+    return embed.refine(X, target, weight, iterations=iterations, damped=True,
+                        rtol=REFINE_RTOL, assemble=normal_equations)
 
 
 def trivial_motions(X: np.ndarray) -> np.ndarray:
