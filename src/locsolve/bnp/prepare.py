@@ -15,6 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from locsolve import angles as angle_data
+from locsolve.bnp.box import is_solution
 from locsolve.bnp.large_network import large
 from locsolve.bnp.local import feasible_point, flat_free, one_solution, twin_in_box, unflattenable
 from locsolve.bounds.angle import Angles, Turns
@@ -33,6 +34,14 @@ from locsolve.problem import Problem
 #: parted from the pinned side well within a width; a pin that stays open there may be one
 #: region with its twin, a near-flat simplex)
 PIN_SPLIT = 1.0 / 16.0
+
+
+#: a bisected box whose reduction ended after a part of a quiet cycle is reduced on to a
+#: whole one when within this many times its solution widths (``search``): less and a box
+#: that was one solution proven narrow stays wider than its widths (generated 2-D 30, seed
+#: 202: 1 proven instead of 2); more and a sparse network's every local-test box is reduced
+#: on (2-D 100 points, two flips: 453 sweeps, 30 s CPU, instead of 154 and 12 s)
+NEAR_WIDTHS = 2.0
 
 
 @dataclass
@@ -181,6 +190,11 @@ class Setup:
         """The solution width of every pair in internal units: :attr:`tol`, or an (n, n)
         array where the widths differ by pair."""
         return self.tol if self.tolerances is None else self.tolerances / self.scale
+
+    def near_solution(self, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """Whether the box is within :data:`NEAR_WIDTHS` times its solution widths: one that
+        a whole cycle of sweeps may bring within them (a "narrow" proof reads them)."""
+        return is_solution(lower, upper, NEAR_WIDTHS * self.widths)
 
     def one_solution(self, lower: np.ndarray, upper: np.ndarray, stop=None,
                      start: list | None = None, seen: list | None = None

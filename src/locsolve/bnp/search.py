@@ -129,13 +129,16 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
         box = pending.pop()
         newton_retry = retry.pop(box.path, None)
         got = carry.pop(box.path, Carry())
-        c = contract(setup.plan, box.lower, box.upper, stall=opts.stall,
-                     max_sweeps=opts.max_sweeps, floor=setup.floor, stop=lambda: stop() is not None,
-                     newton_slow=setup.newton_slow, newton_width=opts.newton_width,
-                     cycle_stall=opts.cycle_stall or None, focus=box.split, extra=setup.extra,
-                     newton_retry=newton_retry, settled=got.settled)
+        c = _reduce(setup, box.lower, box.upper, box.split, newton_retry, got.settled, stop)
         st.reductions += c.sweeps
         st.newton += c.newton
+        if c.early and not c.empty and setup.near_solution(c.lower, c.upper):
+            # a box near its solution widths is reduced to a whole quiet cycle, as before
+            # the halves' shorter rule (a proof that it is one solution reads its ranges)
+            c = _reduce(setup, c.lower, c.upper, box.split, c.retry, c.settled, stop,
+                        whole=True)
+            st.reductions += c.sweeps
+            st.newton += c.newton
         if c.stopped:  # a sound, partly reduced box: pending again
             pending.append(Box(c.lower, c.upper, box.path))
             if c.retry is not None:
@@ -193,6 +196,16 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
     if not rec.pending:
         rec.stop_reason = None
     return rec
+
+
+def _reduce(setup: Setup, lower, upper, focus, newton_retry, settled, stop, whole=False):
+    """The contraction of a box of the search (``bounds.contract.contract``)."""
+    opts = setup.options
+    return contract(setup.plan, lower, upper, stall=opts.stall, max_sweeps=opts.max_sweeps,
+                    floor=setup.floor, stop=lambda: stop() is not None,
+                    newton_slow=setup.newton_slow, newton_width=opts.newton_width,
+                    cycle_stall=opts.cycle_stall or None, focus=focus, extra=setup.extra,
+                    newton_retry=newton_retry, settled=settled, whole=whole)
 
 
 def _verdict(setup: Setup, c, stop, starts: tuple = (), seen: list | None = None

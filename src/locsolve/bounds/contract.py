@@ -18,6 +18,14 @@ from locsolve.bounds.sweeps import RegionSweep, Sweep, choose, focus_axes, sweep
 __all__ = ["Contraction", "Plan", "RegionSweep", "Sweep", "choose", "contract", "focus_axes",
            "make_plan", "sweep", "sweep_numpy"]
 
+#: with a subset of the axes per sweep, a bisected box's reduction ends after this fraction of
+#: a cycle of quiet sweeps (at least one), the root's after a whole quiet cycle: a half starts
+#: at its parent's fixpoint but for the bisected range, whose effect the first sweep (the axes
+#: through its ends) and the next few carry; a whole cycle more cost 25 sweeps a box at 100
+#: points for nothing (bench_flips, 2-D 100 points, two flips: the same 15 boxes, 395 sweeps
+#: and 26.4 s CPU with whole cycles, 154 and 12.6 s with a tenth)
+CHILD_QUIET = 0.1
+
 
 @dataclass
 class Contraction:
@@ -29,6 +37,9 @@ class Contraction:
     conflict: Conflict | None = None
     #: ``stop()`` ended the reduction before its fixpoint: the box is sound but not reduced
     stopped: bool = False
+    #: a bisected box's reduction ended after a part of a quiet cycle (:data:`CHILD_QUIET`),
+    #: not a whole one: a box the search would take as a solution is reduced on (``whole``)
+    early: bool = False
     #: Krawczyk steps taken (:mod:`locsolve.bounds.newton`)
     newton: int = 0
     #: the ``extra`` contractor that emptied the box (its ``name``), when one did
@@ -90,7 +101,7 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              focus: tuple[int, int] | None = None,
              extra: Sequence[Contractor] = (),
              newton_retry: float | None = None,
-             settled: np.ndarray | None = None) -> Contraction:
+             settled: np.ndarray | None = None, whole: bool = False) -> Contraction:
     """Smooth and sweep until no range shrinks by more than ``stall`` of its width (with a
     subset of the axes per sweep, smoothing runs four times a cycle of sweeps; with all of
     them, before the first sweep only).
@@ -118,7 +129,10 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     (unless ``settled`` is given: the box is a half of a box whose reduction ended with that
     smoothing, and the regions in ``settled`` are settled in it) and once more before the
     reduction ends (the far pairs, in no region, are reduced by it alone; in a half, over the
-    points of the regions swept only)."""
+    points of the regions swept only).
+
+    A bisected box (``focus``) ends after :data:`CHILD_QUIET` of a quiet cycle, the root (or
+    with ``whole``) after a whole one."""
     lo, hi, cycle_w = lower.copy(), upper.copy(), None
     regional = plan.regions is not None
     smoothing, newton = Smoothing(), Krawczyk(plan.dimension)
@@ -128,6 +142,7 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         if regional else Sweep(plan))
     sweeps = quiet = newton_steps = 0
     parts = plan.parts()
+    quiet_sweeps = parts if focus is None or whole else max(1, int(parts * CHILD_QUIET))
     # the box's first sweep: the axes through the ends of the range just bisected
     first = (focus_axes(plan.n, focus) if focus is not None and parts > 1
              and plan.regions is None else None)
@@ -136,10 +151,10 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     retry = newton_width if newton_retry is None else min(newton_width, newton_retry)
 
     def out(lo, hi, empty: bool, conflict: Conflict | None = None, stopped: bool = False,
-            by: str | None = None) -> Contraction:
+            by: str | None = None, early: bool = False) -> Contraction:
         if not isinstance(projection, RegionSweep):
             return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
-                               newton=newton_steps, by=by, retry=retry)
+                               newton=newton_steps, by=by, retry=retry, early=early)
         if not (empty or stopped) and sweeps > 0:
             # the far pairs: reduced by smoothing the whole box only, once the regions are
             # done (in a half of a box whose reduction ended so, only the triangles with a
@@ -150,7 +165,7 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
             lo, hi = smoothed.lower, smoothed.upper
             empty, conflict = smoothed.empty, smoothed.conflict
         return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
-                           newton=newton_steps, by=by, retry=retry,
+                           newton=newton_steps, by=by, retry=retry, early=early,
                            settled=projection.settled.copy(), region_sweeps=projection.runs)
 
     # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost as
@@ -203,6 +218,7 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
             if end.gain is None or end.gain < stall:
                 retry = 0.5 * width
         quiet = quiet + 1 if gain < stall else 0
-        # with a subset of the axes per sweep, stall only after a quiet full cycle
-        if quiet >= parts:
-            return out(lo, hi, False)
+        # with a subset of the axes per sweep, stall only after a quiet full cycle (a
+        # bisected box: a part of one, CHILD_QUIET)
+        if quiet >= quiet_sweeps:
+            return out(lo, hi, False, early=quiet < parts)
