@@ -79,3 +79,51 @@ def test_the_points_of_a_reason_are_kept_in_the_result_file(tmp_path):
     write_result(r, tmp_path / "k4.h5")
     back = read_result(tmp_path / "k4.h5")
     assert back.infeasible_points == r.infeasible_points and back.infeasible_points
+
+
+def test_the_search_keeps_the_reason_as_data_and_its_words_are_str_of_it():
+    """Issue 26, item 4: the axes, the pair and the pivot are fields; the result's words
+    and points are those of the fields."""
+    from locsolve.bnp.box import Box
+    from locsolve.bnp.prepare import prepare
+    from locsolve.bnp.search import Budget, search
+    from locsolve.options import Options
+
+    p = load_problem(PROBLEMS / "infeasible-planar-k4.yaml")
+    setup = prepare(p, Options())
+    assert setup.root is not None  # smoothing sees nothing here
+    why = search(setup, [Box(*setup.root)], Budget.of(setup)).infeasible
+    assert why is not None and why.by == "projection" and why.root and not why.signed
+    assert why.axes == (((0,), (1,)),)  # P1-P2
+    assert why.pair == ((2,), (3,)) and why.pivot == (0, 1)  # P3-P4, through P1=P2
+    r = solve(p)
+    assert str(why) == r.infeasible_reason and why.points == r.infeasible_points == (0, 1, 2, 3)
+
+
+_LAB = ("A", "B", "C", "D", "E")
+
+
+@pytest.mark.parametrize("fields, words, points", [
+    ({"by": "smoothing", "pair": ((0,), (2,)), "pivot": (1,)},
+     "the range of A-C emptied through B during reduction", (0, 1, 2)),
+    ({"root": True}, "projection range reduction emptied the root box", ()),
+    ({"axes": (((3,), (1,)),)}, "projection along D-B empties the box", (1, 3)),
+    ({"axes": (((0,), (1,)),), "pair": ((2,), (3,)), "pivot": (0, 1)},
+     "projection along A-B puts the points on a line where the range of C-D fits neither "
+     "|d(C,A=B) - d(A=B,D)| nor d(C,A=B) + d(A=B,D) (pivot A=B)", (0, 1, 2, 3)),
+    ({"root": True, "axes": (((0,), (1,)), ((0, 1), (2,))), "pair": ((0, 1, 2), (3,)),
+      "pivot": (4,), "signed": True},
+     "projection range reduction emptied the root box: projection along A-B, then A=B-C puts "
+     "the points on a line where the range of A=B=C-D fits the one its orientation sign allows "
+     "(pivot E)", (0, 1, 2, 3, 4)),
+    ({"by": "angles"}, "the angles emptied the root box: no configuration within the ranges "
+     "meets them all (locsolve info lists them)", ()),
+    ({"by": "turns"}, "the signed angles emptied the root box: no configuration within the "
+     "ranges turns their triangles as they say (nor all the other way)", ()),
+])
+def test_the_words_of_each_kind_of_reason(fields, words, points):
+    """The words the result files and the console have always shown, from the fields."""
+    from locsolve.bounds.explain import Reason
+
+    why = Reason(_LAB, **fields)
+    assert str(why) == words and why.points == points

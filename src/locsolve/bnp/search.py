@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -89,9 +89,7 @@ class SearchRecord:
     #: the root box after reduction, when this search processed the root
     reduced: tuple[np.ndarray, np.ndarray] | None = None
     #: why the root was empty, when this search processed it and it was
-    infeasible_reason: str | None = None
-    #: the points (indices) that reason names
-    infeasible_points: tuple[int, ...] = ()
+    infeasible: Reason | None = None
     #: why the search stopped with boxes pending (None when it ran out of boxes)
     stop_reason: str | None = None
     #: for pending boxes (by path): the width up to which Newton is tried in them, from their
@@ -100,6 +98,16 @@ class SearchRecord:
     #: for pending boxes (by path): what else they take from their parent (:class:`Carry`);
     #: a search of them takes it along
     carry: dict[tuple[int, ...], Carry] = field(default_factory=dict)
+
+    @property
+    def infeasible_reason(self) -> str | None:
+        """The words of ``infeasible`` (the result's ``infeasible_reason``)."""
+        return None if self.infeasible is None else str(self.infeasible)
+
+    @property
+    def infeasible_points(self) -> tuple[int, ...]:
+        """The points ``infeasible`` names (the result's ``infeasible_points``)."""
+        return () if self.infeasible is None else self.infeasible.points
 
 
 def search(setup: Setup, boxes: list[Box], budget: Budget,
@@ -145,8 +153,7 @@ def search(setup: Setup, boxes: list[Box], budget: Budget,
         if box.path == ():
             rec.reduced = (c.lower, c.upper)
             if c.empty:
-                why = _root_reason(setup, c)
-                rec.infeasible_reason, rec.infeasible_points = why.text, why.points
+                rec.infeasible = _root_reason(setup, c)
         seen: list[np.ndarray] = []  # the configurations a large network's test found
         within, passed, point, pair, at = _verdict(setup, c, lambda: stop() is not None,
                                                    got.starts, seen)
@@ -247,19 +254,12 @@ def _holds(box: Box, point: np.ndarray | None) -> bool:
 
 
 def _root_reason(setup: Setup, c) -> Reason:
-    lab = setup.labels
+    lab = tuple(setup.labels)
     if c.conflict is not None:
         i, k = c.conflict.pair
-        return Reason(f"the range of {lab[i]}-{lab[k]} emptied through {lab[c.conflict.via]} "
-                      "during reduction", tuple(sorted({i, c.conflict.via, k})))
-    if c.by == "angle":
-        return Reason("the angles emptied the root box: no configuration within the ranges "
-                      "meets them all (locsolve info lists them)")
-    if c.by == "turn":
-        return Reason("the signed angles emptied the root box: no configuration within the "
-                      "ranges turns their triangles as they say (nor all the other way)")
+        return Reason(lab, by="smoothing", pair=((i,), (k,)), pivot=(c.conflict.via,))
+    if c.by in ("angle", "turn"):
+        return Reason(lab, by="angles" if c.by == "angle" else "turns")
     why = explain_empty(setup.plan, c.lower, c.upper, lab)
-    if why is None:
-        return Reason("projection range reduction emptied the root box")
-    return Reason(f"projection range reduction emptied the root box: {why}", why.points)
+    return replace(why, root=True) if why is not None else Reason(lab, root=True)
 
