@@ -325,6 +325,12 @@ def gauge_frame(X, frame) -> list[np.ndarray]:
     :func:`locsolve.bounds.newton.coordinate_box`: a at the origin, b on +x; in 2-D c at
     y > 0; in 3-D c in the xy-plane at y > 0 and d at z > 0.  A frame without its last point
     (2-D (a, b), 3-D (a, b, c)) leaves the last sign open: both mirror images are returned."""
+    # The frame of certify.gauge.to_gauge(X, frame), but not its arithmetic: the last axis is
+    # e1 turned a quarter (2-D) or e1 x e2 (3-D), then signed by the last point, where to_gauge
+    # orthogonalizes that point, and the fixed coordinates are not set to zero.  Over 4000
+    # random frames the two never agree bit for bit (up to 2e-12 apart in 3-D), so using
+    # to_gauge would move every reported and sampled radius; kept so that they stay the same.
+    # (Either is sound: the radius bounds the distance of any Z to the whole box.)
     X = np.asarray(X, dtype=np.float64)
     q = X.shape[1]
     a, b = frame[0], frame[1]
