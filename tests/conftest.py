@@ -1,10 +1,17 @@
-"""Fixtures shared by several test files."""
+"""Fixtures and paths shared by several test files (``from conftest import PROBLEMS``: the
+test folders are on pytest's ``pythonpath``)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import pytest
 
 from locsolve.bounds import kernel as _kernel
+
+#: the repository's top folder, and its corpus of problem files
+ROOT = Path(__file__).resolve().parent.parent
+PROBLEMS = ROOT / "problems"
 
 
 @pytest.fixture(params=["default", "numpy"])

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve.io import dump_problem, load_problem, loads_problem, problems_equal
 
-PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 FILES = sorted(PROBLEMS.glob("*.yaml"))
 UNKNOWN = (0.0, 10000.0)
 

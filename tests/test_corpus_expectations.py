@@ -21,11 +21,11 @@ import itertools
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS, ROOT
 from corpus_reference import (
     classical_mds,
     free_realizations,
@@ -48,8 +48,6 @@ from locsolve.evaluate import evaluate
 from locsolve.io import load_problem
 from locsolve.methods import run
 
-ROOT = Path(__file__).resolve().parent.parent
-PROBLEMS = ROOT / "problems"
 FILES = sorted(PROBLEMS.glob("*.yaml"))
 
 #: (file stem, expect key) -> the test that compares that key of that file with an

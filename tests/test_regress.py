@@ -9,12 +9,11 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.cli import main
 from locsolve.errors import LocsolveError
 from locsolve.regress import FAIL, PASS, SKIP, all_passed, run_regress, tally
 
-ROOT = Path(__file__).resolve().parent.parent
-PROBLEMS = ROOT / "problems"
 LINE5 = (PROBLEMS / "line5.yaml").read_text(encoding="utf-8")
 
 

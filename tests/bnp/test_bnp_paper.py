@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.embed import orientation_sign, squared_distances
 from locsolve.io import load_problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 # Fig. 9 of paper 000 as printed (squared distances), for comparison only
 D2 = {(0, 3): (0.11, 221.94), (0, 4): (0.16, 219.89), (0, 5): (0.11, 221.94),

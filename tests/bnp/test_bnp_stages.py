@@ -7,11 +7,10 @@ on status and flex verdict and never spend more than its budget.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve import generate
 from locsolve.bnp import Status, solve
 from locsolve.bnp.box import Box
@@ -23,8 +22,6 @@ from locsolve.bounds.contract import contract
 from locsolve.executors import executor
 from locsolve.io import load_problem
 from locsolve.options import Options
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 @pytest.fixture(scope="module", params=["serial", "processes", "dask"])

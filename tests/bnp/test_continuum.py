@@ -4,13 +4,10 @@ not a continuum."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
+from conftest import PROBLEMS
 from locsolve import generate
 from locsolve.bnp import Status, solve
 from locsolve.io import load_problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def test_fragments_of_isolated_solutions_are_not_a_flex():

@@ -3,14 +3,11 @@ projection combination (axes) and the pair and pivot of Algorithm 1 on its line.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
+from conftest import PROBLEMS
 from locsolve.bnp import Status, solve
 from locsolve.io import load_problem, loads_problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def _simplex(dimension: int, points: int) -> str:

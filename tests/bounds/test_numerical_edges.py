@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.embed import squared_distances
 from locsolve.io import load_problem
 from locsolve.problem import Problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def exact_problem(X, measured, unknown_max=None):

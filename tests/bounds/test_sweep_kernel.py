@@ -17,6 +17,7 @@ import os
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.bounds import contract, kernel
 from locsolve.bounds.contract import make_plan, sweep_numpy
@@ -41,7 +42,6 @@ def built():
 
 
 needs_kernel = pytest.mark.usefixtures("built")
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def test_kernel_is_built():
@@ -212,7 +212,7 @@ def test_sweep_dispatches_to_the_kernel(monkeypatch):
 @pytest.mark.parametrize("name", ["robots6", "robots6-free", "line5-oriented", "fourbar-flex"])
 def test_whole_solves_agree(name, monkeypatch):
     """The same tree, counts and solution boxes with either sweep (both projection modes)."""
-    p = load_problem(os.path.join(ROOT, "problems", f"{name}.yaml"))
+    p = load_problem(PROBLEMS / f"{name}.yaml")
     for mode in ("monotone", "interval"):
         monkeypatch.setattr(kernel, "compiled", _sweep)
         a = solve(p, projection=mode, max_boxes=200, save_tree=True)

@@ -11,19 +11,17 @@ the wrong sign) must say ``no``.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve import generate
 from locsolve.bnp import solve
 from locsolve.certify import FEASIBLE, NO, UNIQUE, certify
 from locsolve.embed import squared_distances
 from locsolve.io import load_problem
 from locsolve.problem import Orientation, Problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def sq(X):

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import h5py
 import pytest
 from click.testing import CliRunner
 from rich.console import Console
 
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.certify import algebraic
 from locsolve.cli import main
@@ -21,8 +21,6 @@ from locsolve.io.hdf5 import read_result, write_result
 from locsolve.methods import run
 from locsolve.regress import FAIL, PASS, run_regress
 from locsolve.report import render, summary
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def invoke(*args):

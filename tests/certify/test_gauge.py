@@ -5,20 +5,18 @@ degenerate cases and mirror images, and on solved corpus problems, in the file, 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.certify import carried_radius, roles, to_gauge
 from locsolve.cli import main
 from locsolve.embed import orientation_sign, squared_distances
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import read_result
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def rotation(rng, q):

@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 
 import locsolve
+from conftest import PROBLEMS, ROOT
 from locsolve import compare, generate, methods, regress
 from locsolve.describe import describe
 from locsolve.errors import MissingFileError
 from locsolve.evaluate import evaluate, in_range, orientation_ok
 from locsolve.io import as_problem, as_problems, load_problem, problems_equal
 
-ROOT = Path(__file__).resolve().parents[2]
-ROBOTS6 = str(ROOT / "problems" / "robots6.yaml")
+ROBOTS6 = str(PROBLEMS / "robots6.yaml")
 #: with truth, directions and orientation signs
-SCENARIO = str(ROOT / "problems" / "ranges-directions-06.yaml")
+SCENARIO = str(PROBLEMS / "ranges-directions-06.yaml")
 
 
 def without_seconds(rows):

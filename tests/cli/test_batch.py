@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.batch import BatchStop, solve_files
 from locsolve.cli import main
 from locsolve.executors import ExecutorError, executor
 from locsolve.io.hdf5 import read_result
 
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 BAD = "locsolve: 1\ndimension: 2\npoints: [A, B]\ndistances:\n  - {pair: [A, C], value: 1}\n"
 INFEASIBLE = ("locsolve: 1\ndimension: 2\npoints: [A, B, C]\ndistances:\n"
               "  - {pair: [A, B], value: 1}\n  - {pair: [B, C], value: 1}\n"

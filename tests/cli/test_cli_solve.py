@@ -10,10 +10,9 @@ import h5py
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.cli import main
 from locsolve.io.hdf5 import ResultFileError, read_result
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def run(args, cwd):

@@ -16,10 +16,10 @@ from click.testing import CliRunner
 
 import locsolve
 from cases import CASES, Case
+from conftest import PROBLEMS
 from locsolve.cli import main
 
-ROOT = Path(__file__).resolve().parents[2]
-PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
+CORPUS = sorted(PROBLEMS.glob("*.yaml"))
 GOOD = "locsolve: 1\ndimension: 2\npoints: [A, B, C]\ndistances:\n  - {pair: [A, B], value: 3}\n"
 
 
@@ -133,11 +133,11 @@ def test_unreadable_file(tmp_path: Path, monkeypatch, command: str) -> None:
 
 
 def test_validate_corpus_is_ok() -> None:
-    result = run("validate", *map(str, PROBLEMS))
+    result = run("validate", *map(str, CORPUS))
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
-    assert len(lines) == len(PROBLEMS) >= 4
-    for path, line in zip(PROBLEMS, lines):
+    assert len(lines) == len(CORPUS) >= 4
+    for path, line in zip(CORPUS, lines):
         assert line.startswith(f"{path}: ok (")
     assert result.stderr == ""
 
@@ -166,7 +166,7 @@ def test_validate_needs_a_file() -> None:
 
 
 def test_info_robots6_table() -> None:
-    result = run("info", str(ROOT / "problems" / "robots6.yaml"))
+    result = run("info", str(PROBLEMS / "robots6.yaml"))
     assert result.exit_code == 0, result.output
     out = result.stdout
     for needle in ("robots6", "6: R1, R2, R3, R4, R5, R6", "15: 9 measured, 6 unknown",
@@ -176,7 +176,7 @@ def test_info_robots6_table() -> None:
 
 
 def test_info_json() -> None:
-    result = run("info", str(ROOT / "problems" / "octahedral-oriented.yaml"), "--json")
+    result = run("info", str(PROBLEMS / "octahedral-oriented.yaml"), "--json")
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     assert data["name"] == "octahedral-oriented" and data["dimension"] == 3
@@ -228,7 +228,7 @@ def test_version() -> None:
 
 def test_python_dash_m() -> None:
     done = subprocess.run([sys.executable, "-m", "locsolve", "validate",
-                           str(ROOT / "problems" / "robots6.yaml")],
+                           str(PROBLEMS / "robots6.yaml")],
                           capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0 and ": ok (" in done.stdout, done.stderr
 
@@ -246,7 +246,7 @@ def test_internal_error_is_one_line_exit_1(monkeypatch) -> None:
 
     # (the name locsolve.cli.info is the click command; the module is in sys.modules)
     monkeypatch.setattr(importlib.import_module("locsolve.cli.info"), "describe", broken)
-    path = str(ROOT / "problems" / "robots6.yaml")
+    path = str(PROBLEMS / "robots6.yaml")
     result = run("info", path)
     assert result.exit_code == 1
     assert result.stderr.splitlines() == ["internal error: RuntimeError: boom (rerun with --debug)"]

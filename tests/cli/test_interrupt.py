@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import PROBLEMS
 from locsolve.io.hdf5 import read_result
 
 FOUR_BAR = ("locsolve: 1\nname: four-bar\ndimension: 2\npoints: [A, B, C, D]\nunknown_max: 10\n"
@@ -184,7 +185,7 @@ def test_second_ctrl_c_or_sigterm_stops_the_running_solves_and_writes_them(tmp_p
 
 
 def test_sigint_during_batch_keeps_finished_results(tmp_path):
-    quick = Path(__file__).resolve().parents[2] / "problems" / "robots6.yaml"
+    quick = PROBLEMS / "robots6.yaml"
     files = _fourbars(tmp_path, "fourbar")
     batch = Batch(["solve", str(quick), *files, *files, "-o", "out", "--jobs", "1"], tmp_path)
     try:
@@ -237,8 +238,7 @@ def test_a_split_solve_keeps_its_time_limit():
     from locsolve.executors import executor
     from locsolve.io import load_problem
 
-    p = load_problem(str(Path(__file__).resolve().parents[2] / "problems" /
-                         "fourbar-flex.yaml"))
+    p = load_problem(str(PROBLEMS / "fourbar-flex.yaml"))
     start = time.monotonic()
     with executor(2) as ex:
         r = split_solve(p, ex, tolerance=1e-9, max_boxes=100_000_000, time_limit=2.0)

@@ -10,12 +10,11 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.bnp.limits import MAX_POINTS, MAX_SWEEP_ENTRIES, max_points, sweep_entries
 from locsolve.cli import main
 from locsolve.errors import OptionError
 from locsolve.options import Options, check
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def cli(*args: str):
@@ -69,7 +68,7 @@ def test_max_points_is_the_largest_size_within_the_limits():
 
 def test_missing_dask_is_an_option_error_of_scheduler(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
-    result = cli("solve", str(ROOT / "problems" / "robots6.yaml"), "-o", str(tmp_path / "x.h5"),
+    result = cli("solve", str(PROBLEMS / "robots6.yaml"), "-o", str(tmp_path / "x.h5"),
                  "--scheduler", "local")
     assert result.exit_code == 2
     (line,) = result.stderr.splitlines()

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict
-from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -18,7 +17,6 @@ from locsolve.errors import OptionError
 from locsolve.io import loads_problem
 from locsolve.options import FINITE, KINDS, RANGE, RULES, SPECS, TYPE, Options, check
 
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 TRIANGLE = ("locsolve: 1\ndimension: 2\npoints: [A, B, C]\ndistances:\n"
             "  - {pair: [A, B], value: 1}\n  - {pair: [B, C], value: 1}\n"
             "  - {pair: [A, C], value: 1}\n")

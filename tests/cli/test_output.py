@@ -7,16 +7,14 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 from rich.console import Console
 
+from conftest import PROBLEMS
 from locsolve.cli import main
 from locsolve.report import render
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def invoke(args, cwd=None):

@@ -19,15 +19,15 @@ import pytest
 from click.testing import CliRunner
 
 import locsolve.run
+from conftest import PROBLEMS
 from locsolve import compare as compare_lib
 from locsolve.cli import main
 from locsolve.errors import OutputError
 from locsolve.io import load_problem
 from locsolve.io.atomic import check_folder, check_writable, write_text
 
-ROOT = Path(__file__).resolve().parents[2]
-ROBOTS6 = str(ROOT / "problems" / "robots6.yaml")
-LINE5 = str(ROOT / "problems" / "line5.yaml")
+ROBOTS6 = str(PROBLEMS / "robots6.yaml")
+LINE5 = str(PROBLEMS / "line5.yaml")
 
 
 def cli(*args: str):

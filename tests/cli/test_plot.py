@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve import compare as compare_lib
 from locsolve import plot as lib
 from locsolve.bnp import solve
@@ -20,7 +21,6 @@ from locsolve.cli import main
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import read_result, write_result
 
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 #: one of each kind: complete 2-D with 8 solutions (interval data), 3-D, 1-D with a sign,
 #: incomplete (a flex), infeasible
 KINDS = ("robots6-free", "octahedral-oriented", "line5-oriented", "fourbar-flex",

@@ -24,10 +24,10 @@ import click
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS, ROOT
 from locsolve.cli import main
 from locsolve.io import loads_problem
 
-ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
 #: injected into a ``solve`` or ``compare`` whose output the README does not show, and only
@@ -215,7 +215,7 @@ def test_readme_runs_in_order_and_prints_what_it_shows(tmp_path, monkeypatch) ->
     line on stderr and nothing on stdout. Only a ``solve`` or ``compare`` the README shows no
     output for (nor for the rest of its ``&&`` chain) gets BUDGET. The Python example reads the
     file the quick start's command wrote, not a later overwrite."""
-    shutil.copytree(ROOT / "problems", tmp_path / "problems")
+    shutil.copytree(PROBLEMS, tmp_path / "problems")
     monkeypatch.chdir(tmp_path)
     runner, writer, before, quick, ran = CliRunner(), {}, files(tmp_path), None, 0
     for step in steps():

@@ -5,19 +5,17 @@ from __future__ import annotations
 import json
 import os
 import re
-from pathlib import Path
 
 import h5py
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.cli import main
 from locsolve.io import load_problem
 from locsolve.io.hdf5 import write_result
 from locsolve.report import summary
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def invoke(*args):

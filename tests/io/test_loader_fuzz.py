@@ -11,6 +11,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import PROBLEMS
 from locsolve.errors import LocsolveError
 from locsolve.io import loads_problem
 from locsolve.problem import Problem
@@ -183,7 +184,6 @@ def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch
     """The loader composes with libyaml where PyYAML has it and falls back to the pure-Python
     composer for messages; both must read the same problem or raise the same line.  Seeded
     random documents (text tokens, so malformed YAML too) and every file of problems/."""
-    from pathlib import Path
 
     import locsolve.io.problem_file as problem_file
     from locsolve.io import problems_equal
@@ -219,7 +219,7 @@ def test_libyaml_and_pure_python_composers_read_every_document_alike(monkeypatch
 
     check()
     assert seen["Problem"] >= 10 and len(seen) >= 6, seen
-    files = sorted((Path(__file__).parents[2] / "problems").glob("*.yaml"))
+    files = sorted(PROBLEMS.glob("*.yaml"))
     assert files
     for path in files:
         assert isinstance(both(path.read_text(encoding="utf-8")), Problem), path

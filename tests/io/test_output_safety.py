@@ -9,14 +9,12 @@ import json
 import os
 import shutil
 import stat
-from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve.cli import main
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def cli(*args):

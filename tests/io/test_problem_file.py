@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +14,7 @@ from hypothesis import strategies as st
 
 import locsolve.io
 from cases import CASES, Case
+from conftest import PROBLEMS
 from locsolve import errors
 from locsolve.anchors import conflicts
 from locsolve.io import dump_problem, load_problem, loads_problem, problems_equal, write_problem
@@ -427,7 +427,7 @@ def test_random_problems_round_trip(p: Problem) -> None:
 # --- property: any damage to a valid file is reported as one marked line, never a crash --------
 
 CORPUS_TEXTS = [(path.read_text(encoding="utf-8")) for path in
-                sorted((Path(__file__).resolve().parents[2] / "problems").glob("*.yaml"))]
+                sorted((PROBLEMS).glob("*.yaml"))]
 JUNK = st.sampled_from(list("[]{}:,-'\"&*!|>%#.\n \t0123456789eR") + ["null", "~", ".nan", "yes",
                                                                    "---", "- ", "  ", "\x00"])
 

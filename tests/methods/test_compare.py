@@ -5,20 +5,19 @@ from __future__ import annotations
 import json
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from conftest import PROBLEMS
 from locsolve import compare as lib
 from locsolve import generate
 from locsolve.cli import main
 from locsolve.io import load_problem, write_problem
 from locsolve.methods import run as run_method
 
-ROOT = Path(__file__).resolve().parents[2]
-ROBOTS6 = str(ROOT / "problems" / "robots6.yaml")
+ROBOTS6 = str(PROBLEMS / "robots6.yaml")
 ROW_KEYS = {"problem", "method", "trial", "noise_distance", "noise_angle", "rmse", "in_range",
             "orientation_ok", "solutions", "seconds", "status", "reason", "certified"}
 

@@ -1,19 +1,17 @@
 """bnp as a compared method: every solution, budgets, statuses, not applicable when flexible."""
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from locsolve import generate
 from locsolve.evaluate import evaluate, in_range, orientation_ok, point_rmse
 from locsolve.io import load_problem, loads_problem
 from locsolve.methods import METHODS, bnp, run
 from locsolve.options import Options
 from locsolve.problem import Problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def robots6() -> Problem:
@@ -98,8 +96,7 @@ def test_flexible_graph_is_not_applicable_unless_asked():
     # form a continuum
     from locsolve.io import load_problem
 
-    root = Path(__file__).resolve().parents[2]
-    problem = load_problem(root / "problems" / "fourbar-flex.yaml")
+    problem = load_problem(PROBLEMS / "fourbar-flex.yaml")
     result = run("bnp", problem)
     assert result.status == "not_applicable" and "not rigid" in result.reason
     assert result.info["required_rank"] > result.info["rigidity_rank"]

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from itertools import combinations
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import PROBLEMS
 from locsolve.graph import (
     connected_components,
     edges,
@@ -20,8 +20,6 @@ from locsolve.graph import (
     rigidity_matrix,
 )
 from locsolve.io import load_problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def graph(n: int, pairs) -> np.ndarray:

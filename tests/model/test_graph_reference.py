@@ -5,11 +5,11 @@ locsolve.flips' cut-vertex search), which they are there to check."""
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import PROBLEMS
 from graph_reference import (
     aligned_gap,
     branch_realizations,
@@ -22,8 +22,6 @@ from locsolve.flips import find_flips
 from locsolve.generate import network
 from locsolve.graph import is_connected, rigid_components
 from locsolve.io import load_problem
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 def graph(n, pairs):
