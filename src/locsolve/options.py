@@ -281,11 +281,15 @@ class Options:
 
     def pivot_count(self, n: int) -> int | None:
         """Pivots of Algorithm 1 per combination for ``n`` points (None: all of them)."""
-        value = self.pivots
+        return self._all_auto_or(self.pivots, n, self.auto_pivots)
+
+    def _all_auto_or(self, value, n: int, auto: int) -> int | None:
+        """The rule of ``axes_per_sweep`` and ``pivots``: "all" is None (all of them), "auto"
+        None up to ``auto_axes_above`` points and ``auto`` above, a number itself."""
         if value == "all":
             return None
         if value == "auto":
-            return None if n <= self.auto_axes_above else self.auto_pivots
+            return None if n <= self.auto_axes_above else auto
         return int(value)
 
     @classmethod
@@ -297,12 +301,7 @@ class Options:
 
     def axes(self, n: int) -> int | None:
         """First-level axes per sweep for ``n`` points (None: all of them)."""
-        value = self.axes_per_sweep
-        if value == "all":
-            return None
-        if value == "auto":
-            return None if n <= self.auto_axes_above else self.auto_axes_factor * n
-        return int(value)
+        return self._all_auto_or(self.axes_per_sweep, n, self.auto_axes_factor * n)
 
 
 SPECS = {f.name: f for f in fields(Options)}
