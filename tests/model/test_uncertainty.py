@@ -204,6 +204,27 @@ def test_a_fixed_point_within_reach():
         assert (Xlo[i] >= c - r * (1 + 1e-12)).all() and (Xhi[i] <= c + r * (1 + 1e-12)).all()
 
 
+@pytest.mark.parametrize("q", [2, 3])
+def test_the_gauge_frame_is_the_frame_of_to_gauge(q):
+    """gauge_frame keeps arithmetic of its own (its comment says why), but its frame is
+    certify.gauge.to_gauge's: the same coordinates up to rounding, and with the last sign open
+    the same two mirror images."""
+    from locsolve.certify.gauge import to_gauge
+
+    rng = np.random.default_rng(q)
+    for _ in range(200):
+        n = int(rng.integers(q + 1, 10))
+        X = rng.normal(size=(n, q))
+        idx = [int(i) for i in rng.permutation(n)]
+        for frame in (tuple(idx[:q + 1]), tuple(idx[:q])):
+            Z = to_gauge(X, frame)
+            mine = [Z] if len(frame) == q + 1 else [Z, Z * np.r_[np.ones(q - 1), -1.0]]
+            views = gauge_frame(X, frame)
+            assert len(views) == len(mine)
+            near = {j for v in views for j, m in enumerate(mine) if np.abs(v - m).max() < 1e-9}
+            assert near == set(range(len(mine)))  # each view one of to_gauge's, none left out
+
+
 @pytest.mark.parametrize("dim, seed", [(2, 0), (2, 1), (3, 0), (3, 1)])
 def test_without_anchors_in_the_gauge_frame(dim, seed):
     """No anchors: the truth, moved into the gauge frame of coordinate_box, lies within the
