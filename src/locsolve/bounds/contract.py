@@ -94,6 +94,20 @@ def _endgame(newton: Krawczyk, lo, hi, floor) -> _End:
     return _End(step.lower, step.upper, step.steps, gain, done=done)
 
 
+def _smooth_every(parts: int, max_sweeps: int, regional: bool) -> int:
+    """Sweeps between two smoothings of the whole box in a reduction.
+
+    With a subset of the axes per sweep, four times a cycle (its O(n^3) passes cost as much
+    as a sweep's projections at 100 points, and one sweep moves few ranges); with every axis
+    in each sweep, before the first sweep only: after a sweep smoothing hardly moves a range
+    (Algorithm 1 keeps the triangle inequalities of every projection; 8-point 3-D frameworks:
+    the same boxes to within 0.3 % without it, 8 % less time); with regions, before the
+    first sweep only (the regions smooth their own)."""
+    if regional or parts <= 1:
+        return max_sweeps + 1
+    return max(1, parts // 4)
+
+
 def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
              floor: float | np.ndarray,
              stop: Callable[[], bool] | None = None, newton_slow: float | None = None,
@@ -156,26 +170,14 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
             return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
                                newton=newton_steps, by=by, retry=retry, early=early)
         if not (empty or stopped) and sweeps > 0:
-            # the far pairs: reduced by smoothing the whole box only, once the regions are
-            # done (in a half of a box whose reduction ended so, only the triangles with a
-            # vertex in a region swept here: the others' ranges are as that smoothing left
-            # them)
-            pivots = None if settled is None else np.flatnonzero(projection.touched)
-            smoothed = Smoothing(pivots)(lo, hi)
+            smoothed = projection.far_pairs(lo, hi, half=settled is not None)
             lo, hi = smoothed.lower, smoothed.upper
             empty, conflict = smoothed.empty, smoothed.conflict
         return Contraction(lo, hi, empty, sweeps, conflict, stopped=stopped,
                            newton=newton_steps, by=by, retry=retry, early=early,
                            settled=projection.settled.copy(), region_sweeps=projection.runs)
 
-    # with a subset of the axes per sweep, smooth four times a cycle (its O(n^3) passes cost as
-    # much as a sweep's projections at 100 points, and one sweep moves few ranges); with every
-    # axis in each sweep, before the first sweep only: after a sweep smoothing hardly moves a
-    # range (Algorithm 1 keeps the triangle inequalities of every projection; 8-point 3-D
-    # frameworks: the same boxes to within 0.3 % without it, 8 % less time)
-    every = max(1, parts // 4) if parts > 1 else max_sweeps + 1
-    if regional:  # the whole box before the first sweep only (the regions smooth their own)
-        every = max_sweeps + 1
+    every = _smooth_every(parts, max_sweeps, regional)
     while True:
         if sweeps % every == 0 and not (regional and settled is not None):
             smoothed = smoothing(lo, hi)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from locsolve.bounds import kernel
-from locsolve.bounds.contractors import Step, shrink, stalled
+from locsolve.bounds.contractors import Smoothing, Step, shrink, stalled
 from locsolve.bounds.line import reduce_line
 from locsolve.bounds.plan import Plan
 from locsolve.bounds.projection import axis_count, axis_ends, backproject, project
@@ -317,6 +317,14 @@ class RegionSweep:
         self.touched = np.zeros(plan.n, dtype=bool)
         if bisected is not None:
             self.touched[list(bisected)] = True
+
+    def far_pairs(self, lower: np.ndarray, upper: np.ndarray, *, half: bool) -> Step:
+        """The smoothing that ends a reduction: the far pairs, in no region, are reduced by
+        it alone, once the regions are done; in a ``half`` of a box whose reduction ended so,
+        only the triangles with a vertex in a region swept here (the others' ranges are as
+        that smoothing left them)."""
+        pivots = np.flatnonzero(self.touched) if half else None
+        return Smoothing(pivots)(lower, upper)
 
     def _moved(self, r: int, w: np.ndarray) -> bool:
         """Whether region r's sub-box, of widths ``w``, shrank by more than the stall since
