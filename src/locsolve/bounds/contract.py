@@ -18,12 +18,12 @@ from locsolve.bounds.sweeps import RegionSweep, Sweep, choose, focus_axes, sweep
 __all__ = ["Contraction", "Plan", "RegionSweep", "Sweep", "choose", "contract", "focus_axes",
            "make_plan", "sweep", "sweep_numpy"]
 
-#: with a subset of the axes per sweep, a bisected box's reduction ends after this fraction of
-#: a cycle of quiet sweeps (at least one), the root's after a whole quiet cycle: a half starts
-#: at its parent's fixpoint but for the bisected range, whose effect the first sweep (the axes
-#: through its ends) and the next few carry; a whole cycle more cost 25 sweeps a box at 100
-#: points for nothing (bench_flips, 2-D 100 points, two flips: the same 15 boxes, 395 sweeps
-#: and 26.4 s CPU with whole cycles, 154 and 12.6 s with a tenth)
+#: with a subset of the axes per sweep (and no regions), a bisected box's reduction ends
+#: after this fraction of a cycle of quiet sweeps (at least one), the root's after a whole
+#: one: a half starts at its parent's fixpoint but for the bisected range, whose effect the
+#: first sweep (the axes through its ends) and the next few carry; a whole cycle more cost 25
+#: sweeps a box at 100 points for nothing (bench_flips, 2-D 100 points, two flips: the same
+#: 15 boxes, 395 sweeps and 26.4 s CPU with whole cycles, 154 and 12.6 s with a tenth)
 CHILD_QUIET = 0.1
 
 
@@ -146,7 +146,7 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
     points of the regions swept only).
 
     A bisected box (``focus``) ends after :data:`CHILD_QUIET` of a quiet cycle, the root (or
-    with ``whole``) after a whole one."""
+    with ``whole``, or with regions) after a whole one."""
     lo, hi, cycle_w = lower.copy(), upper.copy(), None
     regional = plan.regions is not None
     smoothing, newton = Smoothing(), Krawczyk(plan.dimension)
@@ -156,7 +156,9 @@ def contract(plan: Plan, lower, upper, *, stall: float, max_sweeps: int,
         if regional else Sweep(plan))
     sweeps = quiet = newton_steps = 0
     parts = plan.parts()
-    quiet_sweeps = parts if focus is None or whole else max(1, int(parts * CHILD_QUIET))
+    # (regions settle one by one, RegionSweep: a half re-sweeps only those with work)
+    quiet_sweeps = (parts if focus is None or whole or regional
+                    else max(1, int(parts * CHILD_QUIET)))
     # the box's first sweep: the axes through the ends of the range just bisected
     first = (focus_axes(plan.n, focus) if focus is not None and parts > 1
              and plan.regions is None else None)
