@@ -387,9 +387,16 @@ def _pm(r: float | None) -> str:
     return f"{r:.3g}"
 
 
+#: the least certain points show how far sampled configurations reached beside a sound radius
+#: this many times larger (a region's box is often far wider than its configurations: 3-D, 40
+#: points, sigma 1e-3: P33 ± 1.56 where sampling reached 0.002)
+LOOSE_RADIUS = 10.0
+
+
 def _uncertainty(s: dict[str, Any], j: int, sol: dict[str, Any], console: Console) -> None:
     """The least certain points of a solution first: ``P08 ± 9.8, R3 ± 0.41, ...`` (the
-    sound outer bound ``radius``, in its frame)."""
+    sound outer bound ``radius``, in its frame), and in brackets the farthest sampled
+    configuration (``radius_inner``) where the bound is :data:`LOOSE_RADIUS` times it."""
     radius = sol.get("radius")
     if not radius:
         return
@@ -398,7 +405,19 @@ def _uncertainty(s: dict[str, Any], j: int, sol: dict[str, Any], console: Consol
     frame = sol.get("radius_frame")
     where = ("the anchors' frame" if frame == [] else
              f"{frame[0]} at the origin, {frame[1]} on +x" if frame else "its frame")
-    text = ", ".join(f"{s['points'][i]} ± {_pm(big[i])}" for i in order)
+    inner = sol.get("radius_inner") or [None] * len(big)
+
+    def seen(i: int) -> str:
+        r = inner[i]
+        if r is None or not r > 0 or not big[i] > LOOSE_RADIUS * r:
+            return ""
+        return f" [{r:.2g}]"
+
+    marks = [seen(i) for i in order]
+    text = ", ".join(f"{s['points'][i]} ± {_pm(big[i])}{m}" for i, m in zip(order, marks))
+    if any(marks):
+        where += ("; [ ]: the farthest sampled configuration, where the sound bound is over "
+                  f"{LOOSE_RADIUS:g} times it")
     console.print(Text(f"solution {j}, least certain points: {text} ({where})"))
 
 

@@ -98,3 +98,26 @@ def test_not_a_result_file_is_one_line_and_exit_2(tmp_path, written, case, make,
     lines = res.output.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and message in lines[0], lines
     assert "Traceback" not in res.output
+
+
+def test_a_loose_radius_shows_how_far_sampling_reached():
+    """The least certain points: the sound radius, and in brackets the farthest sampled
+    configuration where the radius is over report.LOOSE_RADIUS times it (and only there)."""
+    import io
+
+    from rich.console import Console
+
+    from locsolve import report
+
+    s = {"points": ["A", "B", "C"]}
+    sol = {"radius": [1.56, 0.02, 0.0], "radius_inner": [0.002, 0.01, 0.0],
+           "radius_frame": [0, 1]}
+    out = io.StringIO()
+    report._uncertainty(s, 1, sol, Console(file=out, width=400))
+    line = out.getvalue().strip()
+    assert line.startswith("solution 1, least certain points: A ± 1.56 [0.002], B ± 0.02, C ± 0 ")
+    assert "[ ]: the farthest sampled configuration, where the sound bound is over 10 times it" in line
+    out = io.StringIO()
+    report._uncertainty(s, 1, {**sol, "radius_inner": [0.5, 0.01, 0.0]},
+                        Console(file=out, width=400))
+    assert "[" not in out.getvalue()
