@@ -186,10 +186,10 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
            ) -> np.ndarray:
     """``embed.refine(..., damped=True)``; for a large network with its normal equations by
     :func:`normal_equations`, ended at a step below :data:`REFINE_RTOL`."""
-    if not large(len(X)):
+    if not large(len(X)):  # (bitwise what small networks always had)
         return embed.refine(X, target, weight, iterations=iterations, damped=True)
-    return embed.refine(X, target, weight, iterations=iterations, damped=True,
-                        rtol=REFINE_RTOL, assemble=normal_equations)
+    return embed.refine(X, target, weight, iterations=iterations, damped=True, rtol=REFINE_RTOL,
+                        assemble=normal_equations)
 
 
 def trivial_motions(X: np.ndarray) -> np.ndarray:

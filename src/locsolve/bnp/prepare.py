@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, fields
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -273,7 +273,15 @@ def path_tolerances(lower: np.ndarray, upper: np.ndarray, measured: np.ndarray,
 #: the region covers of :func:`region_cover` kept for this many graphs (the size limit asks
 #: for one before the solve's prepare does: computed once)
 REGION_COVERS = 4
-_covers: dict = {}
+
+
+@lru_cache(maxsize=REGION_COVERS)
+def _cover(shape: tuple[int, int], bits: bytes, m: int, limit: int
+           ) -> tuple[np.ndarray, ...] | None:
+    """``graph.regions`` of the measured graph given as its shape and bytes (hashable)."""
+    measured = np.frombuffer(bits, dtype=bool).reshape(shape)
+    cover = regions(measured, m, limit=limit)
+    return None if cover is None else tuple(cover)
 
 
 def region_cover(problem: Problem, options: Options, signed: bool
@@ -290,12 +298,7 @@ def region_cover(problem: Problem, options: Options, signed: bool
         return None
     limit = int(n ** 4 / (2.0 * m ** 4))
     measured = np.asarray(problem.measured, dtype=bool)
-    key = (measured.shape, measured.tobytes(), m, limit)
-    if key not in _covers:
-        if len(_covers) >= REGION_COVERS:
-            _covers.pop(next(iter(_covers)))  # the oldest
-        _covers[key] = regions(measured, m, limit=limit)
-    cover = _covers[key]
+    cover = _cover(measured.shape, measured.tobytes(), m, limit)
     return None if cover is None else [r.copy() for r in cover]
 
 
