@@ -21,6 +21,7 @@ import numpy as np
 from locsolve._version import __version__
 from locsolve.errors import ResultFileError
 from locsolve.io.atomic import atomic_path
+from locsolve.io.h5write import Writer
 from locsolve.io.problem_file import loads_problem
 from locsolve.problem import Angle, Orientation, Problem
 from locsolve.result import Component, Result, Solution, Stats, Status, TreeNode
@@ -45,7 +46,7 @@ def write_result(result, path: str | os.PathLike, option: str | None = None) -> 
     path = Path(path)
     image = io.BytesIO()
     with h5py.File(image, "w") as f:
-        _fill(f, result)
+        _fill(Writer(f), result)
     with atomic_path(path, option) as tmp, open(tmp, "wb") as handle:
         handle.write(image.getbuffer())
         handle.flush()
@@ -53,7 +54,7 @@ def write_result(result, path: str | os.PathLike, option: str | None = None) -> 
     return path
 
 
-def _fill(f: h5py.File, result) -> None:
+def _fill(f: Writer, result) -> None:
     """The whole result file, in its layout's order (the groups, datasets and attributes of
     ``docs/results-format.md``)."""
     p = result.problem
@@ -72,7 +73,7 @@ def _fill(f: h5py.File, result) -> None:
         _write_tree(f, result.tree, n)
 
 
-def _write_attributes(f: h5py.File, result) -> None:
+def _write_attributes(f: Writer, result) -> None:
     """The root attributes: the format, the versions, the problem, the status and its
     reasons."""
     p = result.problem
@@ -92,7 +93,7 @@ def _write_attributes(f: h5py.File, result) -> None:
     f.attrs["continuum"] = result.continuum or ""
 
 
-def _write_problem(f: h5py.File, p: Problem) -> None:
+def _write_problem(f: Writer, p: Problem) -> None:
     """/problem: the points, the source, the bounds, the measured pairs, the orientations
     and the angles."""
     g = f.create_group("problem")
@@ -109,7 +110,7 @@ def _write_problem(f: h5py.File, p: Problem) -> None:
     _write_angles(g, p)
 
 
-def _write_boxes(f: h5py.File, result, n: int) -> None:
+def _write_boxes(f: Writer, result, n: int) -> None:
     """/smoothed and /reduced (NaN for a box emptied before), and /tolerances where the
     result has them."""
     for name, box in (("smoothed", result.smoothed), ("reduced", result.reduced)):
@@ -123,7 +124,7 @@ def _write_boxes(f: h5py.File, result, n: int) -> None:
         f.create_dataset("tolerances", data=np.asarray(result.tolerances, dtype=float))
 
 
-def _write_solutions(f: h5py.File, result) -> None:
+def _write_solutions(f: Writer, result) -> None:
     """/solutions: each solution's box, coordinates, residual, signs, certificate, proof,
     spread, estimate and radius."""
     p = result.problem
@@ -174,7 +175,7 @@ def _write_solutions(f: h5py.File, result) -> None:
         dtype=np.int64).reshape(k, 3))
 
 
-def _write_stats(f: h5py.File, st: Stats) -> None:
+def _write_stats(f: Writer, st: Stats) -> None:
     """/stats: the search's counts and seconds, as attributes."""
     g = f.create_group("stats")
     for key in Stats.COUNTS:
@@ -182,7 +183,7 @@ def _write_stats(f: h5py.File, st: Stats) -> None:
     g.attrs["seconds"] = float(st.seconds)
 
 
-def _write_tree(f: h5py.File, t: list[TreeNode], n: int) -> None:
+def _write_tree(f: Writer, t: list[TreeNode], n: int) -> None:
     """/tree: the search tree's parents, depths, kinds and boxes (gzip-compressed)."""
     g = f.create_group("tree")
     m = len(t)
@@ -269,7 +270,7 @@ def _nan_none(a):
     return None if np.isnan(a).all() else a
 
 
-def _write_angles(g, p: Problem) -> None:
+def _write_angles(g: Writer, p: Problem) -> None:
     """/problem/angle_*: every angle the solver read, the problem's and its bearings' (an
     addition within format_version 1; docs/results-format.md)."""
     from locsolve.angles import from_bearings
@@ -325,7 +326,7 @@ def _problem(f) -> Problem:
                    orientations=orientations, angles=_read_angles(g))
 
 
-def _write_components(f: h5py.File, result, q: int) -> None:
+def _write_components(f: Writer, result, q: int) -> None:
     """/components (docs/results-format.md): an addition within format_version 1."""
     g = f.create_group("components")
     g.attrs["count"] = len(result.components)
@@ -372,7 +373,7 @@ def _read_components(f) -> list[Component] | None:
     return out
 
 
-def _write_ambiguities(f, result) -> None:
+def _write_ambiguities(f: Writer, result) -> None:
     """``/ambiguities/J/points`` and ``/ambiguities/J/hinge`` (labels), one group per flip;
     a pinned flip also ``/ambiguities/J/pin`` (its hinge, moving and rest point) with the
     attribute ``pin_proven``, and the group the attribute ``twins_per_solution``."""

@@ -1,0 +1,77 @@
+"""A write-only view of an h5py group whose datasets and attributes go through h5py's low-level
+calls: the same types, shapes, names and creation properties as h5py's ``create_dataset`` and
+``attrs[name] = value`` make (contiguous, no timestamps, attribute order untracked), so the file
+written is the same byte for byte, at a fraction of the cost.
+
+Why: a small problem's result file has ~26 datasets and ~30 attributes, and h5py's high-level
+bookkeeping around each (argument checks, property-list set-up, an existence test before every
+attribute) was most of the time of writing it: more than solving the problem (issue 25, a batch
+of 9-point snapshots).  Only what a fresh file needs is done here: nothing is overwritten, so the
+existence tests are dropped.  Anything else (compression, chunks: the search tree) is handed to
+h5py's own call unchanged.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import h5py
+import numpy as np
+from h5py import h5a, h5d, h5p, h5s, h5t
+from h5py._hl.base import array_for_new_object
+
+
+def _dcpl() -> h5p.PropDCID:
+    """The dataset creation list h5py's ``create_dataset`` makes by default (contiguous,
+    ``track_times=False``, ``track_order`` h5py's global default, False)."""
+    dcpl = h5p.create(h5p.DATASET_CREATE)
+    dcpl.set_obj_track_times(False)
+    if h5py.get_config().track_order:
+        dcpl.set_attr_creation_order(h5p.CRT_ORDER_TRACKED | h5p.CRT_ORDER_INDEXED)
+    else:
+        dcpl.set_attr_creation_order(0)
+    return dcpl
+
+
+class Attributes:
+    """``node.attrs[name] = value`` on a fresh object, as h5py's ``AttributeManager.create``
+    with the data's own type."""
+
+    def __init__(self, oid) -> None:
+        self._id = oid
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        data = array_for_new_object(value)
+        attr = h5a.create(self._id, name.encode("ascii"), h5t.py_create(data.dtype, logical=True),
+                          h5s.create_simple(data.shape))
+        try:
+            attr.write(data, mtype=h5t.py_create(data.dtype))
+        finally:
+            attr.close()
+
+
+class Writer:
+    """An h5py group (or file) to fill: ``attrs[name] = value``, ``create_dataset(name,
+    data=..., dtype=..., shape=...)`` and ``create_group(name)`` as h5py's, for names without
+    ``/``; other keywords (compression...) go to h5py's own ``create_dataset``."""
+
+    def __init__(self, group: h5py.Group) -> None:
+        self.group = group
+        self.attrs = Attributes(group.id)
+        self._dcpl = _dcpl()
+
+    def create_group(self, name: str) -> Writer:
+        return Writer(self.group.create_group(name))
+
+    def create_dataset(self, name: str, *, data: Any, dtype: Any = None,
+                       shape: tuple[int, ...] | None = None, **other: Any) -> None:
+        if other:
+            self.group.create_dataset(name, data=data, dtype=dtype, shape=shape, **other)
+            return
+        arr = array_for_new_object(data, specified_dtype=dtype)
+        if shape is not None:  # as h5py: the data's size, this shape
+            arr = arr.reshape(shape)
+        tid = h5t.py_create(arr.dtype if dtype is None else np.dtype(dtype), logical=1)
+        dsid = h5d.create(self.group.id, name.encode("ascii"), tid,
+                          h5s.create_simple(arr.shape), dcpl=self._dcpl)
+        dsid.write(h5s.ALL, h5s.ALL, arr)

@@ -1,0 +1,59 @@
+"""The low-level result writer (io/h5write.py) makes the same file, byte for byte, as h5py's
+high-level calls: ``_fill`` run on a plain h5py file and on a :class:`Writer` of one, with the
+creation time fixed; results with orientations, components, ambiguities and a search tree."""
+
+from __future__ import annotations
+
+import datetime as dt
+import io
+from pathlib import Path
+
+import h5py
+import pytest
+
+import locsolve.io.hdf5 as hdf5
+from locsolve.bnp import solve
+from locsolve.io import load_problem
+from locsolve.io.h5write import Writer
+
+PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
+
+
+class _Fixed:
+    """Stands for the datetime module in hdf5.py: one creation time for both files."""
+    UTC = dt.UTC
+
+    class datetime:
+        @staticmethod
+        def now(tz):
+            return dt.datetime(2026, 1, 1, tzinfo=tz)
+
+
+def _image(result, wrap) -> bytes:
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
+        hdf5._fill(wrap(f), result)
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("name, options", [
+    ("line5-oriented", {"save_tree": True}),
+    ("infeasible-triangle", {}),
+    ("robots6", {"components": "on", "max_boxes": 200}),
+    ("prism2d", {"max_boxes": 200}),
+])
+def test_same_bytes_as_h5py(monkeypatch, name, options):
+    monkeypatch.setattr(hdf5, "_dt", _Fixed)
+    r = solve(load_problem(PROBLEMS / f"{name}.yaml"), **options)
+    assert _image(r, Writer) == _image(r, lambda f: f)
+
+
+def test_shape_given_and_other_keywords_handed_to_h5py():
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
+        w = Writer(f)
+        w.create_dataset("a", data=[1.0, 2.0, 3.0, 4.0], shape=(2, 2))
+        w.create_dataset("z", data=[[1.0] * 4] * 4, compression="gzip")
+        w.create_group("g").attrs["x"] = "text"
+        assert f["a"].shape == (2, 2) and f["z"].compression == "gzip"
+        assert f["g"].attrs["x"] == "text"
