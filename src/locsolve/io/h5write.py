@@ -20,6 +20,23 @@ import numpy as np
 from h5py import h5a, h5d, h5p, h5s, h5t
 from h5py._hl.base import array_for_new_object
 
+#: the HDF5 types made so far (:func:`_htype`)
+_TYPES: dict[tuple, h5t.TypeID] = {}
+
+
+def _htype(dtype: np.dtype, logical: bool) -> h5t.TypeID:
+    """``h5t.py_create(dtype, logical)``, made once per process for each dtype: a result file
+    asks for the same few (float64, int64, bool, UTF-8 strings) ~60 times.  A transient type
+    is only copied into the file by HDF5, so one serves every dataset and attribute.  Keyed
+    by the dtype's metadata too: h5py marks its string dtypes there (``{"vlen": str}``),
+    which numpy's dtype equality does not see."""
+    meta = dtype.metadata
+    key = (dtype, logical, None if meta is None else tuple(sorted(meta.items(), key=str)))
+    tid = _TYPES.get(key)
+    if tid is None:
+        tid = _TYPES[key] = h5t.py_create(dtype, logical=logical)
+    return tid
+
 
 def _dcpl() -> h5p.PropDCID:
     """The dataset creation list h5py's ``create_dataset`` makes by default (contiguous,
@@ -42,10 +59,10 @@ class Attributes:
 
     def __setitem__(self, name: str, value: Any) -> None:
         data = array_for_new_object(value)
-        attr = h5a.create(self._id, name.encode("ascii"), h5t.py_create(data.dtype, logical=True),
+        attr = h5a.create(self._id, name.encode("ascii"), _htype(data.dtype, True),
                           h5s.create_simple(data.shape))
         try:
-            attr.write(data, mtype=h5t.py_create(data.dtype))
+            attr.write(data, mtype=_htype(data.dtype, False))
         finally:
             attr.close()
 
@@ -71,7 +88,7 @@ class Writer:
         arr = array_for_new_object(data, specified_dtype=dtype)
         if shape is not None:  # as h5py: the data's size, this shape
             arr = arr.reshape(shape)
-        tid = h5t.py_create(arr.dtype if dtype is None else np.dtype(dtype), logical=1)
+        tid = _htype(arr.dtype if dtype is None else np.dtype(dtype), True)
         dsid = h5d.create(self.group.id, name.encode("ascii"), tid,
                           h5s.create_simple(arr.shape), dcpl=self._dcpl)
         dsid.write(h5s.ALL, h5s.ALL, arr)
