@@ -91,4 +91,6 @@ class Writer:
         tid = _htype(arr.dtype if dtype is None else np.dtype(dtype), True)
         dsid = h5d.create(self.group.id, name.encode("ascii"), tid,
                           h5s.create_simple(arr.shape), dcpl=self._dcpl)
-        dsid.write(h5s.ALL, h5s.ALL, arr)
+        # the memory type h5py would make for the write (py_create of the array's dtype), made
+        # once: the same conversion, the same bytes
+        dsid.write(h5s.ALL, h5s.ALL, arr, mtype=_htype(arr.dtype, False))
