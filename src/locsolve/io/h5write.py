@@ -17,7 +17,7 @@ from typing import Any
 
 import h5py
 import numpy as np
-from h5py import h5a, h5d, h5p, h5s, h5t
+from h5py import h5a, h5d, h5g, h5p, h5s, h5t
 from h5py._hl.base import array_for_new_object
 
 #: the HDF5 types made so far (:func:`_htype`)
@@ -50,6 +50,26 @@ def _dcpl() -> h5p.PropDCID:
     return dcpl
 
 
+def _gcpl() -> h5p.PropGCID:
+    """The group creation list h5py's ``create_group`` makes by default (no timestamps,
+    ``track_order`` h5py's global default)."""
+    gcpl = h5p.create(h5p.GROUP_CREATE)
+    if h5py.get_config().track_order:
+        flags = h5p.CRT_ORDER_TRACKED | h5p.CRT_ORDER_INDEXED
+        gcpl.set_link_creation_order(flags)
+        gcpl.set_attr_creation_order(flags)
+    gcpl.set_obj_track_times(False)
+    return gcpl
+
+
+def _lcpl() -> h5p.PropLCID:
+    """The link creation list h5py gives an ASCII name (intermediate groups made, ASCII)."""
+    lcpl = h5p.create(h5p.LINK_CREATE)
+    lcpl.set_create_intermediate_group(True)
+    lcpl.set_char_encoding(h5t.CSET_ASCII)
+    return lcpl
+
+
 class Attributes:
     """``node.attrs[name] = value`` on a fresh object, as h5py's ``AttributeManager.create``
     with the data's own type."""
@@ -72,24 +92,30 @@ class Writer:
     data=..., dtype=..., shape=...)`` and ``create_group(name)`` as h5py's, for names without
     ``/``; other keywords (compression...) go to h5py's own ``create_dataset``."""
 
-    def __init__(self, group: h5py.Group) -> None:
-        self.group = group
-        self.attrs = Attributes(group.id)
-        self._dcpl = _dcpl()
+    def __init__(self, group: h5py.Group | h5g.GroupID, _lists: tuple | None = None) -> None:
+        #: the group's low-level id (of the file: the root group)
+        self.id = group.id if isinstance(group, h5py.Group) else group
+        self.attrs = Attributes(self.id)
+        # the creation lists, made once for a file and shared by its groups
+        self._lists = (_dcpl(), _gcpl(), _lcpl()) if _lists is None else _lists
+        self._dcpl = self._lists[0]
 
     def create_group(self, name: str) -> Writer:
-        return Writer(self.group.create_group(name))
+        _, gcpl, lcpl = self._lists
+        return Writer(h5g.create(self.id, name.encode("ascii"), lcpl=lcpl, gcpl=gcpl),
+                      self._lists)
 
     def create_dataset(self, name: str, *, data: Any, dtype: Any = None,
                        shape: tuple[int, ...] | None = None, **other: Any) -> None:
         if other:
-            self.group.create_dataset(name, data=data, dtype=dtype, shape=shape, **other)
+            h5py.Group(self.id).create_dataset(name, data=data, dtype=dtype, shape=shape,
+                                               **other)
             return
         arr = array_for_new_object(data, specified_dtype=dtype)
         if shape is not None:  # as h5py: the data's size, this shape
             arr = arr.reshape(shape)
         tid = _htype(arr.dtype if dtype is None else np.dtype(dtype), True)
-        dsid = h5d.create(self.group.id, name.encode("ascii"), tid,
+        dsid = h5d.create(self.id, name.encode("ascii"), tid,
                           h5s.create_simple(arr.shape), dcpl=self._dcpl)
         # the memory type h5py would make for the write (py_create of the array's dtype), made
         # once: the same conversion, the same bytes
