@@ -6,17 +6,16 @@ from __future__ import annotations
 
 import datetime as dt
 import io
-from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 
 import locsolve.io.hdf5 as hdf5
+from conftest import PROBLEMS
 from locsolve.bnp import solve
 from locsolve.io import load_problem
-from locsolve.io.h5write import Writer
-
-PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
+from locsolve.io.h5write import Writer, _array
 
 
 class _Fixed:
@@ -57,3 +56,21 @@ def test_shape_given_and_other_keywords_handed_to_h5py():
         w.create_group("g").attrs["x"] = "text"
         assert f["a"].shape == (2, 2) and f["z"].compression == "gzip"
         assert f["g"].attrs["x"] == "text"
+
+
+@pytest.mark.parametrize("data, dtype", [
+    ("text", None), (b"bytes", None), (["a", "bc"], None), ([["a"], ["b"]], None),
+    (np.array(["a", "b"], dtype=object), None), (np.array(["a", "b"], dtype=object), "str"),
+    ([1, 2], None), ([1, 2], np.float64), (np.arange(4.0), np.int64), (3.5, None), (True, None),
+    (np.zeros((0, 3)), None), ([], np.int64), (["a", 1], None), (np.int8(3), None),
+])
+def test_arrays_as_h5py_makes_them(data, dtype):
+    # h5py's own (private) helper is the reference for the writer's public-API copy of its rule
+    from h5py._hl.base import array_for_new_object
+
+    if dtype == "str":
+        dtype = h5py.string_dtype()
+    want = array_for_new_object(data, specified_dtype=dtype)
+    got = _array(data, dtype)
+    assert got.dtype == want.dtype and got.dtype.metadata == want.dtype.metadata
+    assert got.shape == want.shape and got.tolist() == want.tolist()

@@ -18,7 +18,38 @@ from typing import Any
 import h5py
 import numpy as np
 from h5py import h5a, h5d, h5g, h5p, h5s, h5t
-from h5py._hl.base import array_for_new_object
+
+#: h5py's tagged dtypes for text: what its high-level calls store ``str`` and ``bytes`` as
+_TEXT: dict[type | None, np.dtype] = {str: h5py.string_dtype(),
+                                      bytes: h5py.string_dtype(encoding="ascii")}
+
+
+def _item_type(data: Any) -> type | None:
+    """The one type of ``data``'s items (nested lists and tuples, object arrays), or None: as
+    h5py decides whether data is text."""
+    if isinstance(data, np.ndarray):
+        if data.dtype.kind != "O" or h5py.check_string_dtype(data.dtype) is not None:
+            return None
+        types: set[type | None] = {type(e) for e in data.flat}
+    elif isinstance(data, (list, tuple)):
+        types = {_item_type(e) for e in data}
+    else:
+        return type(data)
+    return types.pop() if len(types) == 1 else None
+
+
+def _array(data: Any, dtype: Any = None) -> np.ndarray:
+    """``data`` as the array h5py's high-level calls write: a list with a dtype given made
+    in it; else text (a string, or a collection of strings alone) in h5py's tagged string
+    dtype; else numpy's own array (HDF5 converts it to the dataset's type as it writes).
+    h5py's helper for this is private; this is its rule for what a result file holds."""
+    if dtype is not None and not isinstance(data, np.ndarray):
+        as_dtype: np.dtype | None = np.dtype(dtype)
+    else:
+        as_dtype = _TEXT.get(_item_type(data))
+    arr = np.asarray(data, order="C", dtype=as_dtype)
+    return arr if as_dtype is None else arr.view(as_dtype)
+
 
 #: the HDF5 types made so far (:func:`_htype`)
 _TYPES: dict[tuple, h5t.TypeID] = {}
@@ -78,7 +109,7 @@ class Attributes:
         self._id = oid
 
     def __setitem__(self, name: str, value: Any) -> None:
-        data = array_for_new_object(value)
+        data = _array(value)
         attr = h5a.create(self._id, name.encode("ascii"), _htype(data.dtype, True),
                           h5s.create_simple(data.shape))
         try:
@@ -111,7 +142,7 @@ class Writer:
             h5py.Group(self.id).create_dataset(name, data=data, dtype=dtype, shape=shape,
                                                **other)
             return
-        arr = array_for_new_object(data, specified_dtype=dtype)
+        arr = _array(data, dtype)
         if shape is not None:  # as h5py: the data's size, this shape
             arr = arr.reshape(shape)
         tid = _htype(arr.dtype if dtype is None else np.dtype(dtype), True)
