@@ -41,11 +41,13 @@ def reach(problem: Problem, i: int) -> float:
 def anchor_ranges(problem: Problem) -> list[tuple[int, int, float, float]]:
     """``(i, k, lower, upper)`` squared-distance ranges of every anchor pair ``i < k``."""
     idx = sorted(problem.anchors)
+    reaches = {i: reach(problem, i) for i in idx}
+    at = {i: [float(x) for x in problem.anchors[i]] for i in idx}  # math.dist is slow on arrays
     out = []
     for a, i in enumerate(idx):
         for k in idx[a + 1:]:
-            d = math.dist(problem.anchors[i], problem.anchors[k])
-            r = reach(problem, i) + reach(problem, k)
+            d = math.dist(at[i], at[k])
+            r = reaches[i] + reaches[k]
             if r == 0.0:
                 s = d * d
                 lo, hi = s * (1.0 - SLACK), s * (1.0 + SLACK)
@@ -55,10 +57,12 @@ def anchor_ranges(problem: Problem) -> list[tuple[int, int, float, float]]:
     return out
 
 
-def conflicts(problem: Problem) -> list[tuple[int, int, float, float]]:
+def conflicts(problem: Problem, ranges: list | None = None) -> list[tuple[int, int, float, float]]:
     """The measured anchor pairs whose range misses what the anchors allow: ``(i, k, lower,
-    upper)`` with the anchors' range (squared).  Loading such a file is an error."""
-    return [(i, k, lo, hi) for i, k, lo, hi in anchor_ranges(problem)
+    upper)`` with the anchors' range (squared).  Loading such a file is an error.
+    (``ranges``: :func:`anchor_ranges` of the problem, where made already.)"""
+    ranges = anchor_ranges(problem) if ranges is None else ranges
+    return [(i, k, lo, hi) for i, k, lo, hi in ranges
             if problem.measured[i, k] and (problem.upper[i, k] < lo or problem.lower[i, k] > hi)]
 
 
@@ -68,7 +72,8 @@ def fold(problem: Problem) -> Problem:
     measured pair that misses the anchors' range (:func:`conflicts`)."""
     if problem.anchor_pairs is not None or len(problem.anchors) < 2:
         return problem
-    bad = conflicts(problem)
+    ranges = anchor_ranges(problem)
+    bad = conflicts(problem, ranges)
     if bad:
         i, k, lo, hi = bad[0]
         raise ValueError(f"{problem.labels[i]}-{problem.labels[k]}: measured "
@@ -78,7 +83,7 @@ def fold(problem: Problem) -> Problem:
     lower, upper = problem.lower.copy(), problem.upper.copy()
     measured = problem.measured.copy()
     added = np.zeros_like(measured)
-    for i, k, lo, hi in anchor_ranges(problem):
+    for i, k, lo, hi in ranges:
         exact = reach(problem, i) + reach(problem, k) == 0.0
         if measured[i, k] and not exact:
             lo, hi = max(lo, lower[i, k]), min(hi, upper[i, k])
