@@ -192,3 +192,55 @@ def test_an_inconsistent_3d_network_is_not_unique():
     assert r.solutions
     assert all(s.certified == NO and s.certified_reason.startswith("at most one")
                for s in r.solutions), [s.certified_reason for s in r.solutions]
+
+
+def _witness_one_by_one(X, checks):
+    """The reference of certify.exact._exact_witness: one dyadic grid at a time."""
+    import math
+
+    from locsolve.certify.checks import point_meets
+    from locsolve.embed import squared_distances
+
+    top = float(np.abs(X).max())
+    if top == 0 or not np.isfinite(top):
+        return None
+    e_top = math.frexp(top)[1]
+    exact = checks.lo == checks.hi
+    for e in range(e_top, e_top - 54, -1):
+        h = math.ldexp(1.0, e)
+        W = np.round(X / h) * h
+        s = squared_distances(W)[checks.iu, checks.ju]
+        if (s != checks.lo)[exact].any():
+            continue
+        if point_meets(W, checks):
+            return W
+    return None
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_exact_witness_blocks_as_one_by_one(seed):
+    # dyadic configurations (found at some grid), perturbed ones, irrational ones (none)
+    from locsolve.certify.checks import Checks
+    from locsolve.certify.exact import _exact_witness
+    from locsolve.embed import squared_distances
+
+    rng = np.random.default_rng(seed)
+    n, q = 6, 2 + seed % 2
+    for kind in ("dyadic", "near", "irrational"):
+        if kind == "irrational":
+            Y = rng.normal(size=(n, q))
+        else:
+            Y = rng.integers(-40, 40, size=(n, q)) * 2.0 ** int(rng.integers(-12, 4))
+        iu, ju = np.triu_indices(n, 1)
+        s = squared_distances(Y)[iu, ju]
+        lo, hi = s.copy(), s.copy()
+        wide = rng.random(len(s)) < 0.3  # some pairs ranges, the rest exact
+        lo[wide], hi[wide] = 0.9 * s[wide], 1.1 * s[wide]
+        X = Y + (rng.normal(size=Y.shape) * 1e-9 if kind == "near" else 0.0)
+        checks = Checks(iu, ju, lo, hi, ())
+        want, got = _witness_one_by_one(X, checks), _exact_witness(X, checks)
+        assert (want is None) == (got is None)
+        if want is not None:
+            assert np.array_equal(want, got)
+        if kind == "dyadic":
+            assert got is not None  # the test can fail: a witness exists on some grid

@@ -293,12 +293,31 @@ def _reaches(n: int, value, *start: int, parents: int = 2) -> bool:
     return len(placed) == n
 
 
+#: the dyadic grids :func:`_exact_witness` rounds to at once (one numpy pass per block)
+WITNESS_BLOCK = 8
+
+
 def _exact_witness(X: np.ndarray, checks: Checks) -> np.ndarray | None:
     """``X`` rounded to dyadic grids, coarsest first: the first one that meets every range
-    and sign exactly (exact rational arithmetic), or None."""
+    and sign exactly (exact rational arithmetic), or None.  The grids are rounded to and
+    filtered :data:`WITNESS_BLOCK` at a time (most of the 54 fail the filter: one numpy
+    pass each was most of a small framework's certificate)."""
     top = float(np.abs(X).max())
     if top == 0 or not np.isfinite(top):
         return None
+    e_top = math.frexp(top)[1]
+    exact = checks.lo == checks.hi
+    iu, ju, lo = checks.iu[exact], checks.ju[exact], checks.lo[exact]
+    for first in range(e_top, e_top - 54, -WITNESS_BLOCK):
+        es = np.arange(first, max(first - WITNESS_BLOCK, e_top - 54), -1)
+        h = np.ldexp(1.0, es)[:, None, None]  # exact powers of two, as math.ldexp
+        W = np.round(X[None] / h) * h
+        d = W[:, iu] - W[:, ju]
+        s = np.einsum("lpk,lpk->lp", d, d)
+        for level in np.flatnonzero(~(s != lo).any(axis=1)):  # a filter only: the proof
+            if point_meets(W[level], checks):                  # is point_meets
+                return W[level].copy()
+    return None
     e_top = math.frexp(top)[1]
     exact = checks.lo == checks.hi
     for e in range(e_top, e_top - 54, -1):
