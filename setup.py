@@ -1,10 +1,12 @@
-"""Build of the compiled kernels: the sweep (``bounds/_sweep.c``) and the cut vertices of many
-graphs at once (``_cuts.c``, for ``flips.hinges``); everything else is in pyproject.toml.
+"""Build of the compiled kernels: the sweep (``bounds/_sweep.c``), the cut vertices of many
+graphs at once (``_cuts.c``, for ``flips.hinges``) and the sweeps of the uncertainty enclosure
+(``_enclose.c``, for ``uncertainty``); everything else is in pyproject.toml.
 
-The kernel must compute bitwise what the numpy pipeline computes: no fused multiply-add and no
+The kernels must compute bitwise what the numpy pipeline computes: no fused multiply-add and no
 reassociation (``-ffp-contract=off``, never ``-ffast-math``).  Both are optional: where no C
 compiler is found, the install goes on and locsolve runs the numpy pipeline
-(``locsolve.bounds.kernel``) and the Python search (``locsolve.flips.cut_vertices``).
+(``locsolve.bounds.kernel``), the Python search (``locsolve.flips.cut_vertices``) and the
+numpy enclosure (``locsolve.uncertainty``).
 """
 
 import sys
@@ -15,4 +17,6 @@ args = [] if sys.platform == "win32" else ["-ffp-contract=off", "-fno-fast-math"
 
 setup(ext_modules=[Extension("locsolve.bounds._sweep", ["src/locsolve/bounds/_sweep.c"],
                              extra_compile_args=args, optional=True),
-                   Extension("locsolve._cuts", ["src/locsolve/_cuts.c"], optional=True)])
+                   Extension("locsolve._cuts", ["src/locsolve/_cuts.c"], optional=True),
+                   Extension("locsolve._enclose", ["src/locsolve/_enclose.c"],
+                             extra_compile_args=args, optional=True)])

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from locsolve import uncertainty as _uncertainty
 from locsolve.bounds import kernel as _kernel
 
 #: the repository's top folder, and its corpus of problem files
@@ -16,10 +17,11 @@ PROBLEMS = ROOT / "problems"
 
 @pytest.fixture(params=["default", "numpy"])
 def kernel(request, monkeypatch):
-    """Run the test with the sweep a solve uses by default (the compiled kernel where it is
-    built) and again with the numpy pipeline, so soundness never rests on the bitwise
+    """Run the test with the sweeps a solve uses by default (the compiled kernels where they
+    are built) and again with the numpy ones, so soundness never rests on the bitwise
     differential between the two alone.  Yields the kernel's name."""
     if request.param == "numpy":
         monkeypatch.setattr(_kernel, "compiled", None)
+        monkeypatch.setattr(_uncertainty, "compiled", None)  # the enclosure's sweeps too
         assert _kernel.name() == "numpy"
     yield _kernel.name()

@@ -31,10 +31,19 @@ origin, b on the +x axis, c, d on the positive side of the last axes).
 
 The inner bound (configurations of the box found that far away) is
 :func:`locsolve.sampling.sampled_radius`.
+
+Both sweeps run compiled where ``_enclose.c`` was built (:data:`compiled`): the numpy code of
+:func:`sweep_numpy` and :func:`cell_sweep_numpy` as loops over one point, pair and axis at a
+time, the same floating-point operations in the same order, so the same boxes bit for bit
+(``tests/model/test_enclose_kernel.py``), without numpy's per-call overhead on the tiny arrays
+of small problems.  Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the environment (as for
+:mod:`locsolve.bounds.kernel`), the numpy code runs.  The angles' cells (:func:`angle_cells`)
+are numpy's in both.
 """
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from itertools import product
 
@@ -53,6 +62,20 @@ BLOCK = 1 << 18
 GRID = {1: 16, 2: 8, 3: 4}
 #: each point's cells are tested against the fixed points and its this many narrowest pairs
 NEIGHBOURS = 24
+
+
+def _load():
+    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
+        return None
+    try:
+        import locsolve._enclose as _enclose
+    except ImportError:
+        return None
+    return _enclose
+
+
+#: the compiled sweeps (``_enclose.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
+compiled = _load()
 
 
 def initial_boxes(lower, upper, q: int, fixed: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -112,6 +135,20 @@ def _revise(alo, ahi, blo, bhi, L, U):
 
 
 def sweep(Xlo, Xhi, lower, upper) -> tuple[np.ndarray, np.ndarray]:
+    """One Jacobi sweep of :func:`sweep_numpy`, compiled where it was built."""
+    if compiled is None:
+        return sweep_numpy(Xlo, Xhi, lower, upper)
+    Xlo, Xhi, lower, upper = _c(Xlo), _c(Xhi), _c(lower), _c(upper)
+    out_lo, out_hi = np.empty_like(Xlo), np.empty_like(Xhi)
+    compiled.sweep(Xlo, Xhi, lower, upper, out_lo, out_hi)
+    return out_lo, out_hi
+
+
+def _c(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def sweep_numpy(Xlo, Xhi, lower, upper) -> tuple[np.ndarray, np.ndarray]:
     """One Jacobi sweep: every pair contracts both its points' boxes from the boxes given, and
     each point keeps the intersection of what all its pairs allow (vectorized in blocks of
     rows over every pair; the diagonal skipped)."""
@@ -146,6 +183,18 @@ def neighbour_table(lower, upper, fixed, count: int = NEIGHBOURS) -> np.ndarray:
 
 
 def cell_sweep(Xlo, Xhi, lower, upper, table, grid: int, angles=None):
+    """:func:`cell_sweep_numpy`, compiled where it was built (the angles' cells by numpy)."""
+    if compiled is None:
+        return cell_sweep_numpy(Xlo, Xhi, lower, upper, table, grid, angles)
+    Xlo, Xhi, lower, upper = _c(Xlo), _c(Xhi), _c(lower), _c(upper)
+    mask = None if angles is None else np.ascontiguousarray(angle_cells(Xlo, Xhi, angles, grid))
+    out_lo, out_hi = np.empty_like(Xlo), np.empty_like(Xhi)
+    compiled.cell_sweep(Xlo, Xhi, lower, upper, np.ascontiguousarray(table, dtype=np.int64),
+                        int(grid), mask, out_lo, out_hi)
+    return out_lo, out_hi
+
+
+def cell_sweep_numpy(Xlo, Xhi, lower, upper, table, grid: int, angles=None):
     """Each point's box cut into ``grid^q`` cells, a cell dropped when a pair of the table
     rules it out against the other point's box (their least squared distance above the
     range, or their largest below it) or an angle does (:func:`angle_cells`; ``angles`` None:

@@ -27,6 +27,7 @@ from locsolve.uncertainty import (
     neighbour_table,
     radius,
     sweep,
+    sweep_numpy,
 )
 
 
@@ -99,7 +100,8 @@ def inside(Xlo, Xhi, X):
 
 
 @pytest.mark.parametrize("q", [2, 3])
-def test_the_vectorized_sweep_is_the_plain_loop(q):
+@pytest.mark.parametrize("sweep", [sweep_numpy, sweep])
+def test_the_vectorized_sweep_is_the_plain_loop(q, sweep):
     rng = np.random.default_rng(q)
     for trial in range(4):
         n = 7
@@ -124,7 +126,7 @@ def test_the_vectorized_sweep_is_the_plain_loop(q):
     old = u.BLOCK
     try:
         u.BLOCK = 3 * q
-        again = sweep(Xlo, Xhi, lower, upper)
+        again = sweep_numpy(Xlo, Xhi, lower, upper)
     finally:
         u.BLOCK = old
     assert np.array_equal(again[0], got[0]) and np.array_equal(again[1], got[1])
@@ -163,10 +165,10 @@ SOUND = [(2, 30, 0.5, 0.0), (2, 40, 0.4, 0.003), (3, 30, 0.6, 0.0), (3, 35, 0.6,
 
 
 @pytest.mark.parametrize("dim, nodes, rad, sigma", SOUND)
-def test_every_truth_point_is_in_its_enclosure(dim, nodes, rad, sigma):
+def test_every_truth_point_is_in_its_enclosure(dim, nodes, rad, sigma, kernel):
     """Randomized soundness: the truth meets the smoothed ranges, so it lies in its
     boxes, within radius of any configuration given, and the sampled inner bound stays
-    below the outer one."""
+    below the outer one (the enclosure's compiled sweeps and numpy's)."""
     rng = np.random.default_rng(dim * 10 + nodes)
     for seed in range(3):
         p = anchored(nodes, dim, rad, seed=seed, sigma=sigma)
