@@ -312,9 +312,12 @@ def main() -> int:
 
 
 def _kernel() -> str:
+    """The sweep's kernel, and the enclosure's where it differs (``uncertainty.compiled``)."""
+    from locsolve import uncertainty
     from locsolve.bounds import kernel
 
-    return kernel.name()
+    enclosure = "compiled" if uncertainty.compiled is not None else "numpy"
+    return kernel.name() if enclosure == kernel.name() else f"{kernel.name()} (enclosure {enclosure})"
 
 
 if __name__ == "__main__":

@@ -210,11 +210,12 @@ def test_the_kernels_rounding_is_nextafter():
 
 
 def both(monkeypatch, *args, **kwargs):
-    """:func:`uncertainty.enclosure` with the compiled sweeps and with numpy's."""
+    """:func:`uncertainty.enclosure` with the compiled sweeps and with numpy's (whatever
+    ``LOCSOLVE_KERNEL`` says; monkeypatch restores the module's choice)."""
+    monkeypatch.setattr(uncertainty, "compiled", _enclose)
     got = uncertainty.enclosure(*args, **kwargs)
     monkeypatch.setattr(uncertainty, "compiled", None)
     want = uncertainty.enclosure(*args, **kwargs)
-    monkeypatch.setattr(uncertainty, "compiled", _enclose)
     return got, want
 
 
