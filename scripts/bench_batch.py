@@ -179,15 +179,20 @@ def in_process(problems, repeat: int) -> tuple[list[float], list[float], list]:
 def batch_command(folder: Path, jobs: int, repeat: int) -> tuple[list[float], list[float], Path]:
     """Whole-process seconds of ``locsolve solve FOLDER -o OUT --jobs J -q`` (each of
     ``repeat`` runs), wall and CPU (user + system of the command and its workers), and the
-    output folder of the last."""
+    output folder of the last.  Python may write its bytecode caches (an environment with
+    ``PYTHONDONTWRITEBYTECODE`` set would have every start compile locsolve's modules from
+    source, as no installed copy does), and they are written before the timed runs."""
     exe = Path(sys.executable).with_name("locsolve")
     out = folder.parent / f"out-j{jobs}"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(Path(locsolve.__file__).parent)],
+                   check=True, stdout=subprocess.DEVNULL, env=env)
     seconds, cpu = [], []
     for _ in range(repeat):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([str(exe), "solve", str(folder), "-o", str(out), "--jobs", str(jobs),
-                        "-q"], check=True, stdout=subprocess.DEVNULL)
+                        "-q"], check=True, stdout=subprocess.DEVNULL, env=env)
         seconds.append(time.perf_counter() - t0)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)

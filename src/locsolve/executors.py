@@ -12,7 +12,6 @@ batch told to stop lets its running solves end and starts no other).
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import shutil
 import signal
@@ -20,7 +19,7 @@ import socket
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from contextlib import contextmanager
 from typing import Any
 
@@ -72,6 +71,10 @@ class Pool:
     name = "processes"
 
     def __init__(self, jobs: int):
+        # imported here: an in-process batch (--jobs 1) need not load multiprocessing
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
         self.workers = jobs
         self._pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_signals,
                                          mp_context=multiprocessing.get_context("spawn"))
