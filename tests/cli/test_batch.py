@@ -199,3 +199,54 @@ def test_solve_batch_takes_a_folder_and_refuses_one_without_problem_files(tmp_pa
     with pytest.raises(FileAccessError, match="folder holds no problem files"):
         solve_batch([tmp_path / "empty"], tmp_path / "out2", jobs=1)
     assert not (tmp_path / "out2").exists()
+
+
+def test_in_one_process_each_file_is_on_disk_when_its_row_comes(tmp_path, files, monkeypatch):
+    # the serial batch writes each result in a thread beside the next solve: a row reported
+    # has its file in place, and a write that fails is that file's error row, the rest kept
+    import locsolve.io.hdf5 as hdf5
+    from locsolve.errors import OutputError
+
+    real = hdf5.write_image
+
+    def failing(image, path, option=None):
+        if Path(path).stem == "robots6":
+            raise OutputError("cannot write: No space left on device", path=str(path),
+                              field=option)
+        return real(image, path, option)
+
+    monkeypatch.setattr(hdf5, "write_image", failing)
+    seen = []
+
+    def progress(row):
+        seen.append((row["problem"], row["result"] is not None
+                     and Path(row["result"]).is_file()))
+
+    with executor(jobs=1) as ex:
+        rows = solve_files(files, tmp_path, {}, ex, progress=progress)
+    assert [r["problem"] for r in rows] == ["robots6", "robots6-free", "bad", "infeasible"]
+    assert rows[0]["status"] == "error" and "No space left" in rows[0]["error"]
+    assert not (tmp_path / "robots6.h5").exists()
+    assert [r["status"] for r in rows[1:]] == ["complete", "error", "infeasible"]
+    assert seen == [("robots6", False), ("robots6-free", True), ("bad", False),
+                    ("infeasible", True)]
+
+
+def test_a_ctrl_c_during_a_solve_keeps_the_file_written_beside_it(tmp_path, files, monkeypatch):
+    import locsolve.batch as batch
+
+    real = batch.solve_image
+    calls = []
+
+    def interrupted(task):
+        calls.append(task)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(batch, "solve_image", interrupted)
+    with executor(jobs=1) as ex:
+        rows = solve_files(files, tmp_path, {}, ex)
+    assert rows[0]["status"] == "complete" and (tmp_path / "robots6.h5").is_file()
+    assert read_result(tmp_path / "robots6.h5").status == "complete"
+    assert [r["status"] for r in rows[1:]] == ["interrupted"] * 3

@@ -43,12 +43,24 @@ def write_result(result, path: str | os.PathLike, option: str | None = None) -> 
     """Write ``result`` (a :class:`locsolve.bnp.Result`) atomically to ``path``; a write
     that fails (disk full...) raises :class:`~locsolve.errors.OutputError` naming ``path``
     (and ``option``, the flag it came from) and leaves ``path`` as it was."""
-    path = Path(path)
+    return write_image(result_image(result), path, option)
+
+
+def result_image(result) -> memoryview:
+    """The bytes of ``result``'s file, built in memory (:func:`write_image` puts them on disk)."""
     image = io.BytesIO()
     with h5py.File(image, "w") as f:
         _fill(Writer(f), result)
+    return image.getbuffer()
+
+
+def write_image(image, path: str | os.PathLike, option: str | None = None) -> Path:
+    """Put a file's bytes ``image`` at ``path`` atomically and durably (a temporary file
+    beside it, flushed to the disk, renamed into place): errors as :func:`write_result`'s.
+    Plain file calls alone (no HDF5), so a thread can do it beside the next solve."""
+    path = Path(path)
     with atomic_path(path, option) as tmp, open(tmp, "wb") as handle:
-        handle.write(image.getbuffer())
+        handle.write(image)
         handle.flush()
         os.fsync(handle.fileno())
     return path
