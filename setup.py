@@ -1,12 +1,13 @@
 """Build of the compiled kernels: the sweep (``bounds/_sweep.c``), the cut vertices of many
-graphs at once (``_cuts.c``, for ``flips.hinges``) and the sweeps of the uncertainty enclosure
-(``_enclose.c``, for ``uncertainty``); everything else is in pyproject.toml.
+graphs at once (``_cuts.c``, for ``flips.hinges``), the sweeps of the uncertainty enclosure
+(``_enclose.c``, for ``uncertainty``) and the walks of the sampled radius (``_walk.c``, for
+``sampling``); everything else is in pyproject.toml.
 
 The kernels must compute bitwise what the numpy pipeline computes: no fused multiply-add and no
 reassociation (``-ffp-contract=off``, never ``-ffast-math``).  Both are optional: where no C
 compiler is found, the install goes on and locsolve runs the numpy pipeline
 (``locsolve.bounds.kernel``), the Python search (``locsolve.flips.cut_vertices``) and the
-numpy enclosure (``locsolve.uncertainty``).
+numpy enclosure (``locsolve.uncertainty``) and the numpy walks (``locsolve.sampling``).
 """
 
 import sys
@@ -19,4 +20,6 @@ setup(ext_modules=[Extension("locsolve.bounds._sweep", ["src/locsolve/bounds/_sw
                              extra_compile_args=args, optional=True),
                    Extension("locsolve._cuts", ["src/locsolve/_cuts.c"], optional=True),
                    Extension("locsolve._enclose", ["src/locsolve/_enclose.c"],
+                             extra_compile_args=args, optional=True),
+                   Extension("locsolve._walk", ["src/locsolve/_walk.c"],
                              extra_compile_args=args, optional=True)])

@@ -312,12 +312,15 @@ def main() -> int:
 
 
 def _kernel() -> str:
-    """The sweep's kernel, and the enclosure's where it differs (``uncertainty.compiled``)."""
-    from locsolve import uncertainty
+    """The sweep's kernel, and the enclosure's and the sampled radius's walks' where they
+    differ (``uncertainty.compiled``, ``sampling.compiled``)."""
+    from locsolve import sampling, uncertainty
     from locsolve.bounds import kernel
 
-    enclosure = "compiled" if uncertainty.compiled is not None else "numpy"
-    return kernel.name() if enclosure == kernel.name() else f"{kernel.name()} (enclosure {enclosure})"
+    others = [f"{what} {name}" for what, module in (("enclosure", uncertainty),
+                                                    ("walks", sampling))
+              if (name := "compiled" if module.compiled is not None else "numpy") != kernel.name()]
+    return kernel.name() + (f" ({', '.join(others)})" if others else "")
 
 
 if __name__ == "__main__":

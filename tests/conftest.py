@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from locsolve import sampling as _sampling
 from locsolve import uncertainty as _uncertainty
 from locsolve.bounds import kernel as _kernel
 
@@ -23,5 +24,6 @@ def kernel(request, monkeypatch):
     if request.param == "numpy":
         monkeypatch.setattr(_kernel, "compiled", None)
         monkeypatch.setattr(_uncertainty, "compiled", None)  # the enclosure's sweeps too
+        monkeypatch.setattr(_sampling, "compiled", None)  # and the sampled radius's walks
         assert _kernel.name() == "numpy"
     yield _kernel.name()

@@ -6,9 +6,18 @@ approximation (:func:`_sample_directions`) as far as it stays a configuration of
 (:func:`_box_test`: the pairs, anchors, orientation signs and angles; :func:`_farthest_all`:
 doubling, then bisection, every walk at once).  Without anchors the distances are taken in
 the gauge frame of :func:`locsolve.uncertainty.gauge_radius`, the outer bound's.
+
+The walks run compiled where ``_walk.c`` was built (:data:`compiled`) and the box test is of
+pairs and anchors only (no orientation signs, no angles: those are tested in Python): the
+numpy walks of :func:`_walks_numpy` one walk at a time, the same floating-point operations in
+the same order, so the same configurations bit for bit (``tests/model/test_walk_kernel.py``).
+Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the environment (as for
+:mod:`locsolve.bounds.kernel`), or for a box test with signs or angles, the numpy walks run.
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
@@ -20,6 +29,20 @@ from locsolve.uncertainty import gauge_box, gauge_frame
 #: the sampled directions: the damping of J^T J (relative to its diagonal: the frame of a
 #: problem without anchors is free), and the bisections of the last step out to the box
 SAMPLE_DAMPING, SAMPLE_BISECTIONS = 1e-9, 10
+
+
+def _load():
+    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
+        return None
+    try:
+        import locsolve._walk as _walk
+    except ImportError:
+        return None
+    return _walk
+
+
+#: the compiled walks (``_walk.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
+compiled = _load()
 
 
 def _angles_kept(Y, table) -> bool:
@@ -117,7 +140,7 @@ def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.nda
     return np.hstack([D, draws])
 
 
-def _box_test(problem: Problem, lower, upper, base=None, moving=None):
+def _box_test(problem: Problem, lower, upper, base=None, moving=None) -> _BoxTest:
     """``meets(Ys)``: for each configuration of ``Ys`` (m, n, q), whether it is one of the
     box: every pair in ``[lower, upper]`` with no tolerance, the orientation signs kept,
     every angle in its range and the anchors within reach ((m,) bool; the pairs and anchors
@@ -127,7 +150,6 @@ def _box_test(problem: Problem, lower, upper, base=None, moving=None):
     outside the points ``moving``, so the pairs and anchors of the others are tested once, on
     ``base`` (the same numbers, the same verdict), and only those of a moving point each time."""
     from locsolve.anchors import reach
-    from locsolve.estimate import _signs_kept
 
     n, q = lower.shape[0], problem.dimension
     iu, ju = _pairs(n)
@@ -150,21 +172,58 @@ def _box_test(problem: Problem, lower, upper, base=None, moving=None):
                                        reaches[~held_moves], q)[0])
         iu, ju = iu[pair_moves], ju[pair_moves]
         held, at_anchor, reaches = held[held_moves], at_anchor[held_moves], reaches[held_moves]
-    L, U = lower[iu, ju], upper[iu, ju]
+    return _BoxTest(problem, q, still, iu, ju, lower[iu, ju], upper[iu, ju], held, at_anchor,
+                    reaches, signed, table)
 
-    def meets(Ys):
+
+class _BoxTest:
+    """:func:`_box_test`'s ``meets``, callable on configurations (m, n, q), with what it
+    tests: ``still`` (the verdict on what does not move), the pairs ``iu, ju`` with their
+    ranges ``L, U``, the anchors ``held`` at ``at_anchor`` within ``reaches``; ``plain``: no
+    orientation sign and no angle to test (in Python) beside them."""
+
+    def __init__(self, problem: Problem, q: int, still: bool, iu, ju, L, U, held, at_anchor,
+                 reaches, signed: bool, table) -> None:
+        self.problem, self.q, self.still = problem, q, still
+        self.iu, self.ju = np.ascontiguousarray(iu, np.intp), np.ascontiguousarray(ju, np.intp)
+        self.L, self.U = np.ascontiguousarray(L, np.float64), np.ascontiguousarray(U, np.float64)
+        self.held = np.ascontiguousarray(held, np.intp)
+        self.at_anchor = np.ascontiguousarray(at_anchor, np.float64)
+        self.reaches = np.ascontiguousarray(reaches, np.float64)
+        self.signed, self.table = signed, table
+        self.plain = not signed and table is None
+
+    def __call__(self, Ys) -> np.ndarray:
+        from locsolve.estimate import _signs_kept
+
         m = Ys.shape[0]
-        if m == 0 or not still:
+        if m == 0 or not self.still:
             return np.zeros(m, dtype=bool)
-        ok = _pairs_meet(Ys, iu, ju, L, U, q) & _anchors_meet(Ys, held, at_anchor, reaches, q)
-        if signed or table is not None:
+        q, table = self.q, self.table
+        ok = _pairs_meet(Ys, self.iu, self.ju, self.L, self.U, q) & _anchors_meet(
+            Ys, self.held, self.at_anchor, self.reaches, q)
+        if not self.plain:
             for j in np.flatnonzero(ok):
-                if (signed and not _signs_kept(problem, Ys[j])) or (
+                if (self.signed and not _signs_kept(self.problem, Ys[j])) or (
                         table is not None and not _angles_kept(Ys[j], table)):
                     ok[j] = False
         return ok
 
-    return meets
+
+def _squares(d) -> np.ndarray:
+    """(p,) the squared length of each row of d (p, q), summed in a fixed order, whatever
+    numpy's build: ``d0 d0 + d1 d1``, and for q = 3 ``(d0 d0 + d2 d2) + d1 d1`` (the order
+    ``einsum("pk,pk->p")`` summed it in on the build the sampled radii were recorded with;
+    ``_walk.c`` sums the same)."""
+    q = d.shape[1]
+    s = d[:, 0] * d[:, 0]
+    if q == 3:
+        s = s + d[:, 2] * d[:, 2]
+    if q >= 2:
+        s = s + d[:, 1] * d[:, 1]
+    for k in range(3, q):
+        s = s + d[:, k] * d[:, k]
+    return s
 
 
 def _pairs_meet(Ys, iu, ju, L, U, q: int) -> np.ndarray:
@@ -174,7 +233,7 @@ def _pairs_meet(Ys, iu, ju, L, U, q: int) -> np.ndarray:
     if len(iu) == 0:
         return np.ones(m, dtype=bool)
     d = (Ys[:, iu] - Ys[:, ju]).reshape(-1, q)
-    s = np.einsum("pk,pk->p", d, d).reshape(m, -1)
+    s = _squares(d).reshape(m, -1)
     return ((s >= L) & (s <= U)).all(axis=1)
 
 
@@ -185,7 +244,7 @@ def _anchors_meet(Ys, held, at_anchor, reaches, q: int) -> np.ndarray:
     if len(held) == 0:
         return np.ones(m, dtype=bool)
     off = (Ys[:, held] - at_anchor).reshape(-1, q)
-    return (np.sqrt(np.einsum("pk,pk->p", off, off)).reshape(m, -1) <= reaches).all(axis=1)
+    return (np.sqrt(_squares(off)).reshape(m, -1) <= reaches).all(axis=1)
 
 
 def _farthest(E, free, h, meets, size: float, rng: np.random.Generator):
@@ -202,8 +261,8 @@ _DOUBLINGS = 2100
 def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> list:
     """:func:`_farthest` of each direction of ``hs`` in turn (the same signs drawn from
     ``rng`` in the same order, the same steps tested, the same configurations returned),
-    walked together: every doubling of every walk tested at once (the first that fails ends
-    a walk, as one by one), then each bisection of all walks at once."""
+    walked together (:func:`_walks_numpy`), or compiled one by one where :data:`compiled` is
+    built and ``meets`` is a plain :func:`_box_test` (pairs and anchors only)."""
     E = np.asarray(E, dtype=np.float64)
     walks = []  # (index, h, top, first step)
     out: list = [None] * len(hs)
@@ -216,6 +275,34 @@ def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> 
     if not walks:
         return out
     H = np.array([w[1] for w in walks], dtype=np.float64)  # (walks, nf, q)
+    if compiled is not None and isinstance(meets, _BoxTest) and meets.plain:
+        lo, Ys = _walks_compiled(E, free, H, walks, meets, size)
+    else:
+        lo, Ys = _walks_numpy(E, free, H, walks, meets, size)
+    for j, w in enumerate(walks):
+        if lo[j] != 0.0:
+            out[w[0]] = Ys[j]
+    return out
+
+
+def _walks_compiled(E, free, H, walks, meets: _BoxTest, size: float):
+    """:func:`_walks_numpy` by ``_walk.c``: the same steps and configurations."""
+    lo, Ys = np.zeros(len(walks)), np.empty((len(walks),) + E.shape)
+    if not meets.still:  # nothing passes: no step inside
+        return lo, Ys
+    compiled.walks(np.ascontiguousarray(E), np.ascontiguousarray(free, dtype=np.intp),
+                   np.ascontiguousarray(H), np.array([w[3] for w in walks], dtype=np.float64),
+                   np.array([w[2] for w in walks], dtype=np.float64), float(size), meets.iu,
+                   meets.ju, meets.L, meets.U, meets.held, meets.at_anchor, meets.reaches,
+                   _DOUBLINGS, SAMPLE_BISECTIONS, lo, Ys)
+    return lo, Ys
+
+
+def _walks_numpy(E, free, H, walks, meets, size: float):
+    """The walks of ``walks`` ((index, h, top, first step), H their directions (walks, nf,
+    q)) together: every doubling of every walk tested at once (the first that fails ends a
+    walk, as one by one), then each bisection of all walks at once.  Returns each walk's last
+    step inside (0: none) and its configuration."""
     base = E[free]
 
     def at(alphas, which):
@@ -249,8 +336,4 @@ def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> 
         mid = 0.5 * (lo + hi)
         ok = meets(at(mid, every))
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    Ys = at(lo, every)
-    for j, w in enumerate(walks):
-        if lo[j] != 0.0:
-            out[w[0]] = Ys[j]
-    return out
+    return lo, at(lo, every)

@@ -168,7 +168,7 @@ SOUND = [(2, 30, 0.5, 0.0), (2, 40, 0.4, 0.003), (3, 30, 0.6, 0.0), (3, 35, 0.6,
 def test_every_truth_point_is_in_its_enclosure(dim, nodes, rad, sigma, kernel):
     """Randomized soundness: the truth meets the smoothed ranges, so it lies in its
     boxes, within radius of any configuration given, and the sampled inner bound stays
-    below the outer one (the enclosure's compiled sweeps and numpy's)."""
+    below the outer one (the compiled sweeps and walks, and numpy's)."""
     rng = np.random.default_rng(dim * 10 + nodes)
     for seed in range(3):
         p = anchored(nodes, dim, rad, seed=seed, sigma=sigma)
