@@ -25,7 +25,7 @@ which fit is kept.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -81,6 +81,8 @@ class EstimateResult:
     cost: float  # :func:`cost` of the coordinates
     inside: bool  # within the solution box on every pair (to INSIDE_RTOL)
     iterations: int  # Levenberg-Marquardt steps of the fit returned (0: a start itself)
+    #: the problem's :func:`_terms` the estimate was fitted with (for later fits of it)
+    terms: _Terms | None = field(default=None, repr=False, compare=False)
 
 
 def range_sigma(problem: Problem) -> np.ndarray:
@@ -309,6 +311,6 @@ def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray
     if not candidates:
         Y = starts[0]
         return EstimateResult(Y.copy(), cost(problem, Y, terms), inside_box(Y, lower, upper, scale),
-                              0)
+                              0, terms)
     outside, c, _, k, Y = min(candidates, key=lambda c: c[:3])
-    return EstimateResult(np.array(Y, dtype=np.float64), c, not outside, k)
+    return EstimateResult(np.array(Y, dtype=np.float64), c, not outside, k, terms)

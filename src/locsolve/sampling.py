@@ -57,7 +57,7 @@ def _angles_kept(Y, table) -> bool:
 
 
 def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
-                   samples: int = 32, *, frame=None) -> np.ndarray:
+                   samples: int = 32, *, frame=None, terms=None) -> np.ndarray:
     """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
     estimate over configurations of the box; 0 where none was found.
 
@@ -70,7 +70,8 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     they imply), the anchors within reach and the orientation signs kept.  In the
     anchors' frame; without anchors in the gauge frame of
     :func:`locsolve.uncertainty.gauge_radius` (``frame``: its
-    points; found from the box when None)."""
+    points; found from the box when None).  ``terms``: the problem's
+    :func:`locsolve.estimate._terms`, where made already (the estimate's)."""
     from locsolve.estimate import fit_model
 
     lower = np.asarray(lower, dtype=np.float64)
@@ -86,7 +87,7 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
                 return out
             frame = box[2]
         views = gauge_frame(E, frame)
-    fit = fit_model(problem)
+    fit = fit_model(problem, terms=terms)
     if fit.nf == 0 or samples <= 0:
         return out
     D = _sample_directions(fit, E, rng, samples)
@@ -95,17 +96,15 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     meets = _box_test(problem, lower, upper, E, fit.free)
     iu, ju = _pairs(n)
     size = float(np.sqrt(max(float(upper[iu, ju].max(initial=0.0)), np.finfo(float).tiny)))
-    found = _farthest_all(E, fit.free, [D[:, k].reshape(-1, q) for k in range(D.shape[1])],
-                          meets, size, rng)
-    for Y in found:
-        if Y is None:
-            continue
-        if views is None:
-            d = np.linalg.norm(Y - E, axis=1)
-        else:  # both in the gauge frame: the nearer of the estimate's mirror images
-            Z = gauge_frame(Y, frame)[0]
-            d = np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0)
-        out = np.maximum(out, d)
+    found = [Y for Y in _farthest_all(E, fit.free, D.T.reshape(D.shape[1], -1, q), meets,
+                                      size, rng) if Y is not None]
+    if not found:
+        return out
+    if views is None:  # every configuration's distances at once: the same numbers
+        return np.maximum(out, np.linalg.norm(np.array(found) - E, axis=2).max(axis=0))
+    for Y in found:  # both in the gauge frame: the nearer of the estimate's mirror images
+        Z = gauge_frame(Y, frame)[0]
+        out = np.maximum(out, np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0))
     return out
 
 
@@ -259,50 +258,53 @@ _DOUBLINGS = 2100
 
 
 def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> list:
-    """:func:`_farthest` of each direction of ``hs`` in turn (the same signs drawn from
-    ``rng`` in the same order, the same steps tested, the same configurations returned),
-    walked together (:func:`_walks_numpy`), or compiled one by one where :data:`compiled` is
-    built and ``meets`` is a plain :func:`_box_test` (pairs and anchors only)."""
+    """:func:`_farthest` of each direction of ``hs`` (a sequence of (nf, q), or an array
+    (k, nf, q)) in turn (the same signs drawn from ``rng`` in the same order, the same steps
+    tested, the same configurations returned), walked together (:func:`_walks_numpy`), or
+    compiled one by one where :data:`compiled` is built and ``meets`` is a plain
+    :func:`_box_test` (pairs and anchors only)."""
     E = np.asarray(E, dtype=np.float64)
-    walks = []  # (index, h, top, first step)
     out: list = [None] * len(hs)
-    for k, h in enumerate(hs):
-        top = float(np.abs(h).max())
-        if not (np.isfinite(h).all() and top > 0):
-            continue  # no sign drawn: as one by one
-        sign = 1.0 if rng.random() < 0.5 else -1.0
-        walks.append((k, h, top, sign * 1e-6 * size / top))  # a millionth of the scale
-    if not walks:
+    if not len(hs):
         return out
-    H = np.array([w[1] for w in walks], dtype=np.float64)  # (walks, nf, q)
+    Hs = np.asarray(hs, dtype=np.float64)
+    flat = Hs.reshape(len(Hs), -1)
+    tops = np.abs(flat).max(axis=1)
+    drawn = np.flatnonzero(np.isfinite(flat).all(axis=1) & (tops > 0))  # the others: no sign
+    if not drawn.size:
+        return out
+    H, top = Hs[drawn], tops[drawn]  # (walks, nf, q), each one's largest |h|
+    sign = np.where(rng.random(len(drawn)) < 0.5, 1.0, -1.0)  # one draw a walk, in order
+    first = sign * 1e-6 * size / top  # a millionth of the scale
     if compiled is not None and isinstance(meets, _BoxTest) and meets.plain:
-        lo, Ys = _walks_compiled(E, free, H, walks, meets, size)
+        lo, Ys = _walks_compiled(E, free, H, top, first, meets, size)
     else:
-        lo, Ys = _walks_numpy(E, free, H, walks, meets, size)
-    for j, w in enumerate(walks):
+        lo, Ys = _walks_numpy(E, free, H, top, first, meets, size)
+    for j, k in enumerate(drawn.tolist()):
         if lo[j] != 0.0:
-            out[w[0]] = Ys[j]
+            out[k] = Ys[j]
     return out
 
 
-def _walks_compiled(E, free, H, walks, meets: _BoxTest, size: float):
+def _walks_compiled(E, free, H, top, first, meets: _BoxTest, size: float):
     """:func:`_walks_numpy` by ``_walk.c``: the same steps and configurations."""
-    lo, Ys = np.zeros(len(walks)), np.empty((len(walks),) + E.shape)
+    lo, Ys = np.zeros(len(H)), np.empty((len(H),) + E.shape)
     if not meets.still:  # nothing passes: no step inside
         return lo, Ys
     compiled.walks(np.ascontiguousarray(E), np.ascontiguousarray(free, dtype=np.intp),
-                   np.ascontiguousarray(H), np.array([w[3] for w in walks], dtype=np.float64),
-                   np.array([w[2] for w in walks], dtype=np.float64), float(size), meets.iu,
-                   meets.ju, meets.L, meets.U, meets.held, meets.at_anchor, meets.reaches,
-                   _DOUBLINGS, SAMPLE_BISECTIONS, lo, Ys)
+                   np.ascontiguousarray(H), np.ascontiguousarray(first),
+                   np.ascontiguousarray(top), float(size), meets.iu, meets.ju, meets.L, meets.U,
+                   meets.held, meets.at_anchor, meets.reaches, _DOUBLINGS, SAMPLE_BISECTIONS,
+                   lo, Ys)
     return lo, Ys
 
 
-def _walks_numpy(E, free, H, walks, meets, size: float):
-    """The walks of ``walks`` ((index, h, top, first step), H their directions (walks, nf,
-    q)) together: every doubling of every walk tested at once (the first that fails ends a
-    walk, as one by one), then each bisection of all walks at once.  Returns each walk's last
-    step inside (0: none) and its configuration."""
+def _walks_numpy(E, free, H, top, first, meets, size: float):
+    """The walks along H (walks, nf, q) (``top``: each one's largest |h|, ``first``: its
+    first step) together: every doubling of every walk tested at once (the first that fails
+    ends a walk, as one by one), then each bisection of all walks at once.  Returns each
+    walk's last step inside (0: none) and its configuration."""
+    walks = len(H)
     base = E[free]
 
     def at(alphas, which):
@@ -314,24 +316,24 @@ def _walks_numpy(E, free, H, walks, meets, size: float):
 
     # the doublings: hi, 2 hi, 4 hi, ... while below the scale, each tested
     steps: list[tuple[list[float], float]] = []
-    for _, _, top, step in walks:
+    for t, step in zip(top.tolist(), first.tolist()):
         chain: list[float] = []
-        while abs(step) * top < size and len(chain) < _DOUBLINGS:
+        while abs(step) * t < size and len(chain) < _DOUBLINGS:
             chain.append(step)
             step = 2.0 * step
         steps.append((chain, step))
     counts = [len(chain) for chain, _ in steps]
     passed = meets(at([a for chain, _ in steps for a in chain],
-                      np.repeat(np.arange(len(walks)), counts)))
-    lo, hi = np.zeros(len(walks)), np.zeros(len(walks))
+                      np.repeat(np.arange(walks), counts)))
+    lo, hi = np.zeros(walks), np.zeros(walks)
     start = 0
     for j, (chain, last) in enumerate(steps):
         ok = passed[start:start + len(chain)]
         start += len(chain)
-        first = len(chain) if ok.all() else int(np.argmin(ok))  # the first that fails
-        lo[j] = 0.0 if first == 0 else chain[first - 1]
-        hi[j] = chain[first] if first < len(chain) else last
-    every = np.arange(len(walks))
+        fails = len(chain) if ok.all() else int(np.argmin(ok))  # the first that fails
+        lo[j] = 0.0 if fails == 0 else chain[fails - 1]
+        hi[j] = chain[fails] if fails < len(chain) else last
+    every = np.arange(walks)
     for _ in range(SAMPLE_BISECTIONS):
         mid = 0.5 * (lo + hi)
         ok = meets(at(mid, every))

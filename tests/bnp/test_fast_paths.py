@@ -83,7 +83,7 @@ def _problems():
 
 
 @pytest.mark.parametrize("k", range(5))
-def test_the_walks_together_are_the_walks_one_by_one(k):
+def test_the_walks_together_are_the_walks_one_by_one(k, kernel):
     problem = list(_problems())[k]
     r = locsolve.solve(problem)
     s = r.solutions[0]
@@ -113,6 +113,22 @@ def test_the_walks_together_are_the_walks_one_by_one(k):
     batched = _box_test(problem, s.lower, s.upper, E, fit.free)(Ys)
     assert batched.tolist() == [reference(Y) for Y in Ys]
     assert _box_test(problem, s.lower, s.upper)(Ys).tolist() == batched.tolist()
+
+
+@pytest.mark.parametrize("q", [1, 2, 3])
+def test_the_sampled_distances_at_once_are_the_ones_by_one(q):
+    """sampled_radius's distances of every configuration found at once (one norm over
+    (k, n, q)): the running maximum of each one's, as before."""
+    rng = np.random.default_rng(q)
+    for _ in range(50):
+        n, k = int(rng.integers(1, 12)), int(rng.integers(1, 9))
+        E = rng.normal(size=(n, q)) * 10.0 ** rng.integers(-3, 4)
+        found = [E + rng.normal(size=(n, q)) * 10.0 ** rng.integers(-8, 3) for _ in range(k)]
+        want = np.zeros(n)
+        for Y in found:
+            want = np.maximum(want, np.linalg.norm(Y - E, axis=1))
+        got = np.maximum(np.zeros(n), np.linalg.norm(np.array(found) - E, axis=2).max(axis=0))
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
 
 
 def per_cell_sweep(Xlo, Xhi, lower, upper, table, grid):

@@ -160,8 +160,8 @@ def test_only_plain_box_tests_walk_compiled(monkeypatch):
     taken = []
 
     def walks(name):
-        return lambda E, free, H, walks, meets, size: taken.append(name) or (
-            np.zeros(len(walks)), None)
+        return lambda E, free, H, top, first, meets, size: taken.append(name) or (
+            np.zeros(len(H)), None)
 
     monkeypatch.setattr(sampling, "compiled", _walk)
     monkeypatch.setattr(sampling, "_walks_compiled", walks("compiled"))
@@ -186,10 +186,10 @@ def solved_radii(problems, monkeypatch):
     calls = []
     real = sampling.sampled_radius
 
-    def record(problem, lower, upper, estimate, rng, samples=32, *, frame=None):
+    def record(problem, lower, upper, estimate, rng, samples=32, *, frame=None, terms=None):
         calls.append((problem, lower, upper, np.array(estimate), rng.bit_generator.state,
-                      samples, frame))
-        return real(problem, lower, upper, estimate, rng, samples, frame=frame)
+                      samples, frame, terms))
+        return real(problem, lower, upper, estimate, rng, samples, frame=frame, terms=terms)
 
     with monkeypatch.context() as m:
         m.setattr(sampling, "sampled_radius", record)
@@ -199,14 +199,14 @@ def solved_radii(problems, monkeypatch):
 
 
 def assert_radii_agree(calls, monkeypatch, what):
-    for problem, lower, upper, E, state, samples, frame in calls:
+    for problem, lower, upper, E, state, samples, frame, terms in calls:
         out = []
         for kernel in (_walk, None):
             monkeypatch.setattr(sampling, "compiled", kernel)
             rng = np.random.default_rng()
             rng.bit_generator.state = state
             out.append((sampling.sampled_radius(problem, lower, upper, E, rng, samples,
-                                                frame=frame), rng.random()))
+                                                frame=frame, terms=terms), rng.random()))
         (got, g), (want, w) = out
         assert same(got, want) and g == w, f"{what} {problem.name}: {got} != {want}"
 

@@ -464,7 +464,7 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
         rng = np.random.default_rng(setup.options.seed)
         sol.radius_inner = sampling.sampled_radius(
             problem, sol.lower, sol.upper, E, rng, samples=INNER_SAMPLES,
-            frame=sol.radius_frame or None)
+            frame=sol.radius_frame or None, terms=getattr(est, "terms", None))
 
 
 def _spread(setup: Setup, lo, hi) -> tuple[np.ndarray | None, tuple[int, int] | None]:
