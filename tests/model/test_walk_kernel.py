@@ -12,6 +12,7 @@ of the corpus problems and of bench_batch's snapshots make.  Every draw is seede
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import os
 
@@ -19,7 +20,8 @@ import numpy as np
 import pytest
 
 from conftest import PROBLEMS, ROOT
-from locsolve import sampling, solve
+from locsolve import sampling, solve, uncertainty
+from locsolve.bounds import kernel as bounds_kernel
 from locsolve.io import load_problem
 
 try:
@@ -182,7 +184,8 @@ def bench_batch():
 
 def solved_radii(problems, monkeypatch):
     """The arguments of every sampled radius the solves of ``problems`` make (the generator
-    as its seed's state)."""
+    as its seed's state; the solves with the other compiled kernels where built, whatever
+    ``LOCSOLVE_KERNEL`` says: they only make the arguments)."""
     calls = []
     real = sampling.sampled_radius
 
@@ -193,6 +196,10 @@ def solved_radii(problems, monkeypatch):
 
     with monkeypatch.context() as m:
         m.setattr(sampling, "sampled_radius", record)
+        for module, name in ((bounds_kernel, "locsolve.bounds._sweep"),
+                             (uncertainty, "locsolve._enclose")):
+            if importlib.util.find_spec(name) is not None:  # the solves' other kernels: built
+                m.setattr(module, "compiled", importlib.import_module(name))  # ones are faster
         for p in problems:
             solve(p)
     return calls
