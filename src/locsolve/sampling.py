@@ -6,9 +6,18 @@ approximation (:func:`_sample_directions`) as far as it stays a configuration of
 (:func:`_box_test`: the pairs, anchors, orientation signs and angles; :func:`_farthest_all`:
 doubling, then bisection, every walk at once).  Without anchors the distances are taken in
 the gauge frame of :func:`locsolve.uncertainty.gauge_radius`, the outer bound's.
+
+The walks run compiled where ``_walk.c`` was built (:data:`compiled`) and the box test is of
+pairs and anchors only (no orientation signs, no angles: those are tested in Python): the
+numpy walks of :func:`_walks_numpy` one walk at a time, the same floating-point operations in
+the same order, so the same configurations bit for bit (``tests/model/test_walk_kernel.py``).
+Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the environment (as for
+:mod:`locsolve.bounds.kernel`), or for a box test with signs or angles, the numpy walks run.
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
@@ -20,6 +29,20 @@ from locsolve.uncertainty import gauge_box, gauge_frame
 #: the sampled directions: the damping of J^T J (relative to its diagonal: the frame of a
 #: problem without anchors is free), and the bisections of the last step out to the box
 SAMPLE_DAMPING, SAMPLE_BISECTIONS = 1e-9, 10
+
+
+def _load():
+    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
+        return None
+    try:
+        import locsolve._walk as _walk
+    except ImportError:
+        return None
+    return _walk
+
+
+#: the compiled walks (``_walk.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
+compiled = _load()
 
 
 def _angles_kept(Y, table) -> bool:
@@ -34,7 +57,7 @@ def _angles_kept(Y, table) -> bool:
 
 
 def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
-                   samples: int = 32, *, frame=None) -> np.ndarray:
+                   samples: int = 32, *, frame=None, terms=None) -> np.ndarray:
     """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
     estimate over configurations of the box; 0 where none was found.
 
@@ -47,7 +70,8 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     they imply), the anchors within reach and the orientation signs kept.  In the
     anchors' frame; without anchors in the gauge frame of
     :func:`locsolve.uncertainty.gauge_radius` (``frame``: its
-    points; found from the box when None)."""
+    points; found from the box when None).  ``terms``: the problem's
+    :func:`locsolve.estimate._terms`, where made already (the estimate's)."""
     from locsolve.estimate import fit_model
 
     lower = np.asarray(lower, dtype=np.float64)
@@ -63,7 +87,7 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
                 return out
             frame = box[2]
         views = gauge_frame(E, frame)
-    fit = fit_model(problem)
+    fit = fit_model(problem, terms=terms)
     if fit.nf == 0 or samples <= 0:
         return out
     D = _sample_directions(fit, E, rng, samples)
@@ -72,17 +96,15 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     meets = _box_test(problem, lower, upper, E, fit.free)
     iu, ju = _pairs(n)
     size = float(np.sqrt(max(float(upper[iu, ju].max(initial=0.0)), np.finfo(float).tiny)))
-    found = _farthest_all(E, fit.free, [D[:, k].reshape(-1, q) for k in range(D.shape[1])],
-                          meets, size, rng)
-    for Y in found:
-        if Y is None:
-            continue
-        if views is None:
-            d = np.linalg.norm(Y - E, axis=1)
-        else:  # both in the gauge frame: the nearer of the estimate's mirror images
-            Z = gauge_frame(Y, frame)[0]
-            d = np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0)
-        out = np.maximum(out, d)
+    found = [Y for Y in _farthest_all(E, fit.free, D.T.reshape(D.shape[1], -1, q), meets,
+                                      size, rng) if Y is not None]
+    if not found:
+        return out
+    if views is None:  # every configuration's distances at once: the same numbers
+        return np.maximum(out, np.linalg.norm(np.array(found) - E, axis=2).max(axis=0))
+    for Y in found:  # both in the gauge frame: the nearer of the estimate's mirror images
+        Z = gauge_frame(Y, frame)[0]
+        out = np.maximum(out, np.min([np.linalg.norm(Z - V, axis=1) for V in views], axis=0))
     return out
 
 
@@ -117,7 +139,7 @@ def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.nda
     return np.hstack([D, draws])
 
 
-def _box_test(problem: Problem, lower, upper, base=None, moving=None):
+def _box_test(problem: Problem, lower, upper, base=None, moving=None) -> _BoxTest:
     """``meets(Ys)``: for each configuration of ``Ys`` (m, n, q), whether it is one of the
     box: every pair in ``[lower, upper]`` with no tolerance, the orientation signs kept,
     every angle in its range and the anchors within reach ((m,) bool; the pairs and anchors
@@ -127,7 +149,6 @@ def _box_test(problem: Problem, lower, upper, base=None, moving=None):
     outside the points ``moving``, so the pairs and anchors of the others are tested once, on
     ``base`` (the same numbers, the same verdict), and only those of a moving point each time."""
     from locsolve.anchors import reach
-    from locsolve.estimate import _signs_kept
 
     n, q = lower.shape[0], problem.dimension
     iu, ju = _pairs(n)
@@ -150,21 +171,58 @@ def _box_test(problem: Problem, lower, upper, base=None, moving=None):
                                        reaches[~held_moves], q)[0])
         iu, ju = iu[pair_moves], ju[pair_moves]
         held, at_anchor, reaches = held[held_moves], at_anchor[held_moves], reaches[held_moves]
-    L, U = lower[iu, ju], upper[iu, ju]
+    return _BoxTest(problem, q, still, iu, ju, lower[iu, ju], upper[iu, ju], held, at_anchor,
+                    reaches, signed, table)
 
-    def meets(Ys):
+
+class _BoxTest:
+    """:func:`_box_test`'s ``meets``, callable on configurations (m, n, q), with what it
+    tests: ``still`` (the verdict on what does not move), the pairs ``iu, ju`` with their
+    ranges ``L, U``, the anchors ``held`` at ``at_anchor`` within ``reaches``; ``plain``: no
+    orientation sign and no angle to test (in Python) beside them."""
+
+    def __init__(self, problem: Problem, q: int, still: bool, iu, ju, L, U, held, at_anchor,
+                 reaches, signed: bool, table) -> None:
+        self.problem, self.q, self.still = problem, q, still
+        self.iu, self.ju = np.ascontiguousarray(iu, np.intp), np.ascontiguousarray(ju, np.intp)
+        self.L, self.U = np.ascontiguousarray(L, np.float64), np.ascontiguousarray(U, np.float64)
+        self.held = np.ascontiguousarray(held, np.intp)
+        self.at_anchor = np.ascontiguousarray(at_anchor, np.float64)
+        self.reaches = np.ascontiguousarray(reaches, np.float64)
+        self.signed, self.table = signed, table
+        self.plain = not signed and table is None
+
+    def __call__(self, Ys) -> np.ndarray:
+        from locsolve.estimate import _signs_kept
+
         m = Ys.shape[0]
-        if m == 0 or not still:
+        if m == 0 or not self.still:
             return np.zeros(m, dtype=bool)
-        ok = _pairs_meet(Ys, iu, ju, L, U, q) & _anchors_meet(Ys, held, at_anchor, reaches, q)
-        if signed or table is not None:
+        q, table = self.q, self.table
+        ok = _pairs_meet(Ys, self.iu, self.ju, self.L, self.U, q) & _anchors_meet(
+            Ys, self.held, self.at_anchor, self.reaches, q)
+        if not self.plain:
             for j in np.flatnonzero(ok):
-                if (signed and not _signs_kept(problem, Ys[j])) or (
+                if (self.signed and not _signs_kept(self.problem, Ys[j])) or (
                         table is not None and not _angles_kept(Ys[j], table)):
                     ok[j] = False
         return ok
 
-    return meets
+
+def _squares(d) -> np.ndarray:
+    """(p,) the squared length of each row of d (p, q), summed in a fixed order, whatever
+    numpy's build: ``d0 d0 + d1 d1``, and for q = 3 ``(d0 d0 + d2 d2) + d1 d1`` (the order
+    ``einsum("pk,pk->p")`` summed it in on the build the sampled radii were recorded with;
+    ``_walk.c`` sums the same)."""
+    q = d.shape[1]
+    s = d[:, 0] * d[:, 0]
+    if q == 3:
+        s = s + d[:, 2] * d[:, 2]
+    if q >= 2:
+        s = s + d[:, 1] * d[:, 1]
+    for k in range(3, q):
+        s = s + d[:, k] * d[:, k]
+    return s
 
 
 def _pairs_meet(Ys, iu, ju, L, U, q: int) -> np.ndarray:
@@ -174,7 +232,7 @@ def _pairs_meet(Ys, iu, ju, L, U, q: int) -> np.ndarray:
     if len(iu) == 0:
         return np.ones(m, dtype=bool)
     d = (Ys[:, iu] - Ys[:, ju]).reshape(-1, q)
-    s = np.einsum("pk,pk->p", d, d).reshape(m, -1)
+    s = _squares(d).reshape(m, -1)
     return ((s >= L) & (s <= U)).all(axis=1)
 
 
@@ -185,7 +243,7 @@ def _anchors_meet(Ys, held, at_anchor, reaches, q: int) -> np.ndarray:
     if len(held) == 0:
         return np.ones(m, dtype=bool)
     off = (Ys[:, held] - at_anchor).reshape(-1, q)
-    return (np.sqrt(np.einsum("pk,pk->p", off, off)).reshape(m, -1) <= reaches).all(axis=1)
+    return (np.sqrt(_squares(off)).reshape(m, -1) <= reaches).all(axis=1)
 
 
 def _farthest(E, free, h, meets, size: float, rng: np.random.Generator):
@@ -200,22 +258,53 @@ _DOUBLINGS = 2100
 
 
 def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> list:
-    """:func:`_farthest` of each direction of ``hs`` in turn (the same signs drawn from
-    ``rng`` in the same order, the same steps tested, the same configurations returned),
-    walked together: every doubling of every walk tested at once (the first that fails ends
-    a walk, as one by one), then each bisection of all walks at once."""
+    """:func:`_farthest` of each direction of ``hs`` (a sequence of (nf, q), or an array
+    (k, nf, q)) in turn (the same signs drawn from ``rng`` in the same order, the same steps
+    tested, the same configurations returned), walked together (:func:`_walks_numpy`), or
+    compiled one by one where :data:`compiled` is built and ``meets`` is a plain
+    :func:`_box_test` (pairs and anchors only)."""
     E = np.asarray(E, dtype=np.float64)
-    walks = []  # (index, h, top, first step)
     out: list = [None] * len(hs)
-    for k, h in enumerate(hs):
-        top = float(np.abs(h).max())
-        if not (np.isfinite(h).all() and top > 0):
-            continue  # no sign drawn: as one by one
-        sign = 1.0 if rng.random() < 0.5 else -1.0
-        walks.append((k, h, top, sign * 1e-6 * size / top))  # a millionth of the scale
-    if not walks:
+    if not len(hs):
         return out
-    H = np.array([w[1] for w in walks], dtype=np.float64)  # (walks, nf, q)
+    Hs = np.asarray(hs, dtype=np.float64)
+    flat = Hs.reshape(len(Hs), -1)
+    tops = np.abs(flat).max(axis=1)
+    drawn = np.flatnonzero(np.isfinite(flat).all(axis=1) & (tops > 0))  # the others: no sign
+    if not drawn.size:
+        return out
+    H, top = Hs[drawn], tops[drawn]  # (walks, nf, q), each one's largest |h|
+    sign = np.where(rng.random(len(drawn)) < 0.5, 1.0, -1.0)  # one draw a walk, in order
+    first = sign * 1e-6 * size / top  # a millionth of the scale
+    if compiled is not None and isinstance(meets, _BoxTest) and meets.plain:
+        lo, Ys = _walks_compiled(E, free, H, top, first, meets, size)
+    else:
+        lo, Ys = _walks_numpy(E, free, H, top, first, meets, size)
+    for j, k in enumerate(drawn.tolist()):
+        if lo[j] != 0.0:
+            out[k] = Ys[j]
+    return out
+
+
+def _walks_compiled(E, free, H, top, first, meets: _BoxTest, size: float):
+    """:func:`_walks_numpy` by ``_walk.c``: the same steps and configurations."""
+    lo, Ys = np.zeros(len(H)), np.empty((len(H),) + E.shape)
+    if not meets.still:  # nothing passes: no step inside
+        return lo, Ys
+    compiled.walks(np.ascontiguousarray(E), np.ascontiguousarray(free, dtype=np.intp),
+                   np.ascontiguousarray(H), np.ascontiguousarray(first),
+                   np.ascontiguousarray(top), float(size), meets.iu, meets.ju, meets.L, meets.U,
+                   meets.held, meets.at_anchor, meets.reaches, _DOUBLINGS, SAMPLE_BISECTIONS,
+                   lo, Ys)
+    return lo, Ys
+
+
+def _walks_numpy(E, free, H, top, first, meets, size: float):
+    """The walks along H (walks, nf, q) (``top``: each one's largest |h|, ``first``: its
+    first step) together: every doubling of every walk tested at once (the first that fails
+    ends a walk, as one by one), then each bisection of all walks at once.  Returns each
+    walk's last step inside (0: none) and its configuration."""
+    walks = len(H)
     base = E[free]
 
     def at(alphas, which):
@@ -227,30 +316,26 @@ def _farthest_all(E, free, hs, meets, size: float, rng: np.random.Generator) -> 
 
     # the doublings: hi, 2 hi, 4 hi, ... while below the scale, each tested
     steps: list[tuple[list[float], float]] = []
-    for _, _, top, step in walks:
+    for t, step in zip(top.tolist(), first.tolist()):
         chain: list[float] = []
-        while abs(step) * top < size and len(chain) < _DOUBLINGS:
+        while abs(step) * t < size and len(chain) < _DOUBLINGS:
             chain.append(step)
             step = 2.0 * step
         steps.append((chain, step))
     counts = [len(chain) for chain, _ in steps]
     passed = meets(at([a for chain, _ in steps for a in chain],
-                      np.repeat(np.arange(len(walks)), counts)))
-    lo, hi = np.zeros(len(walks)), np.zeros(len(walks))
+                      np.repeat(np.arange(walks), counts)))
+    lo, hi = np.zeros(walks), np.zeros(walks)
     start = 0
     for j, (chain, last) in enumerate(steps):
         ok = passed[start:start + len(chain)]
         start += len(chain)
-        first = len(chain) if ok.all() else int(np.argmin(ok))  # the first that fails
-        lo[j] = 0.0 if first == 0 else chain[first - 1]
-        hi[j] = chain[first] if first < len(chain) else last
-    every = np.arange(len(walks))
+        fails = len(chain) if ok.all() else int(np.argmin(ok))  # the first that fails
+        lo[j] = 0.0 if fails == 0 else chain[fails - 1]
+        hi[j] = chain[fails] if fails < len(chain) else last
+    every = np.arange(walks)
     for _ in range(SAMPLE_BISECTIONS):
         mid = 0.5 * (lo + hi)
         ok = meets(at(mid, every))
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    Ys = at(lo, every)
-    for j, w in enumerate(walks):
-        if lo[j] != 0.0:
-            out[w[0]] = Ys[j]
-    return out
+    return lo, at(lo, every)
