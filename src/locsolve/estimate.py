@@ -48,6 +48,7 @@ from locsolve.levenberg import (
 )
 from locsolve.levenberg import _damping as _damping  # re-exported: locsolve.sampling's steps
 from locsolve.levenberg import _step as _step
+from locsolve.numerics import median
 from locsolve.problem import Problem
 
 __all__ = [
@@ -232,7 +233,7 @@ def fit_model(problem: Problem, lower=None, upper=None, value: np.ndarray | None
                box=None if lower is None else (lower, upper), angles=t.angles,
                angle_weight=angle_weight)
     # the penalty's unit: a typical range's sigma
-    fit.penalty_weight = 1.0 / (float(np.median(positive)) if positive.size else np.sqrt(scale))
+    fit.penalty_weight = 1.0 / (median(positive) if positive.size else np.sqrt(scale))
     return fit
 
 

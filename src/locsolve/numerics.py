@@ -51,3 +51,16 @@ def crossed(lo, hi, slack=SLACK):
     not merely rounded (one rule for every emptiness test of the interval steps; the
     exact/loose candidates rule built on it is :func:`locsolve.bounds.interval.fallback_hull`)."""
     return lo > hi + slack
+
+
+def median(x) -> float:
+    """``np.median`` of a 1-D array, bit for bit (the middle of the sorted values, or the
+    mean of the two middle ones, ``(a + b) / 2`` as numpy's mean of two makes it), without
+    its overhead (tens of microseconds a call: a small problem's finish asks for several);
+    NaN where ``x`` holds one, as numpy."""
+    s = np.sort(np.asarray(x, dtype=np.float64).ravel())
+    n = s.size
+    if n == 0 or np.isnan(s[-1]):
+        return float("nan")
+    m = n // 2
+    return float(s[m]) if n % 2 else float((s[m - 1] + s[m]) / 2.0)

@@ -22,7 +22,7 @@ from locsolve.embed import (
     upper_pairs,
 )
 from locsolve.graph import angle_rows
-from locsolve.numerics import TINY
+from locsolve.numerics import TINY, median
 
 #: fractions of a range's width kept clear of its ends when a witness is pulled into it
 MARGINS = (0.25, 0.05, 0.005)
@@ -94,7 +94,7 @@ def pull(X, lo, hi, *, margin, signs=(), iterations=200, fixed=None, angles=None
     size = 2.0 * float(np.abs(X - X.mean(axis=0)).max()) + TINY
     # a sign row is the distance (in coordinates) to the sign's boundary, g / |grad g|, in
     # units comparable to the range rows (a move of d changes s by about 2 size d)
-    kappa = 20.0 * size / max(float(np.median(w)), TINY)
+    kappa = 20.0 * size / max(median(w), TINY)
     want, safe = 1e-4 * size, 1e-8 * size
     if angles is not None:
         apts, c_lo, c_hi = angles
@@ -183,7 +183,7 @@ def _flips(X, lo, hi, signs, *, margin, late, rounds=12, tries=8, fixed=None, an
     iu, ju = upper_pairs(X.shape[0])
     narrow = np.zeros((X.shape[0],) * 2, dtype=bool)
     w = (hi - lo)[iu, ju]
-    tight = w <= 4 * np.median(w)
+    tight = w <= 4 * median(w)
     narrow[iu[tight], ju[tight]] = narrow[ju[tight], iu[tight]] = True
     best = _standing(X, lo, hi, signs)
     for _ in range(rounds):
