@@ -1,13 +1,15 @@
 """Build of the compiled kernels: the sweep (``bounds/_sweep.c``), the cut vertices of many
 graphs at once (``_cuts.c``, for ``flips.hinges``), the sweeps of the uncertainty enclosure
-(``_enclose.c``, for ``uncertainty``) and the walks of the sampled radius (``_walk.c``, for
-``sampling``); everything else is in pyproject.toml.
+(``_enclose.c``, for ``uncertainty``), the walks of the sampled radius (``_walk.c``, for
+``sampling``) and the rows and normal equations of small fits (``_lm.c``, for ``levenberg``);
+everything else is in pyproject.toml.
 
 The kernels must compute bitwise what the numpy pipeline computes: no fused multiply-add and no
 reassociation (``-ffp-contract=off``, never ``-ffast-math``).  Both are optional: where no C
 compiler is found, the install goes on and locsolve runs the numpy pipeline
 (``locsolve.bounds.kernel``), the Python search (``locsolve.flips.cut_vertices``) and the
-numpy enclosure (``locsolve.uncertainty``) and the numpy walks (``locsolve.sampling``).
+numpy enclosure (``locsolve.uncertainty``), the numpy walks (``locsolve.sampling``) and the
+numpy fits (``locsolve.levenberg``).
 """
 
 import sys
@@ -22,4 +24,6 @@ setup(ext_modules=[Extension("locsolve.bounds._sweep", ["src/locsolve/bounds/_sw
                    Extension("locsolve._enclose", ["src/locsolve/_enclose.c"],
                              extra_compile_args=args, optional=True),
                    Extension("locsolve._walk", ["src/locsolve/_walk.c"],
+                             extra_compile_args=args, optional=True),
+                   Extension("locsolve._lm", ["src/locsolve/_lm.c"],
                              extra_compile_args=args, optional=True)])

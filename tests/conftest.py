@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from locsolve import levenberg as _levenberg
 from locsolve import sampling as _sampling
 from locsolve import uncertainty as _uncertainty
 from locsolve.bounds import kernel as _kernel
@@ -25,5 +26,6 @@ def kernel(request, monkeypatch):
         monkeypatch.setattr(_kernel, "compiled", None)
         monkeypatch.setattr(_uncertainty, "compiled", None)  # the enclosure's sweeps too
         monkeypatch.setattr(_sampling, "compiled", None)  # and the sampled radius's walks
+        monkeypatch.setattr(_levenberg, "compiled", None)  # and the best estimate's fits
         assert _kernel.name() == "numpy"
     yield _kernel.name()

@@ -10,10 +10,20 @@ Nielsen's damping update, Madsen et al. 2004, Sec. 3.2), each step (:func:`_step
 dense factorization up to a number of unknowns (:data:`DENSE_LIMIT`), else by conjugate
 gradients preconditioned by the diagonal blocks.  :func:`_reseat` moves points to where their
 most precise neighbours' spheres meet (:func:`_trilaterations`), to leave a local minimum.
+
+The rows, the normal equations and the damping of a step solved dense, and the residuals of
+every cost, run compiled where ``_lm.c`` was built (:data:`compiled`), for fits without angle
+rows: the numpy code (:meth:`_Fit.rows`, :meth:`_Fit.system`, :meth:`_Fit.dense`,
+:func:`_damping`) is the reference, and the kernel runs its floating-point operations in the
+same order, so the same numbers bit for bit (``tests/model/test_lm_kernel.py``), without
+numpy's per-call overhead on the tiny arrays of small problems.  The sum ``r . r`` and the
+steps' solves stay numpy's.  Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the
+environment, the numpy code runs.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -38,6 +48,20 @@ CG_RTOL = 1e-6
 #: trilaterations of a point to escape a local minimum: from this many of its most precise
 #: neighbours (the rounds per start: ``locsolve.estimate.RESEAT_ROUNDS``)
 RESEAT_NEIGHBOURS = 5
+
+
+def _load():
+    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
+        return None
+    try:
+        import locsolve._lm as _lm
+    except ImportError:
+        return None
+    return _lm
+
+
+#: the compiled rows (``_lm.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
+compiled = _load()
 
 
 @dataclass
@@ -130,6 +154,7 @@ class _Fit:
         #: their slack there (how far inside the shrunk box): a pair whose slack is at least
         #: twice the largest move of a point since cannot be outside
         self._base: tuple | None = None
+        self._args: tuple | None = None  # the index arrays of the compiled rows, made once
 
     def _box_pairs(self, X):
         """Indices of the box pairs that may be outside at X (all of them, and a new base,
@@ -182,6 +207,56 @@ class _Fit:
         vj = np.concatenate([self._var_ju] + [self.var[p[1]] for p in parts[1:]])
         G = np.concatenate([p[2] for p in parts])
         return r, vi, vj, G
+
+    def _compiled_rows(self, X, jacobian: bool, dense: bool):
+        """:meth:`rows`' residuals r by the compiled kernel (no angle rows), and with
+        ``jacobian`` :meth:`system`'s g and blocks and :func:`_damping`'s D, with ``dense``
+        :meth:`dense`'s A too: (r, g, blocks, diag, A), bitwise numpy's."""
+        if self._args is None:
+            def i64(a):
+                return np.ascontiguousarray(a, dtype=np.int64)
+            if self.box is None:
+                box = (i64([]), i64([]), np.empty(0), np.empty(0))
+            else:
+                pu, pv, a, b = self.box
+                box = (i64(pu), i64(pv), np.ascontiguousarray(a, dtype=np.float64),
+                       np.ascontiguousarray(b, dtype=np.float64))
+            self._args = (i64(self.iu), i64(self.ju), i64(self._var_iu), i64(self._var_ju),
+                          i64(self.var), box, i64(self.prior), i64(self.var[self.prior]))
+        iu, ju, viu, vju, var, box, prior, pvar = self._args
+        pu, pv, a, b = box
+        sub, w = None, 0.0
+        if self.box is not None and self.mu > 0:
+            sub = self._box_pairs(X)
+            if sub is not None:
+                sub = np.ascontiguousarray(sub, dtype=np.int64)
+            w = float(np.sqrt(self.mu) * self.penalty_weight)
+        else:
+            pu, pv, a, b = pu[:0], pv[:0], a[:0], b[:0]  # no box rows
+        q, nf = self.q, self.nf
+        f64 = np.ascontiguousarray
+        r = np.empty(len(iu) + (len(pu) if sub is None else len(sub)) + len(prior) * q)
+        g = blocks = diag = A = None
+        if jacobian:
+            g, blocks, diag = np.empty((nf, q)), np.empty((nf, q, q)), np.empty((nf, q))
+            if dense:
+                A = np.empty((nf * q, nf * q))
+        m, _ = compiled.rows(f64(X, dtype=np.float64), iu, ju, f64(self.value, dtype=np.float64),
+                             f64(self.weight, dtype=np.float64), viu, vju, var, pu, pv, a, b,
+                             sub, w, prior, f64(self.prior_at, dtype=np.float64),
+                             f64(self.prior_weight, dtype=np.float64), pvar, nf, r, g, blocks,
+                             diag, A)
+        return r[:m], g, blocks, diag, A
+
+    def linearized(self, X, dense: bool = True):
+        """``(cost, g, parts, blocks, D, A)`` at X: :meth:`system`, :func:`_damping` and (with
+        ``dense``) :meth:`dense` at once, compiled where :data:`compiled` is built and the fit
+        has no angle rows (then ``parts`` is None: a dense step needs only A), else numpy's."""
+        if compiled is not None and self.angles is None and dense:
+            r, g, blocks, diag, A = self._compiled_rows(X, True, True)
+            return float(r @ r), g, None, blocks, diag, A
+        cost, g, parts, blocks = self.system(X)
+        return cost, g, parts, blocks, _damping(blocks), self.dense(parts, blocks) if dense else None
 
     def system(self, X):
         """``(cost, g, parts, blocks)`` at X: ``g = J^T r`` (nf, q), the pair rows ``parts``
@@ -279,6 +354,9 @@ class _Fit:
         return out[:nf] + pw[:, None] * h
 
     def cost(self, X) -> float:
+        if compiled is not None and self.angles is None:
+            r = self._compiled_rows(X, False, False)[0]
+            return float(r @ r)
         r = self.rows(X, jacobian=False)
         total = float(r @ r)
         if self.angles is not None:
@@ -344,9 +422,7 @@ def _levenberg_marquardt(fit: _Fit, X: np.ndarray, max_iterations: int, *,
     size = max(float(np.abs(X).max()), 1.0)
 
     def linearize(X):
-        cost, g, parts, blocks = fit.system(X)
-        A = fit.dense(parts, blocks) if fit.nf * fit.q <= dense_limit else None
-        return cost, g, parts, blocks, _damping(blocks), A
+        return fit.linearized(X, fit.nf * fit.q <= dense_limit)
 
     cost, g, parts, blocks, diag, A = linearize(X)
     history = [cost]
