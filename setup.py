@@ -5,7 +5,7 @@ graphs at once (``_cuts.c``, for ``flips.hinges``), the sweeps of the uncertaint
 everything else is in pyproject.toml.
 
 The kernels must compute bitwise what the numpy pipeline computes: no fused multiply-add and no
-reassociation (``-ffp-contract=off``, never ``-ffast-math``).  Both are optional: where no C
+reassociation (``-ffp-contract=off``, never ``-ffast-math``).  All are optional: where no C
 compiler is found, the install goes on and locsolve runs the numpy pipeline
 (``locsolve.bounds.kernel``), the Python search (``locsolve.flips.cut_vertices``) and the
 numpy enclosure (``locsolve.uncertainty``), the numpy walks (``locsolve.sampling``) and the
@@ -18,12 +18,17 @@ from setuptools import Extension, setup
 
 args = [] if sys.platform == "win32" else ["-ffp-contract=off", "-fno-fast-math", "-fno-math-errno"]
 
-setup(ext_modules=[Extension("locsolve.bounds._sweep", ["src/locsolve/bounds/_sweep.c"],
-                             extra_compile_args=args, optional=True),
+#: the header of the buffer checks the kernels share (a change to it rebuilds them)
+BUFFERS = ["src/locsolve/_buffers.h"]
+
+
+def kernel(name: str, source: str) -> Extension:
+    """A kernel that must be bitwise numpy's: optional, with the floating-point flags."""
+    return Extension(name, [source], extra_compile_args=args, depends=BUFFERS, optional=True)
+
+
+setup(ext_modules=[kernel("locsolve.bounds._sweep", "src/locsolve/bounds/_sweep.c"),
                    Extension("locsolve._cuts", ["src/locsolve/_cuts.c"], optional=True),
-                   Extension("locsolve._enclose", ["src/locsolve/_enclose.c"],
-                             extra_compile_args=args, optional=True),
-                   Extension("locsolve._walk", ["src/locsolve/_walk.c"],
-                             extra_compile_args=args, optional=True),
-                   Extension("locsolve._lm", ["src/locsolve/_lm.c"],
-                             extra_compile_args=args, optional=True)])
+                   kernel("locsolve._enclose", "src/locsolve/_enclose.c"),
+                   kernel("locsolve._walk", "src/locsolve/_walk.c"),
+                   kernel("locsolve._lm", "src/locsolve/_lm.c")])

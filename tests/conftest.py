@@ -3,8 +3,11 @@ test folders are on pytest's ``pythonpath``)."""
 
 from __future__ import annotations
 
+import importlib
+import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from locsolve import levenberg as _levenberg
@@ -29,3 +32,41 @@ def kernel(request, monkeypatch):
         monkeypatch.setattr(_levenberg, "compiled", None)  # and the best estimate's fits
         assert _kernel.name() == "numpy"
     yield _kernel.name()
+
+
+def kernel_module(name: str):
+    """The compiled kernel ``name`` as built by ``pip install`` (whatever
+    ``LOCSOLVE_KERNEL`` says), or None where it was not built: its tests then fail, not skip
+    (each kernel's test file: ``test_kernel_is_built``)."""
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        return None
+
+
+def same(got, want) -> bool:
+    """Bit for bit (any NaN equal to any NaN): a kernel against its numpy code."""
+    got, want = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
+    return got.shape == want.shape and bool(
+        ((got.view(np.int64) == want.view(np.int64)) | (np.isnan(got) & np.isnan(want))).all())
+
+
+def kernel_harness(name: str, user):
+    """A compiled kernel's test harness: ``(module, built, test_kernel_is_built)``: the
+    kernel as built (None where not), a fixture ``built`` that fails a test (not skips it)
+    where pip could not build it, and a test that it was built and that ``user`` (the module
+    that dispatches to it) runs it unless ``LOCSOLVE_KERNEL=numpy``."""
+    module = kernel_module(name)
+    message = f"{name} was not built: is a C compiler installed? (see test_kernel_is_built)"
+
+    def built():
+        assert module is not None, message
+
+    def test_kernel_is_built():
+        """``pip install`` builds the kernel where a C compiler is found (setup.py); without
+        it the numpy code runs."""
+        assert module is not None, message
+        if os.environ.get("LOCSOLVE_KERNEL", "").lower() != "numpy":
+            assert user.compiled is module
+
+    return module, pytest.fixture(name="built")(built), test_kernel_is_built

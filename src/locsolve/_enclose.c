@@ -16,6 +16,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include "_buffers.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -248,22 +249,6 @@ static void cell_point(Cells *S, int i)
     }
 }
 
-static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_t itemsize,
-                      const char *what)
-{
-    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        return -1;
-    const char *f = view->format ? view->format : "B";
-    if (*f == '<' || *f == '=' || *f == '@')
-        f++;
-    if (view->itemsize != itemsize || strchr(fmt, *f) == NULL) {
-        PyErr_Format(PyExc_TypeError, "%s: wrong dtype (format %s)", what, view->format);
-        PyBuffer_Release(view);
-        return -1;
-    }
-    return 0;
-}
-
 /* The boxes (Xlo, Xhi) (n, q), the ranges (lower, upper) (n, n) and the outputs (n, q),
  * float64 C-contiguous, the outputs writable; n, q from Xlo's shape. */
 static int get_boxes(PyObject **objs, Py_buffer *views, int *n, int *q, const char *what)
@@ -289,13 +274,6 @@ static int get_boxes(PyObject **objs, Py_buffer *views, int *n, int *q, const ch
     *n = (int)N;
     *q = (int)Q;
     return 0;
-}
-
-static void release(Py_buffer *views, int count)
-{
-    for (int t = 0; t < count; t++)
-        if (views[t].obj)
-            PyBuffer_Release(&views[t]);
 }
 
 PyDoc_STRVAR(sweep_doc,

@@ -15,6 +15,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include "_buffers.h"
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
@@ -38,29 +39,6 @@ static inline double clip(double x, double lo, double hi)
 {
     double y = isnan(x) ? x : (x > lo ? x : lo);
     return isnan(y) ? y : (y < hi ? y : hi);
-}
-
-static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_t itemsize,
-                      const char *what)
-{
-    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        return -1;
-    const char *f = view->format ? view->format : "B";
-    if (*f == '<' || *f == '=' || *f == '@')
-        f++;
-    if (view->itemsize != itemsize || strchr(fmt, *f) == NULL) {
-        PyErr_Format(PyExc_TypeError, "%s: wrong dtype (format %s)", what, view->format);
-        PyBuffer_Release(view);
-        return -1;
-    }
-    return 0;
-}
-
-static void release(Py_buffer *views, int count)
-{
-    for (int t = 0; t < count; t++)
-        if (views[t].obj)
-            PyBuffer_Release(&views[t]);
 }
 
 static int indices_ok(const int64_t *idx, Py_ssize_t count, int64_t lo, int64_t hi)

@@ -23,13 +23,13 @@ environment, the numpy code runs.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
 
 from locsolve.angles import wrap
+from locsolve.compiled import load
 from locsolve.embed import upper_pairs
 
 #: the fit keeps every pair inside its box shrunk by this fraction of the box's width (in
@@ -50,18 +50,8 @@ CG_RTOL = 1e-6
 RESEAT_NEIGHBOURS = 5
 
 
-def _load():
-    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
-        return None
-    try:
-        import locsolve._lm as _lm
-    except ImportError:
-        return None
-    return _lm
-
-
 #: the compiled rows (``_lm.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = _load()
+compiled = load("locsolve._lm")
 
 
 @dataclass

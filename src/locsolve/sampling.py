@@ -17,11 +17,10 @@ Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the environment (as for
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from locsolve.angles import all_angles, cos_table
+from locsolve.compiled import load
 from locsolve.embed import upper_pairs as _pairs
 from locsolve.problem import Problem
 from locsolve.uncertainty import gauge_box, gauge_frame
@@ -31,18 +30,8 @@ from locsolve.uncertainty import gauge_box, gauge_frame
 SAMPLE_DAMPING, SAMPLE_BISECTIONS = 1e-9, 10
 
 
-def _load():
-    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
-        return None
-    try:
-        import locsolve._walk as _walk
-    except ImportError:
-        return None
-    return _walk
-
-
 #: the compiled walks (``_walk.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = _load()
+compiled = load("locsolve._walk")
 
 
 def _angles_kept(Y, table) -> bool:

@@ -43,13 +43,13 @@ are numpy's in both.
 
 from __future__ import annotations
 
-import os
 from functools import lru_cache
 from itertools import product
 
 import numpy as np
 
 from locsolve.bounds.interval import angles_possible, down, iv_angle_boxes, up
+from locsolve.compiled import load
 from locsolve.embed import upper_pairs as _pairs
 
 #: sweeps of the contraction stop when the total width of the boxes shrinks by less than this
@@ -64,18 +64,8 @@ GRID = {1: 16, 2: 8, 3: 4}
 NEIGHBOURS = 24
 
 
-def _load():
-    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
-        return None
-    try:
-        import locsolve._enclose as _enclose
-    except ImportError:
-        return None
-    return _enclose
-
-
 #: the compiled sweeps (``_enclose.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = _load()
+compiled = load("locsolve._enclose")
 
 
 def initial_boxes(lower, upper, q: int, fixed: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -14,12 +14,11 @@ bits.  Every draw is seeded.  (The enclosure's soundness: tests/model/test_uncer
 from __future__ import annotations
 
 import importlib.util
-import os
 
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT
+from conftest import PROBLEMS, ROOT, kernel_harness, same
 from locsolve import solve, uncertainty
 from locsolve.anchors import fold, reach
 from locsolve.angles import all_angles, cos_table
@@ -30,29 +29,8 @@ from locsolve.io import load_problem
 from locsolve.io.table import table_problem
 from locsolve.uncertainty import GRID, cell_sweep_numpy, neighbour_table, sweep_numpy
 
-try:
-    from locsolve import _enclose
-except ImportError:  # reported by test_kernel_is_built
-    _enclose = None
-
-BUILT = "locsolve._enclose was not built: is a C compiler installed? (see test_kernel_is_built)"
-
-
-@pytest.fixture
-def built():
-    """The kernel's tests fail, not skip, where pip could not build it."""
-    assert _enclose is not None, BUILT
-
-
+_enclose, built, test_kernel_is_built = kernel_harness("locsolve._enclose", uncertainty)
 needs_kernel = pytest.mark.usefixtures("built")
-
-
-def test_kernel_is_built():
-    """``pip install`` builds the kernel where a C compiler is found (setup.py); without it
-    the numpy sweeps run."""
-    assert _enclose is not None, BUILT
-    if os.environ.get("LOCSOLVE_KERNEL", "").lower() != "numpy":
-        assert uncertainty.compiled is _enclose
 
 
 def compiled_sweep(Xlo, Xhi, lower, upper):
@@ -66,13 +44,6 @@ def compiled_cells(Xlo, Xhi, lower, upper, table, grid, mask=None):
     _enclose.cell_sweep(Xlo, Xhi, lower, upper, np.ascontiguousarray(table, dtype=np.int64),
                         grid, mask, out_lo, out_hi)
     return out_lo, out_hi
-
-
-def same(got, want) -> bool:
-    """Bit for bit (any NaN equal to any NaN)."""
-    got, want = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
-    return got.shape == want.shape and bool(
-        ((got.view(np.int64) == want.view(np.int64)) | (np.isnan(got) & np.isnan(want))).all())
 
 
 def assert_same(got, want, what):

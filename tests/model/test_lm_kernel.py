@@ -11,47 +11,18 @@ best estimates of the corpus problems and of bench_batch's snapshots.  Every dra
 from __future__ import annotations
 
 import importlib.util
-import os
 
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT
+from conftest import PROBLEMS, ROOT, kernel_harness, same
 from locsolve import estimate, levenberg, solve
 from locsolve.embed import upper_pairs
 from locsolve.io import load_problem
 from locsolve.levenberg import _damping, _Fit, _levenberg_marquardt
 
-try:
-    from locsolve import _lm
-except ImportError:  # reported by test_kernel_is_built
-    _lm = None
-
-BUILT = "locsolve._lm was not built: is a C compiler installed? (see test_kernel_is_built)"
-
-
-@pytest.fixture
-def built():
-    """The kernel's tests fail, not skip, where pip could not build it."""
-    assert _lm is not None, BUILT
-
-
+_lm, built, test_kernel_is_built = kernel_harness("locsolve._lm", levenberg)
 needs_kernel = pytest.mark.usefixtures("built")
-
-
-def test_kernel_is_built():
-    """``pip install`` builds the kernel where a C compiler is found (setup.py); without it
-    the numpy fits run."""
-    assert _lm is not None, BUILT
-    if os.environ.get("LOCSOLVE_KERNEL", "").lower() != "numpy":
-        assert levenberg.compiled is _lm
-
-
-def same(got, want) -> bool:
-    """Bit for bit (any NaN equal to any NaN)."""
-    got, want = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
-    return got.shape == want.shape and bool(
-        ((got.view(np.int64) == want.view(np.int64)) | (np.isnan(got) & np.isnan(want))).all())
 
 
 def random_fit(rng, q, *, box: str, mu: float):

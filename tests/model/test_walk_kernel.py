@@ -14,46 +14,17 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-import os
 
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT
+from conftest import PROBLEMS, ROOT, kernel_harness, same
 from locsolve import sampling, solve, uncertainty
 from locsolve.bounds import kernel as bounds_kernel
 from locsolve.io import load_problem
 
-try:
-    from locsolve import _walk
-except ImportError:  # reported by test_kernel_is_built
-    _walk = None
-
-BUILT = "locsolve._walk was not built: is a C compiler installed? (see test_kernel_is_built)"
-
-
-@pytest.fixture
-def built():
-    """The kernel's tests fail, not skip, where pip could not build it."""
-    assert _walk is not None, BUILT
-
-
+_walk, built, test_kernel_is_built = kernel_harness("locsolve._walk", sampling)
 needs_kernel = pytest.mark.usefixtures("built")
-
-
-def test_kernel_is_built():
-    """``pip install`` builds the kernel where a C compiler is found (setup.py); without it
-    the numpy walks run."""
-    assert _walk is not None, BUILT
-    if os.environ.get("LOCSOLVE_KERNEL", "").lower() != "numpy":
-        assert sampling.compiled is _walk
-
-
-def same(got, want) -> bool:
-    """Bit for bit (any NaN equal to any NaN)."""
-    got, want = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
-    return got.shape == want.shape and bool(
-        ((got.view(np.int64) == want.view(np.int64)) | (np.isnan(got) & np.isnan(want))).all())
 
 
 def both(monkeypatch, fn, *args, seed, **kwargs):

@@ -21,6 +21,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include "../_buffers.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -1084,22 +1085,6 @@ static int reduce_box(Sweep *S, int lev, const double *lo, const double *hi, Py_
             memcpy(L->glo, olo, bytes);
             memcpy(L->ghi, ohi, bytes);
         }
-    }
-    return 0;
-}
-
-static int get_buffer(PyObject *obj, Py_buffer *view, const char *fmt, Py_ssize_t itemsize,
-                      const char *what)
-{
-    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
-        return -1;
-    const char *f = view->format ? view->format : "B";
-    if (*f == '<' || *f == '=' || *f == '@')
-        f++;
-    if (view->itemsize != itemsize || strchr(fmt, *f) == NULL) {
-        PyErr_Format(PyExc_TypeError, "%s: wrong dtype (format %s)", what, view->format);
-        PyBuffer_Release(view);
-        return -1;
     }
     return 0;
 }

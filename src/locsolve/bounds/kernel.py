@@ -14,28 +14,17 @@ runs.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
+from locsolve.compiled import load
 from locsolve.numerics import ATOL, MIN_AXIS, OPERAND_REL, REL, SLACK
 
 #: the rounding constants, in the order ``_sweep.sweep`` takes them
 CONSTANTS = (REL, ATOL, OPERAND_REL, SLACK, MIN_AXIS)
 
 
-def _load():
-    if os.environ.get("LOCSOLVE_KERNEL", "").strip().lower() == "numpy":
-        return None
-    try:
-        import locsolve.bounds._sweep as _sweep
-    except ImportError:
-        return None
-    return _sweep
-
-
 #: the compiled module, or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = _load()
+compiled = load("locsolve.bounds._sweep")
 
 
 def name() -> str:
