@@ -13,13 +13,12 @@ import json
 import os
 import time
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 from locsolve.bnp.limits import check_size
 from locsolve.errors import FileAccessError, LocsolveError, MissingFileError, NotAFileError
-from locsolve.executors import Serial, StopFlag
+from locsolve.executors import StopFlag
 from locsolve.io import load_problem
 from locsolve.options import Options
 from locsolve.result import Status
@@ -136,27 +135,19 @@ def solve_one(task: tuple) -> dict[str, Any]:
     true the search ends and what it found is written, incomplete).  Runs in worker
     processes: module-level and picklable; signals are left to the parent.
     """
-    row, image = solve_image(task)
-    return row if image is None else written(row, image)
-
-
-def solve_image(task: tuple) -> tuple[dict[str, Any], Any]:
-    """:func:`solve_one` but for the writing: its row and the bytes of the result file
-    (:func:`locsolve.io.hdf5.result_image`; None for a row of an error), for
-    :func:`written`.  The row's ``seconds`` are the reading and the solving."""
     path, out, options, *stop = task
     options = dict(options)
     force = options.pop("force", False)
     from locsolve.bnp import solve
-    from locsolve.io.hdf5 import result_image
+    from locsolve.io.hdf5 import write_result
 
     t0 = time.perf_counter()
     try:
         problem, _ = load_checked(path, options, force=force)
         r = solve(problem, should_stop=stop[0] if stop else None, **options)
-        image = result_image(r)
+        write_result(r, out, option="-o")
     except LocsolveError as err:
-        return _row(path, status=str(Status.ERROR), error=str(err)), None
+        return _row(path, status=str(Status.ERROR), error=str(err))
     return _row(path, status=str(r.status), solutions=len(r.solutions),
                 solutions_proven=sum(s.single for s in r.solutions),
                 # with pinned flips: how many configurations each solution stands for
@@ -164,20 +155,7 @@ def solve_image(task: tuple) -> tuple[dict[str, Any], Any]:
                 # solved by rigid components: the count of each solved one (None otherwise)
                 components=(None if r.components is None else
                             [len(c.solutions) for c in r.components if c.solved]),
-                boxes=r.stats.boxes_total, seconds=time.perf_counter() - t0,
-                result=str(out)), image
-
-
-def written(row: dict[str, Any], image) -> dict[str, Any]:
-    """``row`` once its result file ``image`` is on disk at ``row["result"]`` (atomically),
-    or the row of the error that stopped the write."""
-    from locsolve.io.hdf5 import write_image
-
-    try:
-        write_image(image, row["result"], option="-o")
-    except LocsolveError as err:
-        return _row(row["file"], status=str(Status.ERROR), error=str(err))
-    return row
+                boxes=r.stats.boxes_total, seconds=time.perf_counter() - t0, result=str(out))
 
 
 def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None = None,
@@ -218,47 +196,16 @@ def solve_files(paths, out_dir, options: dict, ex, *, progress: Callable | None 
             started += 1
             yield task
 
-    # in one process, each result file is written by a thread while the next file is solved
-    # (its fsync and rename wait on the disk, not on the processor); a row is recorded once
-    # its file is on disk
-    behind = isinstance(ex, Serial)
-    writer = ThreadPoolExecutor(1, thread_name_prefix="locsolve-write") if behind else None
-    pending: list[tuple[int, Future]] = []  # at most one write, beside the next solve
-
-    def record(i: int, row: dict[str, Any]) -> None:
-        rows[i] = row
-        if progress is not None:
-            progress(row)
-
-    def settle() -> None:
-        while pending:
-            i, done = pending[0]
-            try:
-                row = done.result()
-            except KeyboardInterrupt:
-                continue  # a write is a moment's work: it ends, and is recorded, first
-            pending.pop(0)
-            record(i, row)
-
     try:
-        for i, got in ex.imap(solve_image if behind else solve_one, hand_out()):
-            if writer is None:
-                record(i, got)
-            else:
-                settle()
-                row, image = got
-                if image is None:
-                    record(i, row)
-                else:
-                    pending.append((i, writer.submit(written, row, image)))
+        for i, row in ex.imap(solve_one, hand_out()):
+            rows[i] = row
+            if progress is not None:
+                progress(row)
             if should_stop is not None and (why := should_stop()):
                 stop.drain(why if isinstance(why, str) else "interrupted")
     except KeyboardInterrupt:
         stop.drain()
     finally:
-        settle()
-        if writer is not None:
-            writer.shutdown()
         if own:
             stop.close()
     for i, (path, *_) in enumerate(tasks):

@@ -201,9 +201,9 @@ def test_solve_batch_takes_a_folder_and_refuses_one_without_problem_files(tmp_pa
     assert not (tmp_path / "out2").exists()
 
 
-def test_in_one_process_each_file_is_on_disk_when_its_row_comes(tmp_path, files, monkeypatch):
-    # the serial batch writes each result in a thread beside the next solve: a row reported
-    # has its file in place, and a write that fails is that file's error row, the rest kept
+def test_a_failed_write_is_that_files_error_row(tmp_path, files, monkeypatch):
+    # a result file that cannot be written (a full disk) is that file's error row, reported
+    # once; the others are written and reported with their files in place
     import locsolve.io.hdf5 as hdf5
     from locsolve.errors import OutputError
 
@@ -232,10 +232,10 @@ def test_in_one_process_each_file_is_on_disk_when_its_row_comes(tmp_path, files,
                     ("infeasible", True)]
 
 
-def test_a_ctrl_c_during_a_solve_keeps_the_file_written_beside_it(tmp_path, files, monkeypatch):
+def test_a_ctrl_c_during_a_solve_keeps_the_files_written_before(tmp_path, files, monkeypatch):
     import locsolve.batch as batch
 
-    real = batch.solve_image
+    real = batch.solve_one
     calls = []
 
     def interrupted(task):
@@ -244,7 +244,7 @@ def test_a_ctrl_c_during_a_solve_keeps_the_file_written_beside_it(tmp_path, file
             raise KeyboardInterrupt
         return real(task)
 
-    monkeypatch.setattr(batch, "solve_image", interrupted)
+    monkeypatch.setattr(batch, "solve_one", interrupted)
     with executor(jobs=1) as ex:
         rows = solve_files(files, tmp_path, {}, ex)
     assert rows[0]["status"] == "complete" and (tmp_path / "robots6.h5").is_file()

@@ -74,3 +74,34 @@ def test_arrays_as_h5py_makes_them(data, dtype):
     got = _array(data, dtype)
     assert got.dtype == want.dtype and got.dtype.metadata == want.dtype.metadata
     assert got.shape == want.shape and got.tolist() == want.tolist()
+
+
+def _tree(f) -> dict:
+    """Every group, dataset and attribute of an HDF5 file, as comparable values."""
+    out: dict = {}
+
+    def value(v):
+        a = np.asarray(v)
+        return (a.dtype.str, a.shape, a.tolist() if a.dtype.kind != "f" else a.tobytes())
+
+    def visit(name, node):
+        out[name] = (type(node).__name__, value(node[()]) if isinstance(node, h5py.Dataset)
+                     else None, {k: value(node.attrs[k]) for k in sorted(node.attrs)})
+
+    visit("/", f)
+    f.visititems(visit)
+    return out
+
+
+@pytest.mark.parametrize("name, options", [
+    ("line5-oriented", {"save_tree": True}), ("robots6", {"components": "on", "max_boxes": 200}),
+    ("trilateration3d", {}),
+])
+def test_the_in_memory_image_holds_the_same_file(monkeypatch, name, options):
+    # result_image builds the file with HDF5's in-memory driver: other bytes on disk than a
+    # Python file object's driver gives, the same groups, datasets, attributes and values
+    monkeypatch.setattr(hdf5, "_dt", _Fixed)
+    r = solve(load_problem(PROBLEMS / f"{name}.yaml"), **options)
+    with h5py.File(io.BytesIO(hdf5.result_image(r)), "r") as got, \
+            h5py.File(io.BytesIO(_image(r, Writer)), "r") as want:
+        assert _tree(got) == _tree(want)
