@@ -4,6 +4,7 @@ test folders are on pytest's ``pythonpath``)."""
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import os
 from pathlib import Path
 
@@ -70,3 +71,13 @@ def kernel_harness(name: str, user):
             assert user.compiled is module
 
     return module, pytest.fixture(name="built")(built), test_kernel_is_built
+
+
+def script(name: str):
+    """The module of ``scripts/NAME.py`` (e.g. ``bench_batch``: its UWB snapshots), loaded from
+    its file (scripts/ is not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -13,12 +13,10 @@ bits.  Every draw is seeded.  (The enclosure's soundness: tests/model/test_uncer
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT, kernel_harness, same
+from conftest import PROBLEMS, kernel_harness, same, script
 from locsolve import solve, uncertainty
 from locsolve.anchors import fold, reach
 from locsolve.angles import all_angles, cos_table
@@ -238,18 +236,10 @@ def test_the_uwb_tables_enclosures_agree(sigma, monkeypatch):
         assert_same(got, want, f"uwb table sigma {sigma} grid {grid}")
 
 
-def bench_batch():
-    spec = importlib.util.spec_from_file_location("bench_batch", ROOT / "scripts" / "bench_batch.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @needs_kernel
 def test_bench_batch_snapshots_enclosures_agree(monkeypatch):
     """The snapshots of scripts/bench_batch.py (8 anchors and a tag), solved."""
-    calls = solved_enclosures(bench_batch().campaign(40, 0), monkeypatch)
+    calls = solved_enclosures(script("bench_batch").campaign(40, 0), monkeypatch)
     assert len(calls) >= 40
     for args, kwargs in calls:
         assert_same(*both(monkeypatch, *args, **kwargs), "bench_batch snapshot")

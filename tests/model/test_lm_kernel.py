@@ -10,12 +10,10 @@ best estimates of the corpus problems and of bench_batch's snapshots.  Every dra
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT, kernel_harness, same
+from conftest import PROBLEMS, kernel_harness, same, script
 from locsolve import estimate, levenberg, solve
 from locsolve.embed import upper_pairs
 from locsolve.io import load_problem
@@ -147,14 +145,6 @@ def test_whole_fits_agree(q, monkeypatch):
         assert same(Xc, Xn) and kc == kn, f"q={q} trial {trial}: {Xc} != {Xn} ({kc}, {kn})"
 
 
-def bench_batch():
-    spec = importlib.util.spec_from_file_location("bench_batch", ROOT / "scripts" / "bench_batch.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def solved_estimates(problems, monkeypatch):
     """The arguments of every best estimate the solves of ``problems`` make."""
     calls = []
@@ -198,6 +188,6 @@ def test_corpus_estimates_agree(monkeypatch):
 @needs_kernel
 def test_bench_batch_snapshots_estimates_agree(monkeypatch):
     """The snapshots of scripts/bench_batch.py (8 anchors and a tag), solved."""
-    calls = solved_estimates(bench_batch().campaign(40, 0), monkeypatch)
+    calls = solved_estimates(script("bench_batch").campaign(40, 0), monkeypatch)
     assert len(calls) >= 40
     assert_estimates_agree(calls, monkeypatch, "bench_batch snapshot")

@@ -18,7 +18,7 @@ import importlib.util
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT, kernel_harness, same
+from conftest import PROBLEMS, kernel_harness, same, script
 from locsolve import sampling, solve, uncertainty
 from locsolve.bounds import kernel as bounds_kernel
 from locsolve.io import load_problem
@@ -145,14 +145,6 @@ def test_only_plain_box_tests_walk_compiled(monkeypatch):
     assert taken == ["compiled", "numpy", "numpy", "numpy"]
 
 
-def bench_batch():
-    spec = importlib.util.spec_from_file_location("bench_batch", ROOT / "scripts" / "bench_batch.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def solved_radii(problems, monkeypatch):
     """The arguments of every sampled radius the solves of ``problems`` make (the generator
     as its seed's state; the solves with the other compiled kernels where built, whatever
@@ -205,6 +197,6 @@ def test_corpus_sampled_radii_agree(monkeypatch):
 @needs_kernel
 def test_bench_batch_snapshots_sampled_radii_agree(monkeypatch):
     """The snapshots of scripts/bench_batch.py (8 anchors and a tag), solved."""
-    calls = solved_radii(bench_batch().campaign(40, 0), monkeypatch)
+    calls = solved_radii(script("bench_batch").campaign(40, 0), monkeypatch)
     assert len(calls) >= 40
     assert_radii_agree(calls, monkeypatch, "bench_batch snapshot")
