@@ -97,10 +97,13 @@ def _tree(f) -> dict:
     ("line5-oriented", {"save_tree": True}), ("robots6", {"components": "on", "max_boxes": 200}),
     ("trilateration3d", {}),
 ])
-def test_the_in_memory_image_holds_the_same_file(monkeypatch, name, options):
-    # result_image builds the file with HDF5's in-memory driver: other bytes on disk than a
-    # Python file object's driver gives, the same groups, datasets, attributes and values
+@pytest.mark.parametrize("core_points", [hdf5.CORE_POINTS, 0])
+def test_the_in_memory_image_holds_the_same_file(monkeypatch, name, options, core_points):
+    # result_image builds a small result's file with HDF5's in-memory driver (a large one's
+    # through a Python buffer): other bytes on disk than a Python file object's driver gives,
+    # the same groups, datasets, attributes and values
     monkeypatch.setattr(hdf5, "_dt", _Fixed)
+    monkeypatch.setattr(hdf5, "CORE_POINTS", core_points)
     r = solve(load_problem(PROBLEMS / f"{name}.yaml"), **options)
     with h5py.File(io.BytesIO(hdf5.result_image(r)), "r") as got, \
             h5py.File(io.BytesIO(_image(r, Writer)), "r") as want:

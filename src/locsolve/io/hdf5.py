@@ -9,6 +9,7 @@ gives multi-line errors, warnings from finalizers and, at exit, a crash).
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import itertools
 import json
 import math
@@ -51,15 +52,26 @@ def write_result(result, path: str | os.PathLike, option: str | None = None) -> 
 _IMAGES = itertools.count()
 
 
-def result_image(result) -> bytes:
-    """The bytes of ``result``'s file, built in memory (:func:`write_image` puts them on disk)
-    by HDF5's own in-memory driver, no backing file (a quarter faster than h5py's driver for
-    Python file objects, whose every small metadata write is a Python call)."""
-    name = f"locsolve-result-{os.getpid()}-{next(_IMAGES)}"
-    with h5py.File(name, "w", driver="core", backing_store=False) as f:
+#: up to this many points a result file is built by HDF5's in-memory driver (its image is
+#: copied out once more: fine for small files, not for a 2000-point one's hundreds of MB)
+CORE_POINTS = 200
+
+
+def result_image(result) -> bytes | memoryview:
+    """The bytes of ``result``'s file, built in memory (:func:`write_image` puts them on disk):
+    for small problems by HDF5's own in-memory driver, no backing file (a quarter faster than
+    h5py's driver for Python file objects, whose every small metadata write is a Python call),
+    else through a Python buffer (no second copy)."""
+    if result.problem.n <= CORE_POINTS:
+        name = f"locsolve-result-{os.getpid()}-{next(_IMAGES)}"
+        with h5py.File(name, "w", driver="core", backing_store=False) as f:
+            _fill(Writer(f), result)
+            f.flush()
+            return f.id.get_file_image()
+    image = io.BytesIO()
+    with h5py.File(image, "w") as f:
         _fill(Writer(f), result)
-        f.flush()
-        return f.id.get_file_image()
+    return image.getbuffer()
 
 
 def write_image(image, path: str | os.PathLike, option: str | None = None) -> Path:
