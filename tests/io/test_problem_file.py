@@ -445,3 +445,38 @@ def test_damaged_files_fail_cleanly(text: str, edits) -> None:
         assert "\n" not in str(err) and err.path == "damaged.yaml"
         assert err.line is not None and err.line >= 1 and err.column >= 1
         assert str(err).startswith(f"damaged.yaml:{err.line}:{err.column}: ")
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_numbers_read_as_pyyaml_reads_them(seed):
+    # io.nodes reads a plain YAML float with Python's float(), PyYAML's constructor where that
+    # fails (.inf, .nan, sexagesimal 1:30, odd underscores): the same numbers either way
+    import math
+    import random
+
+    import yaml
+
+    from locsolve.io.nodes import Reader
+
+    rnd = random.Random(seed)
+    texts = ["1.5", "-0.0", "+.5", "1.", "1_000.25", "._5", "1_.5", "1__2.0", "1.5e+3",
+             "-2.5E-7", ".inf", "-.Inf", ".NaN", "190:20:30.15", "-1:30.5", "685.230_15e+03",
+             "12", "012", "0x1A", "1e-3"]
+    texts += [f"{rnd.choice(['', '-', '+'])}{rnd.randint(0, 10 ** rnd.randint(0, 12))}."
+              f"{rnd.randint(0, 10 ** rnd.randint(0, 17))}"
+              + rnd.choice(["", f"e{rnd.choice('+-')}{rnd.randint(0, 320)}"]) for _ in range(300)]
+    from locsolve.errors import WrongTypeError
+
+    reader = Reader("<test>")
+    for text in texts:
+        node = yaml.compose(f"x: {text}", Loader=yaml.SafeLoader).value[0][1]
+        want = yaml.safe_load(f"x: {text}")["x"]
+        try:
+            want = float(want)  # an int, a float, or a string Python reads (1e-3)
+        except ValueError:  # a string (._5 is no YAML 1.1 float): refused
+            with pytest.raises(WrongTypeError):
+                reader._float(node, "x")
+            continue
+        got = reader._float(node, "x")
+        assert (math.isnan(got) and math.isnan(want)) or (
+            got == want and math.copysign(1, got) == math.copysign(1, want)), text

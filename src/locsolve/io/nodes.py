@@ -130,6 +130,13 @@ class Reader:
 
     def _float(self, node: Node, field: str) -> float:
         if isinstance(node, ScalarNode):
+            if node.tag == _FLOAT:
+                # a plain decimal: Python reads it as PyYAML does, without its constructor's
+                # cost (a snapshot has ~60); .inf, .nan, 1:30 and odd underscores fall through
+                try:
+                    return float(node.value)
+                except ValueError:
+                    pass
             if node.tag in (_INT, _FLOAT):
                 try:
                     return float(self._construct(node, field))
