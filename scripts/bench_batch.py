@@ -317,13 +317,14 @@ def main() -> int:
 
 
 def _kernel() -> str:
-    """The sweep's kernel, and the enclosure's and the sampled radius's walks' where they
-    differ (``uncertainty.compiled``, ``sampling.compiled``)."""
-    from locsolve import sampling, uncertainty
+    """The sweep's kernel, and the enclosure's, the sampled radius's walks' and the fits' rows'
+    where they differ (``uncertainty.compiled``, ``sampling.compiled``,
+    ``levenberg.compiled``)."""
+    from locsolve import levenberg, sampling, uncertainty
     from locsolve.bounds import kernel
 
     others = [f"{what} {name}" for what, module in (("enclosure", uncertainty),
-                                                    ("walks", sampling))
+                                                    ("walks", sampling), ("fits", levenberg))
               if (name := "compiled" if module.compiled is not None else "numpy") != kernel.name()]
     return kernel.name() + (f" ({', '.join(others)})" if others else "")
 
