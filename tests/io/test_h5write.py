@@ -108,3 +108,31 @@ def test_the_in_memory_image_holds_the_same_file(monkeypatch, name, options, cor
     with h5py.File(io.BytesIO(hdf5.result_image(r)), "r") as got, \
             h5py.File(io.BytesIO(_image(r, Writer)), "r") as want:
         assert _tree(got) == _tree(want)
+
+
+@pytest.mark.parametrize("name, options", [
+    ("line5-oriented", {}), ("robots6", {"components": "on", "max_boxes": 200}),
+    ("trilateration3d", {}),
+])
+def test_core_file_makes_the_bytes_h5py_makes(monkeypatch, name, options):
+    # h5write.core_file stands for h5py.File(name, "w", driver="core", backing_store=False):
+    # the same access and creation lists, so the same file image byte for byte
+    from h5py import h5f
+
+    from locsolve.io.h5write import core_file
+
+    monkeypatch.setattr(hdf5, "_dt", _Fixed)
+    r = solve(load_problem(PROBLEMS / f"{name}.yaml"), **options)
+    with h5py.File(f"h5py-{name}", "w", driver="core", backing_store=False) as f:
+        hdf5._fill(Writer(f), r)
+        f.flush()
+        want = f.id.get_file_image()
+    fid = core_file(f"core-{name}")
+    try:
+        hdf5._fill(Writer(fid), r)
+        h5f.flush(fid)
+        got = fid.get_file_image()
+    finally:
+        fid.close()
+    assert got == want
+    assert hdf5.result_image(r) == want

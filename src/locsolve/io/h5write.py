@@ -17,7 +17,7 @@ from typing import Any
 
 import h5py
 import numpy as np
-from h5py import h5a, h5d, h5g, h5p, h5s, h5t
+from h5py import h5a, h5d, h5f, h5g, h5p, h5s, h5t
 
 #: h5py's tagged dtypes for text: what its high-level calls store ``str`` and ``bytes`` as
 _TEXT: dict[type | None, np.dtype] = {str: h5py.string_dtype(),
@@ -69,6 +69,37 @@ def _htype(dtype: np.dtype, logical: bool) -> h5t.TypeID:
     return tid
 
 
+#: the dataspaces made so far (:func:`_space`)
+_SPACES: dict[tuple[int, ...], h5s.SpaceID] = {}
+
+
+def _space(shape: tuple[int, ...]) -> h5s.SpaceID:
+    """``h5s.create_simple(shape)``, made once per process for each shape: HDF5 copies a
+    dataspace into the object made with it (it is never selected on here), and a result file
+    asks for ~55 of a few shapes, each ~7 us to make."""
+    space = _SPACES.get(shape)
+    if space is None:
+        space = _SPACES[shape] = h5s.create_simple(shape)
+    return space
+
+
+def core_file(name: str) -> h5f.FileID:
+    """A new file in memory (HDF5's core driver, no backing file, ``name`` only HDF5's key
+    for it) with the access and creation lists ``h5py.File(name, "w", driver="core",
+    backing_store=False)`` makes (the same bytes; a test compares them), for a third of its
+    cost: h5py's file object sets up each list from its dozen keywords on every call."""
+    fapl = h5p.create(h5p.FILE_ACCESS)
+    fapl.set_libver_bounds(h5f.LIBVER_EARLIEST, h5f.LIBVER_LATEST)
+    fapl.set_alignment(1, 1)
+    fapl.set_fapl_core(backing_store=False)
+    fcpl = h5p.create(h5p.FILE_CREATE)
+    if h5py.get_config().track_order:
+        fcpl.set_link_creation_order(h5p.CRT_ORDER_TRACKED | h5p.CRT_ORDER_INDEXED)
+        fcpl.set_attr_creation_order(h5p.CRT_ORDER_TRACKED | h5p.CRT_ORDER_INDEXED)
+    fcpl.set_obj_track_times(False)
+    return h5f.create(name.encode(), h5f.ACC_TRUNC, fapl=fapl, fcpl=fcpl)
+
+
 def _dcpl() -> h5p.PropDCID:
     """The dataset creation list h5py's ``create_dataset`` makes by default (contiguous,
     ``track_times=False``, ``track_order`` h5py's global default, False)."""
@@ -111,7 +142,7 @@ class Attributes:
     def __setitem__(self, name: str, value: Any) -> None:
         data = _array(value)
         attr = h5a.create(self._id, name.encode("ascii"), _htype(data.dtype, True),
-                          h5s.create_simple(data.shape))
+                          _space(data.shape))
         try:
             attr.write(data, mtype=_htype(data.dtype, False))
         finally:
@@ -123,7 +154,7 @@ class Writer:
     data=..., dtype=..., shape=...)`` and ``create_group(name)`` as h5py's, for names without
     ``/``; other keywords (compression...) go to h5py's own ``create_dataset``."""
 
-    def __init__(self, group: h5py.Group | h5g.GroupID, _lists: tuple | None = None) -> None:
+    def __init__(self, group: h5py.Group | h5g.GroupID | h5f.FileID, _lists: tuple | None = None) -> None:
         #: the group's low-level id (of the file: the root group)
         self.id = group.id if isinstance(group, h5py.Group) else group
         self.attrs = Attributes(self.id)
@@ -147,7 +178,7 @@ class Writer:
             arr = arr.reshape(shape)
         tid = _htype(arr.dtype if dtype is None else np.dtype(dtype), True)
         dsid = h5d.create(self.id, name.encode("ascii"), tid,
-                          h5s.create_simple(arr.shape), dcpl=self._dcpl)
+                          _space(arr.shape), dcpl=self._dcpl)
         # the memory type h5py would make for the write (py_create of the array's dtype), made
         # once: the same conversion, the same bytes
         dsid.write(h5s.ALL, h5s.ALL, arr, mtype=_htype(arr.dtype, False))

@@ -18,11 +18,12 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from h5py import h5f
 
 from locsolve._version import __version__
 from locsolve.errors import ResultFileError
 from locsolve.io.atomic import atomic_path
-from locsolve.io.h5write import Writer
+from locsolve.io.h5write import Writer, core_file
 from locsolve.io.problem_file import loads_problem
 from locsolve.problem import Angle, Orientation, Problem
 from locsolve.result import Component, Result, Solution, Stats, Status, TreeNode
@@ -63,11 +64,13 @@ def result_image(result) -> bytes | memoryview:
     h5py's driver for Python file objects, whose every small metadata write is a Python call),
     else through a Python buffer (no second copy)."""
     if result.problem.n <= CORE_POINTS:
-        name = f"locsolve-result-{os.getpid()}-{next(_IMAGES)}"
-        with h5py.File(name, "w", driver="core", backing_store=False) as f:
-            _fill(Writer(f), result)
-            f.flush()
-            return f.id.get_file_image()
+        fid = core_file(f"locsolve-result-{os.getpid()}-{next(_IMAGES)}")
+        try:
+            _fill(Writer(fid), result)  # its groups' ids are closed as it returns
+            h5f.flush(fid)
+            return fid.get_file_image()
+        finally:
+            fid.close()
     image = io.BytesIO()
     with h5py.File(image, "w") as f:
         _fill(Writer(f), result)
