@@ -62,7 +62,8 @@ def _htype(dtype: np.dtype, logical: bool) -> h5t.TypeID:
     by the dtype's metadata too: h5py marks its string dtypes there (``{"vlen": str}``),
     which numpy's dtype equality does not see."""
     meta = dtype.metadata
-    key = (dtype, logical, None if meta is None else tuple(sorted(meta.items(), key=str)))
+    key = (dtype, logical) if meta is None else (dtype, logical,
+                                                 tuple(sorted(meta.items(), key=str)))
     tid = _TYPES.get(key)
     if tid is None:
         tid = _TYPES[key] = h5t.py_create(dtype, logical=logical)
