@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """How bnp scales with the network size (issue 13).
 
-    python scripts/bench_scale.py [--cases all|2d|large|3d|complete|sparse|flex]
+    python scripts/bench_scale.py [--cases all|2d|large|3d|complete|sparse|flex|flips]
                                   [--time-limit 120] [--only DIM:N[:KIND]]
                                   [--json bench-scale.json]
 
@@ -11,7 +11,8 @@ the most points a region-by-region solve takes), complete 2-D graphs of 20, 30 a
 3-D networks of 10, 20, 30 and 50 points at about 12 neighbours each (10 points: the complete
 graph, 9 each), the 3-D networks of 10, 20 and 30 points of the earlier radius formula
 (*sparse*: 5.2, 8.2 and 9.7 neighbours; each case the first seed from 0 whose network is
-connected and generically rigid), and one
+connected and generically rigid), the issue's 3-D 30 points at about 8 neighbours with two
+points of degree 3 (*flips*: the first such seed, 13, 7.8 neighbours), and one
 2-D network of 200 points at about 6 neighbours that is not rigid (solved by its
 components).  The radius is the one at which the exact fraction of pairs within it
 (:func:`near_fraction`) gives that many neighbours on average.  Points uniform in the unit \
@@ -51,6 +52,7 @@ SERIES = {
     "3d": [(3, n, "radius") for n in (10, 20, 30, 50)],
     "sparse": [(3, n, "sparse") for n in (10, 20, 30)],
     "flex": [(2, 200, "flex")],
+    "flips": [(3, 30, "flips")],
 }
 
 
@@ -106,14 +108,17 @@ def make(q: int, n: int, kind: str):
 
     if kind == "complete":
         return network(n, q, noise_distance=1e-3, seed=0), 0, None
-    degree = {"radius": 10.0 if q == 2 else 12.0, "sparse": 12.0, "flex": 6.0}[kind]
+    degree = {"radius": 10.0 if q == 2 else 12.0, "sparse": 12.0, "flex": 6.0, "flips": 8.0}[kind]
     radius = min((sparse_radius if kind == "sparse" else radius_for)(n, q, degree), 2.0)
-    for seed in range(100):
+    for seed in range(200):
         p = network(n, q, radius=radius, noise_distance=1e-3, seed=seed)
         rigid = rigidity(p.measured, q).rigid
         if kind == "flex" and not rigid:
             return p, seed, radius
         if kind in ("radius", "sparse") and rigid and is_connected(p.measured):
+            return p, seed, radius
+        if kind == "flips" and rigid and is_connected(p.measured) and \
+                int((p.measured.sum(axis=1) == q).sum()) == 2:  # two points of degree q: flips
             return p, seed, radius
     raise RuntimeError(f"no network for {q}-D, {n} points, {kind}")
 
