@@ -126,14 +126,17 @@ def iv_sqr(a):
 
 
 def iv_sqdist(Xlo, Xhi, iu, ju):
-    """Enclosure of the squared distances of pairs (iu, ju) over the coordinate box."""
-    s = None
-    for k in range(Xlo.shape[1]):
-        d = iv_sub((Xlo[iu, k], Xhi[iu, k]), (Xlo[ju, k], Xhi[ju, k]))
-        t = iv_sqr(d)
-        s = t if s is None else iv_add(s, t)
-    assert s is not None  # a box has at least one coordinate (dimension >= 1)
-    return np.maximum(s[0], 0.0), s[1]  # a sum of squares: never below 0
+    """Enclosure of the squared distances of pairs (iu, ju) over the coordinate box.
+
+    Every axis at once (``Xlo[iu]`` is (pairs, q)), then the axes' squares added in order,
+    each sum rounded outward: per element the operations of one axis at a time.  ``Xlo``
+    may also be a flat vector with ``iu``, ``ju`` (pairs, q) indices into it."""
+    dlo, dhi = iv_sub((Xlo[iu], Xhi[iu]), (Xlo[ju], Xhi[ju]))
+    slo, shi = iv_sqr((dlo, dhi))
+    lo, hi = slo[..., 0], shi[..., 0]
+    for k in range(1, slo.shape[-1]):
+        lo, hi = down(lo + slo[..., k]), up(hi + shi[..., k])
+    return np.maximum(lo, 0.0), hi  # a sum of squares: never below 0
 
 
 def iv_angle_terms(Xlo, Xhi, points):

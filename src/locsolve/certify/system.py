@@ -19,7 +19,12 @@ from locsolve.numerics import ATOL, MIN_AXIS, TINY, U
 
 
 class System:
-    """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q))."""
+    """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q)).
+
+    The pairs' coordinates are gathered straight from ``z`` padded with one 0 (the fixed
+    gauge coordinates), and the Jacobians are scattered in one step: index arrays built
+    once per system (a certificate asks a system for a dozen Jacobians and Krawczyk images).
+    """
 
     def __init__(self, free: np.ndarray, pairs: np.ndarray, rhs: np.ndarray):
         self.free = free
@@ -29,29 +34,47 @@ class System:
         self.rhs = rhs
         self.col = np.full(free.shape, -1)
         self.col[free] = np.arange(self.k)
+        # X = pad(z)[at]: the fixed coordinates read the padding 0
+        at = np.where(free, self.col, self.k)
+        self._ai, self._aj = at[pairs[:, 0]], at[pairs[:, 1]]
+        # the Jacobian's entries: +2 d at (p, col of i), -2 d at (p, col of j), from the
+        # flat (pairs, q) differences; no two at one place (i != j)
+        m = len(pairs)
+        ci, cj = self.col[pairs[:, 0]], self.col[pairs[:, 1]]
+        rows = np.arange(m)[:, None] * self.k
+        src = np.arange(m * self.q).reshape(m, self.q)
+        mi, mj = ci >= 0, cj >= 0
+        self._dst = np.concatenate([(rows + ci)[mi], (rows + cj)[mj]])
+        self._src_i, self._src_j = src[mi], src[mj]
+        self._sign = np.concatenate([np.ones(self._src_i.size), -np.ones(self._src_j.size)])
 
     def full(self, z):
         X = np.zeros((self.n, self.q))
         X[self.free] = z
         return X
 
-    def jacobian(self, z, pairs=None):
-        pairs = self.pairs if pairs is None else pairs
-        X = self.full(z)
-        J = np.zeros((len(pairs), self.k))
-        rows = np.arange(len(pairs))
-        d = X[pairs[:, 0]] - X[pairs[:, 1]]
-        for axis in range(self.q):
-            ci, cj = self.col[pairs[:, 0], axis], self.col[pairs[:, 1], axis]
-            m = ci >= 0
-            J[rows[m], ci[m]] = 2.0 * d[m, axis]
-            m = cj >= 0
-            J[rows[m], cj[m]] = -2.0 * d[m, axis]
-        return J
+    def _padded(self, z):
+        zp = np.zeros(self.k + 1)
+        zp[:self.k] = z
+        return zp
+
+    def _differences(self, z):
+        """``X[i] - X[j]`` of every pair (pairs, q), ``X = full(z)``."""
+        zp = self._padded(z)
+        return zp[self._ai] - zp[self._aj]
+
+    def _scatter(self, values):
+        J = np.zeros(len(self.pairs) * self.k)
+        J[self._dst] = values
+        return J.reshape(len(self.pairs), self.k)
+
+    def jacobian(self, z):
+        D = (2.0 * self._differences(z)).ravel()
+        src = np.concatenate([self._src_i, self._src_j])
+        return self._scatter(D[src] * self._sign)
 
     def residual(self, z):
-        X = self.full(z)
-        d = X[self.pairs[:, 0]] - X[self.pairs[:, 1]]
+        d = self._differences(z)
         return np.einsum("pk,pk->p", d, d) - self.rhs
 
     def newton(self, z, iterations: int = 12):
@@ -68,28 +91,22 @@ class System:
         return z
 
     def _interval_jacobian(self, lo, hi):
-        """Midpoint-radius enclosure of J over the box [lo, hi] of z."""
-        Xlo, Xhi = self.full(lo), self.full(hi)
-        p = self.pairs
-        Jlo = np.zeros((len(p), self.k))
-        Jhi = np.zeros((len(p), self.k))
-        rows = np.arange(len(p))
-        for axis in range(self.q):
-            dlo, dhi = iv_sub((Xlo[p[:, 0], axis], Xhi[p[:, 0], axis]),
-                              (Xlo[p[:, 1], axis], Xhi[p[:, 1], axis]))
-            ci, cj = self.col[p[:, 0], axis], self.col[p[:, 1], axis]
-            m = ci >= 0
-            Jlo[rows[m], ci[m]], Jhi[rows[m], ci[m]] = 2.0 * dlo[m], 2.0 * dhi[m]
-            m = cj >= 0
-            Jlo[rows[m], cj[m]], Jhi[rows[m], cj[m]] = -2.0 * dhi[m], -2.0 * dlo[m]
+        """Midpoint-radius enclosure of J over the box [lo, hi] of z: at (p, col of i)
+        ``2 [d_lo, d_hi]``, at (p, col of j) ``-2 [d_lo, d_hi] = [-2 d_hi, -2 d_lo]``."""
+        zlo, zhi = self._padded(lo), self._padded(hi)
+        dlo, dhi = iv_sub((zlo[self._ai], zhi[self._ai]), (zlo[self._aj], zhi[self._aj]))
+        Dlo, Dhi = (2.0 * dlo).ravel(), (2.0 * dhi).ravel()
+        si, sj = self._src_i, self._src_j
+        Jlo = self._scatter(np.concatenate([Dlo[si], -Dhi[sj]]))
+        Jhi = self._scatter(np.concatenate([Dhi[si], -Dlo[sj]]))
         return mid_rad(Jlo, Jhi)
 
     def krawczyk(self, z, M, lo, hi):
         """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
         and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi]."""
         k = self.k
-        Xz = self.full(z)
-        s_lo, s_hi = iv_sqdist(Xz, Xz, self.pairs[:, 0], self.pairs[:, 1])
+        zp = self._padded(z)
+        s_lo, s_hi = iv_sqdist(zp, zp, self._ai, self._aj)
         fc, fr = mid_rad(down(s_lo - self.rhs), up(s_hi - self.rhs))
         Jc, Jr = self._interval_jacobian(lo, hi)
         MJc, MJr = mul_real_interval(M, Jc, Jr)
@@ -145,21 +162,31 @@ def uniqueness(system: System, z, M, lo, hi, rounds: int = 8) -> bool:
 
 def select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
     """``k`` rows of ``J`` chosen by Gram-Schmidt with pivoting on the row norms (the first
-    ``forced`` rows first, in that way too); None when fewer than k are independent."""
-    R = J / np.maximum(np.linalg.norm(J, axis=1, keepdims=True), TINY)
+    ``forced`` rows first, in that way too); None when fewer than k are independent.
+
+    Bit for bit the Gram-Schmidt of ``np.linalg.norm`` and ``np.outer`` it was, with numpy's
+    calls spelled out (``norm(R, axis=1)`` is ``sqrt(add.reduce(R * R, axis=1))``, a row's
+    ``norm`` is ``sqrt(r.dot(r))``): each row's norm does not depend on which rows are
+    candidates, so every row of the group is measured at once and the ones already taken
+    are ruled out (-1 is below every norm, and a NaN stays the first maximum)."""
+    sqrt, reduce = np.sqrt, np.add.reduce
+    R = J / np.maximum(sqrt(reduce(J * J, axis=1, keepdims=True)), TINY)
     chosen: list[int] = []
     avail = np.ones(len(J), dtype=bool)
-    for group in (np.arange(forced), np.arange(forced, len(J))):
+    for start, stop in ((0, forced), (forced, len(J))):
         while len(chosen) < k:
-            cand = group[avail[group]]
-            if cand.size == 0:
+            free = avail[start:stop]
+            if not free.any():
                 break
-            norms = np.linalg.norm(R[cand], axis=1)
-            j = int(cand[np.argmax(norms)])
-            if norms.max() < 1e-10:
+            G = R[start:stop]
+            norms = np.where(free, sqrt(reduce(G * G, axis=1)), -1.0)
+            i = int(norms.argmax())
+            if norms[i] < 1e-10:
                 break
-            v = R[j] / np.linalg.norm(R[j])
-            R = R - np.outer(R @ v, v)
+            j = start + i
+            r = R[j]
+            v = r / sqrt(r.dot(r))
+            R -= (R @ v)[:, None] * v
             chosen.append(j)
             avail[j] = False
     return np.array(chosen) if len(chosen) == k else None
