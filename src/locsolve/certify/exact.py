@@ -175,16 +175,33 @@ def _proved_zero(system: System, z):
     test fails."""
     z = system.newton(z)
     Jz = system.jacobian(z)
-    cond = np.linalg.cond(Jz)
-    if not np.isfinite(cond) or cond > MAX_CONDITION:
-        return no(f"singular Jacobian: condition number {cond:.3g} at the solution (a "
-                  "singular pose, or a flex)")
-    M = np.linalg.inv(Jz)
+    M = _well_conditioned_inverse(Jz)
+    if M is None:  # near the bound, or beyond: the condition number itself decides
+        cond = np.linalg.cond(Jz)
+        if not np.isfinite(cond) or cond > MAX_CONDITION:
+            return no(f"singular Jacobian: condition number {cond:.3g} at the solution (a "
+                      "singular pose, or a flex)")
+        M = np.linalg.inv(Jz)
     found = existence(system, z, M)
     if found is None:
         return no("the Krawczyk test failed around the embedding (an ill-conditioned "
-                  f"Jacobian, condition number {cond:.3g}, or no solution near it)")
+                  f"Jacobian, condition number {np.linalg.cond(Jz):.3g}, or no solution "
+                  "near it)")
     return z, M, found[0], found[1]
+
+
+def _well_conditioned_inverse(J):
+    """``inv(J)`` when ``J`` is plainly well conditioned, without its singular values:
+    ``cond_2(J) <= ||J||_F ||J^-1||_F``, and a bound 100 times below
+    :data:`MAX_CONDITION` leaves room for the rounding of the inverse and of the SVD
+    (relative errors of about ``k u cond``), so ``np.linalg.cond(J)`` would pass too and
+    the inverse is the one computed after it; None otherwise (the SVD decides)."""
+    try:
+        M = np.linalg.inv(J)
+    except np.linalg.LinAlgError:
+        return None
+    bound = math.sqrt(float((J * J).sum())) * math.sqrt(float((M * M).sum()))
+    return M if bound <= MAX_CONDITION / 100 else None  # NaN and inf: the SVD decides
 
 
 def _rest_witness(X, checks: Checks, n, q):
@@ -293,8 +310,10 @@ def _reaches(n: int, value, *start: int, parents: int = 2) -> bool:
     return len(placed) == n
 
 
-#: the dyadic grids :func:`_exact_witness` rounds to at once (one numpy pass per block)
-WITNESS_BLOCK = 8
+#: the dyadic grids :func:`_exact_witness` rounds to at once (one numpy pass per block: all
+#: 54 in one, since most fail the filter; a level's squared distances do not depend on the
+#: block it is computed in)
+WITNESS_BLOCK = 54
 
 
 def _exact_witness(X: np.ndarray, checks: Checks) -> np.ndarray | None:
@@ -317,15 +336,4 @@ def _exact_witness(X: np.ndarray, checks: Checks) -> np.ndarray | None:
         for level in np.flatnonzero(~(s != lo).any(axis=1)):  # a filter only: the proof
             if point_meets(W[level], checks):                  # is point_meets
                 return W[level].copy()
-    return None
-    e_top = math.frexp(top)[1]
-    exact = checks.lo == checks.hi
-    for e in range(e_top, e_top - 54, -1):
-        h = math.ldexp(1.0, e)
-        W = np.round(X / h) * h
-        s = squared_distances(W)[checks.iu, checks.ju]
-        if (s != checks.lo)[exact].any():  # a filter only: the proof is point_meets
-            continue
-        if point_meets(W, checks):
-            return W
     return None

@@ -22,8 +22,9 @@ class System:
     """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q)).
 
     The pairs' coordinates are gathered straight from ``z`` padded with one 0 (the fixed
-    gauge coordinates), and the Jacobians are scattered in one step: index arrays built
-    once per system (a certificate asks a system for a dozen Jacobians and Krawczyk images).
+    gauge coordinates), and a Jacobian is scattered into one extra column that takes the
+    fixed coordinates' entries and is dropped (a certificate asks a system for a dozen
+    Jacobians and Krawczyk images).
     """
 
     def __init__(self, free: np.ndarray, pairs: np.ndarray, rhs: np.ndarray):
@@ -34,19 +35,10 @@ class System:
         self.rhs = rhs
         self.col = np.full(free.shape, -1)
         self.col[free] = np.arange(self.k)
-        # X = pad(z)[at]: the fixed coordinates read the padding 0
+        # X = pad(z)[at]: the fixed coordinates read (and the Jacobians write) index k
         at = np.where(free, self.col, self.k)
         self._ai, self._aj = at[pairs[:, 0]], at[pairs[:, 1]]
-        # the Jacobian's entries: +2 d at (p, col of i), -2 d at (p, col of j), from the
-        # flat (pairs, q) differences; no two at one place (i != j)
-        m = len(pairs)
-        ci, cj = self.col[pairs[:, 0]], self.col[pairs[:, 1]]
-        rows = np.arange(m)[:, None] * self.k
-        src = np.arange(m * self.q).reshape(m, self.q)
-        mi, mj = ci >= 0, cj >= 0
-        self._dst = np.concatenate([(rows + ci)[mi], (rows + cj)[mj]])
-        self._src_i, self._src_j = src[mi], src[mj]
-        self._sign = np.concatenate([np.ones(self._src_i.size), -np.ones(self._src_j.size)])
+        self._rows = np.arange(len(pairs))[:, None]
 
     def full(self, z):
         X = np.zeros((self.n, self.q))
@@ -63,15 +55,17 @@ class System:
         zp = self._padded(z)
         return zp[self._ai] - zp[self._aj]
 
-    def _scatter(self, values):
-        J = np.zeros(len(self.pairs) * self.k)
-        J[self._dst] = values
-        return J.reshape(len(self.pairs), self.k)
+    def _scatter(self, at_i, at_j):
+        """The (pairs, k) matrix with ``at_i`` (pairs, q) at the columns of the pairs' first
+        points and ``at_j`` at the second's (no two at one place: i != j)."""
+        J = np.zeros((len(self.pairs), self.k + 1))
+        J[self._rows, self._ai] = at_i
+        J[self._rows, self._aj] = at_j
+        return J[:, :self.k].copy()
 
     def jacobian(self, z):
-        D = (2.0 * self._differences(z)).ravel()
-        src = np.concatenate([self._src_i, self._src_j])
-        return self._scatter(D[src] * self._sign)
+        D = 2.0 * self._differences(z)
+        return self._scatter(D, -D)
 
     def residual(self, z):
         d = self._differences(z)
@@ -95,11 +89,8 @@ class System:
         ``2 [d_lo, d_hi]``, at (p, col of j) ``-2 [d_lo, d_hi] = [-2 d_hi, -2 d_lo]``."""
         zlo, zhi = self._padded(lo), self._padded(hi)
         dlo, dhi = iv_sub((zlo[self._ai], zhi[self._ai]), (zlo[self._aj], zhi[self._aj]))
-        Dlo, Dhi = (2.0 * dlo).ravel(), (2.0 * dhi).ravel()
-        si, sj = self._src_i, self._src_j
-        Jlo = self._scatter(np.concatenate([Dlo[si], -Dhi[sj]]))
-        Jhi = self._scatter(np.concatenate([Dhi[si], -Dlo[sj]]))
-        return mid_rad(Jlo, Jhi)
+        Dlo, Dhi = 2.0 * dlo, 2.0 * dhi
+        return mid_rad(self._scatter(Dlo, -Dhi), self._scatter(Dhi, -Dlo))
 
     def krawczyk(self, z, M, lo, hi):
         """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
