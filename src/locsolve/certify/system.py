@@ -14,8 +14,14 @@ import numpy as np
 
 from locsolve.bounds.interval import abs_mul, down, iv_sqdist, iv_sub, mid_rad, mul_real_interval, up, widen
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
+from locsolve.compiled import load
 from locsolve.embed import squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS, TINY, U
+
+
+#: the compiled ``select_rows`` (``_certify.c``), or None (not built, or
+#: ``LOCSOLVE_KERNEL=numpy``)
+compiled = load("locsolve.certify._certify")
 
 
 class System:
@@ -151,33 +157,47 @@ def uniqueness(system: System, z, M, lo, hi, rounds: int = 8) -> bool:
     return False
 
 
+def _row_sums(A):
+    """Each row's sum (the last axis) added in order from its first entry: ``cumsum``'s
+    running sums, which fix the order (``add.reduce`` and BLAS leave it to the build), so
+    the compiled :func:`select_rows` is bitwise this one."""
+    return np.cumsum(A, axis=-1)[..., -1]
+
+
 def select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
     """``k`` rows of ``J`` chosen by Gram-Schmidt with pivoting on the row norms (the first
     ``forced`` rows first, in that way too); None when fewer than k are independent.
 
-    Bit for bit the Gram-Schmidt of ``np.linalg.norm`` and ``np.outer`` it was, with numpy's
-    calls spelled out (``norm(R, axis=1)`` is ``sqrt(add.reduce(R * R, axis=1))``, a row's
-    ``norm`` is ``sqrt(r.dot(r))``): each row's norm does not depend on which rows are
-    candidates, so every row of the group is measured at once and the ones already taken
-    are ruled out (-1 is below every norm, and a NaN stays the first maximum)."""
-    sqrt, reduce = np.sqrt, np.add.reduce
-    R = J / np.maximum(sqrt(reduce(J * J, axis=1, keepdims=True)), TINY)
+    Every sum added in order (:func:`_row_sums`), so that ``_certify.c``'s ``select_rows``
+    (run where it is built, :data:`compiled`) is bitwise this; each row's norm does not
+    depend on which rows are candidates, so every row of the group is measured at once and
+    the ones already taken are ruled out (-1 is below every norm, and a NaN stays the first
+    maximum, as ``argmax`` takes it)."""
+    if compiled is not None and J.shape[0] > 0 and J.shape[1] > 0:
+        out = np.empty(max(k, 0), dtype=np.int64)
+        got = compiled.select_rows(np.ascontiguousarray(J, dtype=np.float64), int(forced),
+                                   int(k), TINY, out)
+        return out.astype(np.intp) if got == k else None
+    return _select_rows(J, forced, k)
+
+
+def _select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
+    """:func:`select_rows` in numpy: the compiled one's reference."""
+    sqrt = np.sqrt
+    R = J / np.maximum(sqrt(_row_sums(J * J))[:, None], TINY)
     chosen: list[int] = []
     avail = np.ones(len(J), dtype=bool)
     for start, stop in ((0, forced), (forced, len(J))):
-        while len(chosen) < k:
-            free = avail[start:stop]
-            if not free.any():
-                break
+        while len(chosen) < k and stop > start:
             G = R[start:stop]
-            norms = np.where(free, sqrt(reduce(G * G, axis=1)), -1.0)
+            norms = np.where(avail[start:stop], sqrt(_row_sums(G * G)), -1.0)
             i = int(norms.argmax())
-            if norms[i] < 1e-10:
+            if norms[i] < 1e-10:  # no row left (-1), or none independent of the chosen
                 break
             j = start + i
             r = R[j]
-            v = r / sqrt(r.dot(r))
-            R -= (R @ v)[:, None] * v
+            v = r / sqrt(_row_sums(r * r))
+            R -= _row_sums(R * v)[:, None] * v
             chosen.append(j)
             avail[j] = False
     return np.array(chosen) if len(chosen) == k else None
