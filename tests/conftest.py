@@ -15,6 +15,7 @@ from locsolve import levenberg as _levenberg
 from locsolve import sampling as _sampling
 from locsolve import uncertainty as _uncertainty
 from locsolve.bounds import kernel as _kernel
+from locsolve.certify import system as _system
 
 #: the repository's top folder, and its corpus of problem files
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,6 +32,7 @@ def kernel(request, monkeypatch):
         monkeypatch.setattr(_uncertainty, "compiled", None)  # the enclosure's sweeps too
         monkeypatch.setattr(_sampling, "compiled", None)  # and the sampled radius's walks
         monkeypatch.setattr(_levenberg, "compiled", None)  # and the best estimate's fits
+        monkeypatch.setattr(_system, "compiled", None)  # and the certificates' choice of rows
         assert _kernel.name() == "numpy"
     yield _kernel.name()
 

@@ -1,6 +1,7 @@
 """The compiled kernels (``setup.py``): each one optional, each one bitwise its numpy code's
 (the sweep, ``bounds/_sweep.c``; the enclosure's sweeps, ``_enclose.c``; the sampled radius's
-walks, ``_walk.c``; the rows of small fits, ``_lm.c``).  One rule for whether one runs: it was
+walks, ``_walk.c``; the rows of small fits, ``_lm.c``; a certificate's choice of rows,
+``certify/_certify.c``).  One rule for whether one runs: it was
 built, and ``LOCSOLVE_KERNEL=numpy`` is not in the environment (then the numpy code runs)."""
 
 from __future__ import annotations

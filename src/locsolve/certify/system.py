@@ -18,7 +18,6 @@ from locsolve.compiled import load
 from locsolve.embed import squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS, TINY, U
 
-
 #: the compiled ``select_rows`` (``_certify.c``), or None (not built, or
 #: ``LOCSOLVE_KERNEL=numpy``)
 compiled = load("locsolve.certify._certify")
