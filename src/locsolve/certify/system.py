@@ -14,12 +14,23 @@ import numpy as np
 
 from locsolve.bounds.interval import abs_mul, down, iv_sqdist, iv_sub, mid_rad, mul_real_interval, up, widen
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
+from locsolve.compiled import load
 from locsolve.embed import squared_distances
 from locsolve.numerics import ATOL, MIN_AXIS, TINY, U
 
+#: the compiled ``select_rows`` (``_certify.c``), or None (not built, or
+#: ``LOCSOLVE_KERNEL=numpy``)
+compiled = load("locsolve.certify._certify")
+
 
 class System:
-    """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q))."""
+    """``F(z) = s_E(z) - S_E`` on the free gauge coordinates ``z`` (``free`` mask of (n, q)).
+
+    The pairs' coordinates are gathered straight from ``z`` padded with one 0 (the fixed
+    gauge coordinates), and a Jacobian is scattered into one extra column that takes the
+    fixed coordinates' entries and is dropped (a certificate asks a system for a dozen
+    Jacobians and Krawczyk images).
+    """
 
     def __init__(self, free: np.ndarray, pairs: np.ndarray, rhs: np.ndarray):
         self.free = free
@@ -29,29 +40,40 @@ class System:
         self.rhs = rhs
         self.col = np.full(free.shape, -1)
         self.col[free] = np.arange(self.k)
+        # X = pad(z)[at]: the fixed coordinates read (and the Jacobians write) index k
+        at = np.where(free, self.col, self.k)
+        self._ai, self._aj = at[pairs[:, 0]], at[pairs[:, 1]]
+        self._rows = np.arange(len(pairs))[:, None]
 
     def full(self, z):
         X = np.zeros((self.n, self.q))
         X[self.free] = z
         return X
 
-    def jacobian(self, z, pairs=None):
-        pairs = self.pairs if pairs is None else pairs
-        X = self.full(z)
-        J = np.zeros((len(pairs), self.k))
-        rows = np.arange(len(pairs))
-        d = X[pairs[:, 0]] - X[pairs[:, 1]]
-        for axis in range(self.q):
-            ci, cj = self.col[pairs[:, 0], axis], self.col[pairs[:, 1], axis]
-            m = ci >= 0
-            J[rows[m], ci[m]] = 2.0 * d[m, axis]
-            m = cj >= 0
-            J[rows[m], cj[m]] = -2.0 * d[m, axis]
-        return J
+    def _padded(self, z):
+        zp = np.zeros(self.k + 1)
+        zp[:self.k] = z
+        return zp
+
+    def _differences(self, z):
+        """``X[i] - X[j]`` of every pair (pairs, q), ``X = full(z)``."""
+        zp = self._padded(z)
+        return zp[self._ai] - zp[self._aj]
+
+    def _scatter(self, at_i, at_j):
+        """The (pairs, k) matrix with ``at_i`` (pairs, q) at the columns of the pairs' first
+        points and ``at_j`` at the second's (no two at one place: i != j)."""
+        J = np.zeros((len(self.pairs), self.k + 1))
+        J[self._rows, self._ai] = at_i
+        J[self._rows, self._aj] = at_j
+        return J[:, :self.k].copy()
+
+    def jacobian(self, z):
+        D = 2.0 * self._differences(z)
+        return self._scatter(D, -D)
 
     def residual(self, z):
-        X = self.full(z)
-        d = X[self.pairs[:, 0]] - X[self.pairs[:, 1]]
+        d = self._differences(z)
         return np.einsum("pk,pk->p", d, d) - self.rhs
 
     def newton(self, z, iterations: int = 12):
@@ -68,28 +90,19 @@ class System:
         return z
 
     def _interval_jacobian(self, lo, hi):
-        """Midpoint-radius enclosure of J over the box [lo, hi] of z."""
-        Xlo, Xhi = self.full(lo), self.full(hi)
-        p = self.pairs
-        Jlo = np.zeros((len(p), self.k))
-        Jhi = np.zeros((len(p), self.k))
-        rows = np.arange(len(p))
-        for axis in range(self.q):
-            dlo, dhi = iv_sub((Xlo[p[:, 0], axis], Xhi[p[:, 0], axis]),
-                              (Xlo[p[:, 1], axis], Xhi[p[:, 1], axis]))
-            ci, cj = self.col[p[:, 0], axis], self.col[p[:, 1], axis]
-            m = ci >= 0
-            Jlo[rows[m], ci[m]], Jhi[rows[m], ci[m]] = 2.0 * dlo[m], 2.0 * dhi[m]
-            m = cj >= 0
-            Jlo[rows[m], cj[m]], Jhi[rows[m], cj[m]] = -2.0 * dhi[m], -2.0 * dlo[m]
-        return mid_rad(Jlo, Jhi)
+        """Midpoint-radius enclosure of J over the box [lo, hi] of z: at (p, col of i)
+        ``2 [d_lo, d_hi]``, at (p, col of j) ``-2 [d_lo, d_hi] = [-2 d_hi, -2 d_lo]``."""
+        zlo, zhi = self._padded(lo), self._padded(hi)
+        dlo, dhi = iv_sub((zlo[self._ai], zhi[self._ai]), (zlo[self._aj], zhi[self._aj]))
+        Dlo, Dhi = 2.0 * dlo, 2.0 * dhi
+        return mid_rad(self._scatter(Dlo, -Dhi), self._scatter(Dhi, -Dlo))
 
     def krawczyk(self, z, M, lo, hi):
         """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
         and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi]."""
         k = self.k
-        Xz = self.full(z)
-        s_lo, s_hi = iv_sqdist(Xz, Xz, self.pairs[:, 0], self.pairs[:, 1])
+        zp = self._padded(z)
+        s_lo, s_hi = iv_sqdist(zp, zp, self._ai, self._aj)
         fc, fr = mid_rad(down(s_lo - self.rhs), up(s_hi - self.rhs))
         Jc, Jr = self._interval_jacobian(lo, hi)
         MJc, MJr = mul_real_interval(M, Jc, Jr)
@@ -143,23 +156,47 @@ def uniqueness(system: System, z, M, lo, hi, rounds: int = 8) -> bool:
     return False
 
 
+def _row_sums(A):
+    """Each row's sum (the last axis) added in order from its first entry: ``cumsum``'s
+    running sums, which fix the order (``add.reduce`` and BLAS leave it to the build), so
+    the compiled :func:`select_rows` is bitwise this one."""
+    return np.cumsum(A, axis=-1)[..., -1]
+
+
 def select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
     """``k`` rows of ``J`` chosen by Gram-Schmidt with pivoting on the row norms (the first
-    ``forced`` rows first, in that way too); None when fewer than k are independent."""
-    R = J / np.maximum(np.linalg.norm(J, axis=1, keepdims=True), TINY)
+    ``forced`` rows first, in that way too); None when fewer than k are independent.
+
+    Every sum added in order (:func:`_row_sums`), so that ``_certify.c``'s ``select_rows``
+    (run where it is built, :data:`compiled`) is bitwise this; each row's norm does not
+    depend on which rows are candidates, so every row of the group is measured at once and
+    the ones already taken are ruled out (-1 is below every norm, and a NaN stays the first
+    maximum, as ``argmax`` takes it)."""
+    if compiled is not None and J.shape[0] > 0 and J.shape[1] > 0:
+        out = np.empty(max(k, 0), dtype=np.int64)
+        got = compiled.select_rows(np.ascontiguousarray(J, dtype=np.float64), int(forced),
+                                   int(k), TINY, out)
+        return out.astype(np.intp) if got == k else None
+    return _select_rows(J, forced, k)
+
+
+def _select_rows(J: np.ndarray, forced: int, k: int) -> np.ndarray | None:
+    """:func:`select_rows` in numpy: the compiled one's reference."""
+    sqrt = np.sqrt
+    R = J / np.maximum(sqrt(_row_sums(J * J))[:, None], TINY)
     chosen: list[int] = []
     avail = np.ones(len(J), dtype=bool)
-    for group in (np.arange(forced), np.arange(forced, len(J))):
-        while len(chosen) < k:
-            cand = group[avail[group]]
-            if cand.size == 0:
+    for start, stop in ((0, forced), (forced, len(J))):
+        while len(chosen) < k and stop > start:
+            G = R[start:stop]
+            norms = np.where(avail[start:stop], sqrt(_row_sums(G * G)), -1.0)
+            i = int(norms.argmax())
+            if norms[i] < 1e-10:  # no row left (-1), or none independent of the chosen
                 break
-            norms = np.linalg.norm(R[cand], axis=1)
-            j = int(cand[np.argmax(norms)])
-            if norms.max() < 1e-10:
-                break
-            v = R[j] / np.linalg.norm(R[j])
-            R = R - np.outer(R @ v, v)
+            j = start + i
+            r = R[j]
+            v = r / sqrt(_row_sums(r * r))
+            R -= _row_sums(R * v)[:, None] * v
             chosen.append(j)
             avail[j] = False
     return np.array(chosen) if len(chosen) == k else None
