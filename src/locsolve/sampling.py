@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from locsolve import levenberg
 from locsolve.angles import all_angles, cos_table
 from locsolve.compiled import load
 from locsolve.embed import upper_pairs as _pairs
@@ -105,16 +106,20 @@ def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.nda
     from locsolve.estimate import DENSE_LIMIT, _damping, _step
 
     q = fit.q
-    _, _, parts, blocks = fit.system(E)
-    diag = _damping(blocks)
     N = fit.nf * q
+    if N <= DENSE_LIMIT and fit.angles is None and levenberg.compiled is not None:
+        # the compiled system, damping and dense J^T J: bitwise numpy's (test_lm_kernel)
+        _, _, parts, blocks, diag, A = fit.linearized(E, True)
+    else:
+        _, _, parts, blocks = fit.system(E)
+        diag = _damping(blocks)
+        A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
     pushes = samples - samples // 2
     RHS = np.zeros((N, pushes))
     who = rng.choice(fit.nf, size=pushes)
     e = rng.normal(size=(pushes, q))
     for k in range(pushes):
         RHS[who[k] * q:(who[k] + 1) * q, k] = e[k] / np.linalg.norm(e[k])
-    A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
     if A is None:  # conjugate gradients, pushes only
         return np.column_stack([_step(fit, parts, blocks, diag, -RHS[:, k].reshape(-1, q),
                                       SAMPLE_DAMPING).ravel() for k in range(pushes)])
