@@ -269,8 +269,240 @@ done:
     return Py_BuildValue("nn", m, mrows);
 }
 
+
+/* ---- levenberg._reseat: the trilaterations of each point and the best of them ---------- */
+
+/* numpy's pairwise sum of n doubles (add.reduce over a contiguous axis), from 0 */
+static double pairwise(const double *a, Py_ssize_t n)
+{
+    if (n < 8) {
+        double res = 0.;
+        for (Py_ssize_t i = 0; i < n; i++)
+            res += a[i];
+        return res;
+    }
+    if (n <= 128) {
+        double r[8];
+        Py_ssize_t i;
+        for (int j = 0; j < 8; j++)
+            r[j] = a[j];
+        for (i = 8; i < n - (n % 8); i += 8)
+            for (int j = 0; j < 8; j++)
+                r[j] += a[i + j];
+        double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; i++)
+            res += a[i];
+        return res;
+    }
+    Py_ssize_t n2 = n / 2;
+    n2 -= n2 % 8;
+    return pairwise(a, n2) + pairwise(a + n2, n - n2);
+}
+
+/* np.maximum(x, 0.0): NaN kept */
+static inline double max0(double x) { return (x >= 0.0 || x != x) ? x : 0.0; }
+
+/* levenberg._point_costs of one point placed at y: its K rows' cost, the others at X */
+static double point_cost(const double *X, int q, const int64_t *nb, const double *nv,
+                         const double *nw, Py_ssize_t K, const double *y, double *t)
+{
+    for (Py_ssize_t k = 0; k < K; k++) {
+        const double *o = X + (size_t)(nb[k] > 0 ? nb[k] : 0) * q;
+        double s = 0.;
+        for (int j = 0; j < q; j++) {
+            double e = y[j] - o[j];
+            s += e * e;
+        }
+        double r = nw[k] * (sqrt(s) - nv[k]);
+        t[k] = r * r;
+    }
+    return pairwise(t, K);
+}
+
+/* levenberg._trilaterations of one point, choice (a, b[, c]) of its neighbours: the two
+ * candidates (plus, minus) into out (2 q), NaN where bad */
+static void trilaterate(const double *X, int q, const int64_t *nb, const double *nv,
+                        const int *ch, double *plus, double *minus)
+{
+    const double *c0 = X + (size_t)(nb[ch[0]] > 0 ? nb[ch[0]] : 0) * q;
+    const double *c1 = X + (size_t)(nb[ch[1]] > 0 ? nb[ch[1]] : 0) * q;
+    double r0 = nv[ch[0]], r1 = nv[ch[1]];
+    int bad = nb[ch[0]] < 0 || nb[ch[1]] < 0;
+    double e1[3], e2[3], base[3], h;
+    double d = 0.;
+    for (int k = 0; k < q; k++) {
+        e1[k] = c1[k] - c0[k];
+        d += e1[k] * e1[k];
+    }
+    d = sqrt(d);
+    for (int k = 0; k < q; k++)
+        e1[k] = e1[k] / d;
+    double x = ((r0 * r0 - r1 * r1) + d * d) / (2.0 * d);
+    if (q == 2) {
+        e2[0] = -e1[1];
+        e2[1] = e1[0];
+        h = sqrt(max0(r0 * r0 - x * x));
+        for (int k = 0; k < 2; k++)
+            base[k] = c0[k] + x * e1[k];
+    } else {
+        const double *c2 = X + (size_t)(nb[ch[2]] > 0 ? nb[ch[2]] : 0) * q;
+        double r2 = nv[ch[2]];
+        bad |= nb[ch[2]] < 0;
+        double v[3], w[3];
+        for (int k = 0; k < 3; k++)
+            v[k] = c2[k] - c0[k];
+        double i = (e1[0] * v[0] + e1[2] * v[2]) + e1[1] * v[1]; /* einsum's order */
+        double j = 0.;
+        for (int k = 0; k < 3; k++) {
+            w[k] = v[k] - i * e1[k];
+            j += w[k] * w[k];
+        }
+        j = sqrt(j);
+        for (int k = 0; k < 3; k++)
+            w[k] = w[k] / j;
+        double y = (((r0 * r0 - r2 * r2) + i * i) + j * j) / (2.0 * j) - i * x / j;
+        h = sqrt(max0((r0 * r0 - x * x) - y * y));
+        for (int k = 0; k < 3; k++)
+            base[k] = (c0[k] + x * e1[k]) + y * w[k];
+        e2[0] = e1[1] * w[2] - e1[2] * w[1];
+        e2[1] = e1[2] * w[0] - e1[0] * w[2];
+        e2[2] = e1[0] * w[1] - e1[1] * w[0];
+    }
+    int fp = !bad, fm = !bad;
+    for (int k = 0; k < q; k++) {
+        plus[k] = base[k] + h * e2[k];
+        minus[k] = base[k] - h * e2[k];
+        fp &= isfinite(plus[k]) != 0;
+        fm &= isfinite(minus[k]) != 0;
+    }
+    for (int k = 0; k < q; k++) {
+        if (!fp)
+            plus[k] = NAN;
+        if (!fm)
+            minus[k] = NAN;
+    }
+}
+
+PyDoc_STRVAR(reseat_doc,
+"reseat(X, nb, nv, nw, rows, m, Y) -> moved\n\n"
+"levenberg._reseat's moves: for each point rows[r] (its neighbour tables nb (R, K) int64,\n"
+"nv, nw (R, K)), the candidates of levenberg._trilaterations from its m most precise\n"
+"neighbours (m >= q, q in 2..3) and levenberg._point_costs of them and of X's place; a\n"
+"point moves to its best where that gains more than 1.  Y (n, q) is X with the moves;\n"
+"returns how many moved.  Bitwise numpy's.");
+
+static PyObject *py_reseat(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *o[6], *o_Y;
+    int m;
+    Py_buffer v[7];
+    memset(v, 0, sizeof(v));
+    if (!PyArg_ParseTuple(args, "OOOOOiO", &o[0], &o[1], &o[2], &o[3], &o[4], &m, &o_Y))
+        return NULL;
+    static const char *names[6] = {"X", "nb", "nv", "nw", "rows", "Y"};
+    static const int ints[6] = {0, 1, 0, 0, 1, 0};
+    o[5] = o_Y;
+    int ok = 0;
+    Py_ssize_t moved = 0;
+    int *choice = NULL;
+    double *t = NULL, *cand = NULL;
+    for (int a = 0; a < 6; a++)
+        if (get_buffer(o[a], &v[a], ints[a] ? "qlLQ" : "d", 8, names[a]) < 0)
+            goto done;
+    if (v[0].ndim != 2 || v[0].shape[1] < 2 || v[0].shape[1] > 3 || v[1].ndim != 2) {
+        PyErr_SetString(PyExc_ValueError, "reseat: X must be (n, q), q in 2..3; nb (R, K)");
+        goto done;
+    }
+    Py_ssize_t n = v[0].shape[0], R = v[1].shape[0], K = v[1].shape[1];
+    int q = (int)v[0].shape[1];
+    if (v[2].len != R * K * 8 || v[3].len != R * K * 8 || v[4].len != R * 8
+        || v[5].len != n * q * 8 || v[5].readonly || m < q || m > K || m > 30
+        || !indices_ok(v[1].buf, R * K, -1, n) || !indices_ok(v[4].buf, R, 0, n)) {
+        PyErr_SetString(PyExc_ValueError, "reseat: inconsistent shapes or indices");
+        goto done;
+    }
+    /* the choices of q among m, in itertools.combinations' order */
+    int P = 0, idx[3];
+    for (int k = 0; k < q; k++)
+        idx[k] = k;
+    choice = malloc(sizeof(int) * 3 * 4096);
+    t = malloc(sizeof(double) * ((size_t)K + 1));
+    if (!choice || !t) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (;;) {
+        if (P >= 4096) {
+            PyErr_SetString(PyExc_ValueError, "reseat: too many choices");
+            goto done;
+        }
+        for (int k = 0; k < q; k++)
+            choice[P * q + k] = idx[k];
+        P++;
+        int k = q - 1;
+        while (k >= 0 && idx[k] == m - q + k)
+            k--;
+        if (k < 0)
+            break;
+        idx[k]++;
+        for (int l = k + 1; l < q; l++)
+            idx[l] = idx[l - 1] + 1;
+    }
+    cand = malloc(sizeof(double) * (size_t)(2 * P) * q);
+    if (!cand) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const double *X = v[0].buf, *NV = v[2].buf, *NW = v[3].buf;
+    const int64_t *NB = v[1].buf, *rows = v[4].buf;
+    double *Y = v[5].buf;
+    Py_BEGIN_ALLOW_THREADS
+    memcpy(Y, X, sizeof(double) * (size_t)n * q);
+    for (Py_ssize_t r = 0; r < R; r++) {
+        const int64_t *nb = NB + (size_t)r * K;
+        const double *nv = NV + (size_t)r * K, *nw = NW + (size_t)r * K;
+        for (int p = 0; p < P; p++)
+            trilaterate(X, q, nb, nv, choice + p * q, cand + (size_t)p * q,
+                        cand + (size_t)(P + p) * q);
+        double here = point_cost(X, q, nb, nv, nw, K, X + (size_t)rows[r] * q, t);
+        /* np.argmin over the candidates' costs (inf where NaN candidates): the first least,
+         * or the first NaN cost */
+        int best = -1;
+        double low = 0.;
+        for (int c = 0; c < 2 * P; c++) {
+            const double *y = cand + (size_t)c * q;
+            double cost = y[0] != y[0] ? INFINITY : point_cost(X, q, nb, nv, nw, K, y, t);
+            if (cost != cost) {
+                best = c;
+                low = cost;
+                break;
+            }
+            if (best < 0 || cost < low) {
+                best = c;
+                low = cost;
+            }
+        }
+        if (best >= 0 && here - low > 1.0) {
+            memcpy(Y + (size_t)rows[r] * q, cand + (size_t)best * q, sizeof(double) * q);
+            moved++;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    ok = 1;
+done:
+    free(choice);
+    free(t);
+    free(cand);
+    release(v, 6);
+    if (!ok)
+        return NULL;
+    return PyLong_FromSsize_t(moved);
+}
+
 static PyMethodDef methods[] = {
     {"rows", py_rows, METH_VARARGS, rows_doc},
+    {"reseat", py_reseat, METH_VARARGS, reseat_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -13,8 +13,9 @@ most precise neighbours' spheres meet (:func:`_trilaterations`), to leave a loca
 
 The rows, the normal equations and the damping of a step solved dense, and the residuals of
 every cost, run compiled where ``_lm.c`` was built (:data:`compiled`), for fits without angle
-rows: the numpy code (:meth:`_Fit.rows`, :meth:`_Fit.system`, :meth:`_Fit.dense`,
-:func:`_damping`) is the reference, and the kernel runs its floating-point operations in the
+rows, and so do :func:`_reseat`'s trilaterations and their costs (2-D and 3-D): the numpy
+code (:meth:`_Fit.rows`, :meth:`_Fit.system`, :meth:`_Fit.dense`, :func:`_damping`,
+:func:`_trilaterations`, :func:`_point_costs`) is the reference, and the kernel runs its floating-point operations in the
 same order, so the same numbers bit for bit (``tests/model/test_lm_kernel.py``), without
 numpy's per-call overhead on the tiny arrays of small problems.  The sum ``r . r`` and the
 steps' solves stay numpy's.  Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the
@@ -520,6 +521,16 @@ def _reseat(fit: _Fit, X: np.ndarray, tables) -> np.ndarray | None:
     # candidates and costs are its own rows' alone: the others' were never used)
     rows = np.setdiff1d(fit.free, fit.prior)
     nb, nv, nw = nb[rows], nv[rows], nw[rows]
+    q, m = fit.q, min(RESEAT_NEIGHBOURS, nb.shape[1])
+    if compiled is not None and q in (2, 3) and m >= q and len(rows):
+        # the same candidates, costs and moves, compiled (bitwise: test_lm_kernel)
+        Y = np.empty_like(X, dtype=np.float64)
+        moved = compiled.reseat(np.ascontiguousarray(X, dtype=np.float64),
+                                np.ascontiguousarray(nb, dtype=np.int64),
+                                np.ascontiguousarray(nv, dtype=np.float64),
+                                np.ascontiguousarray(nw, dtype=np.float64),
+                                rows.astype(np.int64), m, Y)
+        return Y if moved else None
     cand = _trilaterations(X, nb, nv, fit.q)
     if cand.shape[1] == 0:
         return None

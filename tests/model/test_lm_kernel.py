@@ -191,3 +191,33 @@ def test_bench_batch_snapshots_estimates_agree(monkeypatch):
     calls = solved_estimates(script("bench_batch").campaign(40, 0), monkeypatch)
     assert len(calls) >= 40
     assert_estimates_agree(calls, monkeypatch, "bench_batch snapshot")
+
+
+@needs_kernel
+@pytest.mark.parametrize("q", [2, 3])
+def test_the_compiled_reseat_is_numpys(q, monkeypatch):
+    """levenberg._reseat's moves compiled and numpy's: random fits (fixed points, priors),
+    their neighbour tables (padded), measured distances perturbed (spheres that do not meet),
+    coincident points (degenerate choices) and a NaN coordinate; the same moves bit for bit,
+    and most trials move some point."""
+    rng = np.random.default_rng(300 + q)
+    moved = 0
+    for trial in range(400):
+        fit, X = random_fit(rng, q, box="off", mu=0.0)
+        tables = levenberg._neighbours(fit)
+        if trial % 3 == 0:
+            nb, nv, nw = tables
+            tables = (nb, nv * rng.uniform(0.0, 3.0, nv.shape), nw)
+        if trial % 7 == 0:
+            X[rng.integers(len(X)), rng.integers(q)] = np.nan
+        out = []
+        for kernel in (_lm, None):
+            monkeypatch.setattr(levenberg, "compiled", kernel)
+            with np.errstate(all="ignore"):  # degenerate choices: 0 / 0
+                out.append(levenberg._reseat(fit, X, tables))
+        got, want = out
+        assert (got is None) == (want is None), f"q={q} trial {trial}: {got} != {want}"
+        if got is not None:
+            moved += 1
+            assert same(got, want), f"q={q} trial {trial}: {got} != {want}"
+    assert moved > 100
