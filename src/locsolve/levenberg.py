@@ -24,6 +24,7 @@ environment, the numpy code runs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -154,8 +155,11 @@ class _Fit:
         pu, pv, a, b = self.box
         if self._base is not None:
             X0, order, slack = self._base
-            move = 2.0 * float(np.sqrt(((X - X0) ** 2).sum(axis=1)).max()) * (1.0 + 1e-9)
-            k = int(np.searchsorted(slack, move, side="right"))
+            d = X - X0
+            # the largest of the moves' square roots: the square root of the largest (monotone,
+            # correctly rounded; NaN kept)
+            move = 2.0 * math.sqrt(float((d * d).sum(axis=1).max())) * (1.0 + 1e-9)
+            k = int(slack.searchsorted(move, side="right"))
             if k <= len(order) // 8:
                 return order[:k]
         e = X[pu] - X[pv]
@@ -203,40 +207,45 @@ class _Fit:
         """:meth:`rows`' residuals r by the compiled kernel (no angle rows), and with
         ``jacobian`` :meth:`system`'s g and blocks and :func:`_damping`'s D, with ``dense``
         :meth:`dense`'s A too: (r, g, blocks, diag, A), bitwise numpy's."""
-        if self._args is None:
+        args = self._args
+        # made once (and again should the fit's arrays be replaced): the index arrays and the
+        # float64 copies of the rows' constants the kernel reads
+        key = (self.value, self.weight, self.prior_at, self.prior_weight)
+        if args is None or any(x is not y for x, y in zip(args[-1], key)):
             def i64(a):
                 return np.ascontiguousarray(a, dtype=np.int64)
+
+            def f64(a):
+                return np.ascontiguousarray(a, dtype=np.float64)
             if self.box is None:
                 box = (i64([]), i64([]), np.empty(0), np.empty(0))
             else:
                 pu, pv, a, b = self.box
-                box = (i64(pu), i64(pv), np.ascontiguousarray(a, dtype=np.float64),
-                       np.ascontiguousarray(b, dtype=np.float64))
-            self._args = (i64(self.iu), i64(self.ju), i64(self._var_iu), i64(self._var_ju),
-                          i64(self.var), box, i64(self.prior), i64(self.var[self.prior]))
-        iu, ju, viu, vju, var, box, prior, pvar = self._args
+                box = (i64(pu), i64(pv), f64(a), f64(b))
+            args = self._args = (i64(self.iu), i64(self.ju), i64(self._var_iu),
+                                 i64(self._var_ju), i64(self.var), box, i64(self.prior),
+                                 i64(self.var[self.prior]), f64(self.value), f64(self.weight),
+                                 f64(self.prior_at), f64(self.prior_weight), key)
+        iu, ju, viu, vju, var, box, prior, pvar, value, weight, prior_at, prior_weight, _ = args
         pu, pv, a, b = box
         sub, w = None, 0.0
         if self.box is not None and self.mu > 0:
             sub = self._box_pairs(X)
             if sub is not None:
                 sub = np.ascontiguousarray(sub, dtype=np.int64)
-            w = float(np.sqrt(self.mu) * self.penalty_weight)
+            w = math.sqrt(self.mu) * float(self.penalty_weight)  # np.sqrt's, correctly rounded
         else:
             pu, pv, a, b = pu[:0], pv[:0], a[:0], b[:0]  # no box rows
         q, nf = self.q, self.nf
-        f64 = np.ascontiguousarray
         r = np.empty(len(iu) + (len(pu) if sub is None else len(sub)) + len(prior) * q)
         g = blocks = diag = A = None
         if jacobian:
             g, blocks, diag = np.empty((nf, q)), np.empty((nf, q, q)), np.empty((nf, q))
             if dense:
                 A = np.empty((nf * q, nf * q))
-        m, _ = compiled.rows(f64(X, dtype=np.float64), iu, ju, f64(self.value, dtype=np.float64),
-                             f64(self.weight, dtype=np.float64), viu, vju, var, pu, pv, a, b,
-                             sub, w, prior, f64(self.prior_at, dtype=np.float64),
-                             f64(self.prior_weight, dtype=np.float64), pvar, nf, r, g, blocks,
-                             diag, A)
+        m, _ = compiled.rows(np.ascontiguousarray(X, dtype=np.float64), iu, ju, value, weight,
+                             viu, vju, var, pu, pv, a, b, sub, w, prior, prior_at, prior_weight,
+                             pvar, nf, r, g, blocks, diag, A)
         return r[:m], g, blocks, diag, A
 
     def linearized(self, X, dense: bool = True):
