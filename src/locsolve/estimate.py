@@ -277,18 +277,20 @@ def _escape(problem, fit, X, steps, inside, lower, upper, scale, terms=None):
     return X, steps, inside
 
 
-def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray
-                  ) -> EstimateResult:
+def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray, *,
+                  terms: _Terms | None = None) -> EstimateResult:
     """The maximum-likelihood configuration of the solution box ``[lower, upper]``: the best
     of the Levenberg-Marquardt fits from each of ``starts`` and of the starts themselves,
     inside the box first, keeping every nonzero orientation sign (a fit that flips one is
     dropped).  In the anchors' frame (each start is aligned to the anchors first), or without
-    anchors in the first start's."""
+    anchors in the first start's.  ``terms``: the problem's :func:`_terms`, where made
+    already."""
     starts = [np.asarray(s, dtype=np.float64) for s in starts]
     if not starts:
         raise ValueError("best_estimate needs at least one start")
     scale = _scale(lower, upper, problem.measured)
-    terms = _terms(problem)  # made once: every fit and cost of this estimate reads them
+    if terms is None:  # made once: every fit and cost of this estimate reads them
+        terms = _terms(problem)
     fit = fit_model(problem, lower, upper, terms=terms)
     candidates = []  # (outside, cost, order, steps, X)
 

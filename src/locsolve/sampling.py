@@ -47,7 +47,7 @@ def _angles_kept(Y, table) -> bool:
 
 
 def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
-                   samples: int = 32, *, frame=None, terms=None) -> np.ndarray:
+                   samples: int = 32, *, frame=None, terms=None, views=None) -> np.ndarray:
     """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
     estimate over configurations of the box; 0 where none was found.
 
@@ -61,7 +61,8 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     anchors' frame; without anchors in the gauge frame of
     :func:`locsolve.uncertainty.gauge_radius` (``frame``: its
     points; found from the box when None).  ``terms``: the problem's
-    :func:`locsolve.estimate._terms`, where made already (the estimate's)."""
+    :func:`locsolve.estimate._terms`, where made already (the estimate's); ``views``:
+    ``gauge_frame(estimate, frame)``, where made already (``gauge_radius(..., views=True)``)."""
     from locsolve.estimate import fit_model
 
     lower = np.asarray(lower, dtype=np.float64)
@@ -69,8 +70,9 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     E = np.asarray(estimate, dtype=np.float64)
     n, q = E.shape
     out = np.zeros(n)
-    views = None
-    if not problem.anchors:
+    if problem.anchors:
+        views = None
+    elif frame is None or views is None:
         if frame is None:
             box = gauge_box(lower, upper, q)
             if box is None:

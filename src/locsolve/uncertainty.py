@@ -415,16 +415,18 @@ def gauge_box(lower, upper, q: int):
     return Xlo, Xhi, tuple(int(i) for i in frame if i is not None)
 
 
-def gauge_radius(lower, upper, q: int, X):
+def gauge_radius(lower, upper, q: int, X, *, views: bool = False):
     """Without anchors: ``(radius (n,), frame)``: each point's radius (:func:`radius`) about
     X moved into the gauge frame of :func:`locsolve.bounds.newton.coordinate_box`, the points
     that fix it (:func:`gauge_box`; where the last sign is open, the worse of both mirror
-    images of X); None where no frame can be fixed."""
+    images of X); None where no frame can be fixed.  With ``views``: ``(radius, frame,
+    gauge_frame(X, frame))``, the images too (the sampled radius measures from them)."""
     lower = np.asarray(lower, dtype=np.float64)
     upper = np.asarray(upper, dtype=np.float64)
     box = gauge_box(lower, upper, q)
     if box is None:
         return None
     Xlo, Xhi, frame = box
-    r = np.max([radius(Xlo, Xhi, Z) for Z in gauge_frame(X, frame)], axis=0)
-    return r, frame
+    images = gauge_frame(X, frame)
+    r = np.max([radius(Xlo, Xhi, Z) for Z in images], axis=0)
+    return (r, frame, images) if views else (r, frame)

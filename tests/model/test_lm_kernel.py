@@ -150,9 +150,9 @@ def solved_estimates(problems, monkeypatch):
     calls = []
     real = estimate.best_estimate
 
-    def record(problem, starts, lower, upper):
+    def record(problem, starts, lower, upper, **kwargs):
         calls.append((problem, [np.array(s) for s in starts], lower.copy(), upper.copy()))
-        return real(problem, starts, lower, upper)
+        return real(problem, starts, lower, upper, **kwargs)
 
     with monkeypatch.context() as m:
         m.setattr(estimate, "best_estimate", record)

@@ -425,9 +425,13 @@ def _estimate(problem: Problem, setup: Setup, lo, hi, starts):
     starts = [X for X in starts if X is not None and np.isfinite(X).all()]
     if not starts or (setup.deadline is not None and time.time() > setup.deadline):
         return None
-    from locsolve.estimate import best_estimate
+    from locsolve.estimate import _terms, best_estimate
 
-    return best_estimate(problem, starts, lo, hi)
+    # the terms are the problem's: made once for all its solutions (the same arrays)
+    held = setup.memo.get("terms")
+    if held is None or held[0] is not problem:
+        held = setup.memo["terms"] = (problem, _terms(problem))
+    return best_estimate(problem, starts, lo, hi, terms=held[1])
 
 
 def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
@@ -445,6 +449,7 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
         E = E @ R + t
     sol.estimate, sol.estimate_cost = E, float(est.cost)
     q = problem.dimension
+    views = None  # E in the gauge frame (gauge_radius's, for the sampled radius)
     if problem.anchors:
         fixed = {i: (np.asarray(x, dtype=float), reach(problem, i))
                  for i, x in problem.anchors.items()}
@@ -456,15 +461,16 @@ def _uncertain(problem: Problem, setup: Setup, sol: Solution, est) -> None:
                                          angles=cos_table(angles) if angles else None)
         sol.radius, sol.radius_frame = uncertainty.radius(Xlo, Xhi, E), ()
     else:
-        found = uncertainty.gauge_radius(sol.lower, sol.upper, q, E)
+        found = uncertainty.gauge_radius(sol.lower, sol.upper, q, E, views=True)
         if found is not None:
             sol.radius, sol.radius_frame = found[0], tuple(int(i) for i in found[1])
+            views = found[2]
     if sol.radius is not None and problem.n <= INNER_POINTS and (
             setup.deadline is None or time.time() < setup.deadline):
         rng = np.random.default_rng(setup.options.seed)
         sol.radius_inner = sampling.sampled_radius(
             problem, sol.lower, sol.upper, E, rng, samples=INNER_SAMPLES,
-            frame=sol.radius_frame or None, terms=getattr(est, "terms", None))
+            frame=sol.radius_frame or None, terms=getattr(est, "terms", None), views=views)
 
 
 def _spread(setup: Setup, lo, hi) -> tuple[np.ndarray | None, tuple[int, int] | None]:

@@ -9,7 +9,7 @@ needs, in this process or on a worker.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from functools import cached_property, lru_cache
 
 import numpy as np
@@ -97,6 +97,9 @@ class Setup:
     #: ``options.flip_limit`` configurations, the search keeps only those that keep every pin
     #: (the test is among ``extra``) and each solution stands for its 2^k flip twins
     pins: tuple[Pin, ...] = ()
+    #: what the finish makes once per problem and reads for every solution (the best
+    #: estimate's least-squares terms), keyed by name; filled by ``bnp.finish``
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     def twin_pair(self, lower: np.ndarray, upper: np.ndarray, stop=None,
                   start: list | None = None, seen: list | None = None
