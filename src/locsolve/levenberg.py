@@ -15,9 +15,10 @@ The rows, the normal equations and the damping of a step solved dense, and the r
 every cost, run compiled where ``_lm.c`` was built (:data:`compiled`), for fits without angle
 rows, and so do :func:`_reseat`'s trilaterations and their costs (2-D and 3-D): the numpy
 code (:meth:`_Fit.rows`, :meth:`_Fit.system`, :meth:`_Fit.dense`, :func:`_damping`,
-:func:`_trilaterations`, :func:`_point_costs`) is the reference, and the kernel runs its floating-point operations in the
-same order, so the same numbers bit for bit (``tests/model/test_lm_kernel.py``), without
-numpy's per-call overhead on the tiny arrays of small problems.  The sum ``r . r`` and the
+:func:`_trilaterations`, :func:`_point_costs`) is the reference, and the kernel runs its
+floating-point operations in the same order, so the same numbers bit for bit
+(``tests/model/test_lm_kernel.py``), without numpy's per-call overhead on the tiny arrays of
+small problems.  The sum ``r . r`` and the
 steps' solves stay numpy's.  Without it, or with ``LOCSOLVE_KERNEL=numpy`` in the
 environment, the numpy code runs.
 """
