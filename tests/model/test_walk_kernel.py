@@ -152,10 +152,12 @@ def solved_radii(problems, monkeypatch):
     calls = []
     real = sampling.sampled_radius
 
-    def record(problem, lower, upper, estimate, rng, samples=32, *, frame=None, terms=None):
+    def record(problem, lower, upper, estimate, rng, samples=32, *, frame=None, terms=None,
+               views=None):
         calls.append((problem, lower, upper, np.array(estimate), rng.bit_generator.state,
                       samples, frame, terms))
-        return real(problem, lower, upper, estimate, rng, samples, frame=frame, terms=terms)
+        return real(problem, lower, upper, estimate, rng, samples, frame=frame, terms=terms,
+                    views=views)
 
     with monkeypatch.context() as m:
         m.setattr(sampling, "sampled_radius", record)
