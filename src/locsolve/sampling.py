@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from locsolve import levenberg
 from locsolve.angles import all_angles, cos_table
 from locsolve.compiled import load
 from locsolve.embed import upper_pairs as _pairs
@@ -46,7 +47,7 @@ def _angles_kept(Y, table) -> bool:
 
 
 def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Generator,
-                   samples: int = 32, *, frame=None, terms=None) -> np.ndarray:
+                   samples: int = 32, *, frame=None, terms=None, views=None) -> np.ndarray:
     """(n,) an inner bound of each point's uncertainty: the farthest it was seen from the
     estimate over configurations of the box; 0 where none was found.
 
@@ -60,7 +61,8 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     anchors' frame; without anchors in the gauge frame of
     :func:`locsolve.uncertainty.gauge_radius` (``frame``: its
     points; found from the box when None).  ``terms``: the problem's
-    :func:`locsolve.estimate._terms`, where made already (the estimate's)."""
+    :func:`locsolve.estimate._terms`, where made already (the estimate's); ``views``:
+    ``gauge_frame(estimate, frame)``, where made already (``gauge_radius(..., views=True)``)."""
     from locsolve.estimate import fit_model
 
     lower = np.asarray(lower, dtype=np.float64)
@@ -68,8 +70,9 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     E = np.asarray(estimate, dtype=np.float64)
     n, q = E.shape
     out = np.zeros(n)
-    views = None
-    if not problem.anchors:
+    if problem.anchors:
+        views = None
+    elif frame is None or views is None:
         if frame is None:
             box = gauge_box(lower, upper, q)
             if box is None:
@@ -105,16 +108,20 @@ def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.nda
     from locsolve.estimate import DENSE_LIMIT, _damping, _step
 
     q = fit.q
-    _, _, parts, blocks = fit.system(E)
-    diag = _damping(blocks)
     N = fit.nf * q
+    if N <= DENSE_LIMIT and fit.angles is None and levenberg.compiled is not None:
+        # the compiled system, damping and dense J^T J: bitwise numpy's (test_lm_kernel)
+        _, _, parts, blocks, diag, A = fit.linearized(E, True)
+    else:
+        _, _, parts, blocks = fit.system(E)
+        diag = _damping(blocks)
+        A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
     pushes = samples - samples // 2
     RHS = np.zeros((N, pushes))
     who = rng.choice(fit.nf, size=pushes)
     e = rng.normal(size=(pushes, q))
     for k in range(pushes):
         RHS[who[k] * q:(who[k] + 1) * q, k] = e[k] / np.linalg.norm(e[k])
-    A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
     if A is None:  # conjugate gradients, pushes only
         return np.column_stack([_step(fit, parts, blocks, diag, -RHS[:, k].reshape(-1, q),
                                       SAMPLE_DAMPING).ravel() for k in range(pushes)])
