@@ -82,7 +82,7 @@ class EstimateResult:
     cost: float  # :func:`cost` of the coordinates
     inside: bool  # within the solution box on every pair (to INSIDE_RTOL)
     iterations: int  # Levenberg-Marquardt steps of the fit returned (0: a start itself)
-    #: the problem's :func:`_terms` the estimate was fitted with (for later fits of it)
+    #: the problem's :func:`problem_terms` the estimate was fitted with (for later fits of it)
     terms: _Terms | None = field(default=None, repr=False, compare=False)
 
 
@@ -144,7 +144,7 @@ def _angle_terms(problem: Problem) -> _AngleTerms | None:
 
 
 
-def _terms(problem: Problem) -> _Terms:
+def problem_terms(problem: Problem) -> _Terms:
     """Which pairs carry the cost: measured, not between two exact anchors, and not a pair the
     anchors' fold added between two anchors (their positions carry it, through the prior)."""
     n, q = problem.n, problem.dimension
@@ -168,10 +168,10 @@ def _terms(problem: Problem) -> _Terms:
 
 
 def cost(problem: Problem, X: np.ndarray, terms: _Terms | None = None) -> float:
-    """The weighted least-squares cost of X: pairs with sigma > 0 (see :func:`_terms`), the
+    """The weighted least-squares cost of X: pairs with sigma > 0 (see :func:`problem_terms`), the
     angles with sigma > 0 and the priors of anchors with a sigma.  Exact pairs and angles are
-    constraints, not terms.  ``terms``: the problem's :func:`_terms`, where made already."""
-    t = _terms(problem) if terms is None else terms
+    constraints, not terms.  ``terms``: the problem's :func:`problem_terms`, where made already."""
+    t = problem_terms(problem) if terms is None else terms
     X = np.asarray(X, dtype=np.float64)
     use = t.sigma > 0
     d = np.linalg.norm(X[t.iu[use]] - X[t.ju[use]], axis=1)
@@ -216,8 +216,8 @@ def fit_model(problem: Problem, lower=None, upper=None, value: np.ndarray | None
               terms: _Terms | None = None) -> _Fit:
     """The fit of a problem's terms (``value`` (P,) replaces the pairs' measured distances:
     random targets for sampling), with the penalty of the box ``[lower, upper]`` when given
-    (``terms``: the problem's :func:`_terms`, where made already)."""
-    t = _terms(problem) if terms is None else terms
+    (``terms``: the problem's :func:`problem_terms`, where made already)."""
+    t = problem_terms(problem) if terms is None else terms
     scale = _scale(problem.lower, problem.upper, problem.measured)
     positive = t.sigma[t.sigma > 0]
     floor = EXACT_WEIGHT * (float(positive.min()) if positive.size else np.sqrt(scale))
@@ -261,7 +261,7 @@ def constrained_fit(problem: Problem, fit: _Fit, start: np.ndarray, lower, upper
 
 def _escape(problem, fit, X, steps, inside, lower, upper, scale, terms=None):
     """Rounds of :func:`_reseat` and a new fit, each kept when it lowers the cost without
-    leaving the box or flipping a sign (``terms``: the problem's :func:`_terms`)."""
+    leaving the box or flipping a sign (``terms``: the problem's :func:`problem_terms`)."""
     tables = _neighbours(fit)
     best = cost(problem, X, terms)
     for _ in range(RESEAT_ROUNDS):
@@ -283,14 +283,14 @@ def best_estimate(problem: Problem, starts, lower: np.ndarray, upper: np.ndarray
     of the Levenberg-Marquardt fits from each of ``starts`` and of the starts themselves,
     inside the box first, keeping every nonzero orientation sign (a fit that flips one is
     dropped).  In the anchors' frame (each start is aligned to the anchors first), or without
-    anchors in the first start's.  ``terms``: the problem's :func:`_terms`, where made
+    anchors in the first start's.  ``terms``: the problem's :func:`problem_terms`, where made
     already."""
     starts = [np.asarray(s, dtype=np.float64) for s in starts]
     if not starts:
         raise ValueError("best_estimate needs at least one start")
     scale = _scale(lower, upper, problem.measured)
     if terms is None:  # made once: every fit and cost of this estimate reads them
-        terms = _terms(problem)
+        terms = problem_terms(problem)
     fit = fit_model(problem, lower, upper, terms=terms)
     candidates = []  # (outside, cost, order, steps, X)
 

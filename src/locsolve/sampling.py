@@ -61,7 +61,7 @@ def sampled_radius(problem: Problem, lower, upper, estimate, rng: np.random.Gene
     anchors' frame; without anchors in the gauge frame of
     :func:`locsolve.uncertainty.gauge_radius` (``frame``: its
     points; found from the box when None).  ``terms``: the problem's
-    :func:`locsolve.estimate._terms`, where made already (the estimate's); ``views``:
+    :func:`locsolve.estimate.problem_terms`, where made already (the estimate's); ``views``:
     ``gauge_frame(estimate, frame)``, where made already (``gauge_radius(..., views=True)``)."""
     from locsolve.estimate import fit_model
 

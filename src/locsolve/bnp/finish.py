@@ -425,12 +425,12 @@ def _estimate(problem: Problem, setup: Setup, lo, hi, starts):
     starts = [X for X in starts if X is not None and np.isfinite(X).all()]
     if not starts or (setup.deadline is not None and time.time() > setup.deadline):
         return None
-    from locsolve.estimate import _terms, best_estimate
+    from locsolve.estimate import best_estimate, problem_terms
 
     # the terms are the problem's: made once for all its solutions (the same arrays)
     held = setup.memo.get("terms")
     if held is None or held[0] is not problem:
-        held = setup.memo["terms"] = (problem, _terms(problem))
+        held = setup.memo["terms"] = (problem, problem_terms(problem))
     return best_estimate(problem, starts, lo, hi, terms=held[1])
 
 
