@@ -65,8 +65,12 @@ def frame(X: np.ndarray, gauge=None) -> tuple[np.ndarray, np.ndarray]:
     """``(origin, B)``: the gauge maps a point x to ``(x - origin) @ B`` (B orthogonal, its
     columns the gauge's axes in the embedding's frame); ``gauge``: see :func:`to_gauge`."""
     X = np.asarray(X, dtype=np.float64)
+    return _frame(X, _chosen(X, gauge))
+
+
+def _frame(X: np.ndarray, chosen) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`frame` with the roles ``chosen`` (:func:`_chosen`)."""
     _n, q = X.shape
-    chosen = _chosen(X, gauge)
     origin = X[chosen[0]].copy() if chosen else np.zeros(q)
     axes: list[np.ndarray] = []
     for i in chosen[1:]:
@@ -122,30 +126,37 @@ def to_gauge(X: np.ndarray, gauge=None) -> np.ndarray:
     The box of such coordinates over a whole box of squared distances is
     :func:`locsolve.bounds.newton.coordinate_box`'s: it encloses, this moves one
     configuration."""
+    return _in_gauge(X, gauge)[0]
+
+
+def _in_gauge(X: np.ndarray, gauge=None):
+    """``(to_gauge(X, gauge), origin, B)``: the moved coordinates and their :func:`frame`
+    (computed once: :func:`gauge_solution` needs it three times)."""
     X = np.asarray(X, dtype=np.float64)
     if X.size == 0:
-        return X.copy()
-    origin, B = frame(X, gauge)
-    Y = (X - origin) @ B
+        return X.copy(), None, None
     chosen = _chosen(X, gauge)
+    origin, B = _frame(X, chosen)
+    Y = (X - origin) @ B
     # the coordinates the roles fix are zero exactly, not rounding noise
     if chosen:
         Y[chosen[0]] = 0.0
     for j, i in enumerate(chosen[1:], start=1):
         Y[i, j:] = 0.0
-    return Y
+    return Y, origin, B
 
 
-def carried_radius(X: np.ndarray, Y: np.ndarray, radius: float) -> float:
+def carried_radius(X: np.ndarray, Y: np.ndarray, radius: float, *, moved=None) -> float:
     """A certificate's radius for ``Y = to_gauge(X)``, given ``radius`` for X: each
     coordinate of X within ``radius`` of a proved configuration Z puts each coordinate of Y
     within the returned bound of the same rigid motion of Z (:func:`moved_radius`, plus the
-    coordinates set to zero, each within that much of its exact value)."""
+    coordinates set to zero, each within that much of its exact value).  ``moved``: the
+    ``(origin, B)`` of :func:`frame` of X, when known."""
     X = np.asarray(X, dtype=np.float64)
     n, _q = X.shape
     if n == 0 or not np.isfinite(radius):
         return float(radius)
-    origin, B = frame(X)
+    origin, B = frame(X) if moved is None else moved
     zeroed = float(np.abs((X - origin) @ B - Y).max())
     return moved_radius(X, B, radius, origin=origin, zeroed=zeroed)
 
@@ -192,9 +203,9 @@ def gauge_solution(problem, lower, upper, X, cert, *, orientations=()):
     X = np.asarray(X, dtype=np.float64)
     if problem.anchors or X.size == 0:
         return X, cert
-    Y, original = to_gauge(X), cert
+    Y, origin, B = _in_gauge(X)
+    original = cert
     if cert.kind != NO:
-        _, B = frame(X)
         if cert.radius == 0 and _signed_permutation(B) and _same_distances_exactly(X, Y):
             pass
         elif cert.radius == 0 and cert.kind == FEASIBLE:
@@ -204,7 +215,7 @@ def gauge_solution(problem, lower, upper, X, cert, *, orientations=()):
             assert again.coordinates is not None  # a feasible certificate has coordinates
             Y = again.coordinates
         else:
-            cert = replace(cert, radius=carried_radius(X, Y, cert.radius))
+            cert = replace(cert, radius=carried_radius(X, Y, cert.radius, moved=(origin, B)))
     for o in problem.orientations:
         if orientation_sign(Y, o.face, o.apexes) != orientation_sign(X, o.face, o.apexes):
             return X, original
