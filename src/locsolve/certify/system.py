@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from locsolve.bounds.interval import abs_mul, down, iv_sqdist, iv_sub, mid_rad, mul_real_interval, up, widen
+from locsolve.bounds.interval import down, iv_sqdist, iv_sub, mid_rad, up, widen
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
 from locsolve.compiled import load
 from locsolve.embed import squared_distances
@@ -44,6 +44,8 @@ class System:
         at = np.where(free, self.col, self.k)
         self._ai, self._aj = at[pairs[:, 0]], at[pairs[:, 1]]
         self._rows = np.arange(len(pairs))[:, None]
+        self._ai_c = np.ascontiguousarray(self._ai, dtype=np.int64)
+        self._aj_c = np.ascontiguousarray(self._aj, dtype=np.int64)
 
     def full(self, z):
         X = np.zeros((self.n, self.q))
@@ -99,24 +101,61 @@ class System:
 
     def krawczyk(self, z, M, lo, hi):
         """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
-        and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi]."""
+        and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi].
+
+        Every product's sums added in order (:func:`_dot`)."""
+        return self._krawczyk(z, M, lo, hi)
+
+    def _krawczyk(self, z, M, lo, hi):
+        """:meth:`krawczyk` in numpy: the compiled one's reference."""
         k = self.k
         zp = self._padded(z)
         s_lo, s_hi = iv_sqdist(zp, zp, self._ai, self._aj)
         fc, fr = mid_rad(down(s_lo - self.rhs), up(s_hi - self.rhs))
         Jc, Jr = self._interval_jacobian(lo, hi)
-        MJc, MJr = mul_real_interval(M, Jc, Jr)
+        MJc, MJr = _mul_real_interval(M, Jc, Jr)
         Rc = np.eye(k) - MJc
         Rr = (MJr + U * np.abs(Rc)) * (1.0 + 4 * U) + TINY
         vc, vr = mid_rad(down(lo - z), up(hi - z))
-        Rv_c, Rv_r = mul_real_interval(Rc, vc, np.zeros(k))
-        Rv_r = Rv_r + abs_mul(np.abs(Rc), vr) + abs_mul(Rr, up(np.abs(vc) + vr))
-        mc, mr = mul_real_interval(M, fc, fr)
+        Rv_c, Rv_r = _mul_real_interval(Rc, vc, np.zeros(k))
+        Rv_r = Rv_r + _abs_mul(np.abs(Rc), vr) + _abs_mul(Rr, up(np.abs(vc) + vr))
+        mc, mr = _mul_real_interval(M, fc, fr)
         Kc = (z - mc) + Rv_c
         Kr = ((mr + Rv_r) * (1.0 + 8 * U)
               + 4 * U * (np.abs(z) + np.abs(mc) + np.abs(Rv_c)) + TINY)
-        norm = float(np.max(abs_mul(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
+        norm = float(np.max(_abs_mul(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
         return (down(Kc - Kr), up(Kc + Kr)), up(norm * (1.0 + 4 * U))
+
+
+def _contiguous(*arrays):
+    return [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
+
+
+def _dot(A, B):
+    """``A @ B`` (B a vector or a matrix) with every sum added in order from its first term
+    (cumsum's running sums: BLAS leaves the order, and fused multiply-adds, to the build),
+    the reference of the compiled Krawczyk operator."""
+    if A.shape[-1] == 0:
+        return np.zeros(A.shape[:-1] + B.shape[1:])
+    if B.ndim == 1:
+        return _row_sums(A * B)
+    return np.cumsum(A[:, :, None] * B[None], axis=1)[:, -1]
+
+
+def _mul_real_interval(M, bc, br):
+    """:func:`locsolve.bounds.interval.mul_real_interval` with the products of :func:`_dot`
+    (the bound holds for any order of the sums)."""
+    L = M.shape[-1]
+    g = 2.0 * (L + 3) * U
+    A = np.abs(M)
+    return _dot(M, bc), (_dot(A, br) + g * _dot(A, np.abs(bc))) * (1.0 + g) + (L + 1) * TINY
+
+
+def _abs_mul(A, b):
+    """:func:`locsolve.bounds.interval.abs_mul` with the products of :func:`_dot`."""
+    L = A.shape[-1]
+    g = 2.0 * (L + 3) * U
+    return _dot(A, b) * (1.0 + g) + (L + 1) * TINY
 
 
 def existence(system: System, z, M, rounds: int = 8):
