@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import PROBLEMS, ROOT, kernel_harness
+from conftest import PROBLEMS, ROOT, kernel_harness, same
 from locsolve import solve
 from locsolve.certify import system
 from locsolve.certify.system import System, _select_rows, own_gauge
 from locsolve.io import load_problem
-from locsolve.numerics import TINY
+from locsolve.numerics import TINY, U
 
 _certify, built, test_kernel_is_built = kernel_harness("locsolve.certify._certify", system)
 needs_kernel = pytest.mark.usefixtures("built")
@@ -117,3 +117,94 @@ def test_corpus_certificates_agree(monkeypatch):
     assert len(calls) > 20
     for J, forced, k in calls:
         assert agree(J, forced, k)
+
+
+# --- the Krawczyk operator (System.krawczyk against System._krawczyk) ------------------------
+
+def compiled_krawczyk(system_, z, M, lo, hi):
+    k = system_.k
+    klo, khi = np.empty(k), np.empty(k)
+    norm = _certify.krawczyk(*[np.ascontiguousarray(a, dtype=np.float64)
+                               for a in (z, M, lo, hi, system_.rhs)],
+                             system_._ai_c, system_._aj_c, U, TINY, klo, khi)
+    return (klo, khi), norm
+
+
+def krawczyk_agrees(system_, z, M, lo, hi):
+    (wlo, whi), wnorm = system_._krawczyk(z, M, lo, hi)
+    (glo, ghi), gnorm = compiled_krawczyk(system_, z, M, lo, hi)
+    return same(glo, wlo) and same(ghi, whi) and same(gnorm, wnorm)
+
+
+def random_square_system(rng):
+    """A random configuration in its own gauge, k of its pairs chosen, and (z, M, lo, hi)
+    around it: tight, loose, degenerate (lo == hi), with NaN and inf now and then."""
+    q = int(rng.integers(1, 4))
+    n = int(rng.integers(q + 1, 9))
+    X = rng.normal(0.0, 1.0, (n, q)) * 10.0 ** rng.integers(-2, 3)
+    if rng.random() < 0.3:
+        X = np.round(X * 2) / 2
+    if q == 1:
+        free = np.ones((n, 1), dtype=bool)
+        free[0] = False
+    else:
+        got = own_gauge(X)
+        if got is None:
+            return None
+        free = got[1]
+    k = int(free.sum())
+    iu, ju = np.triu_indices(n, 1)
+    pairs = np.stack([iu, ju], axis=1)
+    pick = rng.choice(len(pairs), size=k, replace=len(pairs) < k)
+    pairs = pairs[pick]
+    d = X[pairs[:, 0]] - X[pairs[:, 1]]
+    rhs = (d * d).sum(axis=1) * (1.0 + rng.normal(0.0, 1e-6, k))
+    s = System(free, pairs, rhs)
+    z = X[free] + rng.normal(0.0, 1e-9, k)
+    J = s.jacobian(z)
+    kind = rng.integers(5)
+    M = np.linalg.pinv(J) if kind != 1 else rng.normal(0.0, 1.0, (k, k))
+    rho = np.abs(rng.normal(0.0, 10.0 ** rng.integers(-12, 0), k))
+    if kind == 2:
+        rho[:] = 0.0
+    lo, hi = z - rho, z + rho
+    if kind == 3:
+        M[rng.random((k, k)) < 0.05] = np.nan
+        lo[rng.random(k) < 0.1] = -np.inf
+    return s, z, M, lo, hi
+
+
+@needs_kernel
+def test_random_krawczyk_agree():
+    rng = np.random.default_rng(20240612)
+    tried = 0
+    with np.errstate(all="ignore"):
+        for t in range(2000):
+            drawn = random_square_system(rng)
+            if drawn is None:
+                continue
+            tried += 1
+            assert krawczyk_agrees(*drawn), f"draw {t}"
+    assert tried > 1000
+
+
+@needs_kernel
+def test_corpus_krawczyk_agree(monkeypatch):
+    """Every Krawczyk image of the certificates of the corpus and of the shared framework."""
+    calls = []
+    inner = System._krawczyk
+
+    def spy(self, z, M, lo, hi):
+        calls.append((self, z.copy(), M.copy(), lo.copy(), hi.copy()))
+        return inner(self, z, M, lo, hi)
+
+    monkeypatch.setattr(system, "compiled", None)
+    monkeypatch.setattr(System, "_krawczyk", spy)
+    paths = sorted(PROBLEMS.glob("*.yaml")) + sorted((ROOT.parent / "shared" / "bench").glob("*.yaml"))
+    for p in paths:
+        solve(load_problem(p))
+    monkeypatch.undo()
+    assert len(calls) > 20
+    with np.errstate(all="ignore"):
+        for args in calls:
+            assert krawczyk_agrees(*args)

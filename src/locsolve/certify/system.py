@@ -103,7 +103,14 @@ class System:
         """Krawczyk image ``K = z - M F(z) + (I - M J([lo, hi])) ([lo, hi] - z)`` as (lo, hi),
         and an upper bound of ``|| I - M J([lo, hi]) ||_inf``.  ``z`` must lie in [lo, hi].
 
-        Every product's sums added in order (:func:`_dot`)."""
+        Every product's sums added in order (:func:`_dot`), so that ``_certify.c``'s
+        ``krawczyk`` (run where it is built, :data:`compiled`) is bitwise this one."""
+        k = self.k
+        if compiled is not None and k > 0 and len(self.pairs) == k:
+            klo, khi = np.empty(k), np.empty(k)
+            norm = compiled.krawczyk(*_contiguous(z, M, lo, hi, self.rhs), self._ai_c,
+                                     self._aj_c, U, TINY, klo, khi)
+            return (klo, khi), norm
         return self._krawczyk(z, M, lo, hi)
 
     def _krawczyk(self, z, M, lo, hi):
