@@ -54,11 +54,17 @@ def roles(X: np.ndarray) -> tuple[int, ...]:
         v = Y[i].copy()
         for e in basis:
             v = v - (v @ e) * e
-        norm = float(np.linalg.norm(v))
+        norm = float(_norm(v))
         if norm > DEGENERATE * size:
             chosen.append(i)
             basis.append(v / norm)
     return tuple(chosen)
+
+
+def _norm(v: np.ndarray):
+    """``np.linalg.norm`` of a float vector, which is ``sqrt(v.dot(v))`` (numpy's own fast
+    case, without its checks: a frame takes a dozen)."""
+    return np.sqrt(v.dot(v))
 
 
 def frame(X: np.ndarray, gauge=None) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +83,7 @@ def _frame(X: np.ndarray, chosen) -> tuple[np.ndarray, np.ndarray]:
         v = X[i] - origin
         for e in axes:
             v = v - (v @ e) * e
-        axes.append(v / np.linalg.norm(v))
+        axes.append(v / _norm(v))
     # complete to a basis: the remaining axes from the identity, orthogonalized
     for k in range(q):
         if len(axes) == q:
@@ -85,8 +91,9 @@ def _frame(X: np.ndarray, chosen) -> tuple[np.ndarray, np.ndarray]:
         v = np.eye(q)[k]
         for e in axes:
             v = v - (v @ e) * e
-        if np.linalg.norm(v) > 0.5:
-            axes.append(v / np.linalg.norm(v))
+        norm = _norm(v)
+        if norm > 0.5:
+            axes.append(v / norm)
     B = np.array(axes).T if axes else np.eye(q)
     if q == 3 and len(chosen) < 4:  # (a given fourth role is the z axis already)
         if np.linalg.det(B) < 0:

@@ -80,8 +80,11 @@ class System:
 
     def newton(self, z, iterations: int = 12):
         for _ in range(iterations):
+            d = self._differences(z)  # the Jacobian's and the residual's, computed once
+            D = 2.0 * d
             try:
-                step = np.linalg.solve(self.jacobian(z), -self.residual(z))
+                step = np.linalg.solve(self._scatter(D, -D),
+                                       -(np.einsum("pk,pk->p", d, d) - self.rhs))
             except np.linalg.LinAlgError:
                 return z
             if not np.isfinite(step).all():
