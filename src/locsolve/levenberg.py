@@ -54,7 +54,7 @@ RESEAT_NEIGHBOURS = 5
 
 
 #: the compiled rows (``_lm.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = load("locsolve._lm")
+compiled = load("locsolve._lm", "rows", "reseat")
 
 
 @dataclass

@@ -32,7 +32,7 @@ SAMPLE_DAMPING, SAMPLE_BISECTIONS = 1e-9, 10
 
 
 #: the compiled walks (``_walk.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = load("locsolve._walk")
+compiled = load("locsolve._walk", "walks")
 
 
 def _angles_kept(Y, table) -> bool:

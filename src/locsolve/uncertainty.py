@@ -65,7 +65,7 @@ NEIGHBOURS = 24
 
 
 #: the compiled sweeps (``_enclose.c``), or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = load("locsolve._enclose")
+compiled = load("locsolve._enclose", "sweep", "cell_sweep")
 
 
 def initial_boxes(lower, upper, q: int, fixed: dict) -> tuple[np.ndarray, np.ndarray]:

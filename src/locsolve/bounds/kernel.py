@@ -24,7 +24,7 @@ CONSTANTS = (REL, ATOL, OPERAND_REL, SLACK, MIN_AXIS)
 
 
 #: the compiled module, or None (not built, or ``LOCSOLVE_KERNEL=numpy``)
-compiled = load("locsolve.bounds._sweep")
+compiled = load("locsolve.bounds._sweep", "sweep", "project", "smooth_pass")
 
 
 def name() -> str:

@@ -20,7 +20,7 @@ from locsolve.numerics import ATOL, MIN_AXIS, TINY, U
 
 #: the compiled ``select_rows`` (``_certify.c``), or None (not built, or
 #: ``LOCSOLVE_KERNEL=numpy``)
-compiled = load("locsolve.certify._certify")
+compiled = load("locsolve.certify._certify", "select_rows", "krawczyk")
 
 
 class System:
