@@ -204,9 +204,10 @@ def mid_rad(lo, hi):
     return c, r * (1.0 + 4.0 * U) + TINY
 
 
-def mul_real_interval(M, bc, br):
+def mul_real_interval(M, bc, br, dot=np.matmul):
     """Real ``M`` times the midpoint-radius interval ``bc ± br`` (vector or matrix): a midpoint
-    and a radius that covers the exact product and the rounding of both.
+    and a radius that covers the exact product and the rounding of both (``dot``: the
+    products, ``@`` or one with its sums in a fixed order: the bound holds for any order).
 
     With ``L`` the inner dimension and ``gamma_L = L u / (1 - L u)`` (Higham 2002, Sec. 3.1):
     ``|fl(M bc) - M bc| <= gamma_L |M| |bc|`` and each computed product of non-negative
@@ -217,11 +218,12 @@ def mul_real_interval(M, bc, br):
     L = M.shape[-1]
     g = 2.0 * (L + 3) * U
     A = np.abs(M)
-    return M @ bc, (A @ br + g * (A @ np.abs(bc))) * (1.0 + g) + (L + 1) * TINY
+    return dot(M, bc), (dot(A, br) + g * dot(A, np.abs(bc))) * (1.0 + g) + (L + 1) * TINY
 
 
-def abs_mul(A, b):
-    """An upper bound of the exact ``A @ b`` for non-negative ``A`` and ``b``."""
+def abs_mul(A, b, dot=np.matmul):
+    """An upper bound of the exact ``A @ b`` for non-negative ``A`` and ``b`` (``dot`` as
+    :func:`mul_real_interval`'s)."""
     L = A.shape[-1]
     g = 2.0 * (L + 3) * U
-    return (A @ b) * (1.0 + g) + (L + 1) * TINY
+    return dot(A, b) * (1.0 + g) + (L + 1) * TINY

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from locsolve.bounds.interval import down, iv_sqdist, iv_sub, mid_rad, up, widen
+from locsolve.bounds.interval import abs_mul, down, iv_sqdist, iv_sub, mid_rad, mul_real_interval, up, widen
 from locsolve.bounds.newton import coordinate_box, signed_y, y_sides
 from locsolve.compiled import load
 from locsolve.embed import squared_distances
@@ -123,17 +123,17 @@ class System:
         s_lo, s_hi = iv_sqdist(zp, zp, self._ai, self._aj)
         fc, fr = mid_rad(down(s_lo - self.rhs), up(s_hi - self.rhs))
         Jc, Jr = self._interval_jacobian(lo, hi)
-        MJc, MJr = _mul_real_interval(M, Jc, Jr)
+        MJc, MJr = mul_real_interval(M, Jc, Jr, _dot)
         Rc = np.eye(k) - MJc
         Rr = (MJr + U * np.abs(Rc)) * (1.0 + 4 * U) + TINY
         vc, vr = mid_rad(down(lo - z), up(hi - z))
-        Rv_c, Rv_r = _mul_real_interval(Rc, vc, np.zeros(k))
-        Rv_r = Rv_r + _abs_mul(np.abs(Rc), vr) + _abs_mul(Rr, up(np.abs(vc) + vr))
-        mc, mr = _mul_real_interval(M, fc, fr)
+        Rv_c, Rv_r = mul_real_interval(Rc, vc, np.zeros(k), _dot)
+        Rv_r = Rv_r + abs_mul(np.abs(Rc), vr, _dot) + abs_mul(Rr, up(np.abs(vc) + vr), _dot)
+        mc, mr = mul_real_interval(M, fc, fr, _dot)
         Kc = (z - mc) + Rv_c
         Kr = ((mr + Rv_r) * (1.0 + 8 * U)
               + 4 * U * (np.abs(z) + np.abs(mc) + np.abs(Rv_c)) + TINY)
-        norm = float(np.max(_abs_mul(np.abs(Rc) + Rr, np.ones(k)))) if k else 0.0
+        norm = float(np.max(abs_mul(np.abs(Rc) + Rr, np.ones(k), _dot))) if k else 0.0
         return (down(Kc - Kr), up(Kc + Kr)), up(norm * (1.0 + 4 * U))
 
 
@@ -150,22 +150,6 @@ def _dot(A, B):
     if B.ndim == 1:
         return _row_sums(A * B)
     return np.cumsum(A[:, :, None] * B[None], axis=1)[:, -1]
-
-
-def _mul_real_interval(M, bc, br):
-    """:func:`locsolve.bounds.interval.mul_real_interval` with the products of :func:`_dot`
-    (the bound holds for any order of the sums)."""
-    L = M.shape[-1]
-    g = 2.0 * (L + 3) * U
-    A = np.abs(M)
-    return _dot(M, bc), (_dot(A, br) + g * _dot(A, np.abs(bc))) * (1.0 + g) + (L + 1) * TINY
-
-
-def _abs_mul(A, b):
-    """:func:`locsolve.bounds.interval.abs_mul` with the products of :func:`_dot`."""
-    L = A.shape[-1]
-    g = 2.0 * (L + 3) * U
-    return _dot(A, b) * (1.0 + g) + (L + 1) * TINY
 
 
 def existence(system: System, z, M, rounds: int = 8):
