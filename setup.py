@@ -1,7 +1,7 @@
 """Build of the compiled kernels: the sweep (``bounds/_sweep.c``), the cut vertices of many
 graphs at once (``_cuts.c``, for ``flips.hinges``), the sweeps of the uncertainty enclosure
 (``_enclose.c``, for ``uncertainty``), the walks of the sampled radius (``_walk.c``, for
-``sampling``), the rows and normal equations of small fits (``_lm.c``, for ``levenberg``) and
+``sampling``), the rows and normal equations of small fits (``_lm.c``, for ``levenberg``), the normal equations of ``embed.refine`` (``_embed.c``) and
 the choice of a certificate's square system (``certify/_certify.c``, for ``certify.system``);
 everything else is in pyproject.toml.
 
@@ -33,4 +33,5 @@ setup(ext_modules=[kernel("locsolve.bounds._sweep", "src/locsolve/bounds/_sweep.
                    kernel("locsolve._enclose", "src/locsolve/_enclose.c"),
                    kernel("locsolve._walk", "src/locsolve/_walk.c"),
                    kernel("locsolve._lm", "src/locsolve/_lm.c"),
+                   kernel("locsolve._embed", "src/locsolve/_embed.c"),
                    kernel("locsolve.certify._certify", "src/locsolve/certify/_certify.c")])

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from locsolve import embed as _embed
 from locsolve import levenberg as _levenberg
 from locsolve import sampling as _sampling
 from locsolve import uncertainty as _uncertainty
@@ -33,6 +34,7 @@ def kernel(request, monkeypatch):
         monkeypatch.setattr(_sampling, "compiled", None)  # and the sampled radius's walks
         monkeypatch.setattr(_levenberg, "compiled", None)  # and the best estimate's fits
         monkeypatch.setattr(_system, "compiled", None)  # and the certificates' choice of rows
+        monkeypatch.setattr(_embed, "compiled", None)  # and the embeddings' normal equations
         assert _kernel.name() == "numpy"
     yield _kernel.name()
 

@@ -7,6 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from locsolve.compiled import load
 from locsolve.numerics import DAMPING, ORIENTATION_RTOL, REFINE_STEP_RTOL, TINY
 
 
@@ -138,19 +139,83 @@ def refine(X: np.ndarray, target: np.ndarray, weight: np.ndarray, *, iterations:
     the normal equations' assembly, same signature as :func:`normal_equations` (a large
     network's: ``bnp.large_network.normal_equations``).
     """
-    n, q = X.shape
+    n = X.shape[0]
     iu, ju = upper_pairs(n)
     sel = weight[iu, ju] > 0
     iu, ju = iu[sel], ju[sel]
     w = np.sqrt(weight[iu, ju])
-    X = X.copy()
+    return _refine(X.copy(), target[iu, ju], iu, ju, w, iterations, damped, rtol, assemble)
+
+
+#: the compiled normal equations (``_embed.c``), or None (not built, or
+#: ``LOCSOLVE_KERNEL=numpy``)
+compiled = load("locsolve._embed", "normal")
+
+
+def einsum_order() -> int | None:
+    """How ``np.einsum("ij,ij->i", d, d)`` sums three squares on this build and machine (its
+    SIMD lanes decide): 0 ``(d0^2 + d1^2) + d2^2``, 1 ``(d0^2 + d2^2) + d1^2``, None neither
+    (then three dimensions run the numpy code).  Probed once, on rows where the orders
+    differ."""
+    d = np.random.default_rng(12345).normal(size=(256, 3)) * np.array([1.0, 1e-3, 1e3])
+    s = np.einsum("ij,ij->i", d, d)
+    a, b, c = (d * d).T
+    for order, want in ((0, (a + b) + c), (1, (a + c) + b)):
+        if (want == s).all():
+            return order
+    return None
+
+
+#: :func:`einsum_order`, probed where the kernel is built
+ORDER = einsum_order() if compiled is not None else None
+
+#: ``np.linalg.lstsq``'s LAPACK call (its gufunc) and the errors it raises
+_LSTSQ = getattr(getattr(np.linalg, "_umath_linalg", None), "lstsq", None)
+
+
+def _lstsq_failed(*_):
+    raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
+
+
+def lstsq_step(H: np.ndarray, nb: np.ndarray) -> np.ndarray:
+    """``np.linalg.lstsq(H, nb, rcond=None)[0]`` of a square float64 H, bit for bit (the
+    same gufunc, same rcond, with the same errors raised), without its checks and
+    conversions (tens of microseconds of a small step)."""
+    m = H.shape[0]
+    if _LSTSQ is None or m == 0:
+        return np.linalg.lstsq(H, nb, rcond=None)[0]
+    with np.errstate(call=_lstsq_failed, invalid="call", over="ignore", divide="ignore",
+                     under="ignore"):
+        x = _LSTSQ(H, nb[:, None], _EPS * m, signature="ddd->ddid")[0]
+    return x[:, 0]
+
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def _refine(X, t, iu, ju, w, iterations, damped, rtol, assemble):
+    """:func:`refine`'s steps on the pairs (iu, ju) with targets t and root weights w (X its
+    own copy): the normal equations compiled where :data:`compiled` is built (and no other
+    ``assemble`` is asked), bitwise :func:`normal_equations`'."""
+    n, q = X.shape
+    fast = compiled is not None and assemble is None and (q in (1, 2) or (q == 3 and ORDER is not None))
+    if fast:
+        iu, ju = np.ascontiguousarray(iu, dtype=np.int64), np.ascontiguousarray(ju, dtype=np.int64)
+        w, t = np.ascontiguousarray(w, dtype=np.float64), np.ascontiguousarray(t, dtype=np.float64)
     for _ in range(iterations):
-        diff = X[iu] - X[ju]
-        r = w * (np.einsum("ij,ij->i", diff, diff) - target[iu, ju])
-        if not np.isfinite(r).all():
-            break
-        H, b = (assemble or normal_equations)(n, q, iu, ju, 2.0 * diff * w[:, None], r)
-        step = damped_step(H, b) if damped else np.linalg.lstsq(H, -b, rcond=None)[0]
+        if fast:
+            H, nb = np.empty((n * q, n * q)), np.empty(n * q)
+            if not compiled.normal(np.ascontiguousarray(X, dtype=np.float64), iu, ju, w, t, H, nb,
+                                   ORDER or 0):
+                break
+        else:
+            diff = X[iu] - X[ju]
+            r = w * (np.einsum("ij,ij->i", diff, diff) - t)
+            if not np.isfinite(r).all():
+                break
+            H, b = (assemble or normal_equations)(n, q, iu, ju, 2.0 * diff * w[:, None], r)
+            nb = -b
+        step = damped_step(H, -nb) if damped else lstsq_step(H, nb)
         if step is None:
             break
         X = X + step.reshape(n, q)
@@ -258,17 +323,25 @@ def embed_box(lower, upper, q, *, input_lower, input_upper, anchors=None):
     X, _ = cholesky_embed(mid, q)  # a negative pivot is what refine() is for
     scale = max(float(np.max(upper)), np.finfo(float).tiny)  # all-zero boxes: no division by 0
     weight = np.ones_like(mid) / scale
-    X = refine(X, mid, weight)
+    # refine(X, target, weight)'s pairs and weights, made once for its every call here
+    iu, ju = upper_pairs(X.shape[0])
+    sel = weight[iu, ju] > 0
+    iu, ju = iu[sel], ju[sel]
+    w = np.sqrt(weight[iu, ju])
+    X = _refine(X.copy(), mid[iu, ju], iu, ju, w, 20, False, REFINE_STEP_RTOL, None)
     # then pull every pair into the box itself (a point inside it usually exists), while that
     # gains: a box narrower than rounding (exact data) is never entered exactly
     best = np.inf
+    lo_p, hi_p = lower[iu, ju], upper[iu, ju]
     for _ in range(40):
         s = squared_distances(X)
         miss = float(np.max(np.maximum(np.maximum(lower - s, s - upper), 0.0)))
         if miss == 0.0 or miss >= 0.5 * best:
             break
         best = miss
-        X = refine(X, np.clip(s, lower, upper), weight, iterations=3)
+        # refine(X, np.clip(s, lower, upper), weight, iterations=3), on the pairs only
+        X = _refine(X.copy(), np.clip(s[iu, ju], lo_p, hi_p), iu, ju, w, 3, False,
+                    REFINE_STEP_RTOL, None)
     if anchors:
         X = align_to_anchors(X, anchors)
     return X, residual(X, input_lower, input_upper)
