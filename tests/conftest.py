@@ -16,6 +16,7 @@ from locsolve import levenberg as _levenberg
 from locsolve import sampling as _sampling
 from locsolve import uncertainty as _uncertainty
 from locsolve.bounds import kernel as _kernel
+from locsolve.bounds import newton as _newton
 from locsolve.certify import system as _system
 
 #: the repository's top folder, and its corpus of problem files
@@ -35,6 +36,7 @@ def kernel(request, monkeypatch):
         monkeypatch.setattr(_levenberg, "compiled", None)  # and the best estimate's fits
         monkeypatch.setattr(_system, "compiled", None)  # and the certificates' choice of rows
         monkeypatch.setattr(_embed, "compiled", None)  # and the embeddings' normal equations
+        monkeypatch.setattr(_newton, "compiled", None)  # and the coordinate boxes' signed axis
         assert _kernel.name() == "numpy"
     yield _kernel.name()
 

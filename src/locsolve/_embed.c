@@ -1,6 +1,8 @@
-/* The normal equations of embed.refine's Gauss-Newton step (see locsolve.embed): the pair
- * rows' residuals and J^T J, J^T r summed pair by pair in np.add.at's order.  Bitwise the
- * numpy code's (no FMA: setup.py's flags). */
+/* Small kernels of a solution's finish.  The normal equations of embed.refine's Gauss-Newton
+ * step (see locsolve.embed): the pair rows' residuals and J^T J, J^T r summed pair by pair in
+ * np.add.at's order; and the signed last coordinate of bounds.newton.coordinate_box
+ * (_last_axis: y_sides, signed_y, widen).  Bitwise the numpy code's (no FMA: setup.py's
+ * flags). */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
@@ -128,14 +130,78 @@ done:
     return PyBool_FromLong(finite);
 }
 
+PyDoc_STRVAR(signed_axis_doc,
+"signed_axis(a_lo, a_hi, s_lo, s_hi, r, slack, rel, atol, y_lo, y_hi)\n\n"
+"bounds.newton._last_axis's signed coordinates: with |y| in [a_lo, a_hi] (m,), the reference\n"
+"r on the + side and s the projected squared distances to it (m,), y_sides and signed_y of\n"
+"them (same[r] True, opposite[r] False), widened by interval.widen(rel, atol), into y_lo,\n"
+"y_hi (m,).  float64 C-contiguous.  Bitwise numpy's.");
+
+static inline double max_nan(double x, double y) { return x != x ? x : (y != y ? y : (x >= y ? x : y)); }
+static inline double min_nan(double x, double y) { return x != x ? x : (y != y ? y : (x <= y ? x : y)); }
+
+static PyObject *py_signed_axis(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *o[6];
+    Py_ssize_t r;
+    double slack, rel, atol;
+    Py_buffer v[6];
+    memset(v, 0, sizeof(v));
+    if (!PyArg_ParseTuple(args, "OOOOndddOO", &o[0], &o[1], &o[2], &o[3], &r, &slack, &rel,
+                          &atol, &o[4], &o[5]))
+        return NULL;
+    static const char *names[6] = {"a_lo", "a_hi", "s_lo", "s_hi", "y_lo", "y_hi"};
+    int ok = 0;
+    for (int a = 0; a < 6; a++)
+        if (get_buffer(o[a], &v[a], "d", 8, names[a]) < 0)
+            goto done;
+    Py_ssize_t m = v[0].len / 8;
+    if (v[1].len != m * 8 || v[2].len != m * 8 || v[3].len != m * 8 || v[4].len != m * 8
+        || v[5].len != m * 8 || v[4].readonly || v[5].readonly || r < 0 || r >= m) {
+        PyErr_SetString(PyExc_ValueError, "signed_axis: inconsistent shapes or reference");
+        goto done;
+    }
+    const double *alo = v[0].buf, *ahi = v[1].buf, *slo = v[2].buf, *shi = v[3].buf;
+    double *ylo = v[4].buf, *yhi = v[5].buf;
+    const double ref_lo = alo[r], ref_hi = ahi[r];
+    for (Py_ssize_t i = 0; i < m; i++) {
+        /* y_sides: square_iv(a_lo - ref_hi, a_hi - ref_lo); (a + ref)**2; crossed */
+        double l = alo[i] - ref_hi, h = ahi[i] - ref_lo;
+        double A = l * l, B = h * h;
+        double same_hi = max_nan(A, B);
+        double same_lo = (l <= 0.0 && h >= 0.0) ? 0.0 : min_nan(A, B);
+        double ol = alo[i] + ref_lo, oh = ahi[i] + ref_hi;
+        double opp_lo = ol * ol, opp_hi = oh * oh;
+        int same = !((same_lo > shi[i] + slack) || (slo[i] > same_hi + slack));
+        int opposite = !((opp_lo > shi[i] + slack) || (slo[i] > opp_hi + slack));
+        if (i == r) {
+            same = 1;
+            opposite = 0;
+        }
+        /* signed_y, then widen */
+        double lo = (same && !opposite) ? alo[i] : -ahi[i];
+        double hi = (opposite && !same) ? -alo[i] : ahi[i];
+        ylo[i] = lo - (rel * fabs(lo) + atol);
+        yhi[i] = hi + (rel * fabs(hi) + atol);
+    }
+    ok = 1;
+done:
+    release(v, 6);
+    if (!ok)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"normal", py_normal, METH_VARARGS, normal_doc},
+    {"signed_axis", py_signed_axis, METH_VARARGS, signed_axis_doc},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_embed",
-    "Compiled normal equations of embed.refine (see locsolve.embed).", -1, methods,
+    "Compiled normal equations of embed.refine and the signed axis of bounds.newton.", -1, methods,
 };
 
 PyMODINIT_FUNC PyInit__embed(void) { return PyModule_Create(&module); }

@@ -30,13 +30,19 @@ the enclosure is rigorous.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from locsolve.bounds import kernel
 from locsolve.bounds.interval import abs_mul, mid_rad, mul_real_interval, square_iv, widen
 from locsolve.bounds.projection import axis_ends, others_of, project
-from locsolve.numerics import ATOL, MIN_AXIS, SLACK, U, crossed
+from locsolve.compiled import load
+from locsolve.numerics import ATOL, MIN_AXIS, REL, SLACK, U, crossed
+
+#: the compiled signed axis of :func:`_last_axis` (``_embed.c``), or None (not built, or
+#: ``LOCSOLVE_KERNEL=numpy``)
+compiled = load("locsolve._embed", "signed_axis")
 
 
 @dataclass
@@ -74,6 +80,40 @@ def project_axis(lo, hi, a: int, b: int):
             (float(info.D[0][0, 0]), float(info.D[1][0, 0])))
 
 
+@lru_cache(maxsize=64)
+def _upper(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(iu, ju, flat)``: ``np.triu_indices(n, 1)`` and their flat indices (read-only)."""
+    iu, ju = np.triu_indices(n, 1)
+    flat = iu * n + ju
+    for x in (iu, ju, flat):
+        x.flags.writeable = False
+    return iu, ju, flat
+
+
+def _longest(lo) -> tuple[int, int]:
+    """``np.unravel_index(np.argmax(np.triu(lo, 1)), lo.shape)`` (the first largest lower bound
+    of a pair, or the first NaN) read from the upper pairs alone; where no pair's bound is
+    positive (triu's zeros then compete) the triu expression itself."""
+    n = lo.shape[0]
+    iu, ju, flat = _upper(n)
+    vals = lo.ravel()[flat]
+    if vals.size:
+        k = int(np.argmax(vals))
+        v = vals[k]
+        if v > 0.0 or v != v:
+            return int(iu[k]), int(ju[k])
+    a, b = np.unravel_index(int(np.argmax(np.triu(lo, 1))), lo.shape)
+    return int(a), int(b)
+
+
+@lru_cache(maxsize=4096)
+def _others(m: int, a: int, b: int) -> np.ndarray:
+    """``others_of(m, [a], [b])[0]`` (a < b), made once per (m, a, b) (read-only)."""
+    o = others_of(m, [a], [b])[0]
+    o.flags.writeable = False
+    return o
+
+
 def y_sides(abs_lo, abs_hi, ref_lo, ref_hi, s_lo, s_hi):
     """Which signs of ``y`` (|y| in [abs_lo, abs_hi]) fit the projected squared distance
     ``s`` to the reference (at +[ref_lo, ref_hi]): (same side possible, opposite possible)."""
@@ -99,14 +139,14 @@ def coordinate_box(lo, hi, q: int):
     n = lo.shape[0]
     if q not in (2, 3) or n < q + 1:
         return None
-    a, b = np.unravel_index(int(np.argmax(np.triu(lo, 1))), lo.shape)
+    a, b = _longest(lo)
     if np.sqrt(max(lo[a, b], 0.0)) <= MIN_AXIS:
         return None
     Xlo, Xhi = np.zeros((n, q)), np.zeros((n, q))
     free = np.zeros((n, q), dtype=bool)
     # the plane (3-D) or line (2-D) orthogonal to ab
-    child_lo, child_hi, T, (Dl, Dh) = project_axis(lo, hi, int(a), int(b))
-    others = others_of(n, [min(a, b)], [max(a, b)])[0]
+    child_lo, child_hi, T, (Dl, Dh) = project_axis(lo, hi, a, b)
+    others = _others(n, min(a, b), max(a, b))
     Xlo[b, 0], Xhi[b, 0] = Dl, Dh
     free[b, 0] = True
     Xlo[others, 0], Xhi[others, 0] = T
@@ -121,7 +161,7 @@ def coordinate_box(lo, hi, q: int):
         return None
     m1 = child_lo.shape[0]
     g1, g2, T2, D2 = project_axis(child_lo, child_hi, 0, k)
-    others2 = others_of(m1, [0], [k])[0]  # child indices, 1.. (0 is ab)
+    others2 = _others(m1, 0, k)  # child indices, 1.. (0 is ab)
     c = others[k - 1]
     Xlo[c, 1], Xhi[c, 1] = D2
     free[c, 1] = True
@@ -137,17 +177,25 @@ def _last_axis(line_lo, line_hi, points, Xlo, Xhi, free, *, axis: int) -> int | 
     Returns the reference point (None when no point is surely off the axis)."""
     H_lo, H_hi = line_lo[0, 1:], line_hi[0, 1:]
     r = int(np.argmax(H_lo))
+    a_lo, a_hi = np.sqrt(np.maximum(H_lo, 0.0)), np.sqrt(np.maximum(H_hi, 0.0))
     if np.sqrt(max(H_lo[r], 0.0)) <= MIN_AXIS:
         # no reference point off the axis: every sign is open
-        a_lo, a_hi = np.sqrt(np.maximum(H_lo, 0.0)), np.sqrt(np.maximum(H_hi, 0.0))
         Xlo[points, axis], Xhi[points, axis] = -a_hi, a_hi
         free[points, axis] = True
         return None
-    a_lo, a_hi = np.sqrt(np.maximum(H_lo, 0.0)), np.sqrt(np.maximum(H_hi, 0.0))
-    same, opposite = y_sides(a_lo, a_hi, a_lo[r], a_hi[r], line_lo[1 + r, 1:], line_hi[1 + r, 1:])
-    same[r], opposite[r] = True, False  # the gauge: the reference point is on the + side
-    y_lo, y_hi = signed_y(a_lo, a_hi, same, opposite)
-    Xlo[points, axis], Xhi[points, axis] = widen(y_lo, y_hi, ATOL)
+    if compiled is not None:
+        # bitwise the numpy lines below (tests/bounds/test_newton_kernel.py)
+        y_lo, y_hi = np.empty(len(a_lo)), np.empty(len(a_lo))
+        compiled.signed_axis(a_lo, a_hi, np.ascontiguousarray(line_lo[1 + r, 1:]),
+                             np.ascontiguousarray(line_hi[1 + r, 1:]), r, SLACK, REL, ATOL,
+                             y_lo, y_hi)
+        Xlo[points, axis], Xhi[points, axis] = y_lo, y_hi
+    else:
+        same, opposite = y_sides(a_lo, a_hi, a_lo[r], a_hi[r], line_lo[1 + r, 1:],
+                                 line_hi[1 + r, 1:])
+        same[r], opposite[r] = True, False  # the gauge: the reference point is on the + side
+        y_lo, y_hi = signed_y(a_lo, a_hi, same, opposite)
+        Xlo[points, axis], Xhi[points, axis] = widen(y_lo, y_hi, ATOL)
     free[points, axis] = True
     return int(points[r])
 
