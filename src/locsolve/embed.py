@@ -37,14 +37,14 @@ def cholesky_embed(s: np.ndarray, q: int) -> tuple[np.ndarray, float]:
     for c in range(q):
         if G.size == 0:
             break
-        d = np.diag(G).copy()
-        p = int(np.argmax(d))
+        d = G.diagonal()  # a view of this step's G (the next step's is a new array)
+        p = int(d.argmax())
         smallest = min(smallest, float(d[p]))
         if d[p] <= 0.0:
             break
         col = G[:, p] / np.sqrt(d[p])
         X[1:, c] = col
-        G = G - np.outer(col, col)
+        G = G - col[:, None] * col  # np.outer(col, col)'s products
     return X, smallest
 
 
@@ -328,7 +328,7 @@ def embed_box(lower, upper, q, *, input_lower, input_upper, anchors=None):
     sel = weight[iu, ju] > 0
     iu, ju = iu[sel], ju[sel]
     w = np.sqrt(weight[iu, ju])
-    X = _refine(X.copy(), mid[iu, ju], iu, ju, w, 20, False, REFINE_STEP_RTOL, None)
+    X = _refine(X, mid[iu, ju], iu, ju, w, 20, False, REFINE_STEP_RTOL, None)  # X its own
     # then pull every pair into the box itself (a point inside it usually exists), while that
     # gains: a box narrower than rounding (exact data) is never entered exactly
     best = np.inf
@@ -340,7 +340,7 @@ def embed_box(lower, upper, q, *, input_lower, input_upper, anchors=None):
             break
         best = miss
         # refine(X, np.clip(s, lower, upper), weight, iterations=3), on the pairs only
-        X = _refine(X.copy(), np.clip(s[iu, ju], lo_p, hi_p), iu, ju, w, 3, False,
+        X = _refine(X, np.clip(s[iu, ju], lo_p, hi_p), iu, ju, w, 3, False,
                     REFINE_STEP_RTOL, None)
     if anchors:
         X = align_to_anchors(X, anchors)

@@ -140,3 +140,43 @@ def test_corpus_calls(monkeypatch):
             assert same(g[0], w[0]) and same(g[1], w[1])
         else:
             assert same(g, w)
+
+
+def reference_cholesky(s, q):
+    """cholesky_embed as it was written first (np.diag copy, np.argmax, np.outer)."""
+    n = s.shape[0]
+    G = embed.gram(s)
+    X = np.zeros((n, q))
+    smallest = np.inf
+    for c in range(q):
+        if G.size == 0:
+            break
+        d = np.diag(G).copy()
+        p = int(np.argmax(d))
+        smallest = min(smallest, float(d[p]))
+        if d[p] <= 0.0:
+            break
+        col = G[:, p] / np.sqrt(d[p])
+        X[1:, c] = col
+        G = G - np.outer(col, col)
+    return X, smallest
+
+
+def test_cholesky_embed_random():
+    """The lean cholesky_embed is bitwise its first form (embeddable, not embeddable, exact
+    ties, NaN)."""
+    rng = np.random.default_rng(23)
+    for trial in range(500):
+        n, q = int(rng.integers(1, 10)), int(rng.integers(1, 4))
+        Y = rng.normal(size=(n, int(rng.integers(1, 5))))
+        if trial % 4 == 0:
+            Y = np.round(Y)
+        d = Y[:, None, :] - Y[None, :, :]
+        s = np.einsum("ijk,ijk->ij", d, d)
+        if trial % 3 == 0:
+            s = s + rng.normal(size=s.shape) * 0.5
+        if trial % 29 == 0 and n > 1:
+            s[0, 1] = s[1, 0] = np.nan
+        X, low = embed.cholesky_embed(s, q)
+        X0, low0 = reference_cholesky(s, q)
+        assert same(X, X0) and same(low, low0)
