@@ -169,28 +169,11 @@ def einsum_order() -> int | None:
 #: :func:`einsum_order`, probed where the kernel is built
 ORDER = einsum_order() if compiled is not None else None
 
-#: ``np.linalg.lstsq``'s LAPACK call (its gufunc) and the errors it raises
-_LSTSQ = getattr(getattr(np.linalg, "_umath_linalg", None), "lstsq", None)
-
-
-def _lstsq_failed(*_):
-    raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
-
-
 def lstsq_step(H: np.ndarray, nb: np.ndarray) -> np.ndarray:
-    """``np.linalg.lstsq(H, nb, rcond=None)[0]`` of a square float64 H, bit for bit (the
-    same gufunc, same rcond, with the same errors raised), without its checks and
-    conversions (tens of microseconds of a small step)."""
-    m = H.shape[0]
-    if _LSTSQ is None or m == 0:
-        return np.linalg.lstsq(H, nb, rcond=None)[0]
-    with np.errstate(call=_lstsq_failed, invalid="call", over="ignore", divide="ignore",
-                     under="ignore"):
-        x = _LSTSQ(H, nb[:, None], _EPS * m, signature="ddd->ddid")[0]
-    return x[:, 0]
-
-
-_EPS = float(np.finfo(np.float64).eps)
+    """``np.linalg.lstsq(H, nb, rcond=None)[0]``: a refine's step.  (Its gufunc called
+    directly would save its checks, tens of microseconds, but it is numpy's private API,
+    whose names and signature have changed between releases.)"""
+    return np.linalg.lstsq(H, nb, rcond=None)[0]
 
 
 def _refine(X, t, iu, ju, w, iterations, damped, rtol, assemble):

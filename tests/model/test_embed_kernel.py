@@ -1,7 +1,6 @@
-"""The compiled normal equations of ``embed.refine`` (locsolve._embed) and its lean
-``lstsq`` call (``embed.lstsq_step``) against the numpy code: bit for bit over random
-coordinates, weights and targets (q 1..3, non-finite residuals), random and singular systems,
-and every ``embed_box`` / ``refine`` call of the prism2d and octahedral solves.  Every draw is
+"""The compiled normal equations of ``embed.refine`` (locsolve._embed) against the numpy
+code: bit for bit over random coordinates, weights and targets (q 1..3, non-finite
+residuals), random and singular systems, and every ``embed_box`` / ``refine`` call of the prism2d and octahedral solves.  Every draw is
 seeded."""
 
 from __future__ import annotations
@@ -72,32 +71,6 @@ def test_normal_checks():
         _embed.normal(X, iu + 3, ju, w, t, np.empty((6, 6)), np.empty(6), 0)
     with pytest.raises(TypeError):
         _embed.normal(X, iu.astype(np.int32), ju, w, t, np.empty((6, 6)), np.empty(6), 0)
-
-
-def test_lstsq_step_random():
-    rng = np.random.default_rng(7)
-    for trial in range(300):
-        m = int(rng.integers(1, 20))
-        A = rng.normal(size=(m, m))
-        if trial % 2:
-            A = A @ A.T  # symmetric, as J^T J
-        if trial % 3 == 0 and m > 2:
-            A[:, -1] = A[:, 0]  # singular
-            A[-1] = A[0]
-        if trial % 13 == 0:
-            A[0, 0] = np.nan
-        b = rng.normal(size=m)
-        try:
-            want = np.linalg.lstsq(A, b, rcond=None)[0]
-        except np.linalg.LinAlgError:
-            with pytest.raises(np.linalg.LinAlgError):
-                embed.lstsq_step(A, b)
-            continue
-        assert same(embed.lstsq_step(A, b), want)
-
-
-def test_lstsq_step_empty():
-    assert embed.lstsq_step(np.zeros((0, 0)), np.zeros(0)).shape == (0,)
 
 
 def corpus_calls():
