@@ -1,7 +1,7 @@
 """The compiled normal equations of ``embed.refine`` (locsolve._embed) against the numpy
 code: bit for bit over random coordinates, weights and targets (q 1..3, non-finite
-residuals), random and singular systems, and every ``embed_box`` / ``refine`` call of the prism2d and octahedral solves.  Every draw is
-seeded."""
+residuals), random and singular systems, and every ``embed_box`` / ``refine`` call of the
+prism2d and octahedral solves.  Every draw is seeded."""
 
 from __future__ import annotations
 
