@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from locsolve import levenberg
 from locsolve.angles import all_angles, cos_table
 from locsolve.compiled import load
 from locsolve.embed import upper_pairs as _pairs
@@ -105,17 +104,12 @@ def _sample_directions(fit, E, rng: np.random.Generator, samples: int) -> np.nda
     ``samples - samples // 2`` pushes of one random point in a random direction (``(J^T J)^-1
     e``) and, where ``J^T J`` is factorized densely, ``samples // 2`` draws of the Gaussian
     approximation (covariance ``(J^T J)^-1``); None where it is singular."""
-    from locsolve.estimate import DENSE_LIMIT, _damping, _step
+    from locsolve.estimate import DENSE_LIMIT, _step
 
     q = fit.q
     N = fit.nf * q
-    if N <= DENSE_LIMIT and fit.angles is None and levenberg.compiled is not None:
-        # the compiled system, damping and dense J^T J: bitwise numpy's (test_lm_kernel)
-        _, _, parts, blocks, diag, A = fit.linearized(E, True)
-    else:
-        _, _, parts, blocks = fit.system(E)
-        diag = _damping(blocks)
-        A = fit.dense(parts, blocks) if N <= DENSE_LIMIT else None
+    # the system, its damping and (small fits) the dense J^T J, compiled where built
+    _, _, parts, blocks, diag, A = fit.linearized(E, N <= DENSE_LIMIT)
     pushes = samples - samples // 2
     RHS = np.zeros((N, pushes))
     who = rng.choice(fit.nf, size=pushes)
